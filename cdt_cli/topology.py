@@ -1,0 +1,96 @@
+"""The topology graph X_tp: convex cells of the free space joined by cutlines.
+
+This is the contract between the dissection (which builds it), the map file (which stores it)
+and SetInit / GetGoal (which plan on it). Everything is flat numpy arrays so that it
+serialises as raw bytes and loads without geometry libraries.
+
+Conventions:
+- *Corners* are the vertices of the free-space boundary rings, one entry per ring occurrence.
+  A pinch point (free space touching itself at a single point, e.g. two obstacles meeting at a
+  corner) appears once per wedge, with equal coordinates: paths never pass through it.
+- Cells are convex polygons listed counter-clockwise (positive shoelace area in the map's
+  coordinates), in CSR form: the corners of cell ``i`` are
+  ``cell_corners[cell_ptr[i]:cell_ptr[i + 1]]``; edge ``k`` of the flat array runs from
+  ``cell_corners[k]`` to the next corner of the same cell (cyclically) and is either a wall
+  (``cell_edge_cutline[k] == -1``) or a cutline shared with exactly one other cell.
+- Rings (free-space boundaries) are CSR too: ``ring_corners[ring_ptr[j]:ring_ptr[j + 1]]``,
+  exterior rings counter-clockwise, hole rings clockwise; ``ring_component[j]`` is the
+  connected component of free space the ring bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+ARRAY_DTYPES: dict[str, str] = {
+    "corners": "<f8",
+    "corner_reflex": "|b1",
+    "ring_ptr": "<i8",
+    "ring_corners": "<i4",
+    "ring_component": "<i4",
+    "ring_is_hole": "|b1",
+    "cell_ptr": "<i8",
+    "cell_corners": "<i4",
+    "cell_edge_cutline": "<i4",
+    "cutlines": "<i4",
+    "cutline_cells": "<i4",
+    "cell_component": "<i4",
+    "component_holes": "<i4",
+    "bounds": "<f8",
+}
+
+
+@dataclass(eq=False)
+class Topology:
+    """Convex dissection of the free space (see the module docstring for conventions)."""
+
+    corners: np.ndarray  # (V, 2) float64
+    corner_reflex: np.ndarray  # (V,) bool: interior angle in free space > 180 degrees
+    ring_ptr: np.ndarray  # (R + 1,) int64
+    ring_corners: np.ndarray  # (sum,) int32
+    ring_component: np.ndarray  # (R,) int32
+    ring_is_hole: np.ndarray  # (R,) bool
+    cell_ptr: np.ndarray  # (C + 1,) int64
+    cell_corners: np.ndarray  # (sum,) int32, counter-clockwise per cell
+    cell_edge_cutline: np.ndarray  # (sum,) int32, cutline id or -1 for a wall
+    cutlines: np.ndarray  # (E, 2) int32 corner ids of the two ends
+    cutline_cells: np.ndarray  # (E, 2) int32 the two cells it joins
+    cell_component: np.ndarray  # (C,) int32
+    component_holes: np.ndarray  # (K,) int32 independent obstacles per component
+    bounds: np.ndarray  # (4,) float64 xmin, ymin, xmax, ymax of the map domain
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.cell_ptr) - 1
+
+    @property
+    def n_cutlines(self) -> int:
+        return len(self.cutlines)
+
+    @property
+    def n_components(self) -> int:
+        return len(self.component_holes)
+
+    def cell(self, i: int) -> np.ndarray:
+        """Corner ids of cell ``i``, counter-clockwise."""
+        return self.cell_corners[self.cell_ptr[i] : self.cell_ptr[i + 1]]
+
+    def cell_polygon(self, i: int) -> np.ndarray:
+        """(n, 2) coordinates of cell ``i``."""
+        return self.corners[self.cell(i)]
+
+    def ring(self, j: int) -> np.ndarray:
+        return self.ring_corners[self.ring_ptr[j] : self.ring_ptr[j + 1]]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every field as a contiguous array of its canonical dtype (for serialisation)."""
+        return {
+            f.name: np.ascontiguousarray(getattr(self, f.name), dtype=ARRAY_DTYPES[f.name])
+            for f in fields(self)
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> Topology:
+        return cls(**{f.name: arrays[f.name] for f in fields(cls)})
