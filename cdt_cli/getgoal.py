@@ -1,0 +1,188 @@
+"""GetGoal: the optimal path to any goal, from per-cell candidate arrays.
+
+Corollary 1 of the paper: a goal x outside the start's cell is reached optimally by a straight
+segment from a point of one of its cell's cutlines. With exact encoding sets that becomes a
+closed form: for goal x in cell C,
+
+    d(x) = min over candidates (r, J) of C of  g(r) + min over p in J of |r - p| + |p - x|
+
+where the candidates are the envelope pieces on C's cutlines whose root lies strictly on the far
+side (r sees all of J, and J sees all of convex C), every reflex corner of C (J = {r}), and the
+start when C holds it. The inner minimum is branch-free: reflect x across J's line when it is on
+r's side, intersect r -> x' with the line and clamp to J. One goal is a handful of numpy
+operations; a batch is one vectorised pass over all (goal, candidate) pairs.
+
+Only numpy here: the query command must start fast.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .topology import Topology
+
+# candidate columns
+RX, RY, G, AX, AY, BX, BY = range(7)
+
+
+@dataclass(eq=False)
+class Candidates:
+    """Per-cell CSR of candidates: ``table[ptr[c]:ptr[c+1]]`` rows (rx, ry, g, ax, ay, bx, by)."""
+
+    ptr: np.ndarray  # (C + 1,) int64
+    table: np.ndarray  # (M, 7) float64
+    root: np.ndarray  # (M,) int32 root id (V = the start)
+
+
+def build_candidates(
+    topo: Topology,
+    start: tuple[float, float],
+    start_cells: list[int],
+    g: np.ndarray,
+    piece_ptr: np.ndarray,
+    piece_t: np.ndarray,
+    piece_root: np.ndarray,
+) -> Candidates:
+    """Gather every cell's candidates from the envelopes (pieces CSR per cutline) and roots."""
+    n = len(topo.corners)
+    root_xy = np.vstack([topo.corners, np.asarray(start, dtype=np.float64)[None]])
+    rows_cell: list[np.ndarray] = []
+    rows: list[np.ndarray] = []
+    roots: list[np.ndarray] = []
+
+    # 1. envelope pieces, each offered to the cutline's cell(s) on the far side of its root
+    counts = np.diff(piece_ptr)
+    cut_of = np.repeat(np.arange(topo.n_cutlines), counts)
+    a = topo.corners[topo.cutlines[cut_of, 0]]
+    b = topo.corners[topo.cutlines[cut_of, 1]]
+    d = b - a
+    pa = a + piece_t[:, :1] * d
+    pb = a + piece_t[:, 1:2] * d
+    rxy = root_xy[piece_root]
+    side_r = d[:, 0] * (rxy[:, 1] - a[:, 1]) - d[:, 1] * (rxy[:, 0] - a[:, 0])
+    cell_mid = _cell_centroids(topo)
+    for k in (0, 1):
+        cell = topo.cutline_cells[cut_of, k]
+        m = cell_mid[cell]
+        side_c = d[:, 0] * (m[:, 1] - a[:, 1]) - d[:, 1] * (m[:, 0] - a[:, 0])
+        far = side_r * side_c < 0
+        rows_cell.append(cell[far])
+        rows.append(np.column_stack([rxy[far], g[piece_root[far]], pa[far], pb[far]]))
+        roots.append(piece_root[far])
+
+    # 2. reflex corners of each cell, and the start in its own cells
+    cell_of = np.repeat(np.arange(topo.n_cells), np.diff(topo.cell_ptr))
+    corner = topo.cell_corners
+    keep = topo.corner_reflex[corner] & np.isfinite(g[corner])
+    vx = root_xy[corner[keep]]
+    rows_cell.append(cell_of[keep])
+    rows.append(np.column_stack([vx, g[corner[keep]], vx, vx]))
+    roots.append(corner[keep])
+    sc = np.asarray(start_cells, dtype=np.int64)
+    sxy = np.repeat(root_xy[n][None], len(sc), axis=0)
+    rows_cell.append(sc)
+    rows.append(np.column_stack([sxy, np.zeros(len(sc)), sxy, sxy]))
+    roots.append(np.full(len(sc), n))
+
+    cells = np.concatenate(rows_cell)
+    order = np.argsort(cells, kind="stable")
+    ptr = np.zeros(topo.n_cells + 1, dtype=np.int64)
+    np.add.at(ptr, cells + 1, 1)
+    return Candidates(
+        ptr=np.cumsum(ptr),
+        table=np.ascontiguousarray(np.concatenate(rows)[order]),
+        root=np.concatenate(roots).astype(np.int32)[order],
+    )
+
+
+def _cell_centroids(topo: Topology) -> np.ndarray:
+    """A point strictly inside each convex cell (vertex mean)."""
+    counts = np.diff(topo.cell_ptr)
+    cell_of = np.repeat(np.arange(topo.n_cells), counts)
+    s = np.zeros((topo.n_cells, 2))
+    np.add.at(s, cell_of, topo.corners[topo.cell_corners])
+    return s / counts[:, None]
+
+
+def evaluate(table: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Value and via-point q of each candidate row for its goal x (rows and goals paired)."""
+    r = table[:, RX : RY + 1]
+    a = table[:, AX : AY + 1]
+    d = table[:, BX : BY + 1] - a
+    dd = (d * d).sum(axis=1)
+    sr = d[:, 0] * (r[:, 1] - a[:, 1]) - d[:, 1] * (r[:, 0] - a[:, 0])
+    sx = d[:, 0] * (x[:, 1] - a[:, 1]) - d[:, 1] * (x[:, 0] - a[:, 0])
+    safe = np.where(dd > 0, dd, 1.0)
+    # reflect x across the line when it is on r's side
+    same = (sr * sx) > 0
+    k = np.where(same, 2.0 * sx / safe, 0.0)
+    xr = x + k[:, None] * np.column_stack([d[:, 1], -d[:, 0]])
+    w = xr - r
+    den = d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0]
+    num = (r[:, 0] - a[:, 0]) * w[:, 1] - (r[:, 1] - a[:, 1]) * w[:, 0]
+    proj = ((x - a) * d).sum(axis=1) / safe
+    t = np.where(np.abs(den) > 1e-300, num / np.where(den != 0, den, 1.0), proj)
+    t = np.clip(t, 0.0, 1.0)
+    q = a + t[:, None] * d
+    val = table[:, G] + np.hypot(*(q - r).T) + np.hypot(*(x - q).T)
+    return val, q
+
+
+def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
+    """For goals (N, 2) in cells (N,) (-1 = none): (length, row index, via point q).
+
+    Length is inf and row -1 where the goal's cell has no reached candidate.
+    """
+    n = len(goals)
+    length = np.full(n, np.inf)
+    row = np.full(n, -1, dtype=np.int64)
+    via = np.full((n, 2), np.nan)
+    ok = cells >= 0
+    gi = np.flatnonzero(ok)
+    c = cells[gi]
+    start, stop = cand.ptr[c], cand.ptr[c + 1]
+    cnt = stop - start
+    has = cnt > 0
+    gi, start, cnt = gi[has], start[has], cnt[has]
+    if len(gi) == 0:
+        return length, row, via
+    seg = np.repeat(np.arange(len(gi)), cnt)
+    idx = np.repeat(start, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+    val, q = evaluate(cand.table[idx], goals[gi][seg])
+    offs = np.cumsum(cnt) - cnt
+    best = np.minimum.reduceat(val, offs)
+    # first row attaining the minimum in each segment
+    hit = val == best[seg]
+    first = np.full(len(gi), -1, dtype=np.int64)
+    pos = np.flatnonzero(hit)[::-1]
+    first[seg[pos]] = pos
+    finite = np.isfinite(best)
+    length[gi] = best
+    row[gi[finite]] = idx[first[finite]]
+    via[gi[finite]] = q[first[finite]]
+    return length, row, via
+
+
+def trace_path(
+    goal: np.ndarray, via: np.ndarray, root: int, root_xy: np.ndarray, parent: np.ndarray
+) -> np.ndarray:
+    """Waypoints start -> ... -> root -> (via) -> goal of one answered goal."""
+    chain = []
+    r = root
+    while r >= 0:
+        chain.append(root_xy[r])
+        r = int(parent[r])
+    pts = chain[::-1]
+    last = pts[-1]
+    detour = np.hypot(*(via - last)) + np.hypot(*(goal - via)) - np.hypot(*(goal - last))
+    scale = 1e-12 * max(1.0, float(np.abs(goal).max()), float(np.abs(last).max()))
+    if detour > scale:
+        pts.append(via)
+    pts.append(goal)
+    path = np.asarray(pts, dtype=np.float64)
+    # a goal at the root itself: no zero-length tail
+    if len(path) >= 2 and np.array_equal(path[-1], path[-2]):
+        path = path[:-1]
+    return path

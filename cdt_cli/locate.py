@@ -1,0 +1,133 @@
+"""Point location: which convex cell holds a point, in O(1) per point and vectorised.
+
+A uniform grid of buckets lists the cells whose bounding box meets each bucket; a point is then
+tested against those few cells with exact half-plane inequalities (closed, with a tolerance of
+a few ulps of the map's size, so that points on walls, cutlines and corners belong to every
+cell they touch). Only numpy: the query command loads this without geometry libraries.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .topology import Topology
+
+# Points this close (relative to the map size) to a cell count as inside it.
+REL_EPS = 1e-9
+
+
+@dataclass(eq=False)
+class Locator:
+    """Bucket grid over the cells plus each cell's half-planes (padded to the widest cell)."""
+
+    origin: np.ndarray  # (2,) lower corner of the grid
+    size: float  # bucket edge length
+    shape: tuple[int, int]  # (nx, ny)
+    bucket_ptr: np.ndarray  # (nx * ny + 1,) CSR into bucket_cells
+    bucket_cells: np.ndarray  # cell ids
+    planes: np.ndarray  # (C, K, 3): inside iff a x + b y <= c for every row
+    eps: float
+
+    @classmethod
+    def build(cls, topo: Topology) -> Locator:
+        xy = topo.corners[topo.cell_corners]
+        counts = np.diff(topo.cell_ptr)
+        cell_of = np.repeat(np.arange(topo.n_cells), counts)
+        lo = np.full((topo.n_cells, 2), np.inf)
+        hi = np.full((topo.n_cells, 2), -np.inf)
+        np.minimum.at(lo, cell_of, xy)
+        np.maximum.at(hi, cell_of, xy)
+        bmin, bmax = lo.min(axis=0), hi.max(axis=0)
+        extent = float(max(bmax[0] - bmin[0], bmax[1] - bmin[1], 1e-12))
+        eps = REL_EPS * max(extent, float(np.abs(np.concatenate([bmin, bmax])).max()), 1.0)
+        n = int(np.clip(np.sqrt(topo.n_cells) * 2, 1, 2048))
+        size = extent / n * (1 + 1e-9)
+        nx = int(np.floor((bmax[0] - bmin[0]) / size)) + 1
+        ny = int(np.floor((bmax[1] - bmin[1]) / size)) + 1
+        i0 = np.floor((lo - eps - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
+        i1 = np.floor((hi + eps - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
+        spans = (i1 - i0 + 1).prod(axis=1)
+        owner = np.repeat(np.arange(topo.n_cells), spans)
+        k = np.arange(spans.sum()) - np.repeat(np.cumsum(spans) - spans, spans)
+        w = (i1 - i0 + 1)[owner, 0]
+        bx = i0[owner, 0] + k % w
+        by = i0[owner, 1] + k // w
+        bucket = by * nx + bx
+        order = np.argsort(bucket, kind="stable")
+        bucket_ptr = np.zeros(nx * ny + 1, dtype=np.int64)
+        np.add.at(bucket_ptr, bucket + 1, 1)
+        return cls(
+            origin=bmin.astype(np.float64),
+            size=float(size),
+            shape=(nx, ny),
+            bucket_ptr=np.cumsum(bucket_ptr),
+            bucket_cells=owner[order].astype(np.int32),
+            planes=_half_planes(topo),
+            eps=float(eps),
+        )
+
+    def _pairs(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point index, candidate cell) for every candidate of every point."""
+        nx, ny = self.shape
+        ij = np.floor((pts - self.origin) / self.size)
+        ok = np.isfinite(ij).all(axis=1)
+        ok &= (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
+        # points a hair outside the grid still count (eps)
+        ij = np.where(np.isfinite(ij), ij, 0).astype(np.int64)
+        ij[:, 0] = ij[:, 0].clip(0, nx - 1)
+        ij[:, 1] = ij[:, 1].clip(0, ny - 1)
+        b = ij[:, 1] * nx + ij[:, 0]
+        start, stop = self.bucket_ptr[b], self.bucket_ptr[b + 1]
+        cnt = np.where(np.isfinite(pts).all(axis=1), stop - start, 0)
+        pidx = np.repeat(np.arange(len(pts)), cnt)
+        off = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        cells = self.bucket_cells[np.repeat(start, cnt) + off]
+        return pidx, cells
+
+    def _inside(self, pts: np.ndarray, pidx: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        pl = self.planes[cells]
+        p = pts[pidx]
+        s = pl[:, :, 0] * p[:, None, 0] + pl[:, :, 1] * p[:, None, 1] - pl[:, :, 2]
+        return (s <= self.eps).all(axis=1)
+
+    def locate(self, pts: np.ndarray) -> np.ndarray:
+        """Cell id of each (N, 2) point, -1 where no cell holds it (obstacle or outside)."""
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        pidx, cells = self._pairs(pts)
+        inside = self._inside(pts, pidx, cells)
+        out = np.full(len(pts), -1, dtype=np.int64)
+        # first containing cell per point: write in reverse so the first wins
+        sel = np.flatnonzero(inside)[::-1]
+        out[pidx[sel]] = cells[sel]
+        return out
+
+    def cells_at(self, pt: tuple[float, float]) -> list[int]:
+        """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
+        pts = np.asarray([pt], dtype=np.float64)
+        pidx, cells = self._pairs(pts)
+        return sorted(set(cells[self._inside(pts, pidx, cells)].tolist()))
+
+
+def _half_planes(topo: Topology) -> np.ndarray:
+    """Outward edge normals of each counter-clockwise cell, as a x + b y <= c rows."""
+    counts = np.diff(topo.cell_ptr)
+    k = int(counts.max()) if len(counts) else 1
+    planes = np.zeros((topo.n_cells, k, 3))
+    planes[:, :, 2] = 1.0  # padding rows: 0 <= 1 always holds
+    cell_of = np.repeat(np.arange(topo.n_cells), counts)
+    pos = np.arange(len(topo.cell_corners)) - np.repeat(topo.cell_ptr[:-1], counts)
+    nxt = np.arange(len(topo.cell_corners)) + 1
+    nxt[topo.cell_ptr[1:] - 1] = topo.cell_ptr[:-1]
+    p = topo.corners[topo.cell_corners]
+    q = topo.corners[topo.cell_corners[nxt]]
+    e = q - p
+    length = np.hypot(e[:, 0], e[:, 1])
+    length[length == 0] = 1.0
+    # counter-clockwise: interior on the left; outward normal (e_y, -e_x)
+    a, b = e[:, 1] / length, -e[:, 0] / length
+    planes[cell_of, pos, 0] = a
+    planes[cell_of, pos, 1] = b
+    planes[cell_of, pos, 2] = a * p[:, 0] + b * p[:, 1]
+    return planes
