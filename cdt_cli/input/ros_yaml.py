@@ -1,0 +1,125 @@
+"""ROS map_server maps: a YAML naming an image, its resolution and origin, and thresholds."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cdt_cli.errors import CdtError
+from cdt_cli.frame import Frame
+from cdt_cli.input import Source
+from cdt_cli.input.image import blocked_mask, decode_image
+from cdt_cli.occupancy import MODES, check_options
+
+REQUIRED = ("image", "resolution", "origin")
+
+
+def _number(doc: dict, key: str) -> float:
+    v = doc[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise CdtError(f"'{key}' must be a number, got {v!r}")
+    if not math.isfinite(v):
+        raise CdtError(f"'{key}' must be finite, got {v!r}")
+    return float(v)
+
+
+def _origin(doc: dict) -> tuple[float, float]:
+    """origin: [x, y, yaw]; yaw is ignored, as map_server users expect."""
+    v = doc["origin"]
+    if not isinstance(v, list) or len(v) not in (2, 3):
+        raise CdtError(f"'origin' must be [x, y, yaw], got {v!r}")
+    xs = [_number({"origin": x}, "origin") for x in v]
+    return xs[0], xs[1]
+
+
+def _negate(doc: dict) -> bool:
+    v = doc["negate"]
+    if v in (0, 1) and not isinstance(v, float):
+        return bool(v)
+    raise CdtError(f"'negate' must be 0, 1, true or false, got {v!r}")
+
+
+def parse_map_yaml(data: bytes, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The YAML's settings, with the given (non-None) options replacing its values."""
+    try:
+        doc = yaml.safe_load(data)
+    except yaml.YAMLError as e:
+        where = getattr(e, "problem_mark", None)
+        at = f" at line {where.line + 1}" if where is not None else ""
+        raise CdtError(f"not a valid YAML file{at}") from None
+    if not isinstance(doc, dict):
+        raise CdtError("not a map_server YAML (expected keys image, resolution, origin, ...)")
+    needed = REQUIRED + tuple(k for k, v in overrides.items() if v is None)
+    missing = [k for k in needed if k not in doc]
+    if missing:
+        raise CdtError(f"missing key {', '.join(repr(k) for k in missing)}")
+    image = doc["image"]
+    if not isinstance(image, str) or not image.strip():
+        raise CdtError(f"'image' must be a file name, got {image!r}")
+    resolution = _number(doc, "resolution")
+    if resolution <= 0:
+        raise CdtError(f"'resolution' must be positive, got {resolution!r}")
+    mode = doc.get("mode", "trinary")
+    if mode not in MODES:
+        raise CdtError(f"'mode' must be one of {', '.join(MODES)}, got {mode!r}")
+    out = {"image": image.strip(), "resolution": resolution, "origin": _origin(doc), "mode": mode}
+    for key in ("occupied_thresh", "free_thresh"):
+        out[key] = _number(doc, key) if overrides[key] is None else overrides[key]
+    out["negate"] = _negate(doc) if overrides["negate"] is None else bool(overrides["negate"])
+    return out
+
+
+def read_ros_yaml(
+    path: Path,
+    data: bytes,
+    *,
+    occupied_thresh: float | None,
+    free_thresh: float | None,
+    negate: bool | None,
+    unknown: str,
+    frame: str | None,
+) -> Source:
+    cfg = parse_map_yaml(
+        data,
+        {"occupied_thresh": occupied_thresh, "free_thresh": free_thresh, "negate": negate},
+    )
+    check_options(cfg["occupied_thresh"], cfg["free_thresh"], cfg["mode"], unknown)
+    if frame not in (None, "world", "pixel"):
+        raise CdtError(f"frame {frame!r} is not available for a ROS map (world or pixel)")
+    image_path = Path(cfg["image"])
+    if not image_path.is_absolute():
+        image_path = path.parent / image_path
+    try:
+        image_bytes = image_path.read_bytes()
+    except FileNotFoundError:
+        beside = path.parent / image_path.name
+        hint = f" (a file '{beside}' exists: fix the YAML's image path)" if beside.is_file() else ""
+        raise CdtError(f"image '{image_path}' does not exist{hint}") from None
+    except OSError as e:
+        raise CdtError(f"image '{image_path}' cannot be read ({e.strerror or e})") from None
+    try:
+        image = decode_image(image_bytes)
+    except CdtError as e:
+        raise CdtError(f"image '{image_path}': {e}") from None
+    params = {k: cfg[k] for k in ("occupied_thresh", "free_thresh", "negate", "mode")}
+    params["unknown"] = unknown
+    blocked = blocked_mask(image, **params)
+    if frame == "pixel":
+        fr = Frame.identity("pixel")
+    else:
+        fr = Frame.ros_world(*cfg["origin"], cfg["resolution"], blocked.shape[0])
+    digest = hashlib.sha256(data)
+    digest.update(image_bytes)
+    return Source(
+        occupied=blocked,
+        free_space=None,
+        frame=fr,
+        sha256=digest.hexdigest(),
+        params={**params, "frame": fr.name},
+        path=str(path),
+        kind="ros",
+    )
