@@ -1,0 +1,265 @@
+"""Conservative free-space polygons from an occupancy mask or from free-space geometry.
+
+The planner needs free space as polygons whose interior never enters an obstacle. From a mask
+the boundary is traced exactly along pixel corners by a compiled tracer (one pass over the
+boundary edges, no geometry unions), which yields one polygon per 4-connected component of
+free pixels. Simplification and inflation then only ever shrink that exact geometry:
+
+- ``simplify=EPS`` erodes by EPS/2, then runs a topology-preserving Douglas-Peucker at a
+  tolerance below EPS/2. The simplified boundary stays within that tolerance of the eroded one,
+  so it never reaches an obstacle, and nothing farther than EPS from an obstacle is lost.
+- ``inflate=R`` then erodes by a disc of radius R. Buffer arcs are chords of a circle; the
+  radius is scaled so that the chords circumscribe the true disc.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import cv2
+import numpy as np
+import shapely
+from numba import njit
+from shapely.geometry.base import BaseGeometry
+
+from cdt_cli.errors import CdtError
+
+#: Segments per quarter circle of an inflation arc; the radius is scaled by 1/cos(pi/(4*q)).
+QUAD_SEGS = 8
+#: Douglas-Peucker tolerance as a fraction of EPS; below 1/2 keeps the result conservative.
+DP_FRACTION = 0.49
+#: Masks with more pixels than this report progress stages.
+PROGRESS_PIXELS = 4_000_000
+
+# Directions E, N, W, S in the map's coordinates (x right, y = row index).
+_DX = np.array([1, 0, -1, 0], dtype=np.int64)
+_DY = np.array([0, 1, 0, -1], dtype=np.int64)
+
+
+@njit(cache=True)
+def _is_free(pad: np.ndarray, x: int, y: int, sx: int, sy: int) -> bool:
+    """Whether the pixel touching corner (x, y) on the (sx, sy) side is free (pad has a border)."""
+    col = x if sx > 0 else x - 1
+    row = y if sy > 0 else y - 1
+    return pad[row + 1, col + 1] != 0
+
+
+@njit(cache=True)
+def _trace(pad: np.ndarray, labels: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
+    """Trace every boundary of the free pixels along pixel corners, free space on the left.
+
+    At a corner where two free pixels touch diagonally the walk turns toward the free pixel it
+    is following, so free pixels never connect through a corner. A walk that comes back to
+    such a corner is cut there into two simple loops, which is how a valid polygon holds a
+    pinch (a hole touching the shell or another hole at one point). Only corners where the
+    direction changes are kept. Returns closed loops: coordinates, CSR offsets, the free
+    component each loop bounds and twice its signed area.
+    """
+    h = pad.shape[0] - 2
+    w = pad.shape[1] - 2
+    cap = n_edges + n_edges // 4 + 8
+    out = np.empty((cap, 2), dtype=np.int32)
+    offsets = np.empty(n_edges // 4 + 2, dtype=np.int64)
+    loop_label = np.empty(n_edges // 4 + 1, dtype=np.int32)
+    loop_area2 = np.empty(n_edges // 4 + 1, dtype=np.int64)
+    stack = np.empty((n_edges + 1, 2), dtype=np.int64)
+    visited = np.zeros((h + 1, w), dtype=np.bool_)
+    seen = dict()
+    seen[np.int64(-1)] = np.int64(0)
+    n_out = 0
+    n_loops = 0
+    offsets[0] = 0
+    serial = 0
+    for y0 in range(h + 1):
+        for c in range(w):
+            above = pad[y0, c + 1] != 0
+            below = pad[y0 + 1, c + 1] != 0
+            if above == below or visited[y0, c]:
+                continue
+            serial += 1
+            if below:  # free pixel at larger y: walk +x with it on the left
+                x0, d0, lab = c, 0, labels[y0, c]
+            else:
+                x0, d0, lab = c + 1, 2, labels[y0 - 1, c]
+            visited[y0, c] = True
+            x, y, d = x0, y0, d0
+            top = 0
+            while True:
+                x += dx[d]
+                y += dy[d]
+                lft = (d + 1) % 4
+                fl = _is_free(pad, x, y, dx[d] + dx[lft], dy[d] + dy[lft])
+                if not fl:
+                    nd = lft
+                elif _is_free(pad, x, y, dx[d] - dx[lft], dy[d] - dy[lft]):
+                    nd = (d + 3) % 4
+                else:
+                    nd = d
+                if nd != d:
+                    pinch = (not fl) and _is_free(pad, x, y, dx[d] - dx[lft], dy[d] - dy[lft])
+                    cut = -1
+                    if pinch:
+                        key = np.int64(y) * (w + 1) + x
+                        prev = seen.get(key, np.int64(-1))
+                        if prev >= 0 and (prev >> 32) == serial:
+                            cut = prev & 0xFFFFFFFF
+                        else:
+                            seen[key] = (np.int64(serial) << 32) | top
+                    if cut >= 0:
+                        n_out, n_loops = _emit(stack, cut, top, out, n_out, offsets, n_loops,
+                                               loop_label, loop_area2, lab)
+                        top = cut + 1
+                    else:
+                        stack[top, 0] = x
+                        stack[top, 1] = y
+                        top += 1
+                d = nd
+                if x == x0 and y == y0 and d == d0:
+                    break
+                if d == 0:
+                    visited[y, x] = True
+                elif d == 2:
+                    visited[y, x - 1] = True
+            n_out, n_loops = _emit(stack, 0, top, out, n_out, offsets, n_loops,
+                                   loop_label, loop_area2, lab)
+    return out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops]
+
+
+@njit(cache=True)
+def _emit(stack, lo, hi, out, n_out, offsets, n_loops, loop_label, loop_area2, lab):
+    """Append stack[lo:hi] as a closed loop; return the new output and loop counts."""
+    area2 = 0
+    for i in range(lo, hi):
+        j = i + 1 if i + 1 < hi else lo
+        area2 += stack[i, 0] * stack[j, 1] - stack[j, 0] * stack[i, 1]
+        out[n_out, 0] = stack[i, 0]
+        out[n_out, 1] = stack[i, 1]
+        n_out += 1
+    out[n_out, 0] = stack[lo, 0]
+    out[n_out, 1] = stack[lo, 1]
+    n_out += 1
+    loop_label[n_loops] = lab
+    loop_area2[n_loops] = area2
+    n_loops += 1
+    offsets[n_loops] = n_out
+    return n_out, n_loops
+
+
+def _exact_polygons(free: np.ndarray) -> np.ndarray:
+    """Pixel-exact polygons (array of shapely Polygons), one per 4-connected free component."""
+    h, w = free.shape
+    pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    pad[1:-1, 1:-1] = free
+    n_h = int(np.count_nonzero(pad[:-1, 1:-1] != pad[1:, 1:-1]))
+    n_v = int(np.count_nonzero(pad[1:-1, :-1] != pad[1:-1, 1:]))
+    if n_h == 0:
+        return np.empty(0, dtype=object)
+    n_labels, labels = cv2.connectedComponents(pad[1:-1, 1:-1], connectivity=4, ltype=cv2.CV_32S)
+    coords, offsets, label, area2 = _trace(pad, labels, n_h + n_v, _DX, _DY)
+    del labels, pad
+    # Order loops as polygons: per component its (only) counter-clockwise loop, then its holes.
+    order = np.lexsort((area2 < 0, label))
+    sizes = np.diff(offsets)[order]
+    starts = offsets[:-1][order]
+    ring_off = np.zeros(len(order) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=ring_off[1:])
+    gather = np.repeat(starts - ring_off[:-1], sizes) + np.arange(ring_off[-1])
+    shells = np.flatnonzero(area2[order] > 0)
+    if len(shells) != n_labels - 1 or np.any(np.diff(label[order][shells]) == 0):
+        raise RuntimeError("boundary tracing found a component without exactly one shell")
+    poly_off = np.append(shells, len(order)).astype(np.int64)
+    return shapely.from_ragged_array(
+        shapely.GeometryType.POLYGON,
+        coords[gather].astype(np.float64),
+        offsets=(ring_off, poly_off),
+    )
+
+
+def _check_params(simplify: float, inflate: float) -> tuple[float, float]:
+    """Validate the tolerances: finite and non-negative."""
+    values = []
+    for name, v in (("simplify", simplify), ("inflate", inflate)):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise CdtError(f"{name} must be a number, got {v!r}") from None
+        if not math.isfinite(f) or f < 0:
+            raise CdtError(f"{name} must be a finite number >= 0, got {v!r}")
+        values.append(f)
+    return values[0], values[1]
+
+
+def _shrink(polys: np.ndarray, simplify: float, inflate: float,
+            report: Callable[[str], None]) -> list[shapely.Polygon]:
+    """Simplify (erode EPS/2, Douglas-Peucker below EPS/2), then erode by the inflation disc.
+
+    Simplifying first keeps the inflation buffer cheap (few reflex corners to round); the
+    simplified boundary is already inside the exact free space, so eroding it by the
+    circumscribed disc stays conservative.
+    """
+    geoms = polys
+    if simplify > 0:
+        report("simplifying boundaries")
+        eroded = _parts(shapely.buffer(geoms, -simplify / 2, join_style="mitre"))
+        simple = shapely.simplify(eroded, DP_FRACTION * simplify, preserve_topology=True)
+        ok = shapely.is_valid(simple) & ~shapely.is_empty(simple)
+        geoms = _parts(np.where(ok, simple, eroded))
+    if inflate > 0:
+        report("inflating obstacles")
+        radius = inflate / math.cos(math.pi / (4 * QUAD_SEGS))
+        geoms = _parts(shapely.buffer(geoms, -radius, quad_segs=QUAD_SEGS, join_style="round"))
+    return list(shapely.orient_polygons(geoms))
+
+
+def _parts(geoms: np.ndarray) -> np.ndarray:
+    """The non-empty polygons of an array of (multi)polygons."""
+    parts = shapely.get_parts(geoms)
+    keep = (shapely.get_type_id(parts) == shapely.GeometryType.POLYGON) & (shapely.area(parts) > 0)
+    return parts[keep]
+
+
+def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate: float = 0.0,
+                         progress: Callable[[str], None] | None = None) -> list[shapely.Polygon]:
+    """Conservative free-space polygons of an occupancy mask (True = blocked), pixel frame.
+
+    One valid Polygon per connected component (free pixels connect through edges only),
+    exterior counter-clockwise, holes clockwise. ``simplify`` and ``inflate`` are in pixels;
+    ``simplify=0`` and ``inflate=0`` give exactly the union of the free pixel squares.
+    """
+    simplify, inflate = _check_params(simplify, inflate)
+    occ = np.asarray(occupied)
+    if occ.ndim != 2 or occ.shape[0] == 0 or occ.shape[1] == 0:
+        raise CdtError(f"occupancy mask must be a non-empty 2D array, got shape {occ.shape}")
+    if occ.dtype != np.bool_ and not np.issubdtype(occ.dtype, np.integer):
+        raise CdtError(f"occupancy mask must be boolean, got dtype {occ.dtype}")
+    big = occ.size > PROGRESS_PIXELS and progress is not None
+
+    def report(msg: str) -> None:
+        if big:
+            progress(msg)
+
+    report("tracing free-space boundaries")
+    polys = _exact_polygons(~occ.astype(bool, copy=False))
+    return _shrink(polys, simplify, inflate, report)
+
+
+def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
+                             inflate: float = 0.0) -> list[shapely.Polygon]:
+    """Conservative free-space polygons of given free-space geometry (in its own units).
+
+    ``simplify=0`` and ``inflate=0`` return the polygons exactly as given (oriented: exterior
+    counter-clockwise). Points where the geometry touches itself stay closed.
+    """
+    simplify, inflate = _check_params(simplify, inflate)
+    if not isinstance(free, BaseGeometry):
+        raise CdtError(f"free space must be a shapely geometry, got {type(free).__name__}")
+    if not free.is_valid:
+        raise CdtError(f"free-space geometry is invalid: {shapely.is_valid_reason(free)}")
+    parts = shapely.get_parts(shapely.get_parts(free))
+    if not np.all(shapely.get_type_id(parts) == shapely.GeometryType.POLYGON):
+        raise CdtError("free-space geometry must consist of polygons only")
+    parts = parts[~shapely.is_empty(parts)]
+    if not np.all(np.isfinite(shapely.get_coordinates(parts))):
+        raise CdtError("free-space geometry has non-finite coordinates")
+    return _shrink(parts, simplify, inflate, lambda _msg: None)
