@@ -1,0 +1,297 @@
+"""Pictures of a map's topology: obstacles, free space, cells and cutlines, plus a legend.
+
+Layers are separate functions on a :class:`MapCanvas`, which owns the image and the transform
+from map coordinates to image pixels, so that later pictures (a start, encoding-set pieces on
+cutlines, paths, a distance heatmap) reuse the same base and helpers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from cdt_cli.formats.container import atomic_write_bytes
+from cdt_cli.topology import Topology
+
+Colour = tuple[int, int, int]  # BGR
+
+OBSTACLE: Colour = (55, 55, 55)
+FREE: Colour = (242, 242, 242)
+WALL: Colour = (70, 70, 190)
+CUTLINE: Colour = (140, 80, 30)
+TEXT: Colour = (30, 30, 30)
+# Soft qualitative colours (ColorBrewer Set3 without its grey), BGR.
+CELL_PALETTE: tuple[Colour, ...] = (
+    (199, 211, 141),
+    (179, 255, 255),
+    (218, 186, 190),
+    (114, 128, 251),
+    (211, 177, 128),
+    (98, 180, 253),
+    (105, 222, 179),
+    (229, 205, 252),
+    (189, 128, 188),
+    (197, 235, 204),
+    (111, 237, 255),
+)
+CELL_ALPHA = 0.5
+
+_SHIFT = 4  # fractional bits of cv2 drawing coordinates: lines land where they belong
+_ONE = 1 << _SHIFT
+_LEGEND_ROW = 26
+
+
+class FrameLike(Protocol):
+    def to_pixel(self, xy: np.ndarray) -> np.ndarray: ...
+
+
+def _fixed(pts: np.ndarray) -> np.ndarray:
+    """Image coordinates (float) as cv2's fixed-point int32 points."""
+    return np.round(np.asarray(pts, np.float64) * _ONE).astype(np.int32).reshape(-1, 1, 2)
+
+
+def draw_polyline(
+    img: np.ndarray,
+    pts: np.ndarray,
+    colour: Colour,
+    *,
+    thickness: int = 1,
+    closed: bool = False,
+) -> None:
+    """Anti-aliased polyline through image coordinates ``pts`` (n, 2), in place."""
+    cv2.polylines(img, [_fixed(pts)], closed, colour, thickness, cv2.LINE_AA, _SHIFT)
+
+
+def draw_segments(img: np.ndarray, segs: np.ndarray, colour: Colour, *, thickness: int = 1) -> None:
+    """Many segments (n, 2, 2) in image coordinates in one call, in place."""
+    if len(segs):
+        fixed = np.round(np.asarray(segs, np.float64) * _ONE).astype(np.int32)
+        cv2.polylines(img, list(fixed), False, colour, thickness, cv2.LINE_AA, _SHIFT)
+
+
+def draw_polygon(img: np.ndarray, pts: np.ndarray, colour: Colour) -> None:
+    """Filled polygon (any simple ring) in image coordinates, in place."""
+    cv2.fillPoly(img, [_fixed(pts)], colour, cv2.LINE_8, _SHIFT)
+
+
+def draw_points(img: np.ndarray, pts: np.ndarray, colour: Colour, *, radius: int = 3) -> None:
+    """Filled discs of ``radius`` image pixels at image coordinates ``pts`` (n, 2), in place."""
+    for x, y in _fixed(pts).reshape(-1, 2):
+        cv2.circle(img, (int(x), int(y)), radius * _ONE, colour, -1, cv2.LINE_AA, _SHIFT)
+
+
+@dataclass
+class MapCanvas:
+    """An image of the map area and the transform map frame -> image pixels.
+
+    Image coordinates follow cv2: the centre of pixel (row r, column c) is (c, r), so a map
+    point at source-pixel position p lands at ``(p - origin) * scale - 0.5``.
+    """
+
+    image: np.ndarray  # (h, w, 3) BGR uint8
+    scale: float  # image pixels per source unit (raster pixel, or map unit without a frame)
+    origin: tuple[float, float]  # source coordinates of the image's top-left corner
+    frame: FrameLike | None = None
+
+    @classmethod
+    def fit(
+        cls,
+        bounds: Sequence[float] | np.ndarray,
+        *,
+        frame: FrameLike | None = None,
+        raster_shape: tuple[int, int] | None = None,
+        max_size: int = 2000,
+        min_size: int = 600,
+    ) -> MapCanvas:
+        """A blank canvas covering the raster (if given) or the map bounds.
+
+        The long side is the source size clamped to [min_size, max_size] so that small maps are
+        enlarged to be readable and huge ones shrunk to stay light.
+        """
+        if raster_shape is not None:
+            lo, hi = np.zeros(2), np.array([raster_shape[1], raster_shape[0]], np.float64)
+        else:
+            x0, y0, x1, y1 = np.asarray(bounds, np.float64)
+            box = np.array([[x0, y0], [x1, y1]])
+            src = frame.to_pixel(box) if frame is not None else box
+            lo, hi = src.min(axis=0), src.max(axis=0)
+        span = np.maximum(hi - lo, 1e-12)
+        long_side = float(span.max())
+        target = min(max_size, max(long_side, min(min_size, max_size)))
+        scale = target / long_side
+        w, h = (max(1, round(float(s) * scale)) for s in span)
+        image = np.empty((h, w, 3), np.uint8)
+        image[:] = OBSTACLE
+        return cls(image, scale, (float(lo[0]), float(lo[1])), frame)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in image pixels."""
+        return self.image.shape[1], self.image.shape[0]
+
+    def to_image(self, xy: np.ndarray) -> np.ndarray:
+        """Map-frame points (..., 2) -> image coordinates (float, cv2 convention)."""
+        xy = np.asarray(xy, np.float64)
+        src = self.frame.to_pixel(xy) if self.frame is not None else xy
+        return (src - np.asarray(self.origin)) * self.scale - 0.5
+
+    def polyline(
+        self, xy: np.ndarray, colour: Colour, *, thickness: int = 1, closed: bool = False
+    ) -> None:
+        draw_polyline(self.image, self.to_image(xy), colour, thickness=thickness, closed=closed)
+
+    def segments(self, segs: np.ndarray, colour: Colour, *, thickness: int = 1) -> None:
+        draw_segments(self.image, self.to_image(segs), colour, thickness=thickness)
+
+    def polygon(self, xy: np.ndarray, colour: Colour) -> None:
+        draw_polygon(self.image, self.to_image(xy), colour)
+
+    def points(self, xy: np.ndarray, colour: Colour, *, radius: int = 3) -> None:
+        draw_points(self.image, self.to_image(xy), colour, radius=radius)
+
+
+def draw_occupancy(canvas: MapCanvas, occupied: np.ndarray) -> None:
+    """Paint a raster (True = obstacle) over the whole canvas, pixels kept square and crisp."""
+    occupied = np.asarray(occupied)
+    if occupied.ndim != 2:
+        raise ValueError(f"occupied must be a 2D mask, got shape {occupied.shape}")
+    w, h = canvas.size
+    small = np.where(occupied.astype(bool)[..., None], OBSTACLE, FREE).astype(np.uint8)
+    canvas.image[:] = cv2.resize(small, (w, h), interpolation=cv2.INTER_NEAREST)
+
+
+def _ring_area(xy: np.ndarray) -> float:
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def draw_free_space(canvas: MapCanvas, t: Topology) -> None:
+    """Free space light, holes dark, from the rings (largest first, so islands in holes show)."""
+    rings = [t.corners[t.ring(j)] for j in range(len(t.ring_ptr) - 1)]
+    for j in sorted(range(len(rings)), key=lambda j: -_ring_area(rings[j])):
+        canvas.polygon(rings[j], OBSTACLE if t.ring_is_hole[j] else FREE)
+
+
+def cell_colours(t: Topology, palette_size: int = len(CELL_PALETTE)) -> np.ndarray:
+    """Palette index per cell, greedy so that cells sharing a cutline differ where possible."""
+    pairs = np.concatenate([t.cutline_cells, t.cutline_cells[:, ::-1]])
+    order = np.argsort(pairs[:, 0], kind="stable")
+    neighbours = pairs[order, 1].tolist()
+    ptr = np.searchsorted(pairs[order, 0], np.arange(t.n_cells + 1)).tolist()
+    colours = [-1] * t.n_cells
+    for i in range(t.n_cells):
+        used = {colours[j] for j in neighbours[ptr[i] : ptr[i + 1]]}
+        colours[i] = next((c for c in range(palette_size) if c not in used), i % palette_size)
+    return np.asarray(colours, np.int64)
+
+
+def draw_cells(canvas: MapCanvas, t: Topology, *, alpha: float = CELL_ALPHA) -> None:
+    """Tint every cell with a soft colour, neighbours distinct, blended over the background."""
+    layer = canvas.image.copy()
+    colours = cell_colours(t)
+    pts = _fixed(canvas.to_image(t.corners)).reshape(-1, 2)
+    ptr = t.cell_ptr
+    for i in range(t.n_cells):
+        poly = pts[t.cell_corners[ptr[i] : ptr[i + 1]]]
+        cv2.fillConvexPoly(layer, poly, CELL_PALETTE[colours[i]], cv2.LINE_8, _SHIFT)
+    cv2.addWeighted(layer, alpha, canvas.image, 1.0 - alpha, 0.0, dst=canvas.image)
+
+
+def draw_walls(canvas: MapCanvas, t: Topology, colour: Colour = WALL) -> None:
+    """Outline the free-space boundary rings."""
+    for j in range(len(t.ring_ptr) - 1):
+        canvas.polyline(t.corners[t.ring(j)], colour, closed=True)
+
+
+def draw_cutlines(canvas: MapCanvas, t: Topology, colour: Colour = CUTLINE) -> None:
+    """Every cutline as a thin line."""
+    canvas.segments(t.corners[t.cutlines], colour)
+
+
+def add_legend(image: np.ndarray, entries: Sequence[tuple[str, Colour | None]]) -> np.ndarray:
+    """A copy of ``image`` with a light strip below it: a swatch (if any) and text per entry."""
+    w = image.shape[1]
+    font, font_scale, thick = cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1
+    placed, x, row = [], 8, 0
+    for text, colour in entries:
+        width = cv2.getTextSize(text, font, font_scale, thick)[0][0] + (18 if colour else 0)
+        if x > 8 and x + width > w - 8:
+            x, row = 8, row + 1
+        placed.append((x, row, text, colour))
+        x += width + 16
+    strip = np.full(((row + 1) * _LEGEND_ROW + 4, w, 3), 255, np.uint8)
+    for x, row, text, colour in placed:
+        y = row * _LEGEND_ROW + 19
+        if colour:
+            cv2.rectangle(strip, (x, y - 11), (x + 12, y + 1), colour, -1)
+            cv2.rectangle(strip, (x, y - 11), (x + 12, y + 1), TEXT, 1)
+            x += 18
+        cv2.putText(strip, text, (x, y), font, font_scale, TEXT, thick, cv2.LINE_AA)
+    return np.vstack([image, strip])
+
+
+def topology_legend(t: Topology) -> list[tuple[str, Colour | None]]:
+    """Legend entries with the topology's counts."""
+    return [
+        (f"free components: {t.n_components}", FREE),
+        (f"obstacle holes: {int(np.sum(t.component_holes))}", OBSTACLE),
+        (f"cells: {t.n_cells}", CELL_PALETTE[0]),
+        (f"cutlines: {t.n_cutlines}", CUTLINE),
+        (f"wall rings: {len(t.ring_ptr) - 1}", WALL),
+        (f"corners: {len(t.corners)}, reflex: {int(np.count_nonzero(t.corner_reflex))}", None),
+    ]
+
+
+def topology_canvas(
+    topology: Topology,
+    *,
+    occupied: np.ndarray | None = None,
+    frame: FrameLike | None = None,
+    max_size: int = 2000,
+) -> MapCanvas:
+    """The base picture without legend: background, cells, walls and cutlines.
+
+    ``occupied`` is a raster in the pixel frame; ``frame`` maps the topology's coordinates to
+    it (without a frame they are taken as pixel coordinates when a raster is given, else the
+    bounds are fitted to the image).
+    """
+    shape = None if occupied is None else np.shape(occupied)[:2]
+    canvas = MapCanvas.fit(topology.bounds, frame=frame, raster_shape=shape, max_size=max_size)
+    if occupied is None:
+        draw_free_space(canvas, topology)
+    else:
+        draw_occupancy(canvas, occupied)
+    draw_cells(canvas, topology)
+    draw_walls(canvas, topology)
+    draw_cutlines(canvas, topology)
+    return canvas
+
+
+def render_topology(
+    topology: Topology,
+    *,
+    occupied: np.ndarray | None = None,
+    frame: FrameLike | None = None,
+    max_size: int = 2000,
+) -> np.ndarray:
+    """BGR uint8 picture of the topology with a legend strip below the map area."""
+    canvas = topology_canvas(topology, occupied=occupied, frame=frame, max_size=max_size)
+    return add_legend(canvas.image, topology_legend(topology))
+
+
+def write_png(path: str | Path, image: np.ndarray) -> None:
+    """Encode ``image`` (uint8 gray, BGR or BGRA) as PNG and write it atomically."""
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim not in (2, 3) or image.size == 0:
+        raise ValueError(
+            f"write_png needs a non-empty uint8 image, got {image.dtype} {image.shape}"
+        )
+    ok, buf = cv2.imencode(".png", image)
+    if not ok:
+        raise ValueError(f"cannot encode an image of shape {image.shape} as PNG")
+    atomic_write_bytes(path, buf.tobytes())
