@@ -16,6 +16,7 @@ through a pinch. Angles of exactly 180 degrees may occur in cells (never in the 
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -136,7 +137,9 @@ def _trace_boundary(rings: list[np.ndarray]) -> list[np.ndarray]:
     """
     pts = np.concatenate(rings)
     starts = np.cumsum([0] + [len(r) for r in rings])
-    nxt = np.concatenate([np.roll(np.arange(a, b), -1) for a, b in zip(starts[:-1], starts[1:], strict=True)])
+    nxt = np.concatenate(
+        [np.roll(np.arange(a, b), -1) for a, b in zip(starts[:-1], starts[1:], strict=True)]
+    )
     vid, _ = _coord_ids(pts)
     outdeg = np.bincount(vid)
     if outdeg.max() == 1:
@@ -393,6 +396,146 @@ def _dissect_hm(b: _Boundary, bounds) -> Topology:
     order = diag[np.argsort(-np.hypot(seg[:, 0], seg[:, 1]), kind="stable")]
     alive = _hm_merge(b.corners, origin, nxt, prv, twin, order)
     return _assemble(b, bounds, origin, nxt, twin, alive)
+
+
+# --- the authors' method: cut each reflex angle to its nearest visible vertex ----------------
+
+
+def _wedge_angle(b: _Boundary, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Angle of direction ``d`` at corner ``c``, counter-clockwise from its outgoing wall."""
+    e1 = b.corners[b.nxt[c]] - b.corners[c]
+    cr = e1[..., 0] * d[..., 1] - e1[..., 1] * d[..., 0]
+    dt = e1[..., 0] * d[..., 0] + e1[..., 1] * d[..., 1]
+    return np.mod(np.arctan2(cr, dt), 2 * np.pi)
+
+
+@njit(cache=True)
+def _orient(a, b, c):
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+
+@njit(cache=True)
+def _visible(xy, p, q, seg_a, seg_b, n_seg):
+    """Whether segment p-q (two corners) meets no corner and no boundary or cut in between."""
+    lo_x, hi_x = min(p[0], q[0]), max(p[0], q[0])
+    lo_y, hi_y = min(p[1], q[1]), max(p[1], q[1])
+    for i in range(len(xy)):
+        r = xy[i]
+        if r[0] < lo_x or r[0] > hi_x or r[1] < lo_y or r[1] > hi_y:
+            continue
+        if _orient(p, q, r) == 0 and not (r[0] == p[0] and r[1] == p[1]) and not (
+            r[0] == q[0] and r[1] == q[1]
+        ):
+            return False
+    for i in range(n_seg):
+        a = seg_a[i]
+        b = seg_b[i]
+        if max(a[0], b[0]) < lo_x or min(a[0], b[0]) > hi_x:
+            continue
+        if max(a[1], b[1]) < lo_y or min(a[1], b[1]) > hi_y:
+            continue
+        shares = False
+        for s in (a, b):
+            if (s[0] == p[0] and s[1] == p[1]) or (s[0] == q[0] and s[1] == q[1]):
+                shares = True
+        if shares:
+            continue  # overlap along it would put a corner on p-q, tested above
+        d1 = _orient(p, q, a)
+        d2 = _orient(p, q, b)
+        d3 = _orient(a, b, p)
+        d4 = _orient(a, b, q)
+        if d1 * d2 <= 0 and d3 * d4 <= 0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _nearest_visible(xy, nxt, prv, reflex, comp, c, lo, hi, seg_a, seg_b, n_seg):
+    """Nearest corner seen from c strictly inside its angle (lo, hi), entering the right wedge.
+
+    Angles are measured counter-clockwise from c's outgoing wall; -1 if there is none.
+    """
+    p = xy[c]
+    e1 = xy[nxt[c]] - p
+    eps = 1e-12
+    n = len(xy)
+    dist = np.full(n, np.inf)
+    for u in range(n):
+        if comp[u] != comp[c]:
+            continue
+        d = xy[u] - p
+        if d[0] == 0 and d[1] == 0:
+            continue
+        ang = np.arctan2(e1[0] * d[1] - e1[1] * d[0], e1[0] * d[0] + e1[1] * d[1])
+        if ang < 0:
+            ang += 2 * np.pi
+        if not (lo + eps < ang < hi - eps):
+            continue
+        # The cut must enter u's own wedge (at a pinch, only one copy qualifies).
+        q = xy[u]
+        f1 = xy[nxt[u]] - q
+        f2 = xy[prv[u]] - q
+        s1 = f1[0] * -d[1] - f1[1] * -d[0] > 0
+        s2 = -d[0] * f2[1] - -d[1] * f2[0] > 0
+        if (s1 or s2) if reflex[u] else (s1 and s2):
+            dist[u] = d[0] * d[0] + d[1] * d[1]
+    for u in np.argsort(dist):
+        if dist[u] == np.inf:
+            break
+        if _visible(xy, p, xy[u], seg_a, seg_b, n_seg):
+            return u
+    return -1
+
+
+def _dissect_authors(b: _Boundary, bounds) -> Topology:
+    n = len(b.corners)
+    xy = b.corners
+    theta = _wedge_angle(b, np.arange(n), xy[b.prv] - xy)
+    cap = n + 2 * int(b.reflex.sum()) + 8
+    seg_a = np.empty((cap, 2))
+    seg_b = np.empty((cap, 2))
+    seg_a[:n], seg_b[:n] = xy, xy[b.nxt]
+    n_seg = n
+    cut_ends: list[tuple[int, int]] = []
+    cut_angles: list[tuple[float, float]] = []
+    angles: dict[int, list[float]] = {}
+    for c in np.flatnonzero(b.reflex):
+        while True:
+            stops = [0.0, *angles.get(c, []), float(theta[c])]
+            gaps = np.diff(stops)
+            wide = int(np.argmax(gaps))
+            if gaps[wide] <= np.pi + 1e-12:
+                break
+            u = _nearest_visible(xy, b.nxt, b.prv, b.reflex, b.corner_component, c,
+                                 stops[wide], stops[wide + 1], seg_a, seg_b, n_seg)
+            if u < 0:
+                raise RuntimeError(f"no visible vertex inside the reflex angle at {xy[c]}")
+            if n_seg == cap:
+                seg_a = np.concatenate([seg_a, np.empty_like(seg_a)])
+                seg_b = np.concatenate([seg_b, np.empty_like(seg_b)])
+                cap *= 2
+            seg_a[n_seg], seg_b[n_seg] = xy[c], xy[u]
+            n_seg += 1
+            at_c = float(_wedge_angle(b, c, xy[u] - xy[c]))
+            at_u = float(_wedge_angle(b, u, xy[c] - xy[u]))
+            bisect.insort(angles.setdefault(c, []), at_c)
+            bisect.insort(angles.setdefault(int(u), []), at_u)
+            cut_ends.append((int(c), int(u)))
+            cut_angles.append((at_c, at_u))
+    # Half-edges: wall c (c -> nxt[c]), then each cut j as n + 2j (c -> u) and n + 2j + 1.
+    ends = np.array(cut_ends, dtype=np.int64).reshape(-1, 2)
+    ang = np.array(cut_angles).reshape(-1, 2)
+    origin = np.concatenate([np.arange(n), ends.ravel()])
+    dst = np.concatenate([b.nxt, ends[:, ::-1].ravel()])
+    out_ang = np.concatenate([np.zeros(n), ang.ravel()])
+    twin = np.concatenate([np.full(n, -1), n + (np.arange(2 * len(ends)) ^ 1)])
+    back_ang = np.concatenate([theta[b.nxt], ang[:, ::-1].ravel()])
+    # Next half-edge of a face: the first outgoing edge clockwise from the way back.
+    key = origin * 8.0 + out_ang
+    order = np.argsort(key)
+    pos = np.searchsorted(key[order], dst * 8.0 + back_ang, side="left") - 1
+    nxt = order[pos]
+    return _assemble(b, bounds, origin, nxt, twin, np.ones(len(origin), dtype=bool))
 
 
 def dissect(
