@@ -4,8 +4,8 @@ nav2 averages the colour channels (grey counts as three equal channels) into a s
 in trinary mode an alpha channel is averaged in as a fourth channel (transparent pulls toward
 dark), in scale mode any non-opaque pixel is unknown, raw mode ignores alpha and negate.
 occ = 1 - shade (shade with negate); occupied if occ > occupied_thresh, free if
-occ < free_thresh, unknown otherwise (scale mode: in-between values are partial occupancy,
-which is not free, so they block).
+occ < free_thresh, unknown otherwise. Scale mode maps in-between values to a percentage
+(rounded); any percentage above 0 is partial occupancy, which is not free, so it blocks.
 
 The threshold test only depends on the integer channel sum, so it is evaluated once per
 possible sum into a lookup table and applied with one compiled pass over the image: exact,
@@ -79,7 +79,8 @@ def _blocked_table(
     unknown_blocks: bool,
 ) -> np.ndarray:
     """blocked[s] for every channel sum s of ``n_channels`` channels (grey counted three times)."""
-    shade = np.arange(n_channels * maxval + 1, dtype=np.float64) / (n_channels * maxval)
+    # Same operation order as map_server: mean of the channels, then scale to [0, 1].
+    shade = np.arange(n_channels * maxval + 1, dtype=np.float64) / n_channels / maxval
     if mode == "raw":
         value = np.floor(shade * 255.0 + 0.5)  # std::round, half away from zero
         occupied = (value >= 1) & (value <= 100)
@@ -89,8 +90,9 @@ def _blocked_table(
         occupied = occ > occupied_thresh
         free = occ < free_thresh
         unknown = ~occupied & ~free
-        if mode == "scale":  # in-between values are partial occupancy, not unknown
-            occupied, unknown = occupied | unknown, np.zeros_like(unknown)
+        if mode == "scale":  # in-between values are partial occupancy: blocked unless 0 %
+            percent = np.rint((occ - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
+            occupied, unknown = occupied | (unknown & (percent > 0)), np.zeros_like(unknown)
     return occupied | (unknown & unknown_blocks)
 
 
