@@ -1,0 +1,374 @@
+"""The Python API: ``build_map`` -> ``Map``; ``Map.set_init`` -> ``Init``; ``Init.get_goal``.
+
+    m = cdt_cli.build_map("maps/cluttered.png")
+    init = m.set_init((120, 80))
+    r = init.get_goal((900, 870))
+    r.length, r.path            # float, (N, 2) array from the start to the goal
+    init.distances(goals)        # (N,) lengths, inf where unreachable
+
+Importing this module (and loading files) needs numpy and msgpack only; building a map
+imports the geometry libraries on demand.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CdtError
+from .formats import cdtinit
+from .formats.cdtmap import load_map as _load_map_file
+from .formats.cdtmap import save_map as _save_map_file
+from .frame import Frame
+from .getgoal import Candidates, best_candidates, build_candidates, trace_path
+from .locate import Locator
+from .topology import Topology
+
+
+@dataclass
+class GoalResult:
+    """The answer for one goal (coordinates in the map's frame)."""
+
+    goal: tuple[float, float]
+    reachable: bool
+    length: float  # inf when unreachable or not answered
+    path: np.ndarray | None  # (N, 2) waypoints start -> goal
+    error: str | None = None  # why the goal could not be answered (outside, in an obstacle)
+    snapped_from: tuple[float, float] | None = None  # the goal as given, when --snap moved it
+
+    @property
+    def turns(self) -> int:
+        return 0 if self.path is None else max(len(self.path) - 2, 0)
+
+    def to_json(self) -> dict:
+        d = {
+            "goal": list(self.goal),
+            "reachable": self.reachable,
+            "length": self.length if self.reachable else None,
+            "path": self.path.tolist() if self.path is not None else None,
+        }
+        if self.error:
+            d["error"] = self.error
+        if self.snapped_from is not None:
+            d["snapped_from"] = list(self.snapped_from)
+        return d
+
+
+def _map_id(topo: Topology) -> str:
+    h = hashlib.sha256()
+    for name, a in sorted(topo.arrays().items()):
+        h.update(name.encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+@dataclass(eq=False)
+class Map:
+    """A built (or loaded) map: the topology graph and its point location."""
+
+    topology: Topology
+    frame: Frame
+    meta: dict = field(default_factory=dict)
+    path: str | None = None
+    _locator: Locator | None = None
+    _graph: object | None = None
+
+    @property
+    def locator(self) -> Locator:
+        if self._locator is None:
+            self._locator = Locator.build(self.topology)
+        return self._locator
+
+    @property
+    def map_id(self) -> str:
+        if "map_id" not in self.meta:
+            self.meta["map_id"] = _map_id(self.topology)
+        return self.meta["map_id"]
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the .cdtmap file atomically."""
+        meta = {**self.meta, "map_id": self.map_id, "frame": self.frame.to_dict()}
+        _save_map_file(
+            path,
+            self.topology,
+            source_sha256=meta.get("source", {}).get("sha256", ""),
+            params=meta.get("params", {}),
+            meta=meta,
+        )
+        self.path = str(path)
+
+    def locate(self, points) -> np.ndarray:
+        """Cell of each point (-1: in an obstacle or outside the map)."""
+        return self.locator.locate(_points(points))
+
+    def snap(self, point: tuple[float, float]) -> tuple[float, float]:
+        """The nearest point of the free space (itself when already free)."""
+        p = np.asarray(point, dtype=np.float64)
+        if self.locate(p[None])[0] >= 0:
+            return float(p[0]), float(p[1])
+        t = self.topology
+        nxt = np.arange(len(t.ring_corners)) + 1
+        nxt[t.ring_ptr[1:] - 1] = t.ring_ptr[:-1]
+        a, b = t.corners[t.ring_corners], t.corners[t.ring_corners[nxt]]
+        d = b - a
+        dd = np.where((d * d).sum(axis=1) > 0, (d * d).sum(axis=1), 1.0)
+        s = np.clip(((p - a) * d).sum(axis=1) / dd, 0.0, 1.0)
+        q = a + s[:, None] * d
+        k = int(np.argmin(np.hypot(*(q - p).T)))
+        return float(q[k, 0]), float(q[k, 1])
+
+    def describe_point(self, point: tuple[float, float]) -> str | None:
+        """Why a point is not free ("outside the map", "inside an obstacle"), or None."""
+        x, y = point
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return "not a finite point"
+        if self.locate([point])[0] >= 0:
+            return None
+        xmin, ymin, xmax, ymax = self.topology.bounds.tolist()
+        if not (xmin <= x <= xmax and ymin <= y <= ymax):
+            return f"outside the map (x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}])"
+        return "inside an obstacle"
+
+    def set_init(self, start, *, snap: bool = False) -> Init:
+        """SetInit: exact encoding sets of every cutline for ``start``."""
+        from .setinit import CellGraph, set_init
+
+        start = _point(start, "start")
+        moved = None
+        why = self.describe_point(start)
+        if why is not None:
+            if not snap or why == "not a finite point":
+                raise CdtError(f"start ({start[0]:g}, {start[1]:g}) is {why}")
+            moved, start = start, self.snap(start)
+        if self._graph is None:
+            self._graph = CellGraph.build(self.topology)
+        t0 = time.perf_counter()
+        enc = set_init(self.topology, self._graph, self.locator, start)
+        counts = [len(e) for e in enc.envelopes]
+        piece_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        flat = [p for e in enc.envelopes for p in e]
+        piece_t = np.array([p[:2] for p in flat], dtype=np.float64).reshape(-1, 2)
+        piece_root = np.array([p[2] for p in flat], dtype=np.int32)
+        cand = build_candidates(
+            self.topology, enc.start, enc.start_cells, enc.g, piece_ptr, piece_t, piece_root
+        )
+        elapsed = time.perf_counter() - t0
+        stats = {**enc.stats, "seconds": elapsed}
+        if moved is not None:
+            stats["snapped_from"] = list(moved)
+        arrays = {
+            "start": np.asarray(enc.start, dtype=np.float64),
+            "start_cells": np.asarray(enc.start_cells, dtype=np.int32),
+            "g": enc.g,
+            "parent": enc.parent,
+            "piece_ptr": piece_ptr,
+            "piece_t": piece_t,
+            "piece_root": piece_root,
+            "cand_ptr": cand.ptr,
+            "cand_table": cand.table,
+            "cand_root": cand.root,
+        }
+        return Init(map=self, arrays=arrays, stats=stats)
+
+
+@dataclass(eq=False)
+class Init:
+    """SetInit's result for one start: answers GetGoal for any goal."""
+
+    map: Map
+    arrays: dict[str, np.ndarray]
+    stats: dict = field(default_factory=dict)
+    _root_xy: np.ndarray | None = None
+
+    @property
+    def start(self) -> tuple[float, float]:
+        s = self.arrays["start"]
+        return float(s[0]), float(s[1])
+
+    @property
+    def candidates(self) -> Candidates:
+        a = self.arrays
+        return Candidates(ptr=a["cand_ptr"], table=a["cand_table"], root=a["cand_root"])
+
+    @property
+    def root_xy(self) -> np.ndarray:
+        if self._root_xy is None:
+            self._root_xy = np.vstack([self.map.topology.corners, self.arrays["start"][None]])
+        return self._root_xy
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the .cdtinit file atomically; it refers to the map file by path and id."""
+        if self.map.path is None:
+            raise CdtError("save the map first: an init file refers to its map file")
+        map_abs = Path(self.map.path).resolve()
+        try:
+            rel = os.path.relpath(map_abs, Path(path).resolve().parent)
+        except ValueError:
+            rel = str(map_abs)
+        meta = {
+            "map_path": rel,
+            "map_path_abs": str(map_abs),
+            "map_id": self.map.map_id,
+            "frame": self.map.frame.to_dict(),
+            "stats": self.stats,
+        }
+        cdtinit.save_init(
+            path,
+            self.arrays,
+            map_id=self.map.map_id,
+            params={"start": list(self.start)},
+            meta=meta,
+        )
+
+    def distances(self, goals) -> np.ndarray:
+        """Optimal length to each of (N, 2) goals; inf where unreachable or not free."""
+        goals = _points(goals)
+        cells = self.map.locate(goals)
+        length, _, _ = best_candidates(self.candidates, cells, goals)
+        return length
+
+    def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
+        """GetGoal: the globally optimal path to one goal."""
+        return self.get_goals([goal], snap=snap)[0]
+
+    def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
+        """GetGoal for many goals at once (vectorised), with paths."""
+        pts = _points(goals)
+        given = pts.copy()
+        cells = self.map.locate(pts)
+        errors: dict[int, str] = {}
+        for i in np.flatnonzero(cells < 0).tolist():
+            why = self.map.describe_point((float(pts[i, 0]), float(pts[i, 1])))
+            if why is None:
+                continue
+            if snap and why != "not a finite point":
+                pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
+            else:
+                errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
+        if snap:
+            cells = self.map.locate(pts)
+        length, row, via = best_candidates(self.candidates, cells, pts)
+        out = []
+        parent = self.arrays["parent"]
+        for i in range(len(pts)):
+            goal = (float(pts[i, 0]), float(pts[i, 1]))
+            moved = (
+                tuple(given[i].tolist()) if snap and not np.array_equal(given[i], pts[i]) else None
+            )
+            if i in errors:
+                out.append(GoalResult(goal, False, math.inf, None, errors[i]))
+            elif row[i] < 0:
+                out.append(GoalResult(goal, False, math.inf, None, None, moved))
+            else:
+                root = int(self.candidates.root[row[i]])
+                path = trace_path(pts[i], via[i], root, self.root_xy, parent)
+                out.append(GoalResult(goal, True, float(length[i]), path, None, moved))
+        return out
+
+
+def _point(p, what: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in p)
+    except (TypeError, ValueError):
+        raise CdtError(f"{what} must be two numbers x y, got {p!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise CdtError(f"{what} ({x}, {y}) is not a finite point")
+    return x, y
+
+
+def _points(points) -> np.ndarray:
+    a = np.asarray(points, dtype=np.float64)
+    if a.ndim == 1 and a.shape == (2,):
+        a = a[None]
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise CdtError(f"points must be an (N, 2) array, got shape {a.shape}")
+    return a
+
+
+def build_map(
+    source,
+    *,
+    occupied_thresh: float | None = None,
+    free_thresh: float | None = None,
+    negate: bool | None = None,
+    unknown: str = "obstacle",
+    frame: str | None = None,
+    simplify: float | None = None,
+    inflate: float = 0.0,
+    method: str | None = None,
+    progress=None,
+) -> Map:
+    """build-map: read a map file and build its convex-dissection topology graph."""
+    from .build import build_topology, summary
+    from .dissection import DEFAULT_METHOD
+    from .input import read_source
+
+    t0 = time.perf_counter()
+    src = read_source(
+        source,
+        occupied_thresh=occupied_thresh,
+        free_thresh=free_thresh,
+        negate=negate,
+        unknown=unknown,
+        frame=frame,
+    )
+    t_read = time.perf_counter() - t0
+    method = method or DEFAULT_METHOD
+    topo, times = build_topology(
+        src, simplify=simplify, inflate=inflate, method=method, progress=progress
+    )
+    t1 = time.perf_counter()
+    loc = Locator.build(topo)
+    times = {"read": t_read, **times, "point_location": time.perf_counter() - t1}
+    params = {
+        **src.params,
+        "simplify": (1.0 if src.occupied is not None else 0.0) if simplify is None else simplify,
+        "inflate": inflate,
+        "method": method,
+    }
+    meta = {
+        "source": {"path": str(source), "kind": src.kind, "sha256": src.sha256},
+        "params": params,
+        "summary": summary(topo),
+        "seconds": times,
+        "raster_shape": list(src.occupied.shape) if src.occupied is not None else None,
+    }
+    return Map(topology=topo, frame=src.frame, meta=meta, _locator=loc)
+
+
+def load_map(path: str | os.PathLike) -> Map:
+    """Load a .cdtmap file (checked before use)."""
+    topo, doc = _load_map_file(path)
+    meta = dict(doc.meta)
+    try:
+        frame = Frame.from_dict(meta.get("frame", {}))
+    except CdtError as e:
+        raise CdtError(f"{path}: bad frame in map file: {e}") from None
+    return Map(topology=topo, frame=frame, meta=meta, path=str(path))
+
+
+def load_init(path: str | os.PathLike, *, map_path: str | os.PathLike | None = None) -> Init:
+    """Load a .cdtinit file and the map it was made on (``map_path`` when it has moved)."""
+    path = Path(path)
+    head = cdtinit.load_init(path)
+    if map_path is None:
+        rel = path.resolve().parent / str(head.meta.get("map_path", ""))
+        absolute = Path(str(head.meta.get("map_path_abs", "")))
+        map_path = rel if rel.is_file() else absolute
+        if not Path(map_path).is_file():
+            raise CdtError(
+                f"{path.name}: its map file {head.meta.get('map_path')} was not found "
+                "(moved? pass --map)"
+            )
+    m = load_map(map_path)
+    t = m.topology
+    if head.header.get("source_sha256") != m.map_id:
+        raise CdtError(f"{path.name} was made for another map than {Path(map_path).name}")
+    cdtinit.check_against_map(head, path.name, len(t.corners), t.n_cells, t.n_cutlines)
+    return Init(map=m, arrays=dict(head.arrays), stats=dict(head.meta.get("stats", {})))
