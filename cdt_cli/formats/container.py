@@ -97,7 +97,7 @@ def _array_entry(name: str, a: np.ndarray) -> dict:
     a = np.asarray(a)
     if a.dtype.kind not in _NUMERIC_KINDS or a.dtype.fields is not None:
         raise TypeError(f"array {name!r} has non-numeric dtype {a.dtype}")
-    a = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
+    a = np.asarray(a, dtype=a.dtype.newbyteorder("<"), order="C")  # keeps 0-d arrays 0-d
     data = memoryview(a).cast("B") if a.size else b""
     return {"dtype": a.dtype.str, "shape": list(a.shape), "data": data}
 
@@ -244,7 +244,7 @@ def _decode_array(key: str, entry: object, name: str) -> np.ndarray:
             f"{name}: array {key!r} holds {len(data)} bytes, "
             f"its shape {tuple(shape)} of {dtype.str} needs {count * dtype.itemsize}"
         )
-    return np.frombuffer(data, dtype=dtype).reshape(shape)
+    return np.frombuffer(data, dtype=dtype).reshape(tuple(shape))
 
 
 def _check_schema(arrays: dict, schema: dict[str, tuple[str, int]], name: str) -> None:
