@@ -1,0 +1,213 @@
+"""GeoJSON export and rendering of a topology."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_formats import fan, square_with_hole, two_triangles
+
+from cdt_cli.formats.geojson_export import topology_to_geojson
+from cdt_cli.render import (
+    CELL_PALETTE,
+    FREE,
+    OBSTACLE,
+    MapCanvas,
+    add_legend,
+    cell_colours,
+    render_topology,
+    write_png,
+)
+from cdt_cli.topology import Topology
+
+SAMPLES = {
+    "two-triangles": two_triangles,
+    "square-with-hole": square_with_hole,
+    "fan": lambda: fan(12),
+}
+
+
+def shoelace(ring: list[list[float]]) -> float:
+    xy = np.asarray(ring, np.float64)
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * float(np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]))
+
+
+class Flip:
+    """A world-like frame: y up, 0.5 units per pixel, origin at the image's bottom-left."""
+
+    def __init__(self, height: int) -> None:
+        self.origin = np.array([-3.0, -2.0 + 0.5 * height])
+        self.scale = np.array([0.5, -0.5])
+
+    def to_frame(self, xy_px: np.ndarray) -> np.ndarray:
+        return self.origin + self.scale * np.asarray(xy_px, np.float64)
+
+    def to_pixel(self, xy: np.ndarray) -> np.ndarray:
+        return (np.asarray(xy, np.float64) - self.origin) / self.scale
+
+
+def in_frame(t: Topology, frame: Flip) -> Topology:
+    """The same topology with corners and bounds mapped through ``frame`` (orientation flips
+    with y, which neither export nor rendering looks at)."""
+    arrays = t.arrays()
+    arrays["corners"] = frame.to_frame(t.corners)
+    lo, hi = frame.to_frame(t.bounds[:2]), frame.to_frame(t.bounds[2:])
+    arrays["bounds"] = np.r_[np.minimum(lo, hi), np.maximum(lo, hi)]
+    return Topology.from_arrays(arrays)
+
+
+# ---------------------------------------------------------------- GeoJSON
+
+
+@pytest.mark.parametrize("make", SAMPLES.values(), ids=SAMPLES.keys())
+def test_geojson_structure(make) -> None:
+    t = make()
+    gj = json.loads(json.dumps(topology_to_geojson(t)))  # plain json all the way down
+    assert gj["type"] == "FeatureCollection"
+    by_role: dict[str, list[dict]] = {}
+    for f in gj["features"]:
+        assert f["type"] == "Feature"
+        by_role.setdefault(f["properties"]["role"], []).append(f)
+    assert set(by_role) == {"free", "cell", "cutline"} if t.n_cutlines else {"free", "cell"}
+    assert [f["properties"]["cell"] for f in by_role["cell"]] == list(range(t.n_cells))
+    assert len(by_role.get("cutline", [])) == t.n_cutlines
+    assert len(by_role["free"]) == t.n_components
+    for f in by_role["free"] + by_role["cell"]:
+        assert f["geometry"]["type"] == "Polygon"
+        for ring in f["geometry"]["coordinates"]:
+            assert len(ring) >= 4 and ring[0] == ring[-1]
+    for f in by_role.get("cutline", []):
+        e = f["properties"]["cutline"]
+        assert f["geometry"]["type"] == "LineString"
+        assert f["geometry"]["coordinates"] == t.corners[t.cutlines[e]].tolist()
+        assert f["properties"]["cells"] == t.cutline_cells[e].tolist()
+
+
+@pytest.mark.parametrize("make", SAMPLES.values(), ids=SAMPLES.keys())
+def test_geojson_areas_and_orientation(make) -> None:
+    """Exterior rings counter-clockwise, holes clockwise, and the cells tile the free space."""
+    t = make()
+    features = topology_to_geojson(t)["features"]
+    free = [f["geometry"]["coordinates"] for f in features if f["properties"]["role"] == "free"]
+    cells = [f["geometry"]["coordinates"] for f in features if f["properties"]["role"] == "cell"]
+    for rings in free:
+        assert shoelace(rings[0]) > 0
+        assert all(shoelace(hole) < 0 for hole in rings[1:])
+        assert len(rings) - 1 == t.component_holes[0]
+    assert all(shoelace(rings[0]) > 0 for rings in cells)
+    free_area = sum(shoelace(r) for rings in free for r in rings)
+    assert sum(shoelace(rings[0]) for rings in cells) == pytest.approx(free_area)
+
+
+def test_geojson_keeps_the_map_frame() -> None:
+    t = in_frame(square_with_hole(), Flip(10))
+    gj = topology_to_geojson(t)
+    assert gj["bbox"] == t.bounds.tolist()
+    geometries = [f["geometry"] for f in gj["features"]]
+    xy = np.array(
+        [p for g in geometries if g["type"] == "Polygon" for r in g["coordinates"] for p in r]
+        + [p for g in geometries if g["type"] == "LineString" for p in g["coordinates"]]
+    )
+    assert xy.min(axis=0).tolist() == t.bounds[:2].tolist()
+    assert xy.max(axis=0).tolist() == t.bounds[2:].tolist()
+
+
+# ---------------------------------------------------------------- rendering
+
+
+def map_area(image: np.ndarray, canvas: MapCanvas) -> np.ndarray:
+    return image[: canvas.image.shape[0]]
+
+
+def pixel_at(image: np.ndarray, canvas: MapCanvas, xy) -> tuple[int, ...]:
+    x, y = np.round(canvas.to_image(np.asarray(xy, np.float64))).astype(int)
+    return tuple(int(v) for v in image[y, x])
+
+
+def test_render_without_raster_fits_the_bounds() -> None:
+    t = square_with_hole()
+    image = render_topology(t)
+    canvas = MapCanvas.fit(t.bounds)
+    h, w = canvas.image.shape[:2]
+    assert image.dtype == np.uint8 and image.ndim == 3 and image.shape[2] == 3
+    assert (w, h) == (600, 600)  # a 10-unit map is enlarged to the readable minimum
+    assert image.shape[1] == w and image.shape[0] > h  # legend strip below the map
+    assert pixel_at(image, canvas, (5, 5)) == OBSTACLE  # the hole
+    tinted = pixel_at(image, canvas, (5, 1))  # inside a cell: neither plain free nor obstacle
+    assert tinted not in (FREE, OBSTACLE)
+    assert len(np.unique(map_area(image, canvas).reshape(-1, 3), axis=0)) > 3
+
+
+def test_render_over_raster_in_a_flipped_frame() -> None:
+    occupied = np.zeros((10, 10), bool)
+    occupied[4:6, 4:6] = True
+    frame = Flip(10)
+    t = in_frame(square_with_hole(), frame)
+    image = render_topology(t, occupied=occupied, frame=frame)
+    canvas = MapCanvas.fit(t.bounds, frame=frame, raster_shape=occupied.shape)
+    assert canvas.image.shape[:2] == (600, 600) and image.shape[1] == 600
+    # Pixel (row 4, col 4) of the raster is occupied; in the frame its centre is to_frame(4.5, 4.5).
+    assert pixel_at(image, canvas, frame.to_frame([4.5, 4.5])) == OBSTACLE
+    assert pixel_at(image, canvas, frame.to_frame([1.5, 8.5])) not in (FREE, OBSTACLE)
+    # Corners of the map land on the image corners (cv2 pixel centres at integers).
+    np.testing.assert_allclose(canvas.to_image(frame.to_frame([0, 0])), [-0.5, -0.5])
+    np.testing.assert_allclose(canvas.to_image(frame.to_frame([10, 10])), [599.5, 599.5])
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    w=st.floats(1e-3, 1e6),
+    aspect=st.floats(0.05, 20),
+    max_size=st.integers(50, 3000),
+)
+def test_canvas_size_is_clamped(w: float, aspect: float, max_size: int) -> None:
+    canvas = MapCanvas.fit([0, 0, w, w * aspect], max_size=max_size)
+    width, height = canvas.size
+    assert max(width, height) <= max_size
+    assert max(width, height) >= min(600, max_size)
+    assert abs(height / width - aspect) <= 2 / min(width, height) * max(aspect, 1) + 1e-9
+
+
+def test_large_pixel_map_keeps_its_size_up_to_the_limit() -> None:
+    assert MapCanvas.fit([0, 0, 1000, 800]).size == (1000, 800)
+    assert MapCanvas.fit([0, 0, 4000, 1000], max_size=2000).size == (2000, 500)
+
+
+def test_neighbouring_cells_get_different_colours() -> None:
+    for t in (square_with_hole(), fan(30)):
+        colours = cell_colours(t)
+        assert colours.shape == (t.n_cells,)
+        assert np.all((colours >= 0) & (colours < len(CELL_PALETTE)))
+        assert np.all(colours[t.cutline_cells[:, 0]] != colours[t.cutline_cells[:, 1]])
+
+
+def test_legend_wraps_long_entry_lists() -> None:
+    image = np.zeros((100, 200, 3), np.uint8)
+    short = add_legend(image, [("a", FREE)])
+    long = add_legend(image, [(f"entry number {i}", FREE) for i in range(12)])
+    assert short.shape[1] == long.shape[1] == 200
+    assert 100 < short.shape[0] < long.shape[0]
+    assert np.array_equal(long[:100], image)
+
+
+def test_write_png_round_trips(tmp_path: Path) -> None:
+    image = render_topology(fan(7), max_size=800)
+    path = tmp_path / "map.png"
+    write_png(path, image)
+    assert np.array_equal(cv2.imread(str(path), cv2.IMREAD_COLOR), image)
+    assert [p.name for p in tmp_path.iterdir()] == ["map.png"]
+
+
+@pytest.mark.parametrize(
+    "image", [np.zeros((0, 5, 3), np.uint8), np.zeros((4, 4), np.float32), np.zeros(5, np.uint8)]
+)
+def test_write_png_refuses_non_images(tmp_path: Path, image: np.ndarray) -> None:
+    with pytest.raises(ValueError):
+        write_png(tmp_path / "x.png", image)
+    assert list(tmp_path.iterdir()) == []
