@@ -61,7 +61,7 @@ def build_topology(
     if not polys:
         what = "after inflation by the robot radius" if inflate > 0 else "in the map"
         raise CdtError(f"no free space left {what}")
-    if progress is not None:
+    if progress is not None and sum(len(p.exterior.coords) for p in polys) > 20000:
         progress("convex dissection")
     t1 = time.perf_counter()
     topo = dissect(polys, bounds, method=method)

@@ -186,3 +186,38 @@ def trace_path(
     if len(path) >= 2 and np.array_equal(path[-1], path[-2]):
         path = path[:-1]
     return path
+
+
+def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
+    """The cells a path visits in order: its CDT encoding (the paper's Gamma of the path).
+
+    Walks each segment through the convex cells: in a cell the segment leaves where it first
+    crosses an outward half-plane; the next cell is the one holding the exit point that the
+    segment goes deepest into (corners and cutlines belong to several cells).
+    """
+    seq: list[int] = []
+    planes = locator.planes
+    for p, q in zip(path[:-1], path[1:], strict=True):
+        d = q - p
+        if not d.any():
+            continue
+        s = 0.0
+        for _ in range(4 * topo.n_cells + 4):
+            x = p + s * d
+            best, best_exit = -1, s
+            for c in locator.cells_at((float(x[0]), float(x[1]))):
+                pl = planes[c]
+                nd = pl[:, 0] * d[0] + pl[:, 1] * d[1]
+                slack = pl[:, 2] + locator.eps - (pl[:, 0] * p[0] + pl[:, 1] * p[1])
+                out = nd > 0
+                exit_s = float(np.min(slack[out] / nd[out])) if out.any() else np.inf
+                if exit_s > best_exit + 1e-12:
+                    best, best_exit = c, exit_s
+            if best < 0:
+                break
+            if not seq or seq[-1] != best:
+                seq.append(best)
+            if best_exit >= 1.0:
+                break
+            s = best_exit
+    return seq

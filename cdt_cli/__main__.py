@@ -1,0 +1,3 @@
+from cdt_cli.cli import main
+
+main()

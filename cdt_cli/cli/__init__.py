@@ -1,0 +1,61 @@
+"""The ``cdt`` command: one module per subcommand, each a thin call into the library."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import click
+import typer
+
+from cdt_cli.cli.build_map import build_map
+from cdt_cli.cli.export import export
+from cdt_cli.cli.get_goal import get_goal
+from cdt_cli.cli.info import info
+from cdt_cli.cli.render import render
+from cdt_cli.cli.set_init import set_init
+from cdt_cli.errors import CdtError
+
+app = typer.Typer(
+    name="cdt",
+    help="Globally optimal 2D paths from one start to every point (CDT-Dijkstra).\n\n"
+    "build-map once per map, set-init once per start, then get-goal for any number of goals.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+app.command("build-map")(build_map)
+app.command("set-init")(set_init)
+app.command("info")(info)
+app.command("export")(export)
+app.command("render")(render)
+
+
+def main() -> None:
+    """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
+    cli = typer.main.get_command(app)
+    cli.add_command(get_goal)
+    try:
+        cli(prog_name="cdt")
+    except click.exceptions.Exit as e:
+        sys.exit(e.exit_code)
+    except click.ClickException as e:
+        e.show()
+        sys.exit(e.exit_code)
+    except CdtError as e:
+        print(f"cdt: error: {e}", file=sys.stderr)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        print("cdt: interrupted", file=sys.stderr)
+        sys.exit(130)
+    except BrokenPipeError:
+        sys.exit(0)
+    except Exception as e:  # an internal error: still one line, exit 1
+        if os.environ.get("CDT_DEBUG"):
+            raise
+        print(
+            f"cdt: internal error: {type(e).__name__}: {e} (set CDT_DEBUG=1 for details)",
+            file=sys.stderr,
+        )
+        sys.exit(1)

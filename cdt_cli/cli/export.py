@@ -1,0 +1,26 @@
+"""cdt export: a .cdtmap's free space, cells and cutlines as GeoJSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from cdt_cli.cli.options import output_path
+
+
+def export(
+    file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap file."),
+    output: Path = typer.Option(..., "--output", "-o", help="The .geojson file to write."),
+) -> None:
+    """Write the free space (role "free"), cells ("cell") and cutlines ("cutline") as GeoJSON."""
+    from cdt_cli.api import load_map
+    from cdt_cli.formats.container import atomic_write_bytes
+    from cdt_cli.formats.geojson_export import topology_to_geojson
+
+    output_path(output)
+    m = load_map(file)
+    data = json.dumps(topology_to_geojson(m.topology)).encode()
+    atomic_write_bytes(output, data)
+    print(f"{output}: {m.topology.n_cells} cells, {m.topology.n_cutlines} cutlines")

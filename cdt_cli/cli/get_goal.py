@@ -1,0 +1,212 @@
+"""cdt get-goal: optimal paths to goals, answered from a .cdtinit file (GetGoal).
+
+Goals stream from --goal options, a file or stdin in chunks, so any number can be answered in
+bounded memory. Exit code 0: all reachable; 3: some unreachable; 2: some goal not free.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Iterator
+from enum import Enum
+from pathlib import Path
+
+import click
+
+from cdt_cli.cli.options import parse_point
+from cdt_cli.errors import CdtError
+
+CHUNK = 65536
+
+
+class Format(str, Enum):
+    text = "text"
+    json = "json"
+    jsonl = "jsonl"
+    csv = "csv"
+    geojson = "geojson"
+
+
+def _goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
+    stream = sys.stdin if source == "-" else None
+    if stream is None:
+        try:
+            stream = open(source, encoding="utf-8")  # noqa: SIM115 - closed below
+        except OSError as e:
+            raise CdtError(f"goals file {source}: {e.strerror or e}") from None
+    try:
+        for n, line in enumerate(stream, 1):
+            text = line.split("#", 1)[0].strip()
+            if text:
+                yield source, n, text
+    finally:
+        if stream is not sys.stdin:
+            stream.close()
+
+
+def _parse(where: str, n: int, text: str) -> tuple[float, float]:
+    parts = text.replace(",", " ").split()
+    if len(parts) != 2:
+        raise CdtError(f"{where}:{n}: expected 'x,y' or 'x y', got {text!r}")
+    return parse_point(parts, f"{where}:{n}")
+
+
+def _goals(goal: list[tuple[str, str]], goals_file: str | None) -> Iterator[tuple[float, float]]:
+    for g in goal:
+        yield parse_point(g, "--goal")
+    if goals_file is not None:
+        for where, n, text in _goal_lines(goals_file):
+            yield _parse(where, n, text)
+
+
+def _chunks(it: Iterator, size: int) -> Iterator[list]:
+    chunk = []
+    for item in it:
+        chunk.append(item)
+        if len(chunk) == size:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.10g}"
+
+
+class _Writer:
+    """Writes results in one format, streaming (json and geojson wrap them in one document)."""
+
+    def __init__(self, fmt: Format, out=sys.stdout) -> None:
+        self.fmt, self.out, self.n = fmt, out, 0
+        if fmt is Format.csv:
+            out.write("goal_x,goal_y,reachable,length,turns,path\n")
+        elif fmt is Format.json:
+            out.write("[")
+        elif fmt is Format.geojson:
+            out.write('{"type": "FeatureCollection", "features": [')
+
+    def write(self, d: dict, turns: int) -> None:
+        f, out = self.fmt, self.out
+        sep = ",\n" if self.n else "\n"
+        self.n += 1
+        if f is Format.jsonl:
+            out.write(json.dumps(d) + "\n")
+        elif f is Format.json:
+            out.write(sep + json.dumps(d))
+        elif f is Format.geojson:
+            props = {k: v for k, v in d.items() if k != "path"}
+            geom = {"type": "LineString", "coordinates": d["path"]} if d["path"] else None
+            out.write(sep + json.dumps({"type": "Feature", "geometry": geom, "properties": props}))
+        elif f is Format.csv:
+            path = ";".join(f"{_fmt(x)} {_fmt(y)}" for x, y in d["path"] or [])
+            length = "" if d["length"] is None else _fmt(d["length"])
+            gx, gy = d["goal"]
+            out.write(
+                f"{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
+                f"{turns if d['reachable'] else ''},{path}\n"
+            )
+        else:
+            gx, gy = d["goal"]
+            head = f"goal ({_fmt(gx)}, {_fmt(gy)})"
+            if "error" in d:
+                out.write(f"{head}: not answered: {d['error']}\n")
+            elif not d["reachable"]:
+                out.write(f"{head}: unreachable from the start\n")
+            else:
+                pts = " -> ".join(f"({_fmt(x)}, {_fmt(y)})" for x, y in d["path"])
+                out.write(
+                    f"{head}: length {d['length']:.6f}, {turns} turn"
+                    f"{'' if turns == 1 else 's'}\n  {pts}\n"
+                )
+            if "snapped_from" in d:
+                sx, sy = d["snapped_from"]
+                out.write(f"  (snapped from ({_fmt(sx)}, {_fmt(sy)}))\n")
+            if "encoding" in d:
+                out.write(f"  cells: {' '.join(map(str, d['encoding']))}\n")
+
+    def close(self) -> None:
+        if self.fmt is Format.json:
+            self.out.write("\n]\n")
+        elif self.fmt is Format.geojson:
+            self.out.write("\n]}\n")
+        self.out.flush()
+
+
+@click.command("get-goal", context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("init_file", metavar="INIT", type=click.Path(path_type=Path))
+@click.option(
+    "--goal",
+    "goal",
+    nargs=2,
+    multiple=True,
+    metavar="X Y",
+    help="A goal point, in the map's frame (repeatable).",
+)
+@click.option(
+    "--goals",
+    "goals_file",
+    metavar="FILE|-",
+    help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin.",
+)
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice([f.value for f in Format]),
+    default="text",
+    show_default=True,
+    help="Output format.",
+)
+@click.option("--encoding", is_flag=True, help="Add each path's CDT encoding (its cells).")
+@click.option(
+    "--map",
+    "map_file",
+    type=click.Path(path_type=Path),
+    help="The .cdtmap, if it has moved since set-init.",
+)
+@click.option(
+    "--snap",
+    is_flag=True,
+    help="Move goals outside free space to the nearest free point (and say so).",
+)
+def get_goal(
+    init_file: Path,
+    goal: tuple[tuple[str, str], ...],
+    goals_file: str | None,
+    fmt: str,
+    encoding: bool,
+    map_file: Path | None,
+    snap: bool,
+) -> None:
+    """Answer the globally optimal path to each goal (GetGoal).
+
+    Exit code 0: every goal reachable; 3: some goal unreachable (the others are answered);
+    2: bad input, e.g. a goal outside the map or inside an obstacle.
+    """
+    from cdt_cli.api import load_init
+    from cdt_cli.getgoal import cell_sequence
+
+    if not goal and goals_file is None:
+        raise CdtError("no goals: give --goal X Y or --goals FILE")
+    init = load_init(init_file, map_path=map_file)
+    writer = _Writer(Format(fmt))
+    bad = unreachable = 0
+    try:
+        for chunk in _chunks(_goals(goal, goals_file), CHUNK):
+            for r in init.get_goals(chunk, snap=snap):
+                d = r.to_json()
+                if encoding and r.path is not None:
+                    d["encoding"] = cell_sequence(init.map.topology, init.map.locator, r.path)
+                if r.error:
+                    bad += 1
+                    print(f"cdt: {r.error}", file=sys.stderr)
+                elif not r.reachable:
+                    unreachable += 1
+                writer.write(d, r.turns)
+    finally:
+        writer.close()
+    if bad:
+        sys.exit(2)
+    if unreachable:
+        sys.exit(3)

@@ -1,0 +1,58 @@
+"""cdt info: describe a .cdtmap or .cdtinit file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from cdt_cli.cli.options import JSON, print_json, print_table
+
+
+def info(
+    file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap or .cdtinit file."),
+    json_out: bool = JSON,
+) -> None:
+    """Describe a map or init file: where it came from, what it holds."""
+    from cdt_cli.formats.container import read_document
+
+    if file.suffix.lower() == ".cdtinit":
+        from cdt_cli.formats.cdtinit import load_init
+
+        doc = load_init(file)
+        a = doc.arrays
+        d = {
+            "file": str(file),
+            "format": doc.header["format"],
+            "version": doc.header["version"],
+            "start": a["start"].tolist(),
+            "map": doc.meta.get("map_path"),
+            "roots_reached": int((a["g"] < float("inf")).sum()),
+            "pieces": len(a["piece_t"]),
+            "candidates": len(a["cand_table"]),
+            "stats": doc.meta.get("stats", {}),
+        }
+        title = f"{file}: SetInit for start ({d['start'][0]:g}, {d['start'][1]:g})"
+    else:
+        from cdt_cli.api import load_map
+
+        m = load_map(file)
+        doc = read_document(file, format="cdtmap", max_version=1)
+        meta = m.meta
+        d = {
+            "file": str(file),
+            "format": doc.header["format"],
+            "version": doc.header["version"],
+            "created_by": doc.header.get("created_by"),
+            "source": meta.get("source"),
+            "params": meta.get("params"),
+            "frame": m.frame.to_dict(),
+            "bounds": m.topology.bounds.tolist(),
+            **meta.get("summary", {}),
+        }
+        title = f"{file}: map of {d.get('cells')} convex cells"
+    if json_out:
+        print_json(d)
+        return
+    rows = [(k, v) for k, v in d.items() if k not in ("file",)]
+    print_table(title, rows)
