@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_formats import fan, square_with_hole, two_triangles
+from test_formats import fan, square_with_hole, topology_from_cells, two_triangles
 
 from cdt_cli.formats.geojson_export import topology_to_geojson
 from cdt_cli.render import (
@@ -211,3 +211,52 @@ def test_write_png_refuses_non_images(tmp_path: Path, image: np.ndarray) -> None
     with pytest.raises(ValueError):
         write_png(tmp_path / "x.png", image)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_geojson_sorts_holes_between_outer_rings() -> None:
+    """A component with two outer rings (not made by the dissection, but representable)."""
+    t = topology_from_cells(
+        [(0, 0), (2, 0), (2, 2), (0, 2), (10, 0), (20, 0), (20, 10), (10, 10)]
+        + [(14, 4), (14, 6), (16, 6), (16, 4)],
+        [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11]],
+        [False, False, True],
+        [[0, 1, 2, 3], [4, 5, 11, 8], [5, 6, 10, 11], [6, 7, 9, 10], [7, 4, 8, 9]],
+    )
+    (free,) = [f for f in topology_to_geojson(t)["features"] if f["properties"]["role"] == "free"]
+    assert free["geometry"]["type"] == "MultiPolygon"
+    first, second = free["geometry"]["coordinates"]
+    assert len(first) == 1 and len(second) == 2
+    assert second[1][0] == [14.0, 4.0]
+
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+REAL = SHARED / "maps" / "real"
+REAL_MAPS = ["ros/nav2_bringup/turtlebot3_world.yaml", "movingai/dao/arena.map"]
+
+
+@pytest.mark.parametrize("name", REAL_MAPS)
+def test_real_map_export_and_render(name: str) -> None:
+    if not (REAL / name).exists():
+        pytest.skip(f"{REAL / name} is not available")
+    from cdt_cli.build import build_topology
+    from cdt_cli.input import read_source
+
+    src = read_source(REAL / name)
+    t, _ = build_topology(src)
+    features = topology_to_geojson(t)["features"]
+    free = [f["geometry"] for f in features if f["properties"]["role"] == "free"]
+    cells = [f["geometry"]["coordinates"] for f in features if f["properties"]["role"] == "cell"]
+    free_area = sum(shoelace(r) for g in free for rings in [g["coordinates"]] for r in rings)
+    assert abs(sum(shoelace(rings[0]) for rings in cells)) == pytest.approx(abs(free_area))
+
+    image = render_topology(t, occupied=src.occupied, frame=src.frame)
+    canvas = MapCanvas.fit(t.bounds, frame=src.frame, raster_shape=src.occupied.shape)
+    h, w = canvas.image.shape[:2]
+    assert image.shape[1] == w and image.shape[0] > h
+    # Pixels deep inside obstacles (5 x 5 blocked around them) are drawn as obstacle.
+    blocked = cv2.erode(src.occupied.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    rows, cols = np.nonzero(blocked[2:-2, 2:-2])
+    pick = np.random.default_rng(0).choice(len(rows), size=min(200, len(rows)), replace=False)
+    xy = src.frame.to_frame(np.c_[cols[pick] + 2.5, rows[pick] + 2.5])
+    ij = np.round(canvas.to_image(xy)).astype(int)
+    assert np.all(image[ij[:, 1], ij[:, 0]] == OBSTACLE)

@@ -33,8 +33,11 @@ def _component_geometry(t: Topology, points: list[list[float]], rings: list[int]
     holes = [j for j in rings if t.ring_is_hole[j]] if outers else []
     polygons = [[_closed(points, t.ring(j).tolist())] for j in outers]
     for h in holes:
-        probe = t.corners[t.ring(h)[0]]
-        owner = next((i for i, j in enumerate(outers) if _inside(probe, t.corners[t.ring(j)])), 0)
+        owner = 0
+        if len(outers) > 1:
+            probe = t.corners[t.ring(h)[0]]
+            inside = (i for i, j in enumerate(outers) if _inside(probe, t.corners[t.ring(j)]))
+            owner = next(inside, 0)
         polygons[owner].append(_closed(points, t.ring(h).tolist()))
     if len(polygons) == 1:
         return {"type": "Polygon", "coordinates": polygons[0]}
