@@ -78,7 +78,8 @@ def _fmt(v: float) -> str:
 class _Writer:
     """Writes results in one format, streaming (json and geojson wrap them in one document)."""
 
-    def __init__(self, fmt: Format, out=sys.stdout) -> None:
+    def __init__(self, fmt: Format) -> None:
+        out = sys.stdout
         self.fmt, self.out, self.n = fmt, out, 0
         if fmt is Format.csv:
             out.write("goal_x,goal_y,reachable,length,turns,path\n")

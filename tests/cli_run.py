@@ -1,0 +1,24 @@
+"""Run the ``cdt`` command in-process and capture its exit code and output."""
+
+from __future__ import annotations
+
+import io
+import sys
+
+from cdt_cli.cli import main
+
+
+def run_cli(*args: str, stdin: str = "") -> tuple[int, str, str]:
+    """(exit code, stdout, stderr) of ``cdt args...``."""
+    old = sys.argv, sys.stdin, sys.stdout, sys.stderr
+    out, err = io.StringIO(), io.StringIO()
+    sys.argv = ["cdt", *map(str, args)]
+    sys.stdin, sys.stdout, sys.stderr = io.StringIO(stdin), out, err
+    code = 0
+    try:
+        main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    finally:
+        sys.argv, sys.stdin, sys.stdout, sys.stderr = old
+    return code, out.getvalue(), err.getvalue()
