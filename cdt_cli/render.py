@@ -47,7 +47,11 @@ _LEGEND_ROW = 26
 
 
 class FrameLike(Protocol):
+    """What a canvas needs of ``cdt_cli.frame.Frame``: both directions of the affine map."""
+
     def to_pixel(self, xy: np.ndarray) -> np.ndarray: ...
+
+    def to_frame(self, xy_px: np.ndarray) -> np.ndarray: ...
 
 
 def _fixed(pts: np.ndarray) -> np.ndarray:
@@ -139,6 +143,17 @@ class MapCanvas:
         xy = np.asarray(xy, np.float64)
         src = self.frame.to_pixel(xy) if self.frame is not None else xy
         return (src - np.asarray(self.origin)) * self.scale - 0.5
+
+    def to_map(self, ij: np.ndarray) -> np.ndarray:
+        """Image coordinates (..., 2) -> map-frame points: e.g. every pixel centre for a heatmap."""
+        src = (np.asarray(ij, np.float64) + 0.5) / self.scale + np.asarray(self.origin)
+        return self.frame.to_frame(src) if self.frame is not None else src
+
+    def pixel_centres(self) -> np.ndarray:
+        """(h, w, 2) map-frame coordinates of the centre of every image pixel."""
+        w, h = self.size
+        cols, rows = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        return self.to_map(np.stack([cols, rows], axis=-1))
 
     def polyline(
         self, xy: np.ndarray, colour: Colour, *, thickness: int = 1, closed: bool = False

@@ -294,6 +294,11 @@ def test_hostile_lengths_do_not_allocate(tmp_path: Path) -> None:
             load_bytes(data + b"\0" * 16, tmp_path)
 
 
+def test_deep_nesting_is_rejected(tmp_path: Path) -> None:
+    with pytest.raises(FileFormatError):
+        load_bytes(b"\x91" * 100_000 + b"\xc0", tmp_path)
+
+
 def test_wrong_format_and_future_version(tmp_path: Path) -> None:
     path = tmp_path / "x.cdtinit"
     write_document(path, Document({"format": "cdtinit", "version": 1}, {}, {}))

@@ -160,6 +160,15 @@ def test_render_over_raster_in_a_flipped_frame() -> None:
     np.testing.assert_allclose(canvas.to_image(frame.to_frame([10, 10])), [599.5, 599.5])
 
 
+def test_canvas_maps_image_pixels_back_to_the_map() -> None:
+    frame = Flip(40)
+    canvas = MapCanvas.fit([0, 0, 1, 1], frame=frame, raster_shape=(40, 30), max_size=900)
+    centres = canvas.pixel_centres()
+    assert centres.shape == (*canvas.image.shape[:2], 2)
+    np.testing.assert_allclose(canvas.to_image(centres)[5, 7], [7, 5], atol=1e-9)
+    np.testing.assert_allclose(canvas.to_map(canvas.to_image([[1.0, 2.0]])), [[1.0, 2.0]])
+
+
 @settings(max_examples=30, deadline=None)
 @given(
     w=st.floats(1e-3, 1e6),
