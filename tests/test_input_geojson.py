@@ -10,6 +10,7 @@ import shapely
 from shapely.geometry import Point, Polygon, box
 
 from cdt_cli.errors import CdtError
+from cdt_cli.frame import Frame
 from cdt_cli.input import read_source
 
 
@@ -260,3 +261,27 @@ def test_options_that_do_not_apply(tmp_path, kwargs):
     path = write(tmp_path, feature("boundary", square(0, 0, 1, 1)))
     with pytest.raises(CdtError):
         read_source(path, **kwargs)
+
+
+def test_reads_back_what_export_writes(tmp_path):
+    """`cdt export` output (free, cell and cutline features) reads back as the same free space."""
+    import numpy as np
+
+    from cdt_cli.build import build_topology
+    from cdt_cli.formats.geojson_export import topology_to_geojson
+    from cdt_cli.input import Source
+
+    occupied = np.zeros((12, 12), bool)
+    occupied[3:6, 3:6] = occupied[6:9, 6:9] = True  # two obstacles meeting at corner (6, 6)
+    occupied[0, :] = True
+    raster = Source(occupied, None, Frame.identity(), "0" * 64, {}, "mem", "image")
+    topo, _ = build_topology(raster, simplify=0.0)
+    path = tmp_path / "export.geojson"
+    path.write_text(json.dumps(topology_to_geojson(topo)))
+    fs = read_source(path).free_space
+    assert fs.is_valid and fs.area == pytest.approx((~occupied).sum())
+    assert blocked_near(fs, 6, 6)
+    pixels = shapely.union_all(
+        [box(c, r, c + 1, r + 1) for r, c in zip(*np.nonzero(~occupied), strict=True)]
+    )
+    assert fs.symmetric_difference(pixels).area < 1e-9
