@@ -34,6 +34,32 @@ class Candidates:
     ptr: np.ndarray  # (C + 1,) int64
     table: np.ndarray  # (M, 7) float64
     root: np.ndarray  # (M,) int32 root id (V = the start)
+    _cols: dict[str, np.ndarray] | None = None
+
+    @property
+    def columns(self) -> dict[str, np.ndarray]:
+        """Contiguous per-candidate columns, with what does not depend on the goal precomputed."""
+        if self._cols is None:
+            t = self.table
+            rx, ry, g, ax, ay = (np.ascontiguousarray(t[:, k]) for k in (RX, RY, G, AX, AY))
+            dx = t[:, BX] - ax
+            dy = t[:, BY] - ay
+            dd = dx * dx + dy * dy
+            inv = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0)
+            self._cols = {
+                "rx": rx,
+                "ry": ry,
+                "g": g,
+                "ax": ax,
+                "ay": ay,
+                "dx": dx,
+                "dy": dy,
+                "inv_dd": inv,
+                "side_r": dx * (ry - ay) - dy * (rx - ax),
+                "rax": rx - ax,
+                "ray": ry - ay,
+            }
+        return self._cols
 
 
 def build_candidates(
@@ -106,28 +132,27 @@ def _cell_centroids(topo: Topology) -> np.ndarray:
     return s / counts[:, None]
 
 
-def evaluate(table: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Value and via-point q of each candidate row for its goal x (rows and goals paired)."""
-    r = table[:, RX : RY + 1]
-    a = table[:, AX : AY + 1]
-    d = table[:, BX : BY + 1] - a
-    dd = (d * d).sum(axis=1)
-    sr = d[:, 0] * (r[:, 1] - a[:, 1]) - d[:, 1] * (r[:, 0] - a[:, 0])
-    sx = d[:, 0] * (x[:, 1] - a[:, 1]) - d[:, 1] * (x[:, 0] - a[:, 0])
-    safe = np.where(dd > 0, dd, 1.0)
-    # reflect x across the line when it is on r's side
-    same = (sr * sx) > 0
-    k = np.where(same, 2.0 * sx / safe, 0.0)
-    xr = x + k[:, None] * np.column_stack([d[:, 1], -d[:, 0]])
-    w = xr - r
-    den = d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0]
-    num = (r[:, 0] - a[:, 0]) * w[:, 1] - (r[:, 1] - a[:, 1]) * w[:, 0]
-    proj = ((x - a) * d).sum(axis=1) / safe
-    t = np.where(np.abs(den) > 1e-300, num / np.where(den != 0, den, 1.0), proj)
-    t = np.clip(t, 0.0, 1.0)
-    q = a + t[:, None] * d
-    val = table[:, G] + np.hypot(*(q - r).T) + np.hypot(*(x - q).T)
-    return val, q
+def evaluate(cols: dict[str, np.ndarray], idx: np.ndarray, x: np.ndarray, y: np.ndarray):
+    """Value and via-point q of candidate rows ``idx`` for goals (x, y), paired elementwise."""
+    ax, ay, dx, dy = cols["ax"][idx], cols["ay"][idx], cols["dx"][idx], cols["dy"][idx]
+    inv = cols["inv_dd"][idx]
+    rax, ray = cols["rax"][idx], cols["ray"][idx]
+    xa, ya = x - ax, y - ay
+    sx = dx * ya - dy * xa
+    # reflect the goal across the cutline's line when it is on the root's side
+    k = np.where(cols["side_r"][idx] * sx > 0, 2.0 * sx * inv, 0.0)
+    wx = xa + k * dy - rax  # (reflected goal) - root
+    wy = ya - k * dx - ray
+    den = dx * wy - dy * wx
+    num = rax * wy - ray * wx
+    ok = den != 0
+    t = np.where(ok, num / np.where(ok, den, 1.0), (xa * dx + ya * dy) * inv)
+    np.clip(t, 0.0, 1.0, out=t)
+    qx = ax + t * dx
+    qy = ay + t * dy
+    val = cols["g"][idx] + np.hypot(qx - cols["rx"][idx], qy - cols["ry"][idx])
+    val += np.hypot(x - qx, y - qy)
+    return val, qx, qy
 
 
 def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
@@ -150,7 +175,8 @@ def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
         return length, row, via
     seg = np.repeat(np.arange(len(gi)), cnt)
     idx = np.repeat(start, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-    val, q = evaluate(cand.table[idx], goals[gi][seg])
+    gs = gi[seg]
+    val, qx, qy = evaluate(cand.columns, idx, goals[gs, 0], goals[gs, 1])
     offs = np.cumsum(cnt) - cnt
     best = np.minimum.reduceat(val, offs)
     # first row attaining the minimum in each segment
@@ -161,7 +187,8 @@ def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
     finite = np.isfinite(best)
     length[gi] = best
     row[gi[finite]] = idx[first[finite]]
-    via[gi[finite]] = q[first[finite]]
+    pick = first[finite]
+    via[gi[finite]] = np.column_stack([qx[pick], qy[pick]])
     return length, row, via
 
 
