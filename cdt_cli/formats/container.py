@@ -48,8 +48,9 @@ def atomic_write_bytes(path: str | Path, *chunks: bytes | bytearray | memoryview
     """Write ``chunks`` to ``path`` so that readers see the old file or the new one, never a mix.
 
     The bytes go to a temp file in the same folder (same file system, so the rename is atomic),
-    are fsynced, then renamed over the target. Any failure removes the temp file and raises
-    CdtError naming the path, since an unwritable output is a user problem.
+    are fsynced, then renamed over the target. Any failure (even an interrupt) removes the temp
+    file; an OS error becomes CdtError naming the path, since an unwritable output is a user
+    problem.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
