@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import cv2
 import numpy as np
 import shapely
 from numba import njit
@@ -46,15 +45,19 @@ def _is_free(pad: np.ndarray, x: int, y: int, sx: int, sy: int) -> bool:
 
 
 @njit(cache=True)
-def _trace(pad: np.ndarray, labels: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
+def _trace(pad: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
     """Trace every boundary of the free pixels along pixel corners, free space on the left.
 
     At a corner where two free pixels touch diagonally the walk turns toward the free pixel it
     is following, so free pixels never connect through a corner. A walk that comes back to
     such a corner is cut there into two simple loops, which is how a valid polygon holds a
     pinch (a hole touching the shell or another hole at one point). Only corners where the
-    direction changes are kept. Returns closed loops: coordinates, CSR offsets, the free
-    component each loop bounds and twice its signed area.
+    direction changes are kept.
+
+    Rows are scanned top down, so a walk first met on an edge with free space below starts a
+    new component (its outer boundary), and one met with free space above is a hole of the
+    component whose boundary was last crossed going down that column. Returns closed loops:
+    coordinates, CSR offsets, the component each loop bounds and twice its signed area.
     """
     h = pad.shape[0] - 2
     w = pad.shape[1] - 2
@@ -64,25 +67,33 @@ def _trace(pad: np.ndarray, labels: np.ndarray, n_edges: int, dx: np.ndarray, dy
     loop_label = np.empty(n_edges // 4 + 1, dtype=np.int32)
     loop_area2 = np.empty(n_edges // 4 + 1, dtype=np.int64)
     stack = np.empty((n_edges + 1, 2), dtype=np.int64)
-    visited = np.zeros((h + 1, w), dtype=np.bool_)
+    owner = np.full((h + 1, w), -1, dtype=np.int32)  # component of each traced horizontal edge
+    column_comp = np.full(w, -1, dtype=np.int32)
     seen = dict()
     seen[np.int64(-1)] = np.int64(0)
     n_out = 0
     n_loops = 0
+    n_comp = 0
     offsets[0] = 0
     serial = 0
     for y0 in range(h + 1):
         for c in range(w):
             above = pad[y0, c + 1] != 0
             below = pad[y0 + 1, c + 1] != 0
-            if above == below or visited[y0, c]:
+            if above == below:
+                continue
+            if owner[y0, c] >= 0:
+                if below:
+                    column_comp[c] = owner[y0, c]
                 continue
             serial += 1
             if below:  # free pixel at larger y: walk +x with it on the left
-                x0, d0, lab = c, 0, labels[y0, c]
+                x0, d0, lab = c, 0, n_comp
+                n_comp += 1
+                column_comp[c] = lab
             else:
-                x0, d0, lab = c + 1, 2, labels[y0 - 1, c]
-            visited[y0, c] = True
+                x0, d0, lab = c + 1, 2, column_comp[c]
+            owner[y0, c] = lab
             x, y, d = x0, y0, d0
             top = 0
             while True:
@@ -118,12 +129,13 @@ def _trace(pad: np.ndarray, labels: np.ndarray, n_edges: int, dx: np.ndarray, dy
                 if x == x0 and y == y0 and d == d0:
                     break
                 if d == 0:
-                    visited[y, x] = True
+                    owner[y, x] = lab
                 elif d == 2:
-                    visited[y, x - 1] = True
+                    owner[y, x - 1] = lab
             n_out, n_loops = _emit(stack, 0, top, out, n_out, offsets, n_loops,
                                    loop_label, loop_area2, lab)
-    return out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops]
+    return (out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops],
+            n_comp)
 
 
 @njit(cache=True)
@@ -155,9 +167,8 @@ def _exact_polygons(free: np.ndarray) -> np.ndarray:
     n_v = int(np.count_nonzero(pad[1:-1, :-1] != pad[1:-1, 1:]))
     if n_h == 0:
         return np.empty(0, dtype=object)
-    n_labels, labels = cv2.connectedComponents(pad[1:-1, 1:-1], connectivity=4, ltype=cv2.CV_32S)
-    coords, offsets, label, area2 = _trace(pad, labels, n_h + n_v, _DX, _DY)
-    del labels, pad
+    coords, offsets, label, area2, n_comp = _trace(pad, n_h + n_v, _DX, _DY)
+    del pad
     # Order loops as polygons: per component its (only) counter-clockwise loop, then its holes.
     order = np.lexsort((area2 < 0, label))
     sizes = np.diff(offsets)[order]
@@ -166,7 +177,7 @@ def _exact_polygons(free: np.ndarray) -> np.ndarray:
     np.cumsum(sizes, out=ring_off[1:])
     gather = np.repeat(starts - ring_off[:-1], sizes) + np.arange(ring_off[-1])
     shells = np.flatnonzero(area2[order] > 0)
-    if len(shells) != n_labels - 1 or np.any(np.diff(label[order][shells]) == 0):
+    if len(shells) != n_comp or np.any(np.diff(label[order][shells]) == 0):
         raise RuntimeError("boundary tracing found a component without exactly one shell")
     poly_off = np.append(shells, len(order)).astype(np.int64)
     return shapely.from_ragged_array(
