@@ -213,6 +213,11 @@ def test_bad_coordinates(tmp_path, coords):
     expect_error(write(tmp_path, feature("boundary", coords)), "boundary")
 
 
+def test_degenerate_boundary(tmp_path):
+    path = write(tmp_path, feature("boundary", [[[0, 0], [1, 0], [0, 0], [1, 0], [0, 0]]]))
+    expect_error(path, "boundary", "no area")
+
+
 def test_missing_boundary(tmp_path):
     path = write(tmp_path, feature("obstacle", square(0, 0, 1, 1)))
     expect_error(path, "boundary")

@@ -48,7 +48,7 @@ def _ring(coords: Any, what: str) -> np.ndarray:
         raise CdtError(f"{what}: a coordinate is out of range") from None
     if not np.isfinite(xy).all():
         raise CdtError(f"{what}: a coordinate is out of range")
-    if len(np.unique(xy, axis=0)) < 3:
+    if np.any(xy[1:] != xy[:-1], axis=1).sum() < 2:  # fewer than 3 points once repeats go
         raise CdtError(f"{what}: a ring needs at least 3 distinct points")
     return xy
 
@@ -81,9 +81,11 @@ def _polygonal(geom: shapely.Geometry) -> shapely.Geometry:
 
 
 def _as_multipolygon(geom: shapely.Geometry) -> MultiPolygon:
-    """Valid, counter-clockwise shells and clockwise holes, no empty parts."""
-    if not geom.is_valid:
-        geom = _polygonal(shapely.make_valid(geom))
+    """Counter-clockwise shells and clockwise holes, no empty parts.
+
+    Overlay results of valid inputs are valid (GEOS guarantees it), so validity is not
+    re-checked: on a large map that check costs more than the overlay.
+    """
     polys = [orient(p, 1.0) for p in shapely.get_parts(_polygonal(geom)) if p.area > 0]
     return MultiPolygon(polys)
 
@@ -111,6 +113,8 @@ def free_space_of(doc: Any) -> MultiPolygon:
     if boundary:
         i, g = boundary[0]
         space = _geometry(g, f"boundary (feature {i})", ("Polygon",))
+        if space.is_empty:
+            raise CdtError(f"boundary (feature {i}) encloses no area")
         blocked = [
             _geometry(g, f"obstacle (feature {j})", ("Polygon", "MultiPolygon"))
             for j, g in obstacles
