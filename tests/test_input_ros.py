@@ -126,6 +126,14 @@ def test_yaml_values_and_overrides(tmp_path):
     assert read_source(path, occupied_thresh=0.7).params["occupied_thresh"] == 0.7
 
 
+def test_exponent_without_dot(tmp_path):
+    """PyYAML reads 5e-2 as a string; map_server (yaml-cpp) reads it as a number."""
+    path = make(tmp_path, yaml_text("maps/room.pgm", resolution="5e-2", origin="[-1e1, 0, 0]"))
+    src = read_source(path)
+    np.testing.assert_allclose(src.frame.scale, (0.05, -0.05))
+    assert src.frame.origin[0] == -10.0
+
+
 def test_unknown_free(tmp_path):
     img = grey_map()
     src = read_source(make(tmp_path), unknown="free")
@@ -178,6 +186,8 @@ def test_image_not_an_image(tmp_path):
     "over",
     [
         dict(resolution=".nan"),
+        dict(resolution="nan"),
+        dict(resolution="'-inf'"),
         dict(resolution=".inf"),
         dict(resolution="abc"),
         dict(resolution=0),

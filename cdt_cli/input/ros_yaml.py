@@ -19,7 +19,13 @@ REQUIRED = ("image", "resolution", "origin")
 
 
 def _number(doc: dict, key: str) -> float:
+    """A finite number. PyYAML reads 5e-2 (no dot) as a string; map_server reads a number."""
     v = doc[key]
+    if isinstance(v, str):
+        try:
+            v = float(v)
+        except ValueError:
+            raise CdtError(f"'{key}' must be a number, got {doc[key]!r}") from None
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise CdtError(f"'{key}' must be a number, got {v!r}")
     if not math.isfinite(v):
