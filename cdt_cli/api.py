@@ -26,7 +26,7 @@ from .formats import cdtinit
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
-from .getgoal import Candidates, best_candidates, build_candidates, trace_path
+from .getgoal import Candidates, best_candidates, best_one, build_candidates, trace_path
 from .locate import Locator
 from .topology import Topology
 
@@ -184,7 +184,8 @@ class Init:
     map: Map
     arrays: dict[str, np.ndarray]
     stats: dict = field(default_factory=dict)
-    _root_xy: np.ndarray | None = None
+    _root_xy: tuple[list, list] | None = None
+    _cand: Candidates | None = None
 
     @property
     def start(self) -> tuple[float, float]:
@@ -193,13 +194,16 @@ class Init:
 
     @property
     def candidates(self) -> Candidates:
-        a = self.arrays
-        return Candidates(ptr=a["cand_ptr"], table=a["cand_table"], root=a["cand_root"])
+        if self._cand is None:
+            a = self.arrays
+            self._cand = Candidates(ptr=a["cand_ptr"], table=a["cand_table"], root=a["cand_root"])
+        return self._cand
 
-    @property
-    def root_xy(self) -> np.ndarray:
+    def _chain(self) -> tuple[list, list]:
+        """Root coordinates and parents as plain lists, for tracing paths."""
         if self._root_xy is None:
-            self._root_xy = np.vstack([self.map.topology.corners, self.arrays["start"][None]])
+            xy = np.vstack([self.map.topology.corners, self.arrays["start"][None]])
+            self._root_xy = (xy.tolist(), self.arrays["parent"].tolist())
         return self._root_xy
 
     def save(self, path: str | os.PathLike) -> None:
@@ -235,7 +239,16 @@ class Init:
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
-        return self.get_goals([goal], snap=snap)[0]
+        x, y = _point(goal, "goal")
+        cell = self.map.locator.locate_one(x, y)
+        if cell < 0:
+            return self.get_goals([(x, y)], snap=snap)[0]
+        length, row, qx, qy = best_one(self.candidates, cell, x, y)
+        if row < 0:
+            return GoalResult((x, y), False, math.inf, None)
+        root = int(self.arrays["cand_root"][row])
+        path = trace_path((x, y), (qx, qy), root, *self._chain())
+        return GoalResult((x, y), True, length, path)
 
     def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
         """GetGoal for many goals at once (vectorised), with paths."""
@@ -255,7 +268,7 @@ class Init:
             cells = self.map.locate(pts)
         length, row, via = best_candidates(self.candidates, cells, pts)
         out = []
-        parent = self.arrays["parent"]
+        chain = self._chain()
         for i in range(len(pts)):
             goal = (float(pts[i, 0]), float(pts[i, 1]))
             moved = (
@@ -267,7 +280,9 @@ class Init:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
             else:
                 root = int(self.candidates.root[row[i]])
-                path = trace_path(pts[i], via[i], root, self.root_xy, parent)
+                path = trace_path(
+                    (goal[0], goal[1]), (float(via[i, 0]), float(via[i, 1])), root, *chain
+                )
                 out.append(GoalResult(goal, True, float(length[i]), path, None, moved))
         return out
 

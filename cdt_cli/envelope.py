@@ -142,7 +142,7 @@ def improve(
         if s1 > s0:
             qr = roots[q]
             cuts = [s0, *_crossings(line, r, qr, s0, s1), s1]
-            for u0, u1 in zip(cuts, cuts[1:]):
+            for u0, u1 in zip(cuts, cuts[1:], strict=False):
                 tm = 0.5 * (u0 + u1)
                 new = gr + line.dist(tm, rx, ry)
                 old = qr[2] + line.dist(tm, qr[0], qr[1])

@@ -17,6 +17,7 @@ Only numpy here: the query command must start fast.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -155,6 +156,35 @@ def evaluate(cols: dict[str, np.ndarray], idx: np.ndarray, x: np.ndarray, y: np.
     return val, qx, qy
 
 
+def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, int, float, float]:
+    """``best_candidates`` for one goal in plain Python (length, row, via x, via y)."""
+    best, row, bx, by = math.inf, -1, math.nan, math.nan
+    c = cand.columns
+    lo, hi = int(cand.ptr[cell]), int(cand.ptr[cell + 1])
+    if c.get("py") is None:
+        c["py"] = [
+            c[k].tolist() for k in ("rx", "ry", "g", "ax", "ay", "dx", "dy", "inv_dd", "side_r")
+        ]
+    rx, ry, g, ax, ay, dx, dy, inv, side = c["py"]
+    for k in range(lo, hi):
+        xa, ya = x - ax[k], y - ay[k]
+        sx = dx[k] * ya - dy[k] * xa
+        kk = 2.0 * sx * inv[k] if side[k] * sx > 0 else 0.0
+        wx = xa + kk * dy[k] - (rx[k] - ax[k])
+        wy = ya - kk * dx[k] - (ry[k] - ay[k])
+        den = dx[k] * wy - dy[k] * wx
+        if den != 0:
+            t = ((rx[k] - ax[k]) * wy - (ry[k] - ay[k]) * wx) / den
+        else:
+            t = (xa * dx[k] + ya * dy[k]) * inv[k]
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        qx, qy = ax[k] + t * dx[k], ay[k] + t * dy[k]
+        v = g[k] + math.hypot(qx - rx[k], qy - ry[k]) + math.hypot(x - qx, y - qy)
+        if v < best:
+            best, row, bx, by = v, k, qx, qy
+    return best, row, bx, by
+
+
 def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
     """For goals (N, 2) in cells (N,) (-1 = none): (length, row index, via point q).
 
@@ -193,26 +223,29 @@ def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
 
 
 def trace_path(
-    goal: np.ndarray, via: np.ndarray, root: int, root_xy: np.ndarray, parent: np.ndarray
+    goal: tuple[float, float], via: tuple[float, float], root: int, root_xy: list, parent: list
 ) -> np.ndarray:
-    """Waypoints start -> ... -> root -> (via) -> goal of one answered goal."""
+    """Waypoints start -> ... -> root -> (via) -> goal of one answered goal.
+
+    ``root_xy`` and ``parent`` are plain lists (a root chain is short; arrays cost more here).
+    """
     chain = []
     r = root
     while r >= 0:
         chain.append(root_xy[r])
-        r = int(parent[r])
+        r = parent[r]
     pts = chain[::-1]
-    last = pts[-1]
-    detour = np.hypot(*(via - last)) + np.hypot(*(goal - via)) - np.hypot(*(goal - last))
-    scale = 1e-12 * max(1.0, float(np.abs(goal).max()), float(np.abs(last).max()))
-    if detour > scale:
-        pts.append(via)
-    pts.append(goal)
-    path = np.asarray(pts, dtype=np.float64)
-    # a goal at the root itself: no zero-length tail
-    if len(path) >= 2 and np.array_equal(path[-1], path[-2]):
-        path = path[:-1]
-    return path
+    lx, ly = pts[-1]
+    gx, gy = goal
+    vx, vy = via
+    detour = (
+        math.hypot(vx - lx, vy - ly) + math.hypot(gx - vx, gy - vy) - math.hypot(gx - lx, gy - ly)
+    )
+    if detour > 1e-12 * max(1.0, abs(gx), abs(gy), abs(lx), abs(ly)):
+        pts.append((vx, vy))
+    if (gx, gy) != tuple(pts[-1]) or len(pts) == 1:
+        pts.append((gx, gy))
+    return np.array(pts, dtype=np.float64)
 
 
 def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:

@@ -8,6 +8,7 @@ cell they touch). Only numpy: the query command loads this without geometry libr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,7 @@ class Locator:
     bucket_cells: np.ndarray  # cell ids
     planes: np.ndarray  # (C, K, 3): inside iff a x + b y <= c for every row
     eps: float
+    _py: tuple | None = None  # plain-Python copies for locate_one, made on first use
 
     @classmethod
     def build(cls, topo: Topology) -> Locator:
@@ -102,6 +104,26 @@ class Locator:
         sel = np.flatnonzero(inside)[::-1]
         out[pidx[sel]] = cells[sel]
         return out
+
+    def locate_one(self, x: float, y: float) -> int:
+        """``locate`` for one point in plain Python: a few microseconds, no array overhead."""
+        nx, ny = self.shape
+        i = math.floor((x - self.origin[0]) / self.size)
+        j = math.floor((y - self.origin[1]) / self.size)
+        if not (0 <= i < nx and 0 <= j < ny):
+            return int(self.locate(np.array([[x, y]]))[0])
+        b = j * nx + i
+        if self._py is None:
+            self._py = (self.bucket_ptr.tolist(), self.bucket_cells.tolist(), {})
+        ptr, cells, planes = self._py
+        eps = self.eps
+        for c in cells[ptr[b] : ptr[b + 1]]:
+            rows = planes.get(c)
+            if rows is None:
+                rows = planes[c] = self.planes[c].tolist()
+            if all(a * x + bb * y - cc <= eps for a, bb, cc in rows):
+                return c
+        return -1
 
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
