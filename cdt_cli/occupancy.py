@@ -91,7 +91,8 @@ def _blocked_table(
         free = occ < free_thresh
         unknown = ~occupied & ~free
         if mode == "scale":  # in-between values are partial occupancy: blocked unless 0 %
-            percent = np.rint((occ - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
+            with np.errstate(over="ignore", invalid="ignore"):  # thresholds 1e-300 apart
+                percent = np.rint((occ - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
             occupied, unknown = occupied | (unknown & (percent > 0)), np.zeros_like(unknown)
     return occupied | (unknown & unknown_blocks)
 
