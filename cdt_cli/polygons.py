@@ -20,6 +20,8 @@ from collections.abc import Callable
 import numpy as np
 import shapely
 from numba import njit
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError
@@ -45,7 +47,35 @@ def _is_free(pad: np.ndarray, x: int, y: int, sx: int, sy: int) -> bool:
 
 
 @njit(cache=True)
-def _trace(pad: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
+def _horizontal_edges(pad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boundary edges between vertically adjacent pixels, per corner row (CSR: ptr, column)."""
+    h = pad.shape[0] - 2
+    w = pad.shape[1] - 2
+    ptr = np.zeros(h + 2, dtype=np.int64)
+    for y in range(h + 1):
+        n = 0
+        for c in range(1, w + 1):
+            n += pad[y, c] != pad[y + 1, c]
+        ptr[y + 1] = ptr[y] + n
+    cols = np.empty(ptr[h + 1], dtype=np.int32)
+    for y in range(h + 1):
+        k = ptr[y]
+        for c in range(1, w + 1):
+            if pad[y, c] != pad[y + 1, c]:
+                cols[k] = c - 1
+                k += 1
+    return ptr, cols
+
+
+@njit(cache=True)
+def _edge_index(ptr: np.ndarray, cols: np.ndarray, y: int, c: int) -> int:
+    """Index of the horizontal boundary edge at corner row y, column c."""
+    lo = ptr[y]
+    return lo + np.searchsorted(cols[lo : ptr[y + 1]], c)
+
+
+@njit(cache=True)
+def _trace(pad: np.ndarray, dx: np.ndarray, dy: np.ndarray):
     """Trace every boundary of the free pixels along pixel corners, free space on the left.
 
     At a corner where two free pixels touch diagonally the walk turns toward the free pixel it
@@ -61,13 +91,14 @@ def _trace(pad: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
     """
     h = pad.shape[0] - 2
     w = pad.shape[1] - 2
-    cap = n_edges + n_edges // 4 + 8
-    out = np.empty((cap, 2), dtype=np.int32)
-    offsets = np.empty(n_edges // 4 + 2, dtype=np.int64)
-    loop_label = np.empty(n_edges // 4 + 1, dtype=np.int32)
-    loop_area2 = np.empty(n_edges // 4 + 1, dtype=np.int64)
-    stack = np.empty((n_edges + 1, 2), dtype=np.int64)
-    owner = np.full((h + 1, w), -1, dtype=np.int32)  # component of each traced horizontal edge
+    ptr, cols = _horizontal_edges(pad)
+    n_h = len(cols)  # a loop turns at most twice per horizontal edge and has two of them
+    out = np.empty((2 * n_h + n_h // 2 + 1, 2), dtype=np.int32)
+    offsets = np.empty(n_h // 2 + 2, dtype=np.int64)
+    loop_label = np.empty(n_h // 2 + 1, dtype=np.int32)
+    loop_area2 = np.empty(n_h // 2 + 1, dtype=np.int64)
+    stack = np.empty((2 * n_h + 1, 2), dtype=np.int64)
+    owner = np.full(n_h, -1, dtype=np.int32)  # component of each traced horizontal edge
     column_comp = np.full(w, -1, dtype=np.int32)
     seen = dict()
     seen[np.int64(-1)] = np.int64(0)
@@ -77,14 +108,12 @@ def _trace(pad: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
     offsets[0] = 0
     serial = 0
     for y0 in range(h + 1):
-        for c in range(w):
-            above = pad[y0, c + 1] != 0
+        for k in range(ptr[y0], ptr[y0 + 1]):
+            c = cols[k]
             below = pad[y0 + 1, c + 1] != 0
-            if above == below:
-                continue
-            if owner[y0, c] >= 0:
+            if owner[k] >= 0:
                 if below:
-                    column_comp[c] = owner[y0, c]
+                    column_comp[c] = owner[k]
                 continue
             serial += 1
             if below:  # free pixel at larger y: walk +x with it on the left
@@ -93,7 +122,7 @@ def _trace(pad: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
                 column_comp[c] = lab
             else:
                 x0, d0, lab = c + 1, 2, column_comp[c]
-            owner[y0, c] = lab
+            owner[k] = lab
             x, y, d = x0, y0, d0
             top = 0
             while True:
@@ -129,9 +158,9 @@ def _trace(pad: np.ndarray, n_edges: int, dx: np.ndarray, dy: np.ndarray):
                 if x == x0 and y == y0 and d == d0:
                     break
                 if d == 0:
-                    owner[y, x] = lab
+                    owner[_edge_index(ptr, cols, y, x)] = lab
                 elif d == 2:
-                    owner[y, x - 1] = lab
+                    owner[_edge_index(ptr, cols, y, x - 1)] = lab
             n_out, n_loops = _emit(stack, 0, top, out, n_out, offsets, n_loops,
                                    loop_label, loop_area2, lab)
     return (out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops],
@@ -163,11 +192,9 @@ def _exact_polygons(free: np.ndarray) -> np.ndarray:
     h, w = free.shape
     pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
     pad[1:-1, 1:-1] = free
-    n_h = int(np.count_nonzero(pad[:-1, 1:-1] != pad[1:, 1:-1]))
-    n_v = int(np.count_nonzero(pad[1:-1, :-1] != pad[1:-1, 1:]))
-    if n_h == 0:
+    coords, offsets, label, area2, n_comp = _trace(pad, _DX, _DY)
+    if n_comp == 0:
         return np.empty(0, dtype=object)
-    coords, offsets, label, area2, n_comp = _trace(pad, n_h + n_v, _DX, _DY)
     del pad
     # Order loops as polygons: per component its (only) counter-clockwise loop, then its holes.
     order = np.lexsort((area2 < 0, label))
@@ -212,15 +239,55 @@ def _shrink(polys: np.ndarray, simplify: float, inflate: float,
     geoms = polys
     if simplify > 0:
         report("simplifying boundaries")
-        eroded = _parts(shapely.buffer(geoms, -simplify / 2, join_style="mitre"))
+        eroded = _erode(geoms, simplify / 2, join_style="mitre")
         simple = shapely.simplify(eroded, DP_FRACTION * simplify, preserve_topology=True)
         ok = shapely.is_valid(simple) & ~shapely.is_empty(simple)
         geoms = _parts(np.where(ok, simple, eroded))
     if inflate > 0:
         report("inflating obstacles")
         radius = inflate / math.cos(math.pi / (4 * QUAD_SEGS))
-        geoms = _parts(shapely.buffer(geoms, -radius, quad_segs=QUAD_SEGS, join_style="round"))
+        geoms = _erode(geoms, radius, join_style="round")
     return list(shapely.orient_polygons(geoms))
+
+
+def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
+    """Erode polygons by ``radius``: eroded shells minus dilated holes (non-empty polygons).
+
+    Same result as a negative buffer of each polygon (erosion distributes over the set
+    difference), but GEOS handles a shell with thousands of holes far faster this way: only
+    holes whose dilations touch are unioned, the rest are subtracted as one disjoint set.
+    """
+    kw = {"quad_segs": QUAD_SEGS, "join_style": join_style}
+    shells = shapely.buffer(shapely.polygons(shapely.get_exterior_ring(polys)), -radius, **kw)
+    n_holes = shapely.get_num_interior_rings(polys)
+    owner = np.repeat(np.arange(len(polys)), n_holes)
+    if len(owner) == 0:
+        return _parts(shells)
+    rings = shapely.get_rings(polys)
+    is_hole = np.ones(len(rings), dtype=bool)
+    is_hole[np.cumsum(np.concatenate(([0], n_holes[:-1] + 1)))] = False
+    grown = shapely.buffer(shapely.polygons(rings[is_hole]), radius, **kw)
+    left, right = shapely.STRtree(grown).query(grown, predicate="intersects")
+    same = (owner[left] == owner[right]) & (left < right)
+    n_groups, group = connected_components(
+        coo_matrix((np.ones(same.sum()), (left[same], right[same])), shape=(len(grown),) * 2),
+        directed=False,
+    )
+    merged = np.empty(n_groups, dtype=object)
+    sizes = np.bincount(group, minlength=n_groups)
+    single = sizes[group] == 1
+    merged[group[single]] = grown[single]
+    for g in np.flatnonzero(sizes > 1):
+        merged[g] = shapely.union_all(grown[group == g])
+    group_owner = np.empty(n_groups, dtype=np.int64)
+    group_owner[group] = owner
+    parts, index = shapely.get_parts(merged, return_index=True)
+    keep = shapely.get_type_id(parts) == shapely.GeometryType.POLYGON
+    parts, part_owner = parts[keep], group_owner[index[keep]]
+    with_holes = np.unique(part_owner)
+    cut = shapely.multipolygons(parts, indices=np.searchsorted(with_holes, part_owner))
+    shells[with_holes] = shapely.difference(shells[with_holes], cut)
+    return _parts(shells)
 
 
 def _parts(geoms: np.ndarray) -> np.ndarray:
