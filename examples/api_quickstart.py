@@ -18,6 +18,5 @@ print(np.round(r.path, 2))
 
 goals = np.random.default_rng(0).uniform(0, 1000, (100_000, 2))
 d = init.distances(goals)
-print(
-    f"{np.isfinite(d).sum()} of {len(goals)} random points reachable, farthest {d[np.isfinite(d)].max():.1f}"
-)
+ok = np.isfinite(d)
+print(f"{ok.sum()} of {len(goals)} random points reachable, farthest {d[ok].max():.1f}")
