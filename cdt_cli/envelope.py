@@ -32,6 +32,11 @@ class Line:
     def dist(self, t: float, rx: float, ry: float) -> float:
         return math.hypot(self.ax + t * self.dx - rx, self.ay + t * self.dy - ry)
 
+    def nearest(self, s0: float, s1: float, rx: float, ry: float) -> float:
+        """Distance from (rx, ry) to the part [s0, s1] of the line."""
+        t = ((rx - self.ax) * self.dx + (ry - self.ay) * self.dy) / self.dd
+        return self.dist(min(max(t, s0), s1), rx, ry)
+
 
 def _crossings(
     line: Line, r: tuple[float, float, float], q: tuple[float, float, float], lo: float, hi: float
@@ -141,6 +146,17 @@ def improve(
         s0, s1 = max(t0, lo), min(t1, hi)
         if s1 > s0:
             qr = roots[q]
+            qx, qy, gq = qr
+            # both distances are convex along the line: bound them before solving crossings
+            new_hi = gr + max(line.dist(s0, rx, ry), line.dist(s1, rx, ry))
+            old_hi = gq + max(line.dist(s0, qx, qy), line.dist(s1, qx, qy))
+            if gr + line.nearest(s0, s1, rx, ry) >= old_hi:
+                cursor = max(cursor, t1)
+                continue
+            if new_hi < (gq + line.nearest(s0, s1, qx, qy)) * (1 - REL_TOL):
+                add(s0, s1)
+                cursor = max(cursor, t1)
+                continue
             cuts = [s0, *_crossings(line, r, qr, s0, s1), s1]
             for u0, u1 in zip(cuts, cuts[1:], strict=False):
                 tm = 0.5 * (u0 + u1)
