@@ -51,51 +51,92 @@ def _turn(prev: np.ndarray, cur: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     return np.where(z > tol, 1, np.where(z < -tol, -1, 0))
 
 
-def _clean_ring(xy: np.ndarray) -> np.ndarray:
-    """Open ring without repeated or collinear vertices (free space on the left is done later)."""
-    xy = xy[:-1] if len(xy) > 1 and np.array_equal(xy[0], xy[-1]) else xy
-    xy = xy[np.any(xy != np.roll(xy, 1, axis=0), axis=1)]
-    if len(xy) < 3:
-        return xy
-    return xy[_turn(np.roll(xy, 1, axis=0), xy, np.roll(xy, -1, axis=0)) != 0]
+def _links(rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Next and previous vertex of each vertex of rings stored contiguously (ring ids ``rid``)."""
+    n = len(rid)
+    starts = np.flatnonzero(np.r_[True, rid[1:] != rid[:-1]])
+    sizes = np.diff(np.r_[starts, n])
+    base = np.repeat(starts, sizes)
+    size = np.repeat(sizes, sizes)
+    local = np.arange(n) - base
+    return base + (local + 1) % size, base + (local - 1) % size
 
 
-def _node_rings(rings: list[np.ndarray]) -> list[np.ndarray]:
-    """Insert every ring vertex that touches the interior of another ring's edge into that edge.
+def _clean(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drop repeated and collinear vertices (rings keep their ids; some may become empty)."""
+    _, prv = _links(rid)
+    keep = np.any(xy != xy[prv], axis=1) | (rid != rid[prv])
+    xy, rid = xy[keep], rid[keep]
+    nxt, prv = _links(rid)
+    keep = _turn(xy[prv], xy, xy[nxt]) != 0
+    return xy[keep], rid[keep]
 
-    A hole may touch the shell (or another hole) at one of its vertices lying on the other's
-    edge; after noding every touch point is a vertex of every ring through it, so the boundary
-    can be traced wedge by wedge. GEOS decides the touch with the same robust predicate that
-    made the polygon valid.
-    """
-    if len(rings) < 2:
-        return rings
-    starts = np.cumsum([0] + [len(r) for r in rings])
-    pts = np.concatenate(rings)
-    ends = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
-    segs = shapely.linestrings(np.stack([pts, ends], axis=1))
-    tree = shapely.STRtree(shapely.points(pts))
-    seg_i, pt_i = tree.query(segs, predicate="intersects")
-    on_end = np.all(pts[pt_i] == pts[seg_i], axis=1) | np.all(pts[pt_i] == ends[seg_i], axis=1)
-    seg_i, pt_i = seg_i[~on_end], pt_i[~on_end]
-    if len(seg_i) == 0:
-        return rings
-    ring_of_seg = np.searchsorted(starts, seg_i, side="right") - 1
-    out = []
-    for j, ring in enumerate(rings):
-        mine = ring_of_seg == j
-        if not mine.any():
-            out.append(ring)
-            continue
-        s, p = seg_i[mine], pts[pt_i[mine]]
-        a, b = pts[s], ends[s]
-        t = np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a)
-        local = s - starts[j]
-        # Original vertex k sorts at key 2k, a point inserted on edge k at 2k + t (0 < t < 1).
-        keys = np.concatenate([2.0 * np.arange(len(ring)), 2.0 * local + t])
-        merged = np.concatenate([ring, p])[np.argsort(keys, kind="stable")]
-        out.append(merged[np.any(merged != np.roll(merged, 1, axis=0), axis=1)])
+
+def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.ndarray:
+    """Reverse rings as needed so that free space is on the left (exterior CCW, holes CW)."""
+    nxt, _ = _links(rid)
+    area2 = np.bincount(rid, xy[:, 0] * xy[nxt, 1] - xy[nxt, 0] * xy[:, 1], len(is_ext))
+    flip = (area2 > 0) != is_ext
+    n = len(rid)
+    starts = np.flatnonzero(np.r_[True, rid[1:] != rid[:-1]])
+    sizes = np.diff(np.r_[starts, n])
+    base, size = np.repeat(starts, sizes), np.repeat(sizes, sizes)
+    dest = np.where(flip[rid], 2 * base + size - 1 - np.arange(n), np.arange(n))
+    out = np.empty_like(xy)
+    out[dest] = xy
     return out
+
+
+def _node(xy: np.ndarray, rid: np.ndarray, ring_poly: np.ndarray):
+    """Insert every vertex that touches the interior of an edge of its polygon into that edge.
+
+    A hole may touch the shell (or another hole) with a vertex lying on the other's edge;
+    after noding every touch point is a vertex of every ring through it, so the boundary can
+    be traced wedge by wedge. GEOS decides the touch with the same robust predicate that made
+    the polygon valid.
+    """
+    nxt, _ = _links(rid)
+    ends = xy[nxt]
+    segs = shapely.linestrings(np.stack([xy, ends], axis=1))
+    seg_i, pt_i = shapely.STRtree(shapely.points(xy)).query(segs, predicate="intersects")
+    p = xy[pt_i]
+    inner = (np.any(p != xy[seg_i], axis=1) & np.any(p != ends[seg_i], axis=1)
+             & (ring_poly[rid[seg_i]] == ring_poly[rid[pt_i]]))
+    seg_i, p = seg_i[inner], p[inner]
+    if len(seg_i) == 0:
+        return xy, rid
+    a, b = xy[seg_i], ends[seg_i]
+    t = np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a)
+    # Within a ring, vertex k sorts at 2k and a point inserted on edge k at 2k + t.
+    pos = np.arange(len(rid)) - np.searchsorted(rid, rid)
+    key = np.concatenate([2.0 * pos, 2.0 * pos[seg_i] + t])
+    ring = np.concatenate([rid, rid[seg_i]])
+    order = np.lexsort((key, ring))
+    xy, rid = np.concatenate([xy, p])[order], ring[order]
+    _, prv = _links(rid)
+    keep = np.any(xy != xy[prv], axis=1)
+    return xy[keep], rid[keep]
+
+
+@njit(cache=True)
+def _turn_into(pts, nxt, vid, by_vid, vptr, arriving):
+    """Successor edge of each edge: at a point with several outgoing edges, the first one
+    clockwise from the way back, which keeps free space on the left."""
+    succ = nxt.copy()
+    for e in arriving:
+        v = vid[nxt[e]]
+        back = np.arctan2(pts[e, 1] - pts[nxt[e], 1], pts[e, 0] - pts[nxt[e], 0])
+        best, best_cw = -1, 10.0
+        for k in range(vptr[v], vptr[v + 1]):
+            o = by_vid[k]
+            cw = (back - np.arctan2(pts[nxt[o], 1] - pts[o, 1], pts[nxt[o], 0] - pts[o, 0]))
+            cw = cw % (2 * np.pi)
+            if cw <= 0:
+                cw += 2 * np.pi
+            if cw < best_cw:
+                best, best_cw = o, cw
+        succ[e] = best
+    return succ
 
 
 @njit(cache=True)
@@ -128,44 +169,26 @@ def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 
-def _trace_boundary(rings: list[np.ndarray]) -> list[np.ndarray]:
-    """Re-trace oriented rings (free space on the left) so that each vertex visit is one wedge.
+def _trace(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Re-trace the boundary so that each vertex visit is one wedge: (vertex order, ring ptr).
 
-    Edge ``i`` runs from vertex occurrence ``i`` to the next one of its ring. At a point with
-    several outgoing edges the walk leaves by the first edge clockwise from the way it came in,
-    which keeps free space on the left and turns into the touching ring.
+    Where free space touches itself the walk turns into the touching ring, so holes that
+    touch each other merge into one ring and holes touching the shell into the exterior.
     """
-    pts = np.concatenate(rings)
-    starts = np.cumsum([0] + [len(r) for r in rings])
-    nxt = np.concatenate(
-        [np.roll(np.arange(a, b), -1) for a, b in zip(starts[:-1], starts[1:], strict=True)]
-    )
-    vid, _ = _coord_ids(pts)
+    nxt, _ = _links(rid)
+    vid, _ = _coord_ids(xy)
     outdeg = np.bincount(vid)
-    if outdeg.max() == 1:
-        return rings
-    succ = nxt.copy()
-    for v in np.flatnonzero(outdeg > 1):
-        outs = np.flatnonzero(vid == v)
-        out_dir = pts[nxt[outs]] - pts[outs]
-        out_ang = np.arctan2(out_dir[:, 1], out_dir[:, 0])
-        for e in np.flatnonzero(vid[nxt] == v):
-            back = pts[e] - pts[nxt[e]]
-            cw = np.mod(np.arctan2(back[1], back[0]) - out_ang, 2 * np.pi)
-            cw[cw == 0] = 2 * np.pi
-            succ[e] = outs[np.argmin(cw)]
-    order, ptr = _cycles(succ)
-    return [pts[order[a:b]] for a, b in zip(ptr[:-1], ptr[1:], strict=True)]
-
-
-def _signed_area(xy: np.ndarray) -> float:
-    x, y = xy[:, 0], xy[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    arriving = np.flatnonzero(outdeg[vid[nxt]] > 1)
+    if len(arriving):
+        by_vid = np.argsort(vid, kind="stable")
+        vptr = np.concatenate([[0], np.cumsum(outdeg)])
+        nxt = _turn_into(xy, nxt, vid, by_vid, vptr, arriving)
+    return _cycles(nxt)
 
 
 @dataclass
 class _Boundary:
-    """Free-space boundary as wedge corners, plus the cleaned polygons to triangulate."""
+    """Free-space boundary as wedge corners, plus the cleaned rings to triangulate."""
 
     corners: np.ndarray  # (V, 2)
     nxt: np.ndarray  # (V,) next corner along its ring (free space on the left)
@@ -176,63 +199,80 @@ class _Boundary:
     ring_component: np.ndarray
     ring_is_hole: np.ndarray
     component_holes: np.ndarray
-    polygons: list[shapely.Polygon]
+    noded_xy: np.ndarray  # cleaned, oriented, noded input rings (before tracing)
+    noded_rid: np.ndarray
+    noded_ring_poly: np.ndarray
+    polygons: np.ndarray  # the input polygons
 
 
-def _prepare(polygons: list[shapely.Polygon]) -> _Boundary:
-    """Orient, clean (no repeated or collinear vertices), node and trace every component."""
-    rings_out: list[np.ndarray] = []
-    ring_component: list[int] = []
-    ring_is_hole: list[bool] = []
-    holes_per_comp: list[int] = []
-    cleaned: list[shapely.Polygon] = []
-    for k, poly in enumerate(polygons):
+def _check_input(polygons) -> np.ndarray:
+    polys = np.asarray(list(polygons), dtype=object)
+    if len(polys) == 0:
+        raise CdtError("no free space to dissect")
+    for k, poly in enumerate(polys):
         if not isinstance(poly, shapely.Polygon) or poly.is_empty:
             raise CdtError(f"free-space component {k} is not a non-empty polygon")
-        if not poly.is_valid:
-            raise CdtError(f"free-space component {k} is invalid: {shapely.is_valid_reason(poly)}")
-        rings = [_clean_ring(np.asarray(r.coords, dtype=np.float64)) for r in
-                 (poly.exterior, *poly.interiors)]
-        if len(rings[0]) < 3:
-            raise CdtError(f"free-space component {k} has no area")
-        rings = [rings[0]] + [r for r in rings[1:] if len(r) >= 3]
-        # Free space on the left: exterior counter-clockwise, holes clockwise.
-        rings = [r if (_signed_area(r) > 0) == (i == 0) else r[::-1] for i, r in enumerate(rings)]
-        rings = _node_rings(rings)
-        cleaned.append(shapely.Polygon(rings[0], rings[1:]))
-        traced = _trace_boundary(rings)
-        areas = np.array([_signed_area(r) for r in traced])
-        order = np.argsort(-areas, kind="stable")  # the exterior (only positive ring) first
-        if not (areas[order[0]] > 0 and (len(order) == 1 or areas[order[1]] < 0)):
-            raise CdtError(f"free-space component {k}: boundary does not trace to one exterior")
-        rings_out.extend(traced[i] for i in order)
-        ring_component.extend([k] * len(traced))
-        ring_is_hole.extend([False] + [True] * (len(traced) - 1))
-        holes_per_comp.append(len(traced) - 1)
-    if not rings_out:
-        raise CdtError("no free space to dissect")
-    sizes = np.array([len(r) for r in rings_out])
+    valid = shapely.is_valid(polys)
+    if not valid.all():
+        k = int(np.argmin(valid))
+        raise CdtError(f"free-space component {k} is invalid: {shapely.is_valid_reason(polys[k])}")
+    if not np.isfinite(shapely.get_coordinates(polys)).all():
+        raise CdtError("free space has non-finite coordinates")
+    return polys
+
+
+def _prepare(polygons) -> _Boundary:
+    """Orient, clean (no repeated or collinear vertices), node and trace every component."""
+    polys = _check_input(polygons)
+    rings, ring_poly = shapely.get_rings(polys, return_index=True)
+    is_ext = np.r_[True, ring_poly[1:] != ring_poly[:-1]]
+    xy, rid = shapely.get_coordinates(rings, return_index=True)
+    closing = np.r_[rid[1:] != rid[:-1], True]
+    xy, rid = _clean(xy[~closing], rid[~closing])
+    size = np.bincount(rid, minlength=len(rings))
+    if np.any(size[is_ext] < 3):
+        raise CdtError(f"free-space component {int(np.argmax(size[is_ext] < 3))} has no area")
+    keep = size[rid] >= 3  # a hole reduced to a segment has no area: nothing to avoid
+    xy, rid = xy[keep], rid[keep]
+    xy = _orient_rings(xy, rid, is_ext)
+    xy, rid = _node(xy, rid, ring_poly)
+    order, ptr = _trace(xy, rid)
+    n = len(order)
+    sizes = np.diff(ptr)
+    traced_poly = ring_poly[rid[order[ptr[:-1]]]]
+    pts = xy[order]
+    tnxt = np.arange(n) + 1
+    tnxt[ptr[1:] - 1] = ptr[:-1]
+    area2 = np.add.reduceat(pts[:, 0] * pts[tnxt, 1] - pts[tnxt, 0] * pts[:, 1], ptr[:-1])
+    hole = area2 < 0
+    n_ext = np.bincount(traced_poly[~hole], minlength=len(polys))
+    if np.any(n_ext != 1):
+        raise CdtError(f"free-space component {int(np.argmax(n_ext != 1))}: "
+                       "boundary does not trace to one exterior")
+    rank = np.lexsort((hole, traced_poly))  # per component: the exterior, then its holes
+    new_ring = np.argsort(rank)[np.repeat(np.arange(len(sizes)), sizes)]
+    corners = pts[np.argsort(new_ring, kind="stable")]
+    sizes = sizes[rank]
     ring_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-    corners = np.concatenate(rings_out)
-    idx = np.arange(len(corners))
-    local = idx - np.repeat(ring_ptr[:-1], sizes)
-    base = np.repeat(ring_ptr[:-1], sizes)
-    size = np.repeat(sizes, sizes)
-    nxt = base + (local + 1) % size
-    prv = base + (local - 1) % size
+    cnxt, cprv = _links(np.repeat(np.arange(len(sizes)), sizes))
+    ring_component = traced_poly[rank].astype(np.int32)
+    ring_is_hole = hole[rank]
     # A wedge of exactly 180 degrees can only remain at a pinch point; it is not reflex.
-    reflex = _turn(corners[prv], corners, corners[nxt]) < 0
     return _Boundary(
         corners=corners,
-        nxt=nxt,
-        prv=prv,
-        reflex=reflex,
-        corner_component=np.repeat(np.array(ring_component), sizes),
+        nxt=cnxt,
+        prv=cprv,
+        reflex=_turn(corners[cprv], corners, corners[cnxt]) < 0,
+        corner_component=np.repeat(ring_component, sizes),
         ring_ptr=ring_ptr,
-        ring_component=np.array(ring_component, dtype=np.int32),
-        ring_is_hole=np.array(ring_is_hole, dtype=bool),
-        component_holes=np.array(holes_per_comp, dtype=np.int32),
-        polygons=cleaned,
+        ring_component=ring_component,
+        ring_is_hole=ring_is_hole,
+        component_holes=np.bincount(ring_component[ring_is_hole],
+                                    minlength=len(polys)).astype(np.int32),
+        noded_xy=xy,
+        noded_rid=rid,
+        noded_ring_poly=ring_poly,
+        polygons=polys,
     )
 
 
@@ -331,10 +371,47 @@ def _assemble(
 # --- Hertel-Mehlhorn -------------------------------------------------------------------------
 
 
+def _cdt_shapely(b: _Boundary) -> np.ndarray:
+    """(T, 3, 2) triangles of GEOS's constrained Delaunay triangulation."""
+    closed = np.r_[b.noded_rid[1:] != b.noded_rid[:-1], True]
+    starts = np.flatnonzero(np.r_[True, closed[:-1]])
+    xy = np.insert(b.noded_xy, np.flatnonzero(closed) + 1, b.noded_xy[starts], axis=0)
+    rid = np.insert(b.noded_rid, np.flatnonzero(closed) + 1, b.noded_rid[starts])
+    used = np.unique(rid)
+    rings = shapely.linearrings(xy, indices=np.searchsorted(used, rid))
+    polys = shapely.polygons(rings, indices=b.noded_ring_poly[used])
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(polys))
+    return shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
+
+
+def _cdt_triangle(b: _Boundary) -> np.ndarray | None:
+    """(T, 3, 2) triangles of Shewchuk's Triangle (much faster with many holes), or None.
+
+    Triangles are kept where a seed inside a component reaches them without crossing a wall.
+    """
+    try:
+        import triangle
+    except ImportError:
+        return None
+    vid, uniq = _coord_ids(b.noded_xy)
+    nxt, _ = _links(b.noded_rid)
+    seeds = shapely.get_coordinates(shapely.point_on_surface(b.polygons))
+    regions = np.column_stack([seeds, np.arange(1, len(seeds) + 1), np.zeros(len(seeds))])
+    out = triangle.triangulate(
+        {"vertices": uniq, "segments": np.stack([vid, vid[nxt]], axis=1), "regions": regions},
+        "pAQ",
+    )
+    if len(out["vertices"]) != len(uniq):
+        return None  # it had to add points: leave it to GEOS
+    tri = out["triangles"][out["triangle_attributes"][:, 0] > 0.5]
+    return uniq[tri]
+
+
 def _triangulate(b: _Boundary) -> np.ndarray:
     """(T, 3) corner ids of a constrained Delaunay triangulation, each triangle CCW."""
-    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(b.polygons))
-    xy = shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
+    xy = _cdt_triangle(b)
+    if xy is None:
+        xy = _cdt_shapely(b)
     ccw = _cross(xy[:, 0], xy[:, 1], xy[:, 2]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
     inward = xy.mean(axis=1, keepdims=True) - xy  # from each vertex into its triangle
@@ -552,5 +629,5 @@ def dissect(
     """
     if method not in METHODS:
         raise CdtError(f"unknown dissection method {method!r} (choose from {', '.join(METHODS)})")
-    b = _prepare(list(polygons))
+    b = _prepare(polygons)
     return _dissect_hm(b, bounds) if method == "hm" else _dissect_authors(b, bounds)
