@@ -380,8 +380,13 @@ def _cdt_shapely(b: _Boundary) -> np.ndarray:
     used = np.unique(rid)
     rings = shapely.linearrings(xy, indices=np.searchsorted(used, rid))
     polys = shapely.polygons(rings, indices=b.noded_ring_poly[used])
-    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(polys))
-    return shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
+    # GEOS's ear clipper sometimes fails ("unable to find a convex corner") depending on where
+    # rings start; its normal form starts them elsewhere.
+    try:
+        tris = shapely.constrained_delaunay_triangles(polys)
+    except shapely.errors.GEOSException:
+        tris = shapely.constrained_delaunay_triangles(shapely.normalize(polys))
+    return shapely.get_coordinates(shapely.get_parts(tris)).reshape(-1, 4, 2)[:, :3]
 
 
 def _cdt_triangle(b: _Boundary) -> np.ndarray | None:
