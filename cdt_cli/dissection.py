@@ -87,25 +87,53 @@ def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.nda
     return out
 
 
+@njit(cache=True)
+def _touching(xy, nxt, poly, by_x, xs, by_y, ys, rtol):
+    """(edge, vertex) pairs where a vertex of the same polygon lies inside an edge.
+
+    Each edge scans the vertices within its x range or its y range, whichever holds fewer,
+    so axis-parallel edges (most of a pixel map) see only vertices on their own line.
+    """
+    seg_out = []
+    pt_out = []
+    for e in range(len(xy)):
+        ax, ay = xy[e, 0], xy[e, 1]
+        bx, by = xy[nxt[e], 0], xy[nxt[e], 1]
+        x0, x1, y0, y1 = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+        lx, hx = np.searchsorted(xs, x0, "left"), np.searchsorted(xs, x1, "right")
+        ly, hy = np.searchsorted(ys, y0, "left"), np.searchsorted(ys, y1, "right")
+        cand = by_x[lx:hx] if hx - lx <= hy - ly else by_y[ly:hy]
+        dx, dy = bx - ax, by - ay
+        length = np.hypot(dx, dy)
+        for p in cand:
+            if poly[p] != poly[e]:
+                continue
+            px, py = xy[p, 0], xy[p, 1]
+            if px < x0 or px > x1 or py < y0 or py > y1:
+                continue
+            if (px == ax and py == ay) or (px == bx and py == by):
+                continue
+            cr = dx * (py - ay) - dy * (px - ax)
+            if abs(cr) <= rtol * length * np.hypot(px - ax, py - ay):
+                seg_out.append(e)
+                pt_out.append(p)
+    return np.array(seg_out, np.int64), np.array(pt_out, np.int64)
+
+
 def _node(xy: np.ndarray, rid: np.ndarray, ring_poly: np.ndarray):
-    """Insert every vertex that touches the interior of an edge of its polygon into that edge.
+    """Insert every vertex that touches the inside of an edge of its polygon into that edge.
 
     A hole may touch the shell (or another hole) with a vertex lying on the other's edge;
     after noding every touch point is a vertex of every ring through it, so the boundary can
-    be traced wedge by wedge. GEOS decides the touch with the same robust predicate that made
-    the polygon valid.
+    be traced wedge by wedge.
     """
     nxt, _ = _links(rid)
-    ends = xy[nxt]
-    segs = shapely.linestrings(np.stack([xy, ends], axis=1))
-    seg_i, pt_i = shapely.STRtree(shapely.points(xy)).query(segs, predicate="intersects")
-    p = xy[pt_i]
-    inner = (np.any(p != xy[seg_i], axis=1) & np.any(p != ends[seg_i], axis=1)
-             & (ring_poly[rid[seg_i]] == ring_poly[rid[pt_i]]))
-    seg_i, p = seg_i[inner], p[inner]
+    by_x, by_y = np.argsort(xy[:, 0], kind="stable"), np.argsort(xy[:, 1], kind="stable")
+    seg_i, pt_i = _touching(xy, nxt, ring_poly[rid], by_x, xy[by_x, 0], by_y, xy[by_y, 1],
+                            _COLLINEAR_RTOL)
     if len(seg_i) == 0:
         return xy, rid
-    a, b = xy[seg_i], ends[seg_i]
+    p, a, b = xy[pt_i], xy[seg_i], xy[nxt[seg_i]]
     t = np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a)
     # Within a ring, vertex k sorts at 2k and a point inserted on edge k at 2k + t.
     pos = np.arange(len(rid)) - np.searchsorted(rid, rid)
