@@ -34,10 +34,15 @@ app.command("render")(render)
 
 def main() -> None:
     """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
-    cli = typer.main.get_command(app)
-    cli.add_command(get_goal)
+    args = sys.argv[1:]
+    if args[:1] == ["get-goal"]:
+        # the query path: straight to its click command, without building the typer app
+        cli, prog, args = get_goal, "cdt get-goal", args[1:]
+    else:
+        cli, prog = typer.main.get_command(app), "cdt"
+        cli.add_command(get_goal)
     try:
-        cli(prog_name="cdt")
+        cli(args=args, prog_name=prog)
     except click.exceptions.Exit as e:
         sys.exit(e.exit_code)
     except click.ClickException as e:
