@@ -95,7 +95,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--big", action="store_true")
     ap.add_argument("--methods", default=",".join(METHODS))
-    ap.add_argument("--authors-max-vertices", type=int, default=15000,
+    ap.add_argument("--authors-max-vertices", type=int, default=6000,
                     help="skip the (quadratic) authors' method above this many vertices")
     args = ap.parse_args()
     methods = args.methods.split(",")

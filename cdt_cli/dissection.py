@@ -503,8 +503,16 @@ def _dissect_hm(b: _Boundary, bounds) -> Topology:
         raise RuntimeError("triangulation walls do not match the free-space boundary")
     diag = np.flatnonzero(twin > k)
     seg = b.corners[dst[diag]] - b.corners[origin[diag]]
-    order = diag[np.argsort(-np.hypot(seg[:, 0], seg[:, 1]), kind="stable")]
-    alive = _hm_merge(b.corners, origin, nxt, prv, twin, order)
+    by_length = diag[np.argsort(np.hypot(seg[:, 0], seg[:, 1]), kind="stable")]
+    # No order wins everywhere (docs/dissection.md): merging is cheap next to triangulating,
+    # so try longest first, shortest first and triangulation order, keep the fewest cells.
+    best = None
+    for order in (by_length[::-1], by_length, diag):
+        links = nxt.copy(), prv.copy()
+        alive = _hm_merge(b.corners, origin, *links, twin, order)
+        if best is None or alive.sum() < best[0].sum():
+            best = alive, links[0]
+    alive, nxt = best
     return _assemble(b, bounds, origin, nxt, twin, alive)
 
 
