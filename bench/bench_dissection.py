@@ -94,6 +94,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--big", action="store_true")
+    ap.add_argument("--only", default="", help="run only maps whose name contains one of these (comma-separated)")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--authors-max-vertices", type=int, default=6000,
                     help="skip the (quadratic) authors' method above this many vertices")
@@ -104,7 +105,12 @@ def main() -> None:
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     for name, occ in cases(args.big):
+        if args.only and not any(part in name for part in args.only.split(",")):
+            continue
         polys = free_space_from_mask(occ, simplify=1.0)
+        if not polys:  # 1-pixel corridors vanish at simplify 1 (it erodes by half a pixel)
+            polys = free_space_from_mask(occ, simplify=0.0)
+            name += " (simplify 0)"
         bounds = (0.0, 0.0, float(occ.shape[1]), float(occ.shape[0]))
         row = f"| {name} | {occ.shape[1]} x {occ.shape[0]} |"
         n_vertices = int(shapely.get_num_coordinates(shapely.get_rings(polys)).sum())
