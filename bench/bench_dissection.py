@@ -94,7 +94,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--big", action="store_true")
-    ap.add_argument("--only", default="", help="run only maps whose name contains one of these (comma-separated)")
+    ap.add_argument("--only", default="",
+                    help="run only maps whose name contains one of these (comma-separated)")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--authors-max-vertices", type=int, default=6000,
                     help="skip the (quadratic) authors' method above this many vertices")
