@@ -248,3 +248,21 @@ def test_real_maps(name):
         check_topology(t, polys)
         counts[method] = t.n_cells
     assert min(counts.values()) > 0
+
+
+@pytest.mark.parametrize("name", ["real/ros/turtlebot3/noetic_turtlebot3_navigation/map.yaml",
+                                  "real/ros/nav2_bringup/depot.yaml"])
+def test_real_maps_in_world_metres(name):
+    """World frame: y flipped and coordinates like -10.05 + k * 0.05 that do not round-trip."""
+    path = SHARED / "maps" / name
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    from cdt_cli.input import read_source
+
+    src = read_source(path)
+    occ = src.occupied
+    polys = free_space_from_mask(occ, simplify=1.0)
+    polys = list(shapely.transform(np.asarray(polys, dtype=object), src.frame.to_frame))
+    for method in METHODS:
+        t = dissect(polys, (0.0, 0.0, 1.0, 1.0), method)
+        check_topology(t, polys)
