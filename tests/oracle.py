@@ -140,14 +140,14 @@ def _cut_lines(lo: float, hi: float, n: int, avoid: np.ndarray) -> np.ndarray:
 
 
 def _blockers(polys: list[Polygon], avoid: np.ndarray) -> np.ndarray:
-    """The obstacle region (bounding box minus free space) as small closed pieces.
+    """The obstacle region (a box around everything minus free space) as small closed pieces.
 
     A segment lies in the closed free space iff it meets no piece's interior. Pieces with many
     vertices are cut along axis lines that avoid every vertex and query coordinate; a segment
     whose interior enters the obstacle then enters some piece's interior too.
     """
     free = shapely.union_all(polys)
-    x0, y0, x1, y1 = free.bounds
+    (x0, y0), (x1, y1) = avoid.min(axis=0), avoid.max(axis=0)  # vertices and queries
     pad = max(x1 - x0, y1 - y0, 1.0)
     box = shapely.box(x0 - pad, y0 - pad, x1 + pad, y1 + pad)
     pieces = []
