@@ -241,17 +241,18 @@ def _shrink(polys: np.ndarray, simplify: float, inflate: float,
         report("simplifying boundaries")
         eroded = _erode(geoms, simplify / 2, join_style="mitre")
         simple = shapely.simplify(eroded, DP_FRACTION * simplify, preserve_topology=True)
-        ok = shapely.is_valid(simple) & ~shapely.is_empty(simple)
+        # GEOS may drop a ring's start vertex beyond the tolerance: check, keep eroded if so.
+        ok = shapely.is_valid(simple) & shapely.covers(geoms, simple)
         geoms = _parts(np.where(ok, simple, eroded))
     if inflate > 0:
         report("inflating obstacles")
         radius = inflate / math.cos(math.pi / (4 * QUAD_SEGS))
-        geoms = _erode(geoms, radius, join_style="round")
+        geoms = _parts(_erode(geoms, radius, join_style="round"))
     return list(shapely.orient_polygons(geoms))
 
 
 def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
-    """Erode polygons by ``radius``: eroded shells minus dilated holes (non-empty polygons).
+    """Erode each polygon by ``radius``: its eroded shell minus its dilated holes.
 
     Same result as a negative buffer of each polygon (erosion distributes over the set
     difference), but GEOS handles a shell with thousands of holes far faster this way: only
@@ -262,7 +263,7 @@ def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
     n_holes = shapely.get_num_interior_rings(polys)
     owner = np.repeat(np.arange(len(polys)), n_holes)
     if len(owner) == 0:
-        return _parts(shells)
+        return shells
     rings = shapely.get_rings(polys)
     is_hole = np.ones(len(rings), dtype=bool)
     is_hole[np.cumsum(np.concatenate(([0], n_holes[:-1] + 1)))] = False
@@ -287,7 +288,7 @@ def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
     with_holes = np.unique(part_owner)
     cut = shapely.multipolygons(parts, indices=np.searchsorted(with_holes, part_owner))
     shells[with_holes] = shapely.difference(shells[with_holes], cut)
-    return _parts(shells)
+    return shells
 
 
 def _parts(geoms: np.ndarray) -> np.ndarray:
