@@ -3,7 +3,7 @@
 Two methods build the same :class:`~cdt_cli.topology.Topology`:
 
 - ``"hm"``: a constrained Delaunay triangulation merged by Hertel-Mehlhorn (drop a diagonal
-  when both of its ends stay convex; longest diagonals first).
+  when both of its ends stay convex; the best of three diagonal orders).
 - ``"authors"``: from every reflex corner cut to the nearest visible vertex strictly inside the
   reflex angle, re-queue any angle still above 180 degrees, then trace the faces.
 
@@ -51,21 +51,24 @@ def _turn(prev: np.ndarray, cur: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     return np.where(z > tol, 1, np.where(z < -tol, -1, 0))
 
 
+def _ring_layout(rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first index, size) of the ring of each vertex, rings stored contiguously by id."""
+    starts = np.flatnonzero(np.r_[True, rid[1:] != rid[:-1]])
+    sizes = np.diff(np.r_[starts, len(rid)])
+    return np.repeat(starts, sizes), np.repeat(sizes, sizes)
+
+
 def _links(rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Next and previous vertex of each vertex of rings stored contiguously (ring ids ``rid``)."""
-    n = len(rid)
-    starts = np.flatnonzero(np.r_[True, rid[1:] != rid[:-1]])
-    sizes = np.diff(np.r_[starts, n])
-    base = np.repeat(starts, sizes)
-    size = np.repeat(sizes, sizes)
-    local = np.arange(n) - base
+    base, size = _ring_layout(rid)
+    local = np.arange(len(rid)) - base
     return base + (local + 1) % size, base + (local - 1) % size
 
 
 def _clean(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Drop repeated and collinear vertices (rings keep their ids; some may become empty)."""
     _, prv = _links(rid)
-    keep = np.any(xy != xy[prv], axis=1) | (rid != rid[prv])
+    keep = np.any(xy != xy[prv], axis=1)
     xy, rid = xy[keep], rid[keep]
     nxt, prv = _links(rid)
     keep = _turn(xy[prv], xy, xy[nxt]) != 0
@@ -77,11 +80,9 @@ def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.nda
     nxt, _ = _links(rid)
     area2 = np.bincount(rid, xy[:, 0] * xy[nxt, 1] - xy[nxt, 0] * xy[:, 1], len(is_ext))
     flip = (area2 > 0) != is_ext
-    n = len(rid)
-    starts = np.flatnonzero(np.r_[True, rid[1:] != rid[:-1]])
-    sizes = np.diff(np.r_[starts, n])
-    base, size = np.repeat(starts, sizes), np.repeat(sizes, sizes)
-    dest = np.where(flip[rid], 2 * base + size - 1 - np.arange(n), np.arange(n))
+    base, size = _ring_layout(rid)
+    idx = np.arange(len(rid))
+    dest = np.where(flip[rid], 2 * base + size - 1 - idx, idx)
     out = np.empty_like(xy)
     out[dest] = xy
     return out
@@ -193,8 +194,6 @@ def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     key = np.ascontiguousarray(xy, dtype=np.float64).view(np.complex128).ravel()
     uniq, inv = np.unique(key, return_inverse=True)
     return inv.ravel(), np.stack([uniq.real, uniq.imag], axis=1)
-
-
 
 
 def _trace(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
