@@ -5,9 +5,9 @@ searched with Dijkstra. It is slow on purpose and simple enough to trust:
 
 - A segment is *valid* iff it lies in the closed free space (it meets the interior of no
   obstacle piece: GEOS ``intersects`` and not ``touches``, exact predicates) and no *pinch
-  point* lies in its relative interior. A pinch point is where the
-  free space touches itself at a single point (two holes, a hole and the shell, or two
-  components meeting at a vertex); passing through it is forbidden (see design.md section 1).
+  point* lies in its relative interior. A pinch point is where the free space touches itself
+  at a single point (two holes, a hole and the shell, or two components meeting at a vertex);
+  passing through it is forbidden (see design.md section 1).
 - Every *wedge* of free space at a pinch point is its own graph node, and a segment may end
   at that node only in a direction inside the (closed) wedge, so a path can bend at a pinch
   point but never cross from one wedge into another.
@@ -15,6 +15,9 @@ searched with Dijkstra. It is slow on purpose and simple enough to trust:
   of a vertex on the same side of the edge's line, or on it), which keeps paths that run
   straight through collinear reflex vertices; ``prune=False`` turns the pruning off so tests
   can check it loses nothing.
+- Speed: a coarse raster of cells surely deep inside obstacles rejects most blocked segments
+  in compiled code first (it never rejects a valid one); large obstacle pieces are cut into
+  tiles for the exact test. About 2,000-3,500 reflex vertices take 5-40 s.
 """
 
 from __future__ import annotations
