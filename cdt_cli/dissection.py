@@ -89,8 +89,8 @@ def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.nda
 
 
 @njit(cache=True)
-def _touching(xy, nxt, poly, by_x, xs, by_y, ys, rtol):
-    """(edge, vertex) pairs where a vertex of the same polygon lies inside an edge.
+def _touching(xy, nxt, by_x, xs, by_y, ys, rtol):
+    """(edge, vertex) pairs where a vertex lies inside an edge.
 
     Each edge scans the vertices within its x range or its y range, whichever holds fewer,
     so axis-parallel edges (most of a pixel map) see only vertices on their own line.
@@ -107,8 +107,6 @@ def _touching(xy, nxt, poly, by_x, xs, by_y, ys, rtol):
         dx, dy = bx - ax, by - ay
         length = np.hypot(dx, dy)
         for p in cand:
-            if poly[p] != poly[e]:
-                continue
             px, py = xy[p, 0], xy[p, 1]
             if px < x0 or px > x1 or py < y0 or py > y1:
                 continue
@@ -121,17 +119,16 @@ def _touching(xy, nxt, poly, by_x, xs, by_y, ys, rtol):
     return np.array(seg_out, np.int64), np.array(pt_out, np.int64)
 
 
-def _node(xy: np.ndarray, rid: np.ndarray, ring_poly: np.ndarray):
-    """Insert every vertex that touches the inside of an edge of its polygon into that edge.
+def _node(xy: np.ndarray, rid: np.ndarray):
+    """Insert every vertex that touches the inside of an edge into that edge.
 
-    A hole may touch the shell (or another hole) with a vertex lying on the other's edge;
-    after noding every touch point is a vertex of every ring through it, so the boundary can
-    be traced wedge by wedge.
+    A hole may touch the shell (or another hole, or another component) with a vertex lying
+    on the other's edge; after noding every touch point is a vertex of every ring through it,
+    so the boundary can be traced wedge by wedge and both triangulators see the same vertices.
     """
     nxt, _ = _links(rid)
     by_x, by_y = np.argsort(xy[:, 0], kind="stable"), np.argsort(xy[:, 1], kind="stable")
-    seg_i, pt_i = _touching(xy, nxt, ring_poly[rid], by_x, xy[by_x, 0], by_y, xy[by_y, 1],
-                            _COLLINEAR_RTOL)
+    seg_i, pt_i = _touching(xy, nxt, by_x, xy[by_x, 0], by_y, xy[by_y, 1], _COLLINEAR_RTOL)
     if len(seg_i) == 0:
         return xy, rid
     p, a, b = xy[pt_i], xy[seg_i], xy[nxt[seg_i]]
@@ -168,27 +165,6 @@ def _turn_into(pts, nxt, vid, by_vid, vptr, arriving):
     return succ
 
 
-@njit(cache=True)
-def _cycles(succ: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Decompose a permutation into cycles: (order, cycle starts) in CSR form."""
-    n = len(succ)
-    seen = np.zeros(n, np.bool_)
-    order = np.empty(n, np.int64)
-    ptr = [0]
-    k = 0
-    for s in range(n):
-        if seen[s]:
-            continue
-        e = s
-        while not seen[e]:
-            seen[e] = True
-            order[k] = e
-            k += 1
-            e = succ[e]
-        ptr.append(k)
-    return order, np.array(ptr, np.int64)
-
-
 def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(ids, unique coordinates): equal coordinates share an id (exact comparison)."""
     key = np.ascontiguousarray(xy, dtype=np.float64).view(np.complex128).ravel()
@@ -210,7 +186,8 @@ def _trace(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         by_vid = np.argsort(vid, kind="stable")
         vptr = np.concatenate([[0], np.cumsum(outdeg)])
         nxt = _turn_into(xy, nxt, vid, by_vid, vptr, arriving)
-    return _cycles(nxt)
+    _, ptr, order = _cycles(nxt, np.ones(len(nxt), dtype=np.bool_))
+    return order, ptr
 
 
 @dataclass
@@ -262,7 +239,7 @@ def _prepare(polygons) -> _Boundary:
     keep = size[rid] >= 3  # a hole reduced to a segment has no area: nothing to avoid
     xy, rid = xy[keep], rid[keep]
     xy = _orient_rings(xy, rid, is_ext)
-    xy, rid = _node(xy, rid, ring_poly)
+    xy, rid = _node(xy, rid)
     order, ptr = _trace(xy, rid)
     n = len(order)
     sizes = np.diff(ptr)
@@ -284,7 +261,8 @@ def _prepare(polygons) -> _Boundary:
     cnxt, cprv = _links(np.repeat(np.arange(len(sizes)), sizes))
     ring_component = traced_poly[rank].astype(np.int32)
     ring_is_hole = hole[rank]
-    # A wedge of exactly 180 degrees can only remain at a pinch point; it is not reflex.
+    # A wedge of exactly 180 degrees can only remain where free space touches itself or
+    # another component; it is not reflex.
     return _Boundary(
         corners=corners,
         nxt=cnxt,
@@ -344,26 +322,25 @@ def _locate_corners(b: _Boundary, pts: np.ndarray, inward: np.ndarray) -> np.nda
 
 
 @njit(cache=True)
-def _trace_faces(origin, nxt, alive):
-    """Faces of the half-edge cycles: (face of each half-edge, face ptr, half-edges in order)."""
-    n = len(origin)
-    face = np.full(n, -1, np.int64)
+def _cycles(succ, alive):
+    """Cycles of the permutation ``succ`` over the alive elements, in CSR form:
+    (cycle of each element or -1, cycle ptr, elements in cycle order)."""
+    n = len(succ)
+    cycle = np.full(n, -1, np.int64)
     order = np.empty(n, np.int64)
     ptr = [0]
     k = 0
-    f = 0
     for s in range(n):
-        if not alive[s] or face[s] >= 0:
+        if not alive[s] or cycle[s] >= 0:
             continue
         e = s
-        while face[e] < 0:
-            face[e] = f
+        while cycle[e] < 0:
+            cycle[e] = len(ptr) - 1
             order[k] = e
             k += 1
-            e = nxt[e]
+            e = succ[e]
         ptr.append(k)
-        f += 1
-    return face, np.array(ptr, np.int64), order[:k]
+    return cycle, np.array(ptr, np.int64), order[:k]
 
 
 def _assemble(
@@ -371,7 +348,7 @@ def _assemble(
     alive: np.ndarray,
 ) -> Topology:
     """Topology from counter-clockwise half-edge faces (twin -1 marks a wall)."""
-    face, cell_ptr, order = _trace_faces(origin, nxt, alive)
+    face, cell_ptr, order = _cycles(nxt, alive)
     cut_he = np.flatnonzero(alive & (twin > np.arange(len(twin))))
     cut_of_he = np.full(len(origin), -1, dtype=np.int32)
     cut_of_he[cut_he] = np.arange(len(cut_he))
