@@ -1,0 +1,344 @@
+"""Conservative one-sided simplification of free-space boundaries.
+
+Boundaries traced from occupancy rasters are pixel staircases. Eroding them before a plain
+Douglas-Peucker closes narrow corridors and leaves most staircases in place, so this module
+simplifies without eroding: a run of vertices is replaced by its chord only when the whole run
+lies on the obstacle side of (or on) the chord and within ``tol`` of it. The result only ever
+gives free space up, in notches at most ``tol`` deep, and the chords of a digital straight line
+run along the obstacle's outer corners, so a long staircase of any slope collapses to a few
+vertices once ``tol`` exceeds its thickness (below sqrt(2) pixels for every slope).
+
+The output vertices are a subsequence of the input vertices; vertices that occur twice in a
+polygon (pinch points where rings touch) are always kept. ``simplify_polygons`` checks every
+result (valid, covered by its input, no new ring contacts) and retries a failing polygon with a
+halved tolerance, down to the input itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from numba import njit
+
+from cdt_cli.errors import CdtError
+
+#: Halvings of the tolerance tried for a polygon whose result fails a check before keeping it.
+MAX_HALVINGS = 4
+
+
+@njit(cache=True)
+def _split(x, y, i, j, side, tol):
+    """Vertex at which chord i..j (indices taken mod n) must split, or -1 to accept the chord.
+
+    The farthest vertex strictly on the free side wins; otherwise the vertex farthest from the
+    chord segment on the obstacle side, if it is farther than ``tol``. A chord of length zero
+    (a loop back to the same point) always splits at its farthest vertex.
+    """
+    n = len(x)
+    ia, ja = i % n, j % n
+    ax, ay = x[ia], y[ia]
+    dx, dy = x[ja] - ax, y[ja] - ay
+    l2 = dx * dx + dy * dy
+    best_free, k_free = 0.0, -1
+    best_far, k_far = -1.0, -1
+    for k in range(i + 1, j):
+        kk = k % n
+        px, py = x[kk] - ax, y[kk] - ay
+        c = side * (dx * py - dy * px)
+        if c > best_free:
+            best_free, k_free = c, k
+        if k_free >= 0:
+            continue
+        t = dx * px + dy * py
+        if t <= 0.0:
+            d2 = px * px + py * py
+        elif t >= l2:
+            qx, qy = px - dx, py - dy
+            d2 = qx * qx + qy * qy
+        else:
+            d2 = c * c / l2
+        if d2 > best_far:
+            best_far, k_far = d2, k
+    if k_free >= 0:
+        return k_free
+    if l2 == 0.0 or best_far > tol * tol:
+        return k_far
+    return -1
+
+
+@njit(cache=True)
+def _chain(x, y, i, j, side, tol, keep, lo, hi):
+    """One-sided Douglas-Peucker on the chain i..j (unwrapped indices), marking kept vertices."""
+    n = len(x)
+    top = 0
+    lo[0], hi[0] = i, j
+    top = 1
+    while top > 0:
+        top -= 1
+        a, b = lo[top], hi[top]
+        if b - a < 2:
+            continue
+        k = _split(x, y, a, b, side, tol)
+        if k < 0:
+            continue
+        keep[k % n] = True
+        lo[top], hi[top] = a, k
+        lo[top + 1], hi[top + 1] = k, b
+        top += 2
+
+
+@njit(cache=True)
+def _farthest(x, y, a):
+    """Index of the vertex farthest from vertex ``a``."""
+    best, k = -1.0, a
+    for i in range(len(x)):
+        d = (x[i] - x[a]) ** 2 + (y[i] - y[a]) ** 2
+        if d > best:
+            best, k = d, i
+    return k
+
+
+@njit(cache=True)
+def _ring_pass(x, y, side, tol, forced, keep, lo, hi):
+    """Mark the vertices one ring keeps at ``tol``; returns how many it keeps.
+
+    Anchors are the forced vertices; with fewer than two, the leftmost vertex and the vertex
+    farthest from it are added, and each added anchor is dropped again afterwards when the
+    chord over it passes the same one-sided test.
+    """
+    n = len(x)
+    keep[:] = forced
+    extra = np.full(2, -1, dtype=np.int64)
+    n_forced = int(forced.sum())
+    if n_forced == 0:
+        a = 0
+        for i in range(1, n):
+            if x[i] < x[a] or (x[i] == x[a] and y[i] < y[a]):
+                a = i
+        extra[0] = a
+        keep[a] = True
+    first = np.flatnonzero(keep)[0]
+    if n_forced < 2:
+        b = _farthest(x, y, first)
+        if not keep[b]:
+            extra[1] = b
+            keep[b] = True
+    anchors = np.flatnonzero(keep)
+    for t in range(len(anchors)):
+        a = anchors[t]
+        b = anchors[t + 1] if t + 1 < len(anchors) else anchors[0] + n
+        _chain(x, y, a, b, side, tol, keep, lo, hi)
+    count = int(keep.sum())
+    for a in extra:
+        if a < 0 or count <= 3:
+            continue
+        u = a - 1
+        while not keep[u % n]:
+            u -= 1
+        w = a + 1
+        while not keep[w % n]:
+            w += 1
+        if u < 0:
+            u, w = u + n, w + n
+        if _split(x, y, u, w, side, tol) < 0:
+            keep[a] = False
+            count -= 1
+    return count
+
+
+@njit(cache=True)
+def _ring_keep(x, y, side, tol, forced, keep, lo, hi):
+    """Kept vertices of one ring; a ring that would fall below 3 vertices only loses collinear
+    ones (a free sliver thinner than the tolerance stays as it is)."""
+    if len(x) <= 3:
+        keep[:] = True
+        return
+    if _ring_pass(x, y, side, tol, forced, keep, lo, hi) < 3:
+        _ring_pass(x, y, side, 0.0, forced, keep, lo, hi)
+
+
+@njit(cache=True)
+def _signed_area2(x, y):
+    """Twice the signed area of a ring (positive when counter-clockwise)."""
+    n = len(x)
+    s = 0.0
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        s += x[i] * y[j] - x[j] * y[i]
+    return s
+
+
+@njit(cache=True)
+def _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep):
+    """Simplify every active ring in place of ``keep``; the free side is the polygon interior."""
+    longest = 0
+    for r in range(len(ring_off) - 1):
+        longest = max(longest, ring_off[r + 1] - ring_off[r])
+    lo = np.empty(longest + 2, dtype=np.int64)
+    hi = np.empty(longest + 2, dtype=np.int64)
+    for r in range(len(ring_off) - 1):
+        if not active[r]:
+            continue
+        s, e = ring_off[r], ring_off[r + 1]
+        ccw = _signed_area2(x[s:e], y[s:e]) > 0
+        side = 1.0 if ccw == is_shell[r] else -1.0
+        _ring_keep(x[s:e], y[s:e], side, tols[r], forced[s:e], keep[s:e], lo, hi)
+
+
+@njit(cache=True)
+def _duplicates(xb, yb, group):
+    """True where the same (x, y) bit pattern occurs more than once within the same group."""
+    n = len(xb)
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    table = np.full(size, -1, dtype=np.int64)
+    dup = np.zeros(n, dtype=np.bool_)
+    mask = np.uint64(size - 1)
+    for i in range(n):
+        # Integral coordinates have all-zero low mantissa bits: fold the high bits down.
+        h = np.uint64(xb[i]) ^ (np.uint64(yb[i]) * np.uint64(0x9E3779B97F4A7C15))
+        h ^= np.uint64(group[i]) * np.uint64(0xC2B2AE3D27D4EB4F)
+        h ^= h >> np.uint64(32)
+        h *= np.uint64(0xBF58476D1CE4E5B9)
+        h ^= h >> np.uint64(29)
+        slot = h & mask
+        while True:
+            j = table[slot]
+            if j < 0:
+                table[slot] = i
+                break
+            if xb[j] == xb[i] and yb[j] == yb[i] and group[j] == group[i]:
+                dup[i] = True
+                dup[j] = True
+                break
+            slot = (slot + np.uint64(1)) & mask
+    return dup
+
+
+@njit(cache=True)
+def _assemble(x, y, ring_off, keep, rings):
+    """Closed coordinates and ring offsets of the kept vertices of the selected rings."""
+    total = 0
+    for r in rings:
+        total += keep[ring_off[r]:ring_off[r + 1]].sum() + 1
+    out = np.empty((total, 2), dtype=np.float64)
+    off = np.zeros(len(rings) + 1, dtype=np.int64)
+    m = 0
+    for t in range(len(rings)):
+        r = rings[t]
+        start = m
+        for i in range(ring_off[r], ring_off[r + 1]):
+            if keep[i]:
+                out[m, 0], out[m, 1] = x[i], y[i]
+                m += 1
+        out[m] = out[start]
+        m += 1
+        off[t + 1] = m
+    return out, off
+
+
+def _check_tol(tol: float) -> float:
+    try:
+        t = float(tol)
+    except (TypeError, ValueError):
+        raise CdtError(f"simplification tolerance must be a number, got {tol!r}") from None
+    if not math.isfinite(t) or t < 0:
+        raise CdtError(f"simplification tolerance must be a finite number >= 0, got {tol!r}")
+    return t
+
+
+def _bits(v: np.ndarray) -> np.ndarray:
+    """Coordinate bit patterns, with -0.0 folded onto 0.0 so equal values hash equally."""
+    return np.ascontiguousarray(v + 0.0).view(np.int64)
+
+
+def simplify_ring(ring: np.ndarray, tol: float, free_left: bool = True) -> np.ndarray:
+    """Conservative simplification of one closed ring (n, 2), given without its closing point.
+
+    Free space lies left of the walk when ``free_left``. Returns a subsequence of the vertices
+    in which every dropped run lies on the obstacle side of, or on, its chord and within
+    ``tol`` of it; vertices occurring twice are kept, and at least 3 vertices remain.
+    """
+    tol = _check_tol(tol)
+    pts = np.asarray(ring, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise CdtError(f"ring must be an (n, 2) array of points, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise CdtError("ring has non-finite coordinates")
+    x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    n = len(x)
+    forced = _duplicates(_bits(x), _bits(y), np.zeros(n, dtype=np.int64))
+    keep = np.ones(n, dtype=bool)
+    lo, hi = np.empty(n + 2, dtype=np.int64), np.empty(n + 2, dtype=np.int64)
+    _ring_keep(x, y, 1.0 if free_left else -1.0, tol, forced, keep, lo, hi)
+    return pts[keep]
+
+
+def _new_contacts(inp: shapely.Polygon, out: shapely.Polygon) -> bool:
+    """True if two rings of ``out`` meet anywhere their counterparts in ``inp`` do not."""
+    rings_in, rings_out = shapely.get_rings(inp), shapely.get_rings(out)
+    left, right = shapely.STRtree(rings_out).query(rings_out, predicate="intersects")
+    pair = left < right
+    left, right = left[pair], right[pair]
+    meet_in = shapely.intersection(rings_in[left], rings_in[right])
+    meet_out = shapely.intersection(rings_out[left], rings_out[right])
+    return not bool(np.all(shapely.equals(meet_in, meet_out)))
+
+
+def _failures(inp: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Mask of results that are invalid, not covered by their input, or touch themselves anew."""
+    bad = ~(shapely.is_valid(out) & shapely.covers(inp, out))
+    holed = np.flatnonzero(~bad & (shapely.get_num_interior_rings(out) > 0))
+    touching = holed[~shapely.is_simple(shapely.boundary(out[holed]))]
+    for i in touching:
+        bad[i] = _new_contacts(inp[i], out[i])
+    return bad
+
+
+def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shapely.Polygon]:
+    """Conservatively simplify every ring of every polygon (see the module docstring).
+
+    Each result is a valid polygon covered by its input, with the same holes, whose rings meet
+    only where the input's rings meet and whose boundary is within ``tol`` of the input's.
+    A polygon whose result fails is retried with the tolerance halved, at most
+    ``MAX_HALVINGS`` times, and is otherwise returned unchanged.
+    """
+    tol = _check_tol(tol)
+    polys = np.asarray(list(polygons), dtype=object)
+    if len(polys) == 0:
+        return []
+    if not np.all(shapely.get_type_id(polys) == shapely.GeometryType.POLYGON):
+        raise CdtError("simplify_polygons takes polygons only")
+    _, closed, (ring_off, poly_off) = shapely.to_ragged_array(polys)
+    if not np.all(np.isfinite(closed)):
+        raise CdtError("polygon has non-finite coordinates")
+    n_rings = len(ring_off) - 1
+    is_open = np.ones(len(closed), dtype=bool)
+    is_open[ring_off[1:] - 1] = False
+    x, y = np.ascontiguousarray(closed[is_open, 0]), np.ascontiguousarray(closed[is_open, 1])
+    ring_off = ring_off - np.arange(n_rings + 1)
+    ring_owner = np.repeat(np.arange(len(polys)), np.diff(poly_off))
+    is_shell = np.zeros(n_rings, dtype=bool)
+    is_shell[poly_off[:-1]] = True
+    forced = _duplicates(_bits(x), _bits(y), np.repeat(ring_owner, np.diff(ring_off)))
+
+    result = polys.copy()
+    keep = np.ones(len(x), dtype=bool)
+    pending = np.arange(len(polys))
+    for level in range(MAX_HALVINGS + 1 if tol > 0 else 1):
+        if len(pending) == 0:
+            break
+        active = np.isin(ring_owner, pending)
+        tols = np.full(n_rings, tol / 2**level)
+        _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep)
+        rings = np.flatnonzero(active)
+        coords, r_off = _assemble(x, y, ring_off, keep, rings)
+        p_off = np.searchsorted(rings, poly_off[np.append(pending, pending[-1] + 1)])
+        out = shapely.from_ragged_array(shapely.GeometryType.POLYGON, coords, (r_off, p_off))
+        bad = _failures(polys[pending], out)
+        result[pending[~bad]] = out[~bad]
+        pending = pending[bad]
+    return list(result)
