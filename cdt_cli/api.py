@@ -233,17 +233,16 @@ class Init:
     def distances(self, goals) -> np.ndarray:
         """Optimal length to each of (N, 2) goals; inf where unreachable or not free."""
         goals = _points(goals)
-        cells = self.map.locate(goals)
-        length, _, _ = best_candidates(self.candidates, cells, goals)
+        length, _, _ = best_candidates(self.candidates, *self.map.locator.locate_all(goals), goals)
         return length
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
         x, y = _point(goal, "goal")
-        cell = self.map.locator.locate_one(x, y)
-        if cell < 0:
+        cells = self.map.locator.locate_one(x, y)
+        if not cells:
             return self.get_goals([(x, y)], snap=snap)[0]
-        length, row, qx, qy = best_one(self.candidates, cell, x, y)
+        length, row, qx, qy = min(best_one(self.candidates, c, x, y) for c in cells)
         if row < 0:
             return GoalResult((x, y), False, math.inf, None)
         root = int(self.arrays["cand_root"][row])
@@ -264,9 +263,8 @@ class Init:
                 pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
             else:
                 errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
-        if snap:
-            cells = self.map.locate(pts)
-        length, row, via = best_candidates(self.candidates, cells, pts)
+        pidx, held = self.map.locator.locate_all(pts)
+        length, row, via = best_candidates(self.candidates, pidx, held, pts)
         out = []
         chain = self._chain()
         for i in range(len(pts)):

@@ -185,39 +185,41 @@ def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, in
     return best, row, bx, by
 
 
-def best_candidates(cand: Candidates, cells: np.ndarray, goals: np.ndarray):
-    """For goals (N, 2) in cells (N,) (-1 = none): (length, row index, via point q).
+def best_candidates(cand: Candidates, pidx: np.ndarray, cells: np.ndarray, goals: np.ndarray):
+    """Best candidate of each of (N, 2) goals over all (goal, cell) pairs that hold it.
 
-    Length is inf and row -1 where the goal's cell has no reached candidate.
+    ``pidx``/``cells`` pair goals with every cell whose closure holds them, goals in order: a
+    goal on a cutline is answered by either cell, but a goal on a pinch point touches cells of
+    two wedges that are reached differently, so the minimum is over all of them.
+    Returns (length, row index, via point q); length inf and row -1 where no candidate is
+    reached.
     """
     n = len(goals)
     length = np.full(n, np.inf)
     row = np.full(n, -1, dtype=np.int64)
     via = np.full((n, 2), np.nan)
-    ok = cells >= 0
-    gi = np.flatnonzero(ok)
-    c = cells[gi]
-    start, stop = cand.ptr[c], cand.ptr[c + 1]
+    start, stop = cand.ptr[cells], cand.ptr[cells + 1]
     cnt = stop - start
-    has = cnt > 0
-    gi, start, cnt = gi[has], start[has], cnt[has]
-    if len(gi) == 0:
+    if cnt.sum() == 0:
         return length, row, via
-    seg = np.repeat(np.arange(len(gi)), cnt)
+    gid = np.repeat(pidx, cnt)
     idx = np.repeat(start, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-    gs = gi[seg]
-    val, qx, qy = evaluate(cand.columns, idx, goals[gs, 0], goals[gs, 1])
-    offs = np.cumsum(cnt) - cnt
+    val, qx, qy = evaluate(cand.columns, idx, goals[gid, 0], goals[gid, 1])
+    new = np.empty(len(gid), dtype=bool)
+    new[0] = True
+    np.not_equal(gid[1:], gid[:-1], out=new[1:])
+    offs = np.flatnonzero(new)
+    gi = gid[offs]
     best = np.minimum.reduceat(val, offs)
-    # first row attaining the minimum in each segment
-    hit = val == best[seg]
+    seg = np.cumsum(new) - 1
+    # first row attaining the minimum in each goal's run
     first = np.full(len(gi), -1, dtype=np.int64)
-    pos = np.flatnonzero(hit)[::-1]
+    pos = np.flatnonzero(val == best[seg])[::-1]
     first[seg[pos]] = pos
     finite = np.isfinite(best)
     length[gi] = best
-    row[gi[finite]] = idx[first[finite]]
     pick = first[finite]
+    row[gi[finite]] = idx[pick]
     via[gi[finite]] = np.column_stack([qx[pick], qy[pick]])
     return length, row, via
 

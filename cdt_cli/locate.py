@@ -94,6 +94,13 @@ class Locator:
         s = pl[:, :, 0] * p[:, None, 0] + pl[:, :, 1] * p[:, None, 1] - pl[:, :, 2]
         return (s <= self.eps).all(axis=1)
 
+    def locate_all(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point index, cell) for every cell whose closure holds each point, points in order."""
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        pidx, cells = self._pairs(pts)
+        inside = self._inside(pts, pidx, cells)
+        return pidx[inside], cells[inside]
+
     def locate(self, pts: np.ndarray) -> np.ndarray:
         """Cell id of each (N, 2) point, -1 where no cell holds it (obstacle or outside)."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
@@ -105,25 +112,26 @@ class Locator:
         out[pidx[sel]] = cells[sel]
         return out
 
-    def locate_one(self, x: float, y: float) -> int:
-        """``locate`` for one point in plain Python: a few microseconds, no array overhead."""
+    def locate_one(self, x: float, y: float) -> list[int]:
+        """Every cell holding one point, in plain Python: a few microseconds, no array overhead."""
         nx, ny = self.shape
         i = math.floor((x - self.origin[0]) / self.size)
         j = math.floor((y - self.origin[1]) / self.size)
         if not (0 <= i < nx and 0 <= j < ny):
-            return int(self.locate(np.array([[x, y]]))[0])
+            return self.cells_at((x, y))
         b = j * nx + i
         if self._py is None:
             self._py = (self.bucket_ptr.tolist(), self.bucket_cells.tolist(), {})
         ptr, cells, planes = self._py
         eps = self.eps
+        found = []
         for c in cells[ptr[b] : ptr[b + 1]]:
             rows = planes.get(c)
             if rows is None:
                 rows = planes[c] = self.planes[c].tolist()
             if all(a * x + bb * y - cc <= eps for a, bb, cc in rows):
-                return c
-        return -1
+                found.append(c)
+        return found
 
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""

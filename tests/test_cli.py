@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from cdt_cli.api import build_map, load_init
-from tests.cli_run import run_cli
+from cli_run import run_cli
 
 
 @pytest.fixture(scope="module")

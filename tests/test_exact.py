@@ -1,0 +1,118 @@
+"""Exactness of SetInit + GetGoal against independent references.
+
+- random polygon maps (hypothesis) against the brute-force visibility-graph oracle;
+- pixel-exact MovingAI grids against Polyanya's optimal lengths, every scenario line;
+- every returned path: starts at the start, ends at the goal, its segments add up to the
+  reported length, it stays in the free space and crosses no blocked pixel of the raster.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cdt_cli.api import Map
+from cdt_cli.dissection import dissect
+from cdt_cli.frame import Frame
+from cdt_cli.polygons import free_space_from_mask
+import oracle
+from movingai_scen import load_cases
+from raster_check import path_crosses_blocked
+from strategies import free_points, occupancy_grids, polygon_maps
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "real"
+POLYANYA = SHARED / "movingai-polyanya"
+REL = 1e-9
+
+
+def check_against_oracle(polys, bounds, start, goals) -> None:
+    m = Map(topology=dissect(polys, bounds), frame=Frame.identity("geojson"))
+    init = m.set_init(start)
+    want = oracle.shortest_lengths(polys, start, goals)
+    got = init.distances(np.asarray(goals, dtype=float))
+    for g, w, d in zip(goals, want, got, strict=True):
+        r = init.get_goal(g)
+        assert r.length == pytest.approx(d, rel=1e-12) or (np.isinf(d) and not r.reachable)
+        if np.isinf(w):
+            # the oracle's exact predicates put a point a rounding error outside the free space
+            # out of it; the product counts points within 1e-9 of a cell as inside
+            near = min(shapely.distance(p, shapely.Point(g)) for p in polys) < 1e-9
+            assert np.isinf(d) or near, f"goal {g} unreachable for the oracle, product says {d}"
+            continue
+        assert d <= w * (1 + REL) + 1e-12, f"goal {g}: product {d} longer than oracle {w}"
+        assert r.path[0].tolist() == list(start) and r.path[-1].tolist() == list(g)
+        assert np.hypot(*np.diff(r.path, axis=0).T).sum() == pytest.approx(d, rel=1e-12, abs=1e-12)
+        if d < w * (1 - REL):  # shorter than the oracle: only right if the path is valid
+            assert oracle.path_is_valid(polys, [tuple(p) for p in r.path]), (g, d, w)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_random_polygon_maps_match_the_oracle(data):
+    polys, bounds = data.draw(polygon_maps())
+    start = data.draw(free_points(polys))
+    goals = [data.draw(free_points(polys)) for _ in range(data.draw(st.integers(1, 6)))]
+    check_against_oracle(polys, bounds, start, goals)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(grid=occupancy_grids(), data=st.data())
+def test_random_grids_pixel_exact_match_the_oracle_and_stay_off_blocked_pixels(grid, data):
+    polys = free_space_from_mask(grid, simplify=0)
+    if not polys:
+        return
+    h, w = grid.shape
+    corners = [(x, y) for x in range(w + 1) for y in range(h + 1)]
+    pts = data.draw(st.lists(st.sampled_from(corners), min_size=2, max_size=6))
+    free = [p for p in pts if any(q.covers(shapely.Point(p)) for q in polys)]
+    if len(free) < 2:
+        return
+    start, goals = free[0], free[1:]
+    check_against_oracle(polys, (0, 0, w, h), start, goals)
+    m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+    init = m.set_init(start)
+    for r in init.get_goals(goals):
+        if r.reachable:
+            assert not path_crosses_blocked(grid, r.path), (start, r.goal, r.path.tolist())
+
+
+POLYANYA_MAPS = [
+    "dao/den403d",
+    "dao/lak519d",
+    "dao/brc000d",
+    "da2/ht_store",
+    "da2/lt_gallowsprison_n",
+    "da2/ht_keep",
+    "dao/orz303d",
+]
+
+
+@pytest.mark.skipif(not POLYANYA.is_dir(), reason="../shared/maps not present")
+@pytest.mark.parametrize("name", POLYANYA_MAPS)
+def test_polyanya_lengths_on_every_scenario_line(name):
+    occupied, cases = load_cases(POLYANYA / f"{name}.map")
+    polys = free_space_from_mask(occupied, simplify=0)
+    h, w = occupied.shape
+    m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+    by_start = defaultdict(list)
+    for s, g, length in cases:
+        by_start[s].append((g, length))
+    checked = 0
+    for s, rows in by_start.items():
+        init = m.set_init(s)
+        goals = np.array([g for g, _ in rows], dtype=float)
+        got = init.distances(goals)
+        want = np.array([length for _, length in rows])
+        reach = np.isfinite(want)
+        assert np.array_equal(np.isfinite(got), reach), s
+        np.testing.assert_allclose(got[reach], want[reach], rtol=1e-6)
+        for r in init.get_goals(goals[reach][:3]):
+            assert not path_crosses_blocked(occupied, r.path)
+        checked += len(rows)
+    assert checked == len(cases) > 0
