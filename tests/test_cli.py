@@ -9,9 +9,9 @@ import json
 import cv2
 import numpy as np
 import pytest
+from cli_run import run_cli
 
 from cdt_cli.api import build_map, load_init
-from cli_run import run_cli
 
 
 @pytest.fixture(scope="module")

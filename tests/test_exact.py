@@ -12,19 +12,19 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+import oracle
 import pytest
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from movingai_scen import load_cases
+from raster_check import path_crosses_blocked
+from strategies import free_points, occupancy_grids, polygon_maps
 
 from cdt_cli.api import Map
 from cdt_cli.dissection import dissect
 from cdt_cli.frame import Frame
 from cdt_cli.polygons import free_space_from_mask
-import oracle
-from movingai_scen import load_cases
-from raster_check import path_crosses_blocked
-from strategies import free_points, occupancy_grids, polygon_maps
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "real"
 POLYANYA = SHARED / "movingai-polyanya"
