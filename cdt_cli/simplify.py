@@ -29,12 +29,85 @@ MAX_HALVINGS = 4
 
 
 @njit(cache=True)
-def _split(x, y, i, j, side, tol):
+def _orient(ax, ay, bx, by, cx, cy):
+    """Sign of the turn a -> b -> c (exact for integral coordinates below 2**25)."""
+    d = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    return 1 if d > 0 else (-1 if d < 0 else 0)
+
+
+@njit(cache=True)
+def _meets_elsewhere(ax, ay, bx, by, ux, uy, vx, vy):
+    """True if segments ab and uv share a point other than a or b."""
+    o1 = _orient(ax, ay, bx, by, ux, uy)
+    o2 = _orient(ax, ay, bx, by, vx, vy)
+    if o1 == 0 and o2 == 0:  # collinear: overlap along ab beyond a single endpoint?
+        dx, dy = bx - ax, by - ay
+        tu = (ux - ax) * dx + (uy - ay) * dy
+        tv = (vx - ax) * dx + (vy - ay) * dy
+        lo, hi = max(min(tu, tv), 0.0), min(max(tu, tv), dx * dx + dy * dy)
+        return lo < hi or (lo == hi and 0.0 < lo < dx * dx + dy * dy)
+    o3 = _orient(ux, uy, vx, vy, ax, ay)
+    o4 = _orient(ux, uy, vx, vy, bx, by)
+    if o1 * o2 > 0 or o3 * o4 > 0:
+        return False
+    if o1 == 0:
+        px, py = ux, uy
+    elif o2 == 0:
+        px, py = vx, vy
+    else:  # they touch at a or b, or cross properly
+        return o3 != 0 and o4 != 0
+    return not ((px == ax and py == ay) or (px == bx and py == by))
+
+
+@njit(cache=True)
+def _chord_blocked(grid, s, i, j, n):
+    """True if chord i..j of the ring starting at global vertex ``s`` meets the boundary of its
+    polygon anywhere except its end points and the sub-chain it replaces.
+
+    Walks the grid cells along the chord, column by column, one cell wider on each side.
+    """
+    gx, gy, nxt, ring_start, poly_of, cell_start, cell_edges, origin, dims = grid
+    ga, gb = s + i % n, s + j % n
+    ax, ay, bx, by = gx[ga], gy[ga], gx[gb], gy[gb]
+    x0, y0, size = origin[0], origin[1], origin[2]
+    ncx, ncy = dims[0], dims[1]
+    poly = poly_of[ga]
+    c0 = int((min(ax, bx) - x0) / size) - 1
+    c1 = int((max(ax, bx) - x0) / size) + 1
+    for cx in range(max(c0, 0), min(c1, ncx - 1) + 1):
+        # y-range of the chord over this column
+        xl, xr = x0 + cx * size, x0 + (cx + 1) * size
+        if ax == bx:
+            ylo, yhi = min(ay, by), max(ay, by)
+        else:
+            tl = min(max((xl - ax) / (bx - ax), 0.0), 1.0)
+            tr = min(max((xr - ax) / (bx - ax), 0.0), 1.0)
+            ya, yb = ay + tl * (by - ay), ay + tr * (by - ay)
+            ylo, yhi = min(ya, yb), max(ya, yb)
+        r0 = max(int((ylo - y0) / size) - 1, 0)
+        r1 = min(int((yhi - y0) / size) + 1, ncy - 1)
+        for cy in range(r0, r1 + 1):
+            cell = cy * ncx + cx
+            for t in range(cell_start[cell], cell_start[cell + 1]):
+                e = cell_edges[t]
+                if poly_of[e] != poly:
+                    continue
+                if ring_start[e] == s and (e - s - i) % n < j - i:
+                    continue  # an edge of the replaced sub-chain
+                f = nxt[e]
+                if _meets_elsewhere(ax, ay, bx, by, gx[e], gy[e], gx[f], gy[f]):
+                    return True
+    return False
+
+
+@njit(cache=True)
+def _split(x, y, i, j, side, tol, grid, s):
     """Vertex at which chord i..j (indices taken mod n) must split, or -1 to accept the chord.
 
     The farthest vertex strictly on the free side wins; otherwise the vertex farthest from the
-    chord segment on the obstacle side, if it is farther than ``tol``. A chord of length zero
-    (a loop back to the same point) always splits at its farthest vertex.
+    chord segment on the obstacle side, if it is farther than ``tol`` or if the chord meets the
+    polygon's boundary elsewhere. A chord of length zero (a loop back to the same point)
+    always splits at its farthest vertex.
     """
     n = len(x)
     ia, ja = i % n, j % n
@@ -63,13 +136,13 @@ def _split(x, y, i, j, side, tol):
             best_far, k_far = d2, k
     if k_free >= 0:
         return k_free
-    if l2 == 0.0 or best_far > tol * tol:
+    if l2 == 0.0 or best_far > tol * tol or _chord_blocked(grid, s, i, j, n):
         return k_far
     return -1
 
 
 @njit(cache=True)
-def _chain(x, y, i, j, side, tol, keep, lo, hi):
+def _chain(x, y, i, j, side, tol, keep, lo, hi, grid, s):
     """One-sided Douglas-Peucker on the chain i..j (unwrapped indices), marking kept vertices."""
     n = len(x)
     top = 0
@@ -80,7 +153,7 @@ def _chain(x, y, i, j, side, tol, keep, lo, hi):
         a, b = lo[top], hi[top]
         if b - a < 2:
             continue
-        k = _split(x, y, a, b, side, tol)
+        k = _split(x, y, a, b, side, tol, grid, s)
         if k < 0:
             continue
         keep[k % n] = True
@@ -101,7 +174,7 @@ def _farthest(x, y, a):
 
 
 @njit(cache=True)
-def _ring_pass(x, y, side, tol, forced, keep, lo, hi):
+def _ring_pass(x, y, side, tol, forced, keep, lo, hi, grid, s):
     """Mark the vertices one ring keeps at ``tol``; returns how many it keeps.
 
     Anchors are the forced vertices; with fewer than two, the leftmost vertex and the vertex
@@ -129,7 +202,7 @@ def _ring_pass(x, y, side, tol, forced, keep, lo, hi):
     for t in range(len(anchors)):
         a = anchors[t]
         b = anchors[t + 1] if t + 1 < len(anchors) else anchors[0] + n
-        _chain(x, y, a, b, side, tol, keep, lo, hi)
+        _chain(x, y, a, b, side, tol, keep, lo, hi, grid, s)
     count = int(keep.sum())
     for a in extra:
         if a < 0 or count <= 3:
@@ -142,21 +215,21 @@ def _ring_pass(x, y, side, tol, forced, keep, lo, hi):
             w += 1
         if u < 0:
             u, w = u + n, w + n
-        if _split(x, y, u, w, side, tol) < 0:
+        if _split(x, y, u, w, side, tol, grid, s) < 0:
             keep[a] = False
             count -= 1
     return count
 
 
 @njit(cache=True)
-def _ring_keep(x, y, side, tol, forced, keep, lo, hi):
+def _ring_keep(x, y, side, tol, forced, keep, lo, hi, grid, s):
     """Kept vertices of one ring; a ring that would fall below 3 vertices only loses collinear
     ones (a free sliver thinner than the tolerance stays as it is)."""
     if len(x) <= 3:
         keep[:] = True
         return
-    if _ring_pass(x, y, side, tol, forced, keep, lo, hi) < 3:
-        _ring_pass(x, y, side, 0.0, forced, keep, lo, hi)
+    if _ring_pass(x, y, side, tol, forced, keep, lo, hi, grid, s) < 3:
+        _ring_pass(x, y, side, 0.0, forced, keep, lo, hi, grid, s)
 
 
 @njit(cache=True)
@@ -171,7 +244,7 @@ def _signed_area2(x, y):
 
 
 @njit(cache=True)
-def _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep):
+def _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep, grid):
     """Simplify every active ring in place of ``keep``; the free side is the polygon interior."""
     longest = 0
     for r in range(len(ring_off) - 1):
@@ -184,7 +257,7 @@ def _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep):
         s, e = ring_off[r], ring_off[r + 1]
         ccw = _signed_area2(x[s:e], y[s:e]) > 0
         side = 1.0 if ccw == is_shell[r] else -1.0
-        _ring_keep(x[s:e], y[s:e], side, tols[r], forced[s:e], keep[s:e], lo, hi)
+        _ring_keep(x[s:e], y[s:e], side, tols[r], forced[s:e], keep[s:e], lo, hi, grid, s)
 
 
 @njit(cache=True)
@@ -240,6 +313,58 @@ def _assemble(x, y, ring_off, keep, rings):
     return out, off
 
 
+@njit(cache=True)
+def _box_cells(x, y, e, f, x0, y0, size, ncx, ncy):
+    """Column and row ranges of the grid cells overlapped by the bounding box of edge e-f."""
+    c0 = min(int((min(x[e], x[f]) - x0) / size), ncx - 1)
+    c1 = min(int((max(x[e], x[f]) - x0) / size), ncx - 1)
+    r0 = min(int((min(y[e], y[f]) - y0) / size), ncy - 1)
+    r1 = min(int((max(y[e], y[f]) - y0) / size), ncy - 1)
+    return c0, c1, r0, r1
+
+
+@njit(cache=True)
+def _bucket_edges(x, y, nxt, x0, y0, size, ncx, ncy):
+    """CSR lists of the edges (by start vertex) whose bounding box overlaps each grid cell."""
+    start = np.zeros(ncx * ncy + 1, dtype=np.int64)
+    for e in range(len(x)):
+        c0, c1, r0, r1 = _box_cells(x, y, e, nxt[e], x0, y0, size, ncx, ncy)
+        for cy in range(r0, r1 + 1):
+            for cx in range(c0, c1 + 1):
+                start[cy * ncx + cx + 1] += 1
+    start = np.cumsum(start)
+    edges = np.empty(start[-1], dtype=np.int64)
+    fill = start[:-1].copy()
+    for e in range(len(x)):
+        c0, c1, r0, r1 = _box_cells(x, y, e, nxt[e], x0, y0, size, ncx, ncy)
+        for cy in range(r0, r1 + 1):
+            for cx in range(c0, c1 + 1):
+                edges[fill[cy * ncx + cx]] = e
+                fill[cy * ncx + cx] += 1
+    return start, edges
+
+
+def _edge_grid(x: np.ndarray, y: np.ndarray, ring_off: np.ndarray, poly_of: np.ndarray) -> tuple:
+    """Uniform grid over all boundary edges, about two edges per cell, for the chord tests."""
+    n = len(x)
+    ring_len = np.diff(ring_off)
+    ring_start = np.repeat(ring_off[:-1], ring_len)
+    nxt = np.arange(1, n + 1)
+    nxt[ring_off[1:] - 1] = ring_off[:-1]
+    x0, y0 = float(x.min()), float(y.min())
+    w, h = float(x.max()) - x0, float(y.max()) - y0
+    size = max(math.sqrt(max(w * h, w * w / n, h * h / n, 1e-300) / n) * 1.5, 1e-300)
+    ncx, ncy = int(w / size) + 1, int(h / size) + 1
+    start, edges = _bucket_edges(x, y, nxt, x0, y0, size, ncx, ncy)
+    return (x, y, nxt, ring_start, poly_of, start, edges,
+            np.array([x0, y0, size]), np.array([ncx, ncy], dtype=np.int64))
+
+
+def _exact(x: np.ndarray, y: np.ndarray) -> bool:
+    """Whether the orientation tests are exact: integral coordinates below 2**25."""
+    return all(np.all(v == np.round(v)) and np.abs(v).max() < 2**25 for v in (x, y))
+
+
 def _check_tol(tol: float) -> float:
     try:
         t = float(tol)
@@ -270,10 +395,14 @@ def simplify_ring(ring: np.ndarray, tol: float, free_left: bool = True) -> np.nd
         raise CdtError("ring has non-finite coordinates")
     x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
     n = len(x)
-    forced = _duplicates(_bits(x), _bits(y), np.zeros(n, dtype=np.int64))
+    if n == 0:
+        return pts.copy()
+    group = np.zeros(n, dtype=np.int64)
+    forced = _duplicates(_bits(x), _bits(y), group)
     keep = np.ones(n, dtype=bool)
     lo, hi = np.empty(n + 2, dtype=np.int64), np.empty(n + 2, dtype=np.int64)
-    _ring_keep(x, y, 1.0 if free_left else -1.0, tol, forced, keep, lo, hi)
+    grid = _edge_grid(x, y, np.array([0, n]), group)
+    _ring_keep(x, y, 1.0 if free_left else -1.0, tol, forced, keep, lo, hi, grid, 0)
     return pts[keep]
 
 
@@ -288,9 +417,15 @@ def _new_contacts(inp: shapely.Polygon, out: shapely.Polygon) -> bool:
     return not bool(np.all(shapely.equals(meet_in, meet_out)))
 
 
-def _failures(inp: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Mask of results that are invalid, not covered by their input, or touch themselves anew."""
-    bad = ~(shapely.is_valid(out) & shapely.covers(inp, out))
+def _failures(inp: np.ndarray, out: np.ndarray, exact: bool) -> np.ndarray:
+    """Mask of results that are invalid, not covered by their input, or touch themselves anew.
+
+    With exact orientation tests no chord meets the input boundary outside its own notch, so
+    a valid result is covered by its input and the (costly) ``covers`` test is skipped.
+    """
+    bad = ~shapely.is_valid(out)
+    if not exact:
+        bad |= ~shapely.covers(inp, out)
     holed = np.flatnonzero(~bad & (shapely.get_num_interior_rings(out) > 0))
     touching = holed[~shapely.is_simple(shapely.boundary(out[holed]))]
     for i in touching:
@@ -323,7 +458,10 @@ def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shape
     ring_owner = np.repeat(np.arange(len(polys)), np.diff(poly_off))
     is_shell = np.zeros(n_rings, dtype=bool)
     is_shell[poly_off[:-1]] = True
-    forced = _duplicates(_bits(x), _bits(y), np.repeat(ring_owner, np.diff(ring_off)))
+    poly_of = np.repeat(ring_owner, np.diff(ring_off))
+    forced = _duplicates(_bits(x), _bits(y), poly_of)
+    grid = _edge_grid(x, y, ring_off, poly_of)
+    exact = _exact(x, y)
 
     result = polys.copy()
     keep = np.ones(len(x), dtype=bool)
@@ -333,12 +471,12 @@ def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shape
             break
         active = np.isin(ring_owner, pending)
         tols = np.full(n_rings, tol / 2**level)
-        _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep)
+        _keep_rings(x, y, ring_off, is_shell, tols, active, forced, keep, grid)
         rings = np.flatnonzero(active)
         coords, r_off = _assemble(x, y, ring_off, keep, rings)
         p_off = np.searchsorted(rings, poly_off[np.append(pending, pending[-1] + 1)])
         out = shapely.from_ragged_array(shapely.GeometryType.POLYGON, coords, (r_off, p_off))
-        bad = _failures(polys[pending], out)
+        bad = _failures(polys[pending], out, exact)
         result[pending[~bad]] = out[~bad]
         pending = pending[bad]
     return list(result)
