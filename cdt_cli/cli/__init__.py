@@ -5,12 +5,11 @@ from __future__ import annotations
 import os
 import sys
 
-import click
 import typer
 
+from cdt_cli.cli import get_goal
 from cdt_cli.cli.build_map import build_map
 from cdt_cli.cli.export import export
-from cdt_cli.cli.get_goal import get_goal
 from cdt_cli.cli.info import info
 from cdt_cli.cli.render import render
 from cdt_cli.cli.set_init import set_init
@@ -28,6 +27,19 @@ app = typer.Typer(
 app.command("build-map")(build_map)
 app.command("set-init")(set_init)
 app.command("info")(info)
+
+
+@app.command(
+    "get-goal",
+    help=get_goal.HELP + "\n\nUsage: cdt get-goal INIT [--goal X Y]... [--goals FILE|-] "
+    "[--format text|json|jsonl|csv|geojson] [--encoding] [--map MAP] [--snap]",
+    context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
+    add_help_option=False,
+)
+def _get_goal_entry(ctx: typer.Context) -> None:
+    get_goal.main(ctx.args)
+
+
 app.command("export")(export)
 app.command("render")(render)
 
@@ -35,19 +47,12 @@ app.command("render")(render)
 def main() -> None:
     """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
     args = sys.argv[1:]
-    if args[:1] == ["get-goal"]:
-        # the query path: straight to its click command, without building the typer app
-        cli, prog, args = get_goal, "cdt get-goal", args[1:]
-    else:
-        cli, prog = typer.main.get_command(app), "cdt"
-        cli.add_command(get_goal)
     try:
-        cli(args=args, prog_name=prog)
-    except click.exceptions.Exit as e:
-        sys.exit(e.exit_code)
-    except click.ClickException as e:
-        e.show()
-        sys.exit(e.exit_code)
+        if args[:1] == ["get-goal"]:
+            # the query path: parsed directly, without building the typer app
+            get_goal.main(args[1:])
+        else:
+            app(args=args, prog_name="cdt")
     except CdtError as e:
         print(f"cdt: error: {e}", file=sys.stderr)
         sys.exit(2)

@@ -6,13 +6,12 @@ bounded memory. Exit code 0: all reachable; 3: some unreachable; 2: some goal no
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from collections.abc import Iterator
 from enum import Enum
 from pathlib import Path
-
-import click
 
 from cdt_cli.cli.options import parse_point
 from cdt_cli.errors import CdtError
@@ -52,7 +51,7 @@ def _parse(where: str, n: int, text: str) -> tuple[float, float]:
     return parse_point(parts, f"{where}:{n}")
 
 
-def _goals(goal: list[tuple[str, str]], goals_file: str | None) -> Iterator[tuple[float, float]]:
+def _goals(goal: list[list[str]], goals_file: str | None) -> Iterator[tuple[float, float]]:
     for g in goal:
         yield parse_point(g, "--goal")
     if goals_file is not None:
@@ -135,56 +134,77 @@ class _Writer:
         self.out.flush()
 
 
-@click.command("get-goal", context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("init_file", metavar="INIT", type=click.Path(path_type=Path))
-@click.option(
-    "--goal",
-    "goal",
-    nargs=2,
-    multiple=True,
-    metavar="X Y",
-    help="A goal point, in the map's frame (repeatable).",
-)
-@click.option(
-    "--goals",
-    "goals_file",
-    metavar="FILE|-",
-    help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin.",
-)
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice([f.value for f in Format]),
-    default="text",
-    show_default=True,
-    help="Output format.",
-)
-@click.option("--encoding", is_flag=True, help="Add each path's CDT encoding (its cells).")
-@click.option(
-    "--map",
-    "map_file",
-    type=click.Path(path_type=Path),
-    help="The .cdtmap, if it has moved since set-init.",
-)
-@click.option(
-    "--snap",
-    is_flag=True,
-    help="Move goals outside free space to the nearest free point (and say so).",
-)
+HELP = """Answer the globally optimal path to each goal (GetGoal).
+
+Exit code 0: every goal reachable; 3: some goal unreachable (the others are answered);
+2: bad input, e.g. a goal outside the map or inside an obstacle."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with cdt's error style: one line on stderr, exit code 2."""
+
+    def error(self, message: str) -> None:
+        raise CdtError(f"get-goal: {message} (see cdt get-goal --help)")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="cdt get-goal", description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("init_file", metavar="INIT", type=Path, help="A .cdtinit file from set-init.")
+    p.add_argument(
+        "--goal",
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("X", "Y"),
+        help="A goal point, in the map's frame (repeatable).",
+    )
+    p.add_argument(
+        "--goals",
+        dest="goals_file",
+        metavar="FILE|-",
+        help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin.",
+    )
+    p.add_argument(
+        "--format",
+        dest="fmt",
+        choices=[f.value for f in Format],
+        default="text",
+        help="Output format (default: text).",
+    )
+    p.add_argument(
+        "--encoding",
+        action="store_true",
+        help="Add each path's CDT encoding (its sequence of cells).",
+    )
+    p.add_argument(
+        "--map", dest="map_file", type=Path, help="The .cdtmap, if it has moved since set-init."
+    )
+    p.add_argument(
+        "--snap",
+        action="store_true",
+        help="Move goals outside free space to the nearest free point (and say so).",
+    )
+    return p
+
+
+def main(argv: list[str]) -> None:
+    """Run ``cdt get-goal`` with its arguments (parsed here: --goal X Y repeats)."""
+    a = parser().parse_args(argv)
+    get_goal(a.init_file, a.goal, a.goals_file, a.fmt, a.encoding, a.map_file, a.snap)
+
+
 def get_goal(
     init_file: Path,
-    goal: tuple[tuple[str, str], ...],
+    goal: list[list[str]],
     goals_file: str | None,
     fmt: str,
     encoding: bool,
     map_file: Path | None,
     snap: bool,
 ) -> None:
-    """Answer the globally optimal path to each goal (GetGoal).
-
-    Exit code 0: every goal reachable; 3: some goal unreachable (the others are answered);
-    2: bad input, e.g. a goal outside the map or inside an obstacle.
-    """
+    """GetGoal for every goal given, streamed to stdout in the chosen format."""
     from cdt_cli.api import load_init
     from cdt_cli.getgoal import cell_sequence
 
