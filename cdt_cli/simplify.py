@@ -64,7 +64,9 @@ def _chord_blocked(grid, s, i, j, n):
     """True if chord i..j of the ring starting at global vertex ``s`` meets the boundary of its
     polygon anywhere except its end points and the sub-chain it replaces.
 
-    Walks the grid cells along the chord, column by column, one cell wider on each side.
+    Walks the grid cells along the chord column by column; each edge is listed in every cell
+    its bounding box overlaps, so a shared point lies in a cell the walk visits (the chord's
+    y-range per column is widened by a rounding margin).
     """
     gx, gy, nxt, ring_start, poly_of, cell_start, cell_edges, origin, dims = grid
     ga, gb = s + i % n, s + j % n
@@ -72,9 +74,9 @@ def _chord_blocked(grid, s, i, j, n):
     x0, y0, size = origin[0], origin[1], origin[2]
     ncx, ncy = dims[0], dims[1]
     poly = poly_of[ga]
-    c0 = int((min(ax, bx) - x0) / size) - 1
-    c1 = int((max(ax, bx) - x0) / size) + 1
-    for cx in range(max(c0, 0), min(c1, ncx - 1) + 1):
+    c0 = min(int((min(ax, bx) - x0) / size), ncx - 1)
+    c1 = min(int((max(ax, bx) - x0) / size), ncx - 1)
+    for cx in range(c0, c1 + 1):
         # y-range of the chord over this column
         xl, xr = x0 + cx * size, x0 + (cx + 1) * size
         if ax == bx:
@@ -84,8 +86,9 @@ def _chord_blocked(grid, s, i, j, n):
             tr = min(max((xr - ax) / (bx - ax), 0.0), 1.0)
             ya, yb = ay + tl * (by - ay), ay + tr * (by - ay)
             ylo, yhi = min(ya, yb), max(ya, yb)
-        r0 = max(int((ylo - y0) / size) - 1, 0)
-        r1 = min(int((yhi - y0) / size) + 1, ncy - 1)
+        margin = 1e-9 * (size + abs(ylo) + abs(yhi))
+        r0 = max(int((ylo - margin - y0) / size), 0)
+        r1 = min(int((yhi + margin - y0) / size), ncy - 1)
         for cy in range(r0, r1 + 1):
             cell = cy * ncx + cx
             for t in range(cell_start[cell], cell_start[cell + 1]):
@@ -353,7 +356,7 @@ def _edge_grid(x: np.ndarray, y: np.ndarray, ring_off: np.ndarray, poly_of: np.n
     nxt[ring_off[1:] - 1] = ring_off[:-1]
     x0, y0 = float(x.min()), float(y.min())
     w, h = float(x.max()) - x0, float(y.max()) - y0
-    size = max(math.sqrt(max(w * h, w * w / n, h * h / n, 1e-300) / n) * 1.5, 1e-300)
+    size = max(math.sqrt(max(w * h, w * w / n, h * h / n, 1e-300) / n), 1e-300)
     ncx, ncy = int(w / size) + 1, int(h / size) + 1
     start, edges = _bucket_edges(x, y, nxt, x0, y0, size, ncx, ncy)
     return (x, y, nxt, ring_start, poly_of, start, edges,
@@ -421,11 +424,13 @@ def _failures(inp: np.ndarray, out: np.ndarray, exact: bool) -> np.ndarray:
     """Mask of results that are invalid, not covered by their input, or touch themselves anew.
 
     With exact orientation tests no chord meets the input boundary outside its own notch, so
-    a valid result is covered by its input and the (costly) ``covers`` test is skipped.
+    chords neither cross nor touch anything new, and a valid result is covered by its input:
+    only validity is tested (it catches a hole swallowed whole by a notch).
     """
     bad = ~shapely.is_valid(out)
-    if not exact:
-        bad |= ~shapely.covers(inp, out)
+    if exact:
+        return bad
+    bad |= ~shapely.covers(inp, out)
     holed = np.flatnonzero(~bad & (shapely.get_num_interior_rings(out) > 0))
     touching = holed[~shapely.is_simple(shapely.boundary(out[holed]))]
     for i in touching:
