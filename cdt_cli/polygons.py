@@ -20,8 +20,6 @@ from collections.abc import Callable
 import numpy as np
 import shapely
 from numba import njit
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError
@@ -256,7 +254,8 @@ def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
 
     Same result as a negative buffer of each polygon (erosion distributes over the set
     difference), but GEOS handles a shell with thousands of holes far faster this way: only
-    holes whose dilations touch are unioned, the rest are subtracted as one disjoint set.
+    holes whose dilations touch another are unioned (per polygon), the rest are subtracted as
+    they are, all at once.
     """
     kw = {"quad_segs": QUAD_SEGS, "join_style": join_style}
     shells = shapely.buffer(shapely.polygons(shapely.get_exterior_ring(polys)), -radius, **kw)
@@ -269,22 +268,17 @@ def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
     is_hole[np.cumsum(np.concatenate(([0], n_holes[:-1] + 1)))] = False
     grown = shapely.buffer(shapely.polygons(rings[is_hole]), radius, **kw)
     left, right = shapely.STRtree(grown).query(grown, predicate="intersects")
-    same = (owner[left] == owner[right]) & (left < right)
-    n_groups, group = connected_components(
-        coo_matrix((np.ones(same.sum()), (left[same], right[same])), shape=(len(grown),) * 2),
-        directed=False,
-    )
-    merged = np.empty(n_groups, dtype=object)
-    sizes = np.bincount(group, minlength=n_groups)
-    single = sizes[group] == 1
-    merged[group[single]] = grown[single]
-    for g in np.flatnonzero(sizes > 1):
-        merged[g] = shapely.union_all(grown[group == g])
-    group_owner = np.empty(n_groups, dtype=np.int64)
-    group_owner[group] = owner
-    parts, index = shapely.get_parts(merged, return_index=True)
-    keep = shapely.get_type_id(parts) == shapely.GeometryType.POLYGON
-    parts, part_owner = parts[keep], group_owner[index[keep]]
+    touching = np.zeros(len(grown), dtype=bool)
+    touching[left[(owner[left] == owner[right]) & (left != right)]] = True
+    pieces, piece_owner = [grown[~touching]], [owner[~touching]]
+    for i in np.unique(owner[touching]):
+        merged = shapely.get_parts(shapely.union_all(grown[touching & (owner == i)]))
+        merged = merged[shapely.get_type_id(merged) == shapely.GeometryType.POLYGON]
+        pieces.append(merged)
+        piece_owner.append(np.full(len(merged), i))
+    part_owner = np.concatenate(piece_owner)
+    order = np.argsort(part_owner, kind="stable")
+    parts, part_owner = np.concatenate(pieces)[order], part_owner[order]
     with_holes = np.unique(part_owner)
     cut = shapely.multipolygons(parts, indices=np.searchsorted(with_holes, part_owner))
     shells[with_holes] = shapely.difference(shells[with_holes], cut)

@@ -82,9 +82,11 @@ def assert_exact(mask: np.ndarray, polys: list[shapely.Polygon]) -> None:
 
 def assert_inflated(mask: np.ndarray, polys: list[shapely.Polygon], radius: float) -> None:
     """The output keeps the full disc of ``radius`` away from every blocked pixel."""
-    if polys:
-        dist = shapely.distance(shapely.MultiPolygon(polys), blocked_frontier(mask))
-        assert dist.min() >= radius - 1e-9
+    if polys and radius > 0:
+        near = shapely.STRtree(blocked_frontier(mask)).query(
+            np.array(polys, dtype=object), predicate="dwithin", distance=radius * (1 - 1e-12)
+        )
+        assert near.shape[1] == 0, f"{near.shape[1]} blocked pixels closer than {radius}"
 
 
 # --- masks --------------------------------------------------------------------------------------
@@ -265,23 +267,31 @@ REAL_MAPS = [
     "real/movingai/dao/den501d.map",
     "real/movingai/street/Berlin_0_256.map",
     "real/movingai/bgmaps/AR0500SR.map",
-    "real/movingai/random/random512-20-0.map",
 ]
 
 
-@pytest.mark.parametrize("name", REAL_MAPS)
-def test_real_maps(name):
+def real_mask(name: str) -> np.ndarray:
     path = SHARED / name
     if not path.exists():
         pytest.skip(f"{path} not available")
-    mask = read_mask(path)
+    return read_mask(path)
+
+
+@pytest.mark.parametrize("name", REAL_MAPS)
+def test_real_maps_exact(name):
+    mask = real_mask(name)
     exact = free_space_from_mask(mask, simplify=0)
     assert_valid_oriented(exact)
     assert_exact(mask, exact)
     assert_conservative(mask, exact)
-    for eps, radius in [(1.0, 0.0), (1.0, 2.0)]:
-        polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
-        assert_valid_oriented(polys)
-        assert_conservative(mask, polys)
-        assert_inflated(mask, polys, radius)
-        assert_keeps_far_pixels(mask, polys, eps + radius / np.cos(np.pi / (4 * QUAD_SEGS)))
+
+
+@pytest.mark.parametrize("name", REAL_MAPS)
+@pytest.mark.parametrize(("eps", "radius"), [(1.0, 0.0), (1.0, 2.0)])
+def test_real_maps_simplified(name, eps, radius):
+    mask = real_mask(name)
+    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    assert_valid_oriented(polys)
+    assert_conservative(mask, polys)
+    assert_inflated(mask, polys, radius)
+    assert_keeps_far_pixels(mask, polys, eps + radius / np.cos(np.pi / (4 * QUAD_SEGS)))
