@@ -78,7 +78,7 @@ def cases(quick: bool) -> list[tuple[str, Path, tuple, list]]:
     if tasks_file.is_file():
         tasks = json.loads(tasks_file.read_text())
         for name, t in tasks.items():
-            path = ROOT / "maps" / t["file"]
+            path = ROOT / "maps" / t["image"]
             if quick and name == "museum":
                 continue
             found.append((name, path, tuple(t["start"]), [tuple(g) for g in t["goals"]]))
