@@ -7,8 +7,9 @@ import sys
 
 import typer
 
-from cdt_cli.cli import get_goal
+from cdt_cli.cli import get_goal, plan
 from cdt_cli.cli.build_map import build_map
+from cdt_cli.cli.cache import cache_clear, cache_list
 from cdt_cli.cli.export import export
 from cdt_cli.cli.info import info
 from cdt_cli.cli.render import render
@@ -42,6 +43,23 @@ def _get_goal_entry(ctx: typer.Context) -> None:
 
 app.command("export")(export)
 app.command("render")(render)
+
+
+@app.command(
+    "plan",
+    help=plan.HELP + "\n\nUsage: cdt plan INPUT --start X Y [--goal X Y]... [--goals FILE|-] "
+    "[--format ...] [build-map options] [--cache-dir DIR] (see cdt plan --help)",
+    context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
+    add_help_option=False,
+)
+def _plan_entry(ctx: typer.Context) -> None:
+    plan.main(ctx.args)
+
+
+cache_app = typer.Typer(help="The cache of built maps and SetInits used by cdt plan.")
+cache_app.command("list")(cache_list)
+cache_app.command("clear")(cache_clear)
+app.add_typer(cache_app, name="cache")
 
 
 def main() -> None:

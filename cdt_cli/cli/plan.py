@@ -1,0 +1,112 @@
+"""cdt plan: map + start + goals -> paths in one command, reusing cached builds and SetInits.
+
+The map and the SetInit are looked up in the cache (cdt_cli.cache) by the input's content, the
+build options and the start; only what is missing or damaged is computed. The answer is written
+by get-goal itself, so formats, messages and exit codes are exactly get-goal's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cdt_cli.cli import get_goal
+from cdt_cli.cli.options import parse_point
+from cdt_cli.errors import CdtError
+
+HELP = """Plan from a start to goals straight from a map file: build-map, set-init and get-goal
+in one command. The built map and the SetInit are cached (in $XDG_CACHE_HOME/cdt, default
+~/.cache/cdt), keyed by the map's content, the options and the start, so planning again on the
+same map and start only answers the goals.
+
+Output and exit codes as cdt get-goal: 0 every goal reachable; 3 some goal unreachable;
+2 bad input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with cdt's error style: one line on stderr, exit code 2."""
+
+    def error(self, message: str) -> None:
+        raise CdtError(f"plan: {message} (see cdt plan --help)")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="cdt plan",
+        description=HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        allow_abbrev=False,
+    )
+    p.add_argument(
+        "source",
+        metavar="INPUT",
+        type=Path,
+        help="Map: image, ROS map YAML, MovingAI .map or GeoJSON (as build-map).",
+    )
+    p.add_argument(
+        "--start", nargs=2, required=True, metavar=("X", "Y"), help="Start, in the map's frame."
+    )
+    goals = p.add_argument_group("goals and output (as get-goal)")
+    goals.add_argument(
+        "--goal", nargs=2, action="append", default=[], metavar=("X", "Y"), help="Repeatable."
+    )
+    goals.add_argument(
+        "--goals", dest="goals_file", metavar="FILE|-", help="One 'x,y' or 'x y' per line."
+    )
+    goals.add_argument(
+        "--format",
+        dest="fmt",
+        choices=[f.value for f in get_goal.Format],
+        default="text",
+        help="Output format (default: text).",
+    )
+    goals.add_argument("--encoding", action="store_true", help="Add each path's cell sequence.")
+    goals.add_argument(
+        "--snap",
+        action="store_true",
+        help="Move a start or goal outside free space to the nearest free point.",
+    )
+    build = p.add_argument_group("map options (as build-map)")
+    build.add_argument("--simplify", type=float, metavar="EPS", help="Tolerance in pixels.")
+    build.add_argument("--inflate", type=float, default=0.0, metavar="R", help="Robot radius.")
+    build.add_argument("--occupied-thresh", type=float, metavar="T")
+    build.add_argument("--free-thresh", type=float, metavar="T")
+    build.add_argument("--negate", action=argparse.BooleanOptionalAction, default=None)
+    build.add_argument("--unknown", choices=["obstacle", "free"], default="obstacle")
+    build.add_argument("--frame", choices=["pixel", "world"], help="For ROS maps (default world).")
+    p.add_argument("--cache-dir", type=Path, metavar="DIR", help="Cache folder to use.")
+    p.add_argument("--quiet", "-q", action="store_true", help="No progress messages on stderr.")
+    return p
+
+
+def main(argv: list[str]) -> None:
+    """Run ``cdt plan`` with its arguments (parsed here: --goal X Y repeats)."""
+    from cdt_cli.cache import entry_for, fill
+
+    a = parser().parse_args(argv)
+    start = parse_point(a.start, "--start")
+    for g in a.goal:
+        parse_point(g, "--goal")  # bad goals are refused before any build
+    if not a.goal and a.goals_file is None:
+        raise CdtError("no goals: give --goal X Y or --goals FILE")
+    if a.goals_file not in (None, "-") and not Path(a.goals_file).is_file():
+        raise CdtError(f"goals file {a.goals_file}: no such file")
+    options = {
+        "occupied_thresh": a.occupied_thresh,
+        "free_thresh": a.free_thresh,
+        "negate": a.negate,
+        "unknown": a.unknown,
+        "frame": a.frame,
+        "simplify": a.simplify,
+        "inflate": a.inflate,
+    }
+    entry = entry_for(a.source, start, options, snap=a.snap, root=a.cache_dir)
+    fill(entry, a.source, start, options, snap=a.snap, progress=None if a.quiet else _report)
+    get_goal.get_goal(
+        entry.init_file, a.goal, a.goals_file, a.fmt, a.encoding, entry.map_file, a.snap
+    )
+
+
+def _report(message: str) -> None:
+    print(f"cdt: {message}", file=sys.stderr, flush=True)
