@@ -23,11 +23,18 @@ from numba import njit
 from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError
+from cdt_cli.simplify import simplify_polygons
 
 #: Segments per quarter circle of an inflation arc; the radius is scaled by 1/cos(pi/(4*q)).
 QUAD_SEGS = 8
+# GEOS may space an offset arc's first vertices up to twice the quadrant step apart: scale
+# the erosion so that even such a chord stays outside the true robot disc.
+INFLATE_FACTOR = 1.0 / math.cos(math.pi / (2 * QUAD_SEGS))
 #: Douglas-Peucker tolerance as a fraction of EPS; below 1/2 keeps the result conservative.
-DP_FRACTION = 0.49
+# A pixel staircase along a straight edge is up to sqrt(2) px deep from its outer corners, so
+# rasters are simplified at EPS + 0.5 px: at the default EPS = 1 every straight obstacle edge
+# collapses to a few vertices, and no boundary moves more than EPS + 0.5 px into free space.
+STAIRCASE_SLACK = 0.5
 #: Masks with more pixels than this report progress stages.
 PROGRESS_PIXELS = 4_000_000
 
@@ -226,25 +233,23 @@ def _check_params(simplify: float, inflate: float) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def _shrink(polys: np.ndarray, simplify: float, inflate: float,
+def _shrink(polys: np.ndarray, tol: float, inflate: float,
             report: Callable[[str], None]) -> list[shapely.Polygon]:
-    """Simplify (erode EPS/2, Douglas-Peucker below EPS/2), then erode by the inflation disc.
+    """Simplify (one-sided: only free space is given up, at most ``tol`` deep), then erode by
+    the inflation disc.
 
-    Simplifying first keeps the inflation buffer cheap (few reflex corners to round); the
-    simplified boundary is already inside the exact free space, so eroding it by the
-    circumscribed disc stays conservative.
+    Nothing is eroded by simplification, so one-pixel corridors stay open. Simplifying
+    first keeps the inflation buffer cheap (few reflex corners to round); the simplified
+    boundary is inside the exact free space, so eroding it by the circumscribed disc stays
+    conservative.
     """
     geoms = polys
-    if simplify > 0:
+    if tol > 0:
         report("simplifying boundaries")
-        eroded = _erode(geoms, simplify / 2, join_style="mitre")
-        simple = shapely.simplify(eroded, DP_FRACTION * simplify, preserve_topology=True)
-        # GEOS may drop a ring's start vertex beyond the tolerance: check, keep eroded if so.
-        ok = shapely.is_valid(simple) & shapely.covers(geoms, simple)
-        geoms = _parts(np.where(ok, simple, eroded))
+        geoms = np.asarray(simplify_polygons(list(geoms), tol), dtype=object)
     if inflate > 0:
         report("inflating obstacles")
-        radius = inflate / math.cos(math.pi / (4 * QUAD_SEGS))
+        radius = inflate * INFLATE_FACTOR
         geoms = _parts(_erode(geoms, radius, join_style="round"))
     return list(shapely.orient_polygons(geoms))
 
@@ -314,7 +319,7 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
 
     report("tracing free-space boundaries")
     polys = _exact_polygons(~occ.astype(bool, copy=False))
-    return _shrink(polys, simplify, inflate, report)
+    return _shrink(polys, simplify + STAIRCASE_SLACK if simplify > 0 else 0.0, inflate, report)
 
 
 def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError
-from cdt_cli.polygons import QUAD_SEGS, free_space_from_geometry, free_space_from_mask
+from cdt_cli.polygons import INFLATE_FACTOR, free_space_from_geometry, free_space_from_mask
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 
@@ -131,7 +131,7 @@ def test_simplified_and_inflated_polygons_are_conservative(mask, eps, radius):
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, eps + radius / np.cos(np.pi / (4 * QUAD_SEGS)))
+    assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
 
 
 @settings(max_examples=40, deadline=None)
@@ -140,7 +140,7 @@ def test_inflation_without_simplification(mask, radius):
     polys = free_space_from_mask(mask, simplify=0, inflate=radius)
     assert_valid_oriented(polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, radius / np.cos(np.pi / (4 * QUAD_SEGS)))
+    assert_keeps_far_pixels(mask, polys, radius * INFLATE_FACTOR)
 
 
 def test_diagonal_touch_never_connects():
@@ -224,7 +224,7 @@ def test_geometry_inflated_and_simplified_is_conservative(eps, radius):
     for geom in blocked:
         assert shapely.distance(shapely.MultiPolygon(polys), geom) >= radius - 1e-9
     assert shapely.union_all(polys).difference(free).area < 1e-9
-    k = 1 / np.cos(np.pi / (4 * QUAD_SEGS))
+    k = INFLATE_FACTOR
     core = free.buffer(-(eps + radius * k) - 1e-6)
     assert core.difference(shapely.union_all(polys)).area < 1e-9
 
@@ -294,4 +294,4 @@ def test_real_maps_simplified(name, eps, radius):
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, eps + radius / np.cos(np.pi / (4 * QUAD_SEGS)))
+    assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)

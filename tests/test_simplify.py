@@ -11,11 +11,11 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import occupancy_grids
 
 from cdt_cli.errors import CdtError
 from cdt_cli.polygons import free_space_from_mask
 from cdt_cli.simplify import simplify_polygons, simplify_ring
-from tests.strategies import occupancy_grids
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
