@@ -15,10 +15,11 @@ from cdt_cli.cli import get_goal
 from cdt_cli.cli.options import parse_point
 from cdt_cli.errors import CdtError
 
-HELP = """Plan from a start to goals straight from a map file: build-map, set-init and get-goal
-in one command. The built map and the SetInit are cached (in $XDG_CACHE_HOME/cdt, default
-~/.cache/cdt), keyed by the map's content, the options and the start, so planning again on the
-same map and start only answers the goals.
+HELP = """Paths from a map file in one command: build-map, set-init and get-goal, cached.
+
+The built map and the SetInit are cached (in $XDG_CACHE_HOME/cdt, default ~/.cache/cdt), keyed
+by the map's content, the options and the start, so planning again on the same map and start
+only answers the goals.
 
 Output and exit codes as cdt get-goal: 0 every goal reachable; 3 some goal unreachable;
 2 bad input."""
