@@ -1,8 +1,9 @@
 """Pictures of a map's topology: obstacles, free space, cells and cutlines, plus a legend.
 
 Layers are separate functions on a :class:`MapCanvas`, which owns the image and the transform
-from map coordinates to image pixels, so that later pictures (a start, encoding-set pieces on
-cutlines, paths, a distance heatmap) reuse the same base and helpers.
+from map coordinates to image pixels: the base (free space, cells, walls, cutlines), then the
+plan overlays (an exact distance heatmap with iso-distance lines, encoding-set pieces on the
+cutlines coloured by root, optimal paths, the start), then a legend and a colour bar.
 """
 
 from __future__ import annotations
@@ -10,13 +11,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import cv2
 import numpy as np
 
 from cdt_cli.formats.container import atomic_write_bytes
 from cdt_cli.topology import Topology
+
+if TYPE_CHECKING:
+    from cdt_cli.api import GoalResult, Init
 
 Colour = tuple[int, int, int]  # BGR
 
@@ -25,6 +29,11 @@ FREE: Colour = (242, 242, 242)
 WALL: Colour = (70, 70, 190)
 CUTLINE: Colour = (140, 80, 30)
 TEXT: Colour = (30, 30, 30)
+ISO_LINE: Colour = (25, 25, 25)
+START: Colour = (255, 255, 255)
+PATH: Colour = (40, 40, 230)
+PATH_HALO: Colour = (255, 255, 255)
+GOAL: Colour = (40, 40, 230)
 # Soft qualitative colours (ColorBrewer Set3 without its grey), BGR.
 CELL_PALETTE: tuple[Colour, ...] = (
     (199, 211, 141),
@@ -169,6 +178,16 @@ class MapCanvas:
     def points(self, xy: np.ndarray, colour: Colour, *, radius: int = 3) -> None:
         draw_points(self.image, self.to_image(xy), colour, radius=radius)
 
+    @property
+    def mark(self) -> int:
+        """Marker radius in image pixels: visible at a glance on small and large pictures."""
+        return max(4, round(max(self.size) / 160))
+
+    @property
+    def line(self) -> int:
+        """Thickness of overlay lines (paths, pieces), growing with the picture."""
+        return max(2, round(max(self.size) / 450))
+
 
 def draw_occupancy(canvas: MapCanvas, occupied: np.ndarray) -> None:
     """Paint a raster (True = obstacle) over the whole canvas, pixels kept square and crisp."""
@@ -226,6 +245,153 @@ def draw_walls(canvas: MapCanvas, t: Topology, colour: Colour = WALL) -> None:
 def draw_cutlines(canvas: MapCanvas, t: Topology, colour: Colour = CUTLINE) -> None:
     """Every cutline as a thin line."""
     canvas.segments(t.corners[t.cutlines], colour)
+
+
+def nice_step(span: float, count: int = 8) -> float:
+    """A round interval (1, 2 or 5 times a power of ten) giving about ``count`` steps."""
+    if not (np.isfinite(span) and span > 0):
+        return 1.0
+    raw = span / count
+    power = 10.0 ** np.floor(np.log10(raw))
+    return float(next(m * power for m in (1, 2, 5, 10) if m * power >= raw))
+
+
+def distance_colours(field: np.ndarray, vmax: float) -> np.ndarray:
+    """BGR viridis colours of a distance field (0 dark blue -> vmax yellow); any colour where
+    the field is inf (the caller keeps its background there)."""
+    scaled = np.nan_to_num(np.asarray(field, np.float64) / max(vmax, 1e-300), posinf=1.0)
+    grey = np.round(np.clip(scaled, 0.0, 1.0) * 255).astype(np.uint8)
+    return cv2.applyColorMap(grey, cv2.COLORMAP_VIRIDIS)
+
+
+def iso_lines(field: np.ndarray, step: float) -> np.ndarray:
+    """Mask of the pixels where the field crosses a multiple of ``step`` to its right or below."""
+    band = np.floor(np.where(np.isfinite(field), field, -1.0) / step)
+    finite = np.isfinite(field)
+    edge = np.zeros(field.shape, bool)
+    for a, b in (
+        ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+        ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
+    ):
+        change = (band[a] != band[b]) & finite[a] & finite[b]
+        edge[b] |= change
+    return edge
+
+
+def draw_distance(
+    canvas: MapCanvas, field: np.ndarray, *, vmax: float | None = None, step: float | None = None
+) -> tuple[float, float]:
+    """Paint a distance field sampled at the canvas's pixel centres (inf keeps the background)
+    with iso-distance lines at a round interval; returns (vmax, step) for the colour bar."""
+    field = np.asarray(field, np.float64)
+    if field.shape != canvas.image.shape[:2]:
+        raise ValueError(f"field shape {field.shape} is not the canvas's {canvas.image.shape[:2]}")
+    finite = np.isfinite(field)
+    top = float(field[finite].max()) if finite.any() else 1.0
+    step = step or nice_step(top)
+    vmax = vmax or max(top, step)
+    colours = distance_colours(field, vmax)
+    canvas.image[finite] = colours[finite]
+    lines = iso_lines(field, step)
+    canvas.image[lines] = (0.45 * canvas.image[lines] + 0.55 * np.array(ISO_LINE)).astype(np.uint8)
+    return vmax, step
+
+
+def canvas_field(canvas: MapCanvas, init: Init) -> np.ndarray:
+    """The exact distance from the start at every pixel centre of the canvas (float64)."""
+    from cdt_cli.distance import Grid, distance_on_grid
+
+    grid = Grid(canvas.origin, 1.0 / canvas.scale, canvas.image.shape[:2])
+    return distance_on_grid(init, grid, dtype=np.float64)
+
+
+def root_colour(root: int) -> Colour:
+    """A saturated colour per root id, spread around the hue circle (golden-ratio steps), so
+    that neighbouring pieces from different roots differ."""
+    hue = int((root * 0.6180339887 % 1.0) * 180)
+    hsv = np.array([[[hue, 230, 225]]], np.uint8)
+    b, g, r = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0].tolist()
+    return (b, g, r)
+
+
+def piece_segments(t: Topology, init: Init) -> tuple[np.ndarray, np.ndarray]:
+    """Every encoding-set piece as a segment of its cutline (n, 2, 2) and its root id (n,)."""
+    a = init.arrays
+    cut = np.repeat(np.arange(t.n_cutlines), np.diff(a["piece_ptr"]))
+    p, q = t.corners[t.cutlines[cut, 0]], t.corners[t.cutlines[cut, 1]]
+    ts = a["piece_t"]
+    segs = np.stack([p + ts[:, :1] * (q - p), p + ts[:, 1:2] * (q - p)], axis=1)
+    return segs, np.asarray(a["piece_root"], np.int64)
+
+
+def draw_pieces(canvas: MapCanvas, t: Topology, init: Init) -> int:
+    """Encoding-set pieces on the cutlines, coloured by root, and each root as a small dot of
+    the same colour; returns the number of distinct roots."""
+    segs, roots = piece_segments(t, init)
+    xy = np.vstack([t.corners, init.arrays["start"][None]])
+    for r in np.unique(roots).tolist():
+        colour = root_colour(r)
+        canvas.segments(segs[roots == r], colour, thickness=canvas.line)
+        canvas.points(xy[r][None], colour, radius=max(2, canvas.mark // 2))
+    return len(np.unique(roots))
+
+
+def draw_start(canvas: MapCanvas, start: Sequence[float]) -> None:
+    """The start: a white disc in a dark ring."""
+    xy = np.asarray(start, np.float64)[None]
+    canvas.points(xy, TEXT, radius=canvas.mark + 2)
+    canvas.points(xy, START, radius=canvas.mark)
+
+
+def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult]) -> None:
+    """Optimal paths (a light halo under a strong line) and their goals; an unreachable goal
+    is a cross."""
+    for r in results:
+        if r.path is not None:
+            canvas.polyline(r.path, PATH_HALO, thickness=canvas.line + 2)
+    for r in results:
+        if r.path is not None:
+            canvas.polyline(r.path, PATH, thickness=canvas.line)
+    for r in results:
+        g = np.asarray(r.goal, np.float64)[None]
+        if r.reachable:
+            canvas.points(g, PATH_HALO, radius=canvas.mark)
+            canvas.points(g, GOAL, radius=canvas.mark - 2)
+        else:
+            (x, y), k = canvas.to_image(g)[0], canvas.mark
+            for sx in (-1, 1):
+                seg = np.array([[x - k, y - sx * k], [x + k, y + sx * k]])
+                draw_polyline(canvas.image, seg, GOAL, thickness=canvas.line)
+
+
+def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> np.ndarray:
+    """A copy of ``image`` with a horizontal viridis bar below it, ticks every ``step``."""
+    w = image.shape[1]
+    font, font_scale = cv2.FONT_HERSHEY_SIMPLEX, 0.45
+    strip = np.full((66, w, 3), 255, np.uint8)
+    x0, x1, y0, y1 = 12, w - 12, 8, 24
+    ramp = np.linspace(0.0, vmax, max(x1 - x0, 1))[None, :].repeat(y1 - y0, axis=0)
+    strip[y0:y1, x0:x1] = distance_colours(ramp, vmax)
+    cv2.rectangle(strip, (x0, y0), (x1 - 1, y1 - 1), TEXT, 1)
+    ticks = np.arange(0.0, vmax + 1e-9 * vmax, step)
+    every = max(1, int(np.ceil(len(ticks) * 60 / max(x1 - x0, 1))))
+    for i, v in enumerate(ticks.tolist()):
+        x = x0 + round(v / vmax * (x1 - x0 - 1))
+        cv2.line(strip, (x, y1), (x, y1 + 4), TEXT, 1)
+        if i % every == 0:
+            label = f"{v:g}"
+            tw = cv2.getTextSize(label, font, font_scale, 1)[0][0]
+            tx = min(max(x - tw // 2, 2), w - tw - 2)
+            cv2.putText(strip, label, (tx, y1 + 18), font, font_scale, TEXT, 1, cv2.LINE_AA)
+    caption = f"distance from the start ({units}); lines every {step:g}"
+    cv2.putText(strip, caption, (x0, y1 + 37), font, font_scale, TEXT, 1, cv2.LINE_AA)
+    return np.vstack([image, strip])
+
+
+def frame_units(frame: FrameLike | None) -> str:
+    """What a map-frame length is measured in, for captions."""
+    name = getattr(frame, "name", "pixel")
+    return {"world": "m", "geojson": "map units"}.get(name, "pixels")
 
 
 def add_legend(image: np.ndarray, entries: Sequence[tuple[str, Colour | None]]) -> np.ndarray:
@@ -297,6 +463,91 @@ def render_topology(
     """BGR uint8 picture of the topology with a legend strip below the map area."""
     canvas = topology_canvas(topology, occupied=occupied, frame=frame, max_size=max_size)
     return add_legend(canvas.image, topology_legend(topology))
+
+
+def plan_canvas(init: Init, *, size: int | None = None, max_size: int = 2000) -> MapCanvas:
+    """A blank canvas over the init's map: its raster when it was built from one, else its
+    bounds; ``size`` fixes the long side (e.g. the raster times a scale)."""
+    m = init.map
+    shape = m.meta.get("raster_shape")
+    low = min(600, max_size) if size is None else size
+    return MapCanvas.fit(
+        m.topology.bounds,
+        frame=m.frame,
+        raster_shape=tuple(shape) if shape else None,
+        max_size=max_size if size is None else size,
+        min_size=low,
+    )
+
+
+def _point_text(xy: Sequence[float]) -> str:
+    return f"({xy[0]:.4g}, {xy[1]:.4g})"
+
+
+def render_plan(
+    init: Init,
+    *,
+    goals: Sequence[GoalResult] = (),
+    distance: bool = False,
+    max_size: int = 2000,
+) -> np.ndarray:
+    """The map's dissection with a start's plan: encoding-set pieces coloured by root, the
+    optimal paths to ``goals``, optionally the exact distance heatmap under the dissection,
+    a legend and (with the heatmap) a colour bar below."""
+    t = init.map.topology
+    canvas = plan_canvas(init, max_size=max_size)
+    draw_free_space(canvas, t)
+    bar = None
+    if distance:
+        bar = draw_distance(canvas, canvas_field(canvas, init))
+    else:
+        draw_cells(canvas, t)
+    draw_walls(canvas, t)
+    draw_cutlines(canvas, t)
+    n_roots = draw_pieces(canvas, t, init)
+    draw_paths(canvas, goals)
+    draw_start(canvas, init.start)
+    entries = topology_legend(t)
+    entries += [
+        (f"start {_point_text(init.start)}", START),
+        (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
+    ]
+    for r in goals[:6]:
+        what = f"length {r.length:.6g}" if r.reachable else "unreachable"
+        entries.append((f"goal {_point_text(r.goal)}: {what}", GOAL))
+    if len(goals) > 6:
+        entries.append((f"... and {len(goals) - 6} more goals", None))
+    if distance:
+        entries.append(("free, not reachable", FREE))
+    image = add_legend(canvas.image, entries)
+    if bar is not None:
+        image = add_colour_bar(image, *bar, frame_units(init.map.frame))
+    return image
+
+
+def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
+    """A heatmap of the exact distance field for people: viridis, iso-distance lines at a
+    round interval, obstacles dark, unreachable free space light, the start marked, a colour
+    bar with units. The picture is the raster times ``scale`` (at least 600 pixels across)."""
+    m = init.map
+    shape = m.meta.get("raster_shape")
+    if shape:
+        long_side = max(shape) * scale
+    else:
+        px = m.frame.to_pixel(np.asarray(m.topology.bounds, np.float64).reshape(2, 2))
+        long_side = float(np.ptp(px, axis=0).max()) * scale
+    canvas = plan_canvas(init, size=max(600, round(long_side)))
+    draw_free_space(canvas, m.topology)
+    bar = draw_distance(canvas, canvas_field(canvas, init))
+    draw_walls(canvas, m.topology)
+    draw_start(canvas, init.start)
+    entries = [
+        (f"start {_point_text(init.start)}", START),
+        ("obstacle", OBSTACLE),
+        ("free, not reachable from the start", FREE),
+    ]
+    image = add_legend(canvas.image, entries)
+    return add_colour_bar(image, *bar, frame_units(m.frame))
 
 
 def write_png(path: str | Path, image: np.ndarray) -> None:

@@ -10,6 +10,7 @@ import typer
 from cdt_cli.cli import get_goal, plan
 from cdt_cli.cli.build_map import build_map
 from cdt_cli.cli.cache import cache_clear, cache_list
+from cdt_cli.cli.distance_field import distance_field
 from cdt_cli.cli.export import export
 from cdt_cli.cli.info import info
 from cdt_cli.cli.render import render
@@ -43,6 +44,7 @@ def _get_goal_entry(ctx: typer.Context) -> None:
 
 app.command("export")(export)
 app.command("render")(render)
+app.command("distance-field")(distance_field)
 
 
 @app.command(
