@@ -31,9 +31,9 @@ CUTLINE: Colour = (140, 80, 30)
 TEXT: Colour = (30, 30, 30)
 ISO_LINE: Colour = (25, 25, 25)
 START: Colour = (255, 255, 255)
-PATH: Colour = (40, 40, 230)
+PATH: Colour = (20, 20, 20)
 PATH_HALO: Colour = (255, 255, 255)
-GOAL: Colour = (40, 40, 230)
+GOAL: Colour = (20, 20, 20)
 # Soft qualitative colours (ColorBrewer Set3 without its grey), BGR.
 CELL_PALETTE: tuple[Colour, ...] = (
     (199, 211, 141),
@@ -305,6 +305,12 @@ def canvas_field(canvas: MapCanvas, init: Init) -> np.ndarray:
     return distance_on_grid(init, grid, dtype=np.float64)
 
 
+def unreached_free(canvas: MapCanvas, init: Init, field: np.ndarray) -> bool:
+    """Whether some canvas pixel is free space the start cannot reach (for the legend)."""
+    inf = ~np.isfinite(field)
+    return bool(inf.any() and (init.map.locate(canvas.pixel_centres()[inf]) >= 0).any())
+
+
 def root_colour(root: int) -> Colour:
     """A saturated colour per root id, spread around the hue circle (golden-ratio steps), so
     that neighbouring pieces from different roots differ."""
@@ -324,14 +330,14 @@ def piece_segments(t: Topology, init: Init) -> tuple[np.ndarray, np.ndarray]:
     return segs, np.asarray(a["piece_root"], np.int64)
 
 
-def draw_pieces(canvas: MapCanvas, t: Topology, init: Init) -> int:
+def draw_pieces(canvas: MapCanvas, t: Topology, init: Init, *, thickness: int | None = None) -> int:
     """Encoding-set pieces on the cutlines, coloured by root, and each root as a small dot of
     the same colour; returns the number of distinct roots."""
     segs, roots = piece_segments(t, init)
     xy = np.vstack([t.corners, init.arrays["start"][None]])
     for r in np.unique(roots).tolist():
         colour = root_colour(r)
-        canvas.segments(segs[roots == r], colour, thickness=canvas.line)
+        canvas.segments(segs[roots == r], colour, thickness=thickness or canvas.line)
         canvas.points(xy[r][None], colour, radius=max(2, canvas.mark // 2))
     return len(np.unique(roots))
 
@@ -344,19 +350,19 @@ def draw_start(canvas: MapCanvas, start: Sequence[float]) -> None:
 
 
 def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult]) -> None:
-    """Optimal paths (a light halo under a strong line) and their goals; an unreachable goal
-    is a cross."""
+    """Optimal paths (a white halo under a dark line, so they read over coloured pieces) and
+    their goals; an unreachable goal is a cross."""
     for r in results:
         if r.path is not None:
-            canvas.polyline(r.path, PATH_HALO, thickness=canvas.line + 2)
+            canvas.polyline(r.path, PATH_HALO, thickness=canvas.line + 4)
     for r in results:
         if r.path is not None:
-            canvas.polyline(r.path, PATH, thickness=canvas.line)
+            canvas.polyline(r.path, PATH, thickness=canvas.line + 1)
     for r in results:
         g = np.asarray(r.goal, np.float64)[None]
         if r.reachable:
-            canvas.points(g, PATH_HALO, radius=canvas.mark)
-            canvas.points(g, GOAL, radius=canvas.mark - 2)
+            canvas.points(g, PATH_HALO, radius=canvas.mark + 1)
+            canvas.points(g, GOAL, radius=canvas.mark - 1)
         else:
             (x, y), k = canvas.to_image(g)[0], canvas.mark
             for sx in (-1, 1):
@@ -497,17 +503,22 @@ def render_plan(
     t = init.map.topology
     canvas = plan_canvas(init, max_size=max_size)
     draw_free_space(canvas, t)
-    bar = None
+    bar, unreached = None, False
+    entries = topology_legend(t)
     if distance:
-        bar = draw_distance(canvas, canvas_field(canvas, init))
+        field = canvas_field(canvas, init)
+        bar = draw_distance(canvas, field)
+        unreached = unreached_free(canvas, init, field)
+        entries = [e for e in entries if not e[0].startswith("cells")]
+        entries.insert(0, (f"cells: {t.n_cells}", None))
     else:
         draw_cells(canvas, t)
     draw_walls(canvas, t)
     draw_cutlines(canvas, t)
-    n_roots = draw_pieces(canvas, t, init)
+    # thin pieces over a heatmap, so that the colours underneath stay readable
+    n_roots = draw_pieces(canvas, t, init, thickness=1 if distance else None)
     draw_paths(canvas, goals)
     draw_start(canvas, init.start)
-    entries = topology_legend(t)
     entries += [
         (f"start {_point_text(init.start)}", START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
@@ -517,7 +528,7 @@ def render_plan(
         entries.append((f"goal {_point_text(r.goal)}: {what}", GOAL))
     if len(goals) > 6:
         entries.append((f"... and {len(goals) - 6} more goals", None))
-    if distance:
+    if unreached:
         entries.append(("free, not reachable", FREE))
     image = add_legend(canvas.image, entries)
     if bar is not None:
@@ -538,14 +549,13 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
         long_side = float(np.ptp(px, axis=0).max()) * scale
     canvas = plan_canvas(init, size=max(600, round(long_side)))
     draw_free_space(canvas, m.topology)
-    bar = draw_distance(canvas, canvas_field(canvas, init))
+    field = canvas_field(canvas, init)
+    bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
     draw_start(canvas, init.start)
-    entries = [
-        (f"start {_point_text(init.start)}", START),
-        ("obstacle", OBSTACLE),
-        ("free, not reachable from the start", FREE),
-    ]
+    entries = [(f"start {_point_text(init.start)}", START), ("obstacle", OBSTACLE)]
+    if unreached_free(canvas, init, field):
+        entries.append(("free, not reachable from the start", FREE))
     image = add_legend(canvas.image, entries)
     return add_colour_bar(image, *bar, frame_units(m.frame))
 
