@@ -150,11 +150,7 @@ class Map:
             self._graph = CellGraph.build(self.topology)
         t0 = time.perf_counter()
         enc = set_init(self.topology, self._graph, self.locator, start)
-        counts = [len(e) for e in enc.envelopes]
-        piece_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        flat = [p for e in enc.envelopes for p in e]
-        piece_t = np.array([p[:2] for p in flat], dtype=np.float64).reshape(-1, 2)
-        piece_root = np.array([p[2] for p in flat], dtype=np.int32)
+        piece_ptr, piece_t, piece_root = enc.piece_ptr, enc.piece_t, enc.piece_root
         cand = build_candidates(
             self.topology, enc.start, enc.start_cells, enc.g, piece_ptr, piece_t, piece_root
         )

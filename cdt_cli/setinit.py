@@ -28,8 +28,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
-from .envelope import Line, improve
+from .envelope import improve, replace
 from .errors import CdtError
 from .locate import Locator
 from .topology import Topology
@@ -43,58 +44,51 @@ MIN_WIDTH = 1e-14
 
 @dataclass
 class CellGraph:
-    """Per-cell geometry of a topology in plain Python lists, for the scalar propagation loop."""
+    """Per-cell adjacency of a topology as flat CSR arrays, for the compiled propagation."""
 
-    edges: list[list[tuple[int, int]]]  # cell -> [(cutline, other cell)]
-    reflex: list[list[int]]  # cell -> reflex corner ids
-    fan_ptr: np.ndarray  # corner -> cells CSR
+    xy: np.ndarray  # (V + 1, 2) corner coordinates; the last row is the start's
+    reflex_ptr: np.ndarray  # cell -> its reflex corners
+    reflex_ids: np.ndarray
+    edge_ptr: np.ndarray  # cell -> its cutline edges
+    edge_cut: np.ndarray
+    edge_other: np.ndarray  # the cell across each such edge
+    fan_ptr: np.ndarray  # corner -> the cells that contain it
     fan_cells: np.ndarray
-    lines: list[Line]  # cutline -> geometry
-    corner_xy: list[tuple[float, float]]
+    lines: np.ndarray  # (E, 5) per cutline: ax, ay, dx, dy, dx^2 + dy^2
 
     @classmethod
     def build(cls, topo: Topology) -> CellGraph:
-        corners = topo.corners
         counts = np.diff(topo.cell_ptr)
-        cut = topo.cell_edge_cutline.tolist()
-        cc = topo.cell_corners.tolist()
-        cut_cells = topo.cutline_cells.tolist()
-        reflex_flag = topo.corner_reflex.tolist()
-        edges: list[list[tuple[int, int]]] = []
-        reflex: list[list[int]] = []
-        ptr = topo.cell_ptr.tolist()
-        for i in range(topo.n_cells):
-            es = []
-            rf = []
-            for k in range(ptr[i], ptr[i + 1]):
-                v = cc[k]
-                if reflex_flag[v]:
-                    rf.append(v)
-                c = cut[k]
-                if c >= 0:
-                    a, b = cut_cells[c]
-                    other = b if a == i else a
-                    es.append((c, other))
-            edges.append(es)
-            reflex.append(rf)
         cell_of = np.repeat(np.arange(topo.n_cells), counts)
-        order = np.argsort(topo.cell_corners, kind="stable")
-        fan_ptr = np.zeros(len(corners) + 1, dtype=np.int64)
-        np.add.at(fan_ptr, topo.cell_corners + 1, 1)
-        a = corners[topo.cutlines[:, 0]]
-        b = corners[topo.cutlines[:, 1]]
-        lines = [Line(*ab) for ab in np.hstack([a, b]).tolist()]
+        corner = topo.cell_corners.astype(np.int64)
+        refl = topo.corner_reflex[corner]
+        cut = topo.cell_edge_cutline.astype(np.int64)
+        is_cut = cut >= 0
+        cc = topo.cutline_cells.astype(np.int64)
+        other = np.where(
+            cc[cut[is_cut], 0] == cell_of[is_cut], cc[cut[is_cut], 1], cc[cut[is_cut], 0]
+        )
+        order = np.argsort(corner, kind="stable")
+        a = topo.corners[topo.cutlines[:, 0]]
+        d = topo.corners[topo.cutlines[:, 1]] - a
         return cls(
-            edges=edges,
-            reflex=reflex,
-            fan_ptr=np.cumsum(fan_ptr),
-            fan_cells=cell_of[order],
-            lines=lines,
-            corner_xy=[tuple(p) for p in corners.tolist()],
+            xy=np.vstack([topo.corners, np.zeros((1, 2))]),
+            reflex_ptr=_ptr(cell_of[refl], topo.n_cells),
+            reflex_ids=corner[refl],
+            edge_ptr=_ptr(cell_of[is_cut], topo.n_cells),
+            edge_cut=cut[is_cut],
+            edge_other=other,
+            fan_ptr=_ptr(corner[order], len(topo.corners)),
+            fan_cells=cell_of[order].astype(np.int64),
+            lines=np.column_stack([a, d, (d * d).sum(axis=1)]),
         )
 
-    def fan(self, corner: int) -> list[int]:
-        return self.fan_cells[self.fan_ptr[corner] : self.fan_ptr[corner + 1]].tolist()
+
+def _ptr(owner: np.ndarray, n: int) -> np.ndarray:
+    """CSR pointers for items grouped (sorted) by ``owner`` in 0..n-1."""
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(ptr, owner + 1, 1)
+    return np.cumsum(ptr)
 
 
 @dataclass
@@ -105,7 +99,9 @@ class EncodingSets:
     start_cells: list[int]
     g: np.ndarray  # (V + 1,) root distances (inf: not a root or unreached); g[V] is the start
     parent: np.ndarray  # (V + 1,) parent root, -1 for the start and for unreached
-    envelopes: list[list[list]]  # cutline -> [[t0, t1, root], ...]
+    piece_ptr: np.ndarray  # (E + 1,) cutline -> its envelope pieces
+    piece_t: np.ndarray  # (P, 2) interval [t0, t1] of each piece on its cutline
+    piece_root: np.ndarray  # (P,) root of each piece
     stats: dict = field(default_factory=dict)
 
 
@@ -119,138 +115,207 @@ def set_init(
     start_cells = locator.cells_at((sx, sy))
     if not start_cells:
         raise CdtError(f"start ({sx:g}, {sy:g}) is not in free space")
-    n = len(graph.corner_xy)
-    s = n  # the start's root id
-    g = [math.inf] * (n + 1)
-    parent = [-1] * (n + 1)
-    g[s] = 0.0
-    xy = [*graph.corner_xy, (sx, sy)]
-    roots: list[tuple[float, float, float]] = [(x, y, math.inf) for x, y in xy]
-    roots[s] = (sx, sy, 0.0)
-    envelopes: list[list[list]] = [[] for _ in graph.lines]
-    stats = {"roots_settled": 0, "windows": 0, "envelope_updates": 0, "rewirings": 0}
-    done = [False] * (n + 1)
-    heap: list[tuple[float, int]] = [(0.0, s)]
-
-    def relax(v: int, rx: float, ry: float, gr: float, r: int) -> None:
-        vx, vy = xy[v]
-        d = gr + math.hypot(vx - rx, vy - ry)
-        if d < g[v] and not done[v]:
-            g[v] = d
-            parent[v] = r
-            heapq.heappush(heap, (d, v))
-
-    def window(
-        r: int,
-        rx: float,
-        ry: float,
-        gr: float,
-        c: int,
-        cell: int,
-        lo: float,
-        hi: float,
-        plo: float,
-        phi: float,
-    ) -> None:
-        """Root r sees [lo, hi] of cutline c (propagate over [plo, phi]) and enters ``cell``."""
-        stats["windows"] += 1
-        line = graph.lines[c]
-        won = improve(envelopes[c], line, lo, hi, r, roots[r], roots)
-        if not won:
-            return
-        stats["envelope_updates"] += 1
-        for u0, u1 in won:
-            w0 = max(plo, u0 - MARGIN)
-            w1 = min(phi, u1 + MARGIN)
-            enter(r, rx, ry, gr, c, cell, u0, u1, w0, w1)
-
-    def enter(
-        r: int,
-        rx: float,
-        ry: float,
-        gr: float,
-        c: int,
-        cell: int,
-        lo: float,
-        hi: float,
-        plo: float,
-        phi: float,
-    ) -> None:
-        line = graph.lines[c]
-        # exact and widened cone edges (points on the cutline)
-        ex0, ey0 = line.ax + lo * line.dx - rx, line.ay + lo * line.dy - ry
-        ex1, ey1 = line.ax + hi * line.dx - rx, line.ay + hi * line.dy - ry
-        px0, py0 = line.ax + plo * line.dx - rx, line.ay + plo * line.dy - ry
-        px1, py1 = line.ax + phi * line.dx - rx, line.ay + phi * line.dy - ry
-        width = px0 * py1 - py0 * px1
-        scale = math.hypot(px0, py0) * math.hypot(px1, py1)
-        if abs(width) <= MIN_WIDTH * scale:
-            return
-        sg = 1.0 if width > 0 else -1.0
-        tol = 1e-12 * scale
-        for v in graph.reflex[cell]:
-            vx, vy = xy[v][0] - rx, xy[v][1] - ry
-            if sg * (px0 * vy - py0 * vx) >= -tol and sg * (vx * py1 - vy * px1) >= -tol:
-                relax(v, rx, ry, gr, r)
-        for c2, other in graph.edges[cell]:
-            if c2 == c:
-                continue
-            l2 = graph.lines[c2]
-            a = _clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg)
-            if a is None:
-                continue
-            b = _clip(l2, rx, ry, px0, py0, px1, py1, sg)
-            window(r, rx, ry, gr, c2, other, a[0], a[1], b[0], b[1])
-
-    while heap:
-        d, r = heapq.heappop(heap)
-        if done[r] or d > g[r]:
-            continue
-        done[r] = True
-        stats["roots_settled"] += 1
-        rx, ry = xy[r]
-        roots[r] = (rx, ry, d)
-        fan = start_cells if r == s else graph.fan(r)
-        fan_set = set(fan)
-        for cell in fan:
-            for v in graph.reflex[cell]:
-                if v != r:
-                    relax(v, rx, ry, d, r)
-        for cell in fan:
-            for c, other in graph.edges[cell]:
-                if other in fan_set:
-                    continue
-                window(r, rx, ry, d, c, other, 0.0, 1.0, 0.0, 1.0)
-
-    stats["pieces"] = sum(len(e) for e in envelopes)
-    stats["encodings"] = len({p[2] for e in envelopes for p in e})
+    xy = graph.xy.copy()
+    xy[-1] = sx, sy
+    g, parent, piece_ptr, piece_t, piece_root, counts = _propagate(
+        xy,
+        np.asarray(start_cells, dtype=np.int64),
+        graph.reflex_ptr,
+        graph.reflex_ids,
+        graph.edge_ptr,
+        graph.edge_cut,
+        graph.edge_other,
+        graph.fan_ptr,
+        graph.fan_cells,
+        graph.lines,
+        MARGIN,
+        MIN_WIDTH,
+    )
+    stats = {
+        "roots_settled": int(counts[0]),
+        "windows": int(counts[1]),
+        "envelope_updates": int(counts[2]),
+        "pieces": len(piece_root),
+        "encodings": len(np.unique(piece_root)),
+    }
     return EncodingSets(
-        start=(sx, sy),
-        start_cells=start_cells,
-        g=np.asarray(g, dtype=np.float64),
-        parent=np.asarray(parent, dtype=np.int32),
-        envelopes=envelopes,
-        stats=stats,
+        (sx, sy),
+        start_cells,
+        g,
+        parent.astype(np.int32),
+        piece_ptr,
+        piece_t,
+        piece_root.astype(np.int32),
+        stats,
     )
 
 
-def _clip(
-    line: Line, rx: float, ry: float, e0x: float, e0y: float, e1x: float, e1y: float, sg: float
-) -> tuple[float, float] | None:
-    """Part [u0, u1] of cutline ``line`` inside the cone from (rx, ry) between rays e0 and e1."""
+@njit(cache=True)
+def _relax(v, r, d, xy, g, parent, done, heap) -> None:
+    nd = d + math.hypot(xy[v, 0] - xy[r, 0], xy[v, 1] - xy[r, 1])
+    if nd < g[v] and not done[v]:
+        g[v] = nd
+        parent[v] = r
+        heapq.heappush(heap, (nd, v))
+
+
+@njit(cache=True)
+def _clip(line, rx, ry, e0x, e0y, e1x, e1y, sg, out) -> bool:
+    """Part [u0, u1] of cutline ``line`` inside the cone from (rx, ry) between rays e0, e1."""
     u0, u1 = 0.0, 1.0
+    qx, qy = line[0] - rx, line[1] - ry
+    ex, ey = qx + line[2], qy + line[3]
     # f(u) = sg * cross(e0, X(u) - R) >= 0 and sg * cross(X(u) - R, e1) >= 0, linear in u
-    qx, qy = line.ax - rx, line.ay - ry
     for f0, f1 in (
-        (sg * (e0x * qy - e0y * qx), sg * (e0x * (qy + line.dy) - e0y * (qx + line.dx))),
-        (sg * (qx * e1y - qy * e1x), sg * ((qx + line.dx) * e1y - (qy + line.dy) * e1x)),
+        (sg * (e0x * qy - e0y * qx), sg * (e0x * ey - e0y * ex)),
+        (sg * (qx * e1y - qy * e1x), sg * (ex * e1y - ey * e1x)),
     ):
         if f0 < 0.0 and f1 < 0.0:
-            return None
+            return False
         if f0 < 0.0:
             u0 = max(u0, f0 / (f0 - f1))
         elif f1 < 0.0:
             u1 = min(u1, f0 / (f0 - f1))
     if u1 <= u0:
-        return None
-    return u0, u1
+        return False
+    out[0], out[1] = u0, u1
+    return True
+
+
+@njit(cache=True)
+def _propagate(
+    xy,
+    start_cells,
+    reflex_ptr,
+    reflex_ids,
+    edge_ptr,
+    edge_cut,
+    edge_other,
+    fan_ptr,
+    fan_cells,
+    lines,
+    margin,
+    min_width,
+):
+    """Dijkstra over roots; settling a root propagates its windows through the cells."""
+    n = len(xy) - 1  # the start's root id
+    n_cut = len(lines)
+    g = np.full(n + 1, np.inf)
+    parent = np.full(n + 1, -1, dtype=np.int64)
+    done = np.zeros(n + 1, dtype=np.bool_)
+    g[n] = 0.0
+    # envelope pool
+    cap = 4 * n_cut + 16
+    pt = np.empty((cap, 2))
+    proot = np.empty(cap, dtype=np.int64)
+    start = np.zeros(n_cut, dtype=np.int64)
+    count = np.zeros(n_cut, dtype=np.int64)
+    used = 0
+    won = np.empty((16, 2))
+    # window stack: (cutline, cell entered) and (lo, hi, plo, phi)
+    st_i = np.empty((64, 2), dtype=np.int64)
+    st_f = np.empty((64, 4))
+    ab = np.empty(2)
+    pq = np.empty(2)
+    counts = np.zeros(3, dtype=np.int64)
+    heap = [(0.0, n)]
+    while len(heap) > 0:
+        d, r = heapq.heappop(heap)
+        if done[r] or d > g[r]:
+            continue
+        done[r] = True
+        counts[0] += 1
+        rx, ry = xy[r, 0], xy[r, 1]
+        fan = start_cells if r == n else fan_cells[fan_ptr[r] : fan_ptr[r + 1]]
+        for cell in fan:
+            for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
+                v = reflex_ids[k]
+                if v != r:
+                    _relax(v, r, d, xy, g, parent, done, heap)
+        sp = 0
+        for cell in fan:
+            for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
+                other = edge_other[k]
+                inside = False
+                for f in fan:
+                    if f == other:
+                        inside = True
+                if inside:
+                    continue
+                if sp == len(st_i):
+                    st_i, st_f = _grow(st_i, st_f)
+                st_i[sp, 0], st_i[sp, 1] = edge_cut[k], other
+                st_f[sp, 0], st_f[sp, 1], st_f[sp, 2], st_f[sp, 3] = 0.0, 1.0, 0.0, 1.0
+                sp += 1
+        while sp > 0:
+            sp -= 1
+            c, cell = st_i[sp, 0], st_i[sp, 1]
+            lo, hi, plo, phi = st_f[sp, 0], st_f[sp, 1], st_f[sp, 2], st_f[sp, 3]
+            counts[1] += 1
+            line = lines[c]
+            if len(won) < 3 * count[c] + 4:
+                won = np.empty((3 * count[c] + 4, 2))
+            nwon = improve(pt, proot, start, count, c, line, lo, hi, r, xy, g, won)
+            if nwon == 0:
+                continue
+            counts[2] += 1
+            pt, proot, used = replace(pt, proot, start, count, used, c, r, won, nwon)
+            for w in range(nwon):
+                u0, u1 = won[w, 0], won[w, 1]
+                w0, w1 = max(plo, u0 - margin), min(phi, u1 + margin)
+                # exact and widened cone edges (points on the cutline, relative to the root)
+                ex0 = line[0] + u0 * line[2] - rx
+                ey0 = line[1] + u0 * line[3] - ry
+                ex1 = line[0] + u1 * line[2] - rx
+                ey1 = line[1] + u1 * line[3] - ry
+                px0 = line[0] + w0 * line[2] - rx
+                py0 = line[1] + w0 * line[3] - ry
+                px1 = line[0] + w1 * line[2] - rx
+                py1 = line[1] + w1 * line[3] - ry
+                width = px0 * py1 - py0 * px1
+                scale = math.hypot(px0, py0) * math.hypot(px1, py1)
+                if abs(width) <= min_width * scale:
+                    continue
+                sg = 1.0 if width > 0 else -1.0
+                tol = 1e-12 * scale
+                for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
+                    v = reflex_ids[k]
+                    vx, vy = xy[v, 0] - rx, xy[v, 1] - ry
+                    if sg * (px0 * vy - py0 * vx) >= -tol and sg * (vx * py1 - vy * px1) >= -tol:
+                        _relax(v, r, d, xy, g, parent, done, heap)
+                for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
+                    c2 = edge_cut[k]
+                    if c2 == c:
+                        continue
+                    l2 = lines[c2]
+                    if not _clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg, ab):
+                        continue
+                    if not _clip(l2, rx, ry, px0, py0, px1, py1, sg, pq):
+                        pq[0], pq[1] = ab[0], ab[1]
+                    if sp == len(st_i):
+                        st_i, st_f = _grow(st_i, st_f)
+                    st_i[sp, 0], st_i[sp, 1] = c2, edge_other[k]
+                    st_f[sp, 0], st_f[sp, 1], st_f[sp, 2], st_f[sp, 3] = ab[0], ab[1], pq[0], pq[1]
+                    sp += 1
+    total = count.sum()
+    piece_ptr = np.zeros(n_cut + 1, dtype=np.int64)
+    piece_t = np.empty((total, 2))
+    piece_root = np.empty(total, dtype=np.int64)
+    o = 0
+    for c in range(n_cut):
+        s = start[c]
+        for k in range(s, s + count[c]):
+            piece_t[o, 0], piece_t[o, 1], piece_root[o] = pt[k, 0], pt[k, 1], proot[k]
+            o += 1
+        piece_ptr[c + 1] = o
+    return g, parent, piece_ptr, piece_t, piece_root, counts
+
+
+@njit(cache=True)
+def _grow(st_i, st_f):
+    n = len(st_i)
+    i2 = np.empty((2 * n, 2), dtype=np.int64)
+    f2 = np.empty((2 * n, 4))
+    i2[:n] = st_i
+    f2[:n] = st_f
+    return i2, f2

@@ -89,6 +89,9 @@ def test_bundled_map_paths(path, start, goals):
         seg = np.hypot(*np.diff(r.path, axis=0).T).sum()
         assert seg == pytest.approx(r.length, rel=1e-12)
         px = m.frame.to_pixel(r.path)
+        # world-frame vertices at pixel corners come back a few ulps off the lattice
+        lattice = np.round(px)
+        px = np.where(np.abs(px - lattice) < 1e-9, lattice, px)
         assert not path_crosses_blocked(src.occupied, px), (g.tolist(), r.path.tolist())
     if int(m.topology.corner_reflex.sum()) <= ORACLE_MAX_REFLEX:
         want = oracle.shortest_lengths(polygons_of(m), start, [tuple(g) for g in goals])
