@@ -71,6 +71,8 @@ def main() -> None:
         if args[:1] == ["get-goal"]:
             # the query path: parsed directly, without building the typer app
             get_goal.main(args[1:])
+        elif args[:1] == ["plan"]:
+            plan.main(args[1:])
         else:
             app(args=args, prog_name="cdt")
     except CdtError as e:

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from enum import Enum
 from pathlib import Path
 
-from cdt_cli.cli.options import parse_point
+from cdt_cli.cli.options import ArgParser, parse_point
 from cdt_cli.errors import CdtError
 
 CHUNK = 65536
@@ -140,18 +140,8 @@ Exit code 0: every goal reachable; 3: some goal unreachable (the others are answ
 2: bad input, e.g. a goal outside the map or inside an obstacle."""
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with cdt's error style: one line on stderr, exit code 2."""
-
-    def error(self, message: str) -> None:
-        raise CdtError(f"get-goal: {message} (see cdt get-goal --help)")
-
-
-def parser() -> argparse.ArgumentParser:
-    p = _Parser(
-        prog="cdt get-goal", description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument("init_file", metavar="INIT", type=Path, help="A .cdtinit file from set-init.")
+def add_goal_arguments(p) -> None:
+    """The goal and output options, shared with ``cdt plan``."""
     p.add_argument(
         "--goal",
         nargs=2,
@@ -179,12 +169,18 @@ def parser() -> argparse.ArgumentParser:
         help="Add each path's CDT encoding (its sequence of cells).",
     )
     p.add_argument(
-        "--map", dest="map_file", type=Path, help="The .cdtmap, if it has moved since set-init."
-    )
-    p.add_argument(
         "--snap",
         action="store_true",
         help="Move goals outside free space to the nearest free point (and say so).",
+    )
+
+
+def parser() -> argparse.ArgumentParser:
+    p = ArgParser("cdt get-goal", HELP)
+    p.add_argument("init_file", metavar="INIT", type=Path, help="A .cdtinit file from set-init.")
+    add_goal_arguments(p)
+    p.add_argument(
+        "--map", dest="map_file", type=Path, help="The .cdtmap, if it has moved since set-init."
     )
     return p
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -13,6 +14,22 @@ from cdt_cli.errors import CdtError
 
 QUIET = typer.Option(False, "--quiet", "-q", help="No progress messages on stderr.")
 JSON = typer.Option(False, "--json", help="Print the summary as one JSON object.")
+
+
+class ArgParser(argparse.ArgumentParser):
+    """argparse for the commands that take repeated ``--goal X Y`` (typer cannot), with cdt's
+    error style: one line on stderr, exit code 2."""
+
+    def __init__(self, prog: str, description: str) -> None:
+        super().__init__(
+            prog=prog,
+            description=description,
+            allow_abbrev=False,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+
+    def error(self, message: str) -> None:
+        raise CdtError(f"{self.prog.removeprefix('cdt ')}: {message} (see {self.prog} --help)")
 
 
 def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, float]:

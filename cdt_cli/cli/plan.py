@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from cdt_cli.cli import get_goal
-from cdt_cli.cli.options import parse_point
+from cdt_cli.cli.options import ArgParser, parse_point
 from cdt_cli.errors import CdtError
 
 HELP = """Paths from a map file in one command: build-map, set-init and get-goal, cached.
@@ -25,20 +25,8 @@ Output and exit codes as cdt get-goal: 0 every goal reachable; 3 some goal unrea
 2 bad input."""
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with cdt's error style: one line on stderr, exit code 2."""
-
-    def error(self, message: str) -> None:
-        raise CdtError(f"plan: {message} (see cdt plan --help)")
-
-
 def parser() -> argparse.ArgumentParser:
-    p = _Parser(
-        prog="cdt plan",
-        description=HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        allow_abbrev=False,
-    )
+    p = ArgParser("cdt plan", HELP)
     p.add_argument(
         "source",
         metavar="INPUT",
@@ -48,26 +36,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--start", nargs=2, required=True, metavar=("X", "Y"), help="Start, in the map's frame."
     )
-    goals = p.add_argument_group("goals and output (as get-goal)")
-    goals.add_argument(
-        "--goal", nargs=2, action="append", default=[], metavar=("X", "Y"), help="Repeatable."
-    )
-    goals.add_argument(
-        "--goals", dest="goals_file", metavar="FILE|-", help="One 'x,y' or 'x y' per line."
-    )
-    goals.add_argument(
-        "--format",
-        dest="fmt",
-        choices=[f.value for f in get_goal.Format],
-        default="text",
-        help="Output format (default: text).",
-    )
-    goals.add_argument("--encoding", action="store_true", help="Add each path's cell sequence.")
-    goals.add_argument(
-        "--snap",
-        action="store_true",
-        help="Move a start or goal outside free space to the nearest free point.",
-    )
+    get_goal.add_goal_arguments(p.add_argument_group("goals and output (as get-goal)"))
     build = p.add_argument_group("map options (as build-map)")
     build.add_argument("--simplify", type=float, metavar="EPS", help="Tolerance in pixels.")
     build.add_argument("--inflate", type=float, default=0.0, metavar="R", help="Robot radius.")
