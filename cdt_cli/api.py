@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CdtError
+from .errors import CdtError, FileFormatError
 from .formats import cdtinit
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
@@ -378,6 +378,6 @@ def load_init(path: str | os.PathLike, *, map_path: str | os.PathLike | None = N
     m = load_map(map_path)
     t = m.topology
     if head.header.get("source_sha256") != m.map_id:
-        raise CdtError(f"{path.name} was made for another map than {Path(map_path).name}")
+        raise FileFormatError(f"{path.name} was made for another map than {Path(map_path).name}")
     cdtinit.check_against_map(head, path.name, len(t.corners), t.n_cells, t.n_cutlines)
     return Init(map=m, arrays=dict(head.arrays), stats=dict(head.meta.get("stats", {})))
