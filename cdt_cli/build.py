@@ -6,14 +6,13 @@ loading a saved map and answering queries stays light.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 
 import numpy as np
 
 from .dissection import DEFAULT_METHOD, dissect
-from .errors import CdtError
+from .errors import CdtError, finite_nonnegative
 from .input import Source
 from .polygons import free_space_from_geometry, free_space_from_mask
 from .topology import Topology
@@ -34,9 +33,9 @@ def build_topology(
     """
     import shapely
 
-    for name, value in (("--inflate", inflate), ("--simplify", simplify)):
-        if value is not None and not (math.isfinite(value) and value >= 0):
-            raise CdtError(f"{name} must be a finite number >= 0, got {value}")
+    inflate = finite_nonnegative(inflate, "--inflate")
+    if simplify is not None:
+        simplify = finite_nonnegative(simplify, "--simplify")
     times: dict[str, float] = {}
     t0 = time.perf_counter()
     frame = source.frame

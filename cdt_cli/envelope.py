@@ -184,6 +184,16 @@ def improve(pt, proot, start, count, c, line, lo, hi, r, xy, g, won) -> int:
 
 
 @njit(cache=True)
+def _emit_won(pt, proot, out, won, w, nwon, upto, r):
+    """Write the won intervals that start at or before ``upto`` (in order) for root ``r``."""
+    while w < nwon and won[w, 0] <= upto:
+        pt[out, 0], pt[out, 1], proot[out] = won[w, 0], won[w, 1], r
+        out += 1
+        w += 1
+    return out, w
+
+
+@njit(cache=True)
 def replace(pt, proot, start, count, used, c, r, won, nwon):
     """Cut the won intervals out of cutline c's envelope and insert them for root ``r``.
 
@@ -209,24 +219,15 @@ def replace(pt, proot, start, count, used, c, r, won, nwon):
             if u1 <= cur or u0 >= t1:
                 continue
             if u0 > cur:
-                while w < nwon and won[w, 0] <= cur:
-                    pt[out, 0], pt[out, 1], proot[out] = won[w, 0], won[w, 1], r
-                    out += 1
-                    w += 1
+                out, w = _emit_won(pt, proot, out, won, w, nwon, cur, r)
                 pt[out, 0], pt[out, 1], proot[out] = cur, u0, q
                 out += 1
             cur = max(cur, u1)
         if cur < t1:
-            while w < nwon and won[w, 0] <= cur:
-                pt[out, 0], pt[out, 1], proot[out] = won[w, 0], won[w, 1], r
-                out += 1
-                w += 1
+            out, w = _emit_won(pt, proot, out, won, w, nwon, cur, r)
             pt[out, 0], pt[out, 1], proot[out] = cur, t1, q
             out += 1
-    while w < nwon:
-        pt[out, 0], pt[out, 1], proot[out] = won[w, 0], won[w, 1], r
-        out += 1
-        w += 1
+    out, w = _emit_won(pt, proot, out, won, w, nwon, np.inf, r)
     start[c] = used
     count[c] = out - used
     return pt, proot, out

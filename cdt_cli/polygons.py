@@ -22,7 +22,7 @@ import shapely
 from numba import njit
 from shapely.geometry.base import BaseGeometry
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, finite_nonnegative
 from cdt_cli.simplify import simplify_polygons
 
 #: Segments per quarter circle of an inflation arc; the radius is scaled by 1/cos(pi/(4*q)).
@@ -221,16 +221,7 @@ def _exact_polygons(free: np.ndarray) -> np.ndarray:
 
 def _check_params(simplify: float, inflate: float) -> tuple[float, float]:
     """Validate the tolerances: finite and non-negative."""
-    values = []
-    for name, v in (("simplify", simplify), ("inflate", inflate)):
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            raise CdtError(f"{name} must be a number, got {v!r}") from None
-        if not math.isfinite(f) or f < 0:
-            raise CdtError(f"{name} must be a finite number >= 0, got {v!r}")
-        values.append(f)
-    return values[0], values[1]
+    return finite_nonnegative(simplify, "simplify"), finite_nonnegative(inflate, "inflate")
 
 
 def _shrink(polys: np.ndarray, tol: float, inflate: float,

@@ -22,7 +22,7 @@ import numpy as np
 import shapely
 from numba import njit
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, finite_nonnegative
 
 #: Halvings of the tolerance tried for a polygon whose result fails a check before keeping it.
 MAX_HALVINGS = 4
@@ -369,13 +369,7 @@ def _exact(x: np.ndarray, y: np.ndarray) -> bool:
 
 
 def _check_tol(tol: float) -> float:
-    try:
-        t = float(tol)
-    except (TypeError, ValueError):
-        raise CdtError(f"simplification tolerance must be a number, got {tol!r}") from None
-    if not math.isfinite(t) or t < 0:
-        raise CdtError(f"simplification tolerance must be a finite number >= 0, got {tol!r}")
-    return t
+    return finite_nonnegative(tol, "simplification tolerance")
 
 
 def _bits(v: np.ndarray) -> np.ndarray:

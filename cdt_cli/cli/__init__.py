@@ -31,31 +31,27 @@ app.command("set-init")(set_init)
 app.command("info")(info)
 
 
-@app.command(
-    "get-goal",
-    help=get_goal.HELP + "\n\nUsage: cdt get-goal INIT [--goal X Y]... [--goals FILE|-] "
-    "[--format text|json|jsonl|csv|geojson] [--encoding] [--map MAP] [--snap]",
-    context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
-    add_help_option=False,
-)
-def _get_goal_entry(ctx: typer.Context) -> None:
-    get_goal.main(ctx.args)
+def _argparse_command(name: str, module, usage: str) -> None:
+    """List an argparse-parsed command (repeated --goal X Y) in the typer app's help."""
+
+    def entry(ctx: typer.Context) -> None:
+        module.main(ctx.args)
+
+    app.command(
+        name,
+        help=f"{module.HELP}\n\nUsage: cdt {name} {usage} (see cdt {name} --help)",
+        context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
+        add_help_option=False,
+    )(entry)
+
+
+_argparse_command("get-goal", get_goal, "INIT [--goal X Y]... [--goals FILE|-] [--format ...]")
 
 
 app.command("export")(export)
 app.command("render")(render)
 app.command("distance-field")(distance_field)
-
-
-@app.command(
-    "plan",
-    help=plan.HELP + "\n\nUsage: cdt plan INPUT --start X Y [--goal X Y]... [--goals FILE|-] "
-    "[--format ...] [build-map options] [--cache-dir DIR] (see cdt plan --help)",
-    context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
-    add_help_option=False,
-)
-def _plan_entry(ctx: typer.Context) -> None:
-    plan.main(ctx.args)
+_argparse_command("plan", plan, "INPUT --start X Y [--goal X Y]... [build-map options]")
 
 
 cache_app = typer.Typer(help="The cache of built maps and SetInits used by cdt plan.")
