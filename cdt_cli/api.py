@@ -27,6 +27,7 @@ from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
 from .getgoal import Candidates, best_candidates, best_one, build_candidates, trace_path
+from .input import DEFAULT_MAX_PIXELS
 from .locate import Locator
 from .topology import Topology
 
@@ -311,9 +312,15 @@ def build_map(
     simplify: float | None = None,
     inflate: float = 0.0,
     method: str | None = None,
+    close: int = 0,
+    max_pixels: int = DEFAULT_MAX_PIXELS,
     progress=None,
 ) -> Map:
-    """build-map: read a map file and build its convex-dissection topology graph."""
+    """build-map: read a map file and build its convex-dissection topology graph.
+
+    ``close``: closing radius in pixels that merges speckle (rasters only); ``max_pixels``:
+    rasters with more pixels are refused before they are decoded.
+    """
     from .build import build_topology, summary
     from .dissection import DEFAULT_METHOD
     from .input import read_source
@@ -326,6 +333,8 @@ def build_map(
         negate=negate,
         unknown=unknown,
         frame=frame,
+        close=close,
+        max_pixels=max_pixels,
     )
     t_read = time.perf_counter() - t0
     method = method or DEFAULT_METHOD

@@ -146,3 +146,40 @@ def classify(
         unknown_blocks=unknown_blocks,
     )
     return _apply_table(img, n_colour, 3 // n_colour, alpha_mode, maxval, table, unknown_blocks)
+
+
+#: Largest --close radius: closing costs time in proportion to the disc's area, and a radius
+#: this large already fills any gap a SLAM map's speckle leaves.
+MAX_CLOSE_RADIUS = 64
+
+
+def check_close(radius: int) -> None:
+    """Refuse a closing radius that is not a whole number in [0, MAX_CLOSE_RADIUS]."""
+    if isinstance(radius, bool) or not isinstance(radius, (int, np.integer)):
+        raise CdtError(f"--close must be a whole number of pixels, got {radius!r}")
+    if not 0 <= radius <= MAX_CLOSE_RADIUS:
+        raise CdtError(f"--close {radius} is outside [0, {MAX_CLOSE_RADIUS}] pixels")
+
+
+def close_blocked(blocked: np.ndarray, radius: int) -> np.ndarray:
+    """Morphological closing of the blocked mask with a disc of ``radius`` pixels.
+
+    Closing (dilate, then erode) is extensive: every blocked pixel stays blocked, so the free
+    space only shrinks and plans stay conservative with respect to the original raster. It
+    merges speckle (clusters of one-pixel obstacles) into few solid obstacles, and also fills
+    free gaps narrower than about 2 * radius pixels. The image is padded with blocked pixels
+    first, so that the erosion sees the outside of the map as obstacle and the border stays
+    blocked, as everything outside the image is.
+    """
+    import cv2
+
+    check_close(radius)
+    if radius == 0:
+        return blocked
+    r = int(radius)
+    pad = np.pad(blocked.view(np.uint8), 2 * r, constant_values=1)
+    d = np.arange(-r, r + 1)
+    disc = (d[:, None] ** 2 + d[None, :] ** 2 <= r * r).astype(np.uint8)  # symmetric, unlike
+    # cv2's MORPH_ELLIPSE, which is what makes the closing extensive
+    closed = cv2.morphologyEx(pad, cv2.MORPH_CLOSE, disc)
+    return closed[2 * r : -2 * r, 2 * r : -2 * r].view(bool)

@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 
 from cdt_cli.cli.options import JSON, QUIET, output_path, print_json, print_table, progress_printer
+from cdt_cli.input import DEFAULT_MAX_PIXELS
 
 
 class Unknown(str, Enum):
@@ -57,6 +58,18 @@ def build_map(
     method: Method = typer.Option(
         None, help="Convex dissection method (default: the faster, see docs/dissection.md)."
     ),
+    close: int = typer.Option(
+        0,
+        metavar="PX",
+        help="Merge SLAM speckle: close the obstacles with a disc of PX pixels (only adds "
+        "obstacle; also fills gaps narrower than about 2*PX). See docs/robustness.md.",
+    ),
+    max_pixels: int = typer.Option(
+        DEFAULT_MAX_PIXELS,
+        metavar="N",
+        help="Refuse images with more pixels than N, before decoding them "
+        "(about 3.5 bytes of memory a pixel).",
+    ),
     quiet: bool = QUIET,
     json_out: bool = JSON,
 ) -> None:
@@ -75,6 +88,8 @@ def build_map(
         simplify=simplify,
         inflate=inflate,
         method=method.value if method else None,
+        close=close,
+        max_pixels=max_pixels,
         progress=progress_printer(quiet),
     )
     t1 = time.perf_counter()

@@ -142,6 +142,8 @@ def read_geojson(path: Path, data: bytes, *, frame: str | None) -> Source:
         raise CdtError(f"not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
     except (UnicodeDecodeError, ValueError) as e:
         raise CdtError(f"not valid JSON ({e})") from None
+    except RecursionError:
+        raise CdtError("not a GeoJSON map (nested too deeply)") from None
     fr = Frame.identity("geojson")
     return Source(
         occupied=None,

@@ -8,16 +8,19 @@ from pathlib import Path
 import numpy as np
 
 from cdt_cli.errors import CdtError
-from cdt_cli.input import Source
-from cdt_cli.input.image import pixel_frame
+from cdt_cli.input import DEFAULT_MAX_PIXELS, Source
+from cdt_cli.input.image import check_pixels, pixel_frame
 from cdt_cli.occupancy import UNKNOWN
 
 _BLOCKED = np.ones(256, dtype=bool)
 _BLOCKED[list(b".GS")] = False
 
 
-def parse_movingai(data: bytes) -> np.ndarray:
-    """(H, W) bool blocked grid; row 0 of the file is row 0 (top) of the grid."""
+def parse_movingai(data: bytes, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+    """(H, W) bool blocked grid; row 0 of the file is row 0 (top) of the grid.
+
+    The declared size is checked against ``max_pixels`` before the grid is built.
+    """
     lines = data.splitlines()  # handles LF, CRLF and CR
     header: dict[str, bytes] = {}
     for i, line in enumerate(lines):
@@ -41,6 +44,7 @@ def parse_movingai(data: bytes) -> np.ndarray:
         raise CdtError("height and width must be whole numbers") from None
     if h <= 0 or w <= 0:
         raise CdtError(f"grid size {w}x{h} must be positive")
+    check_pixels(w, h, max_pixels)
     rows = body[:h]
     if len(rows) < h or any(line.strip() for line in body[h:]):
         found = sum(1 for line in body if line.strip())
@@ -52,11 +56,18 @@ def parse_movingai(data: bytes) -> np.ndarray:
     return _BLOCKED[grid]
 
 
-def read_movingai(path: Path, data: bytes, *, unknown: str, frame: str | None) -> Source:
+def read_movingai(
+    path: Path,
+    data: bytes,
+    *,
+    unknown: str,
+    frame: str | None,
+    max_pixels: int = DEFAULT_MAX_PIXELS,
+) -> Source:
     if unknown not in UNKNOWN:
         raise CdtError(f"unknown {unknown!r} is not one of {', '.join(UNKNOWN)}")
     fr = pixel_frame(frame, "a MovingAI map")
-    blocked = parse_movingai(data)
+    blocked = parse_movingai(data, max_pixels)
     if blocked.all():
         raise CdtError("no free space (every cell is blocked)")
     return Source(

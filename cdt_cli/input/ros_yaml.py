@@ -11,7 +11,7 @@ import yaml
 
 from cdt_cli.errors import CdtError
 from cdt_cli.frame import Frame
-from cdt_cli.input import Source
+from cdt_cli.input import DEFAULT_MAX_PIXELS, Source, read_file
 from cdt_cli.input.image import blocked_mask, decode_image
 from cdt_cli.occupancy import MODES, check_options
 
@@ -57,6 +57,8 @@ def parse_map_yaml(data: bytes, overrides: dict[str, Any]) -> dict[str, Any]:
         where = getattr(e, "problem_mark", None)
         at = f" at line {where.line + 1}" if where is not None else ""
         raise CdtError(f"not a valid YAML file{at}") from None
+    except RecursionError:
+        raise CdtError("not a map_server YAML (nested too deeply)") from None
     if not isinstance(doc, dict):
         raise CdtError("not a map_server YAML (expected keys image, resolution, origin, ...)")
     needed = REQUIRED + tuple(k for k, v in overrides.items() if v is None)
@@ -88,6 +90,7 @@ def read_ros_yaml(
     negate: bool | None,
     unknown: str,
     frame: str | None,
+    max_pixels: int = DEFAULT_MAX_PIXELS,
 ) -> Source:
     cfg = parse_map_yaml(
         data,
@@ -99,16 +102,13 @@ def read_ros_yaml(
     image_path = Path(cfg["image"])
     if not image_path.is_absolute():
         image_path = path.parent / image_path
-    try:
-        image_bytes = image_path.read_bytes()
-    except FileNotFoundError:
+    if not image_path.exists():
         beside = path.parent / image_path.name
         hint = f" (a file '{beside}' exists: fix the YAML's image path)" if beside.is_file() else ""
-        raise CdtError(f"image '{image_path}' does not exist{hint}") from None
-    except OSError as e:
-        raise CdtError(f"image '{image_path}' cannot be read ({e.strerror or e})") from None
+        raise CdtError(f"image '{image_path}' does not exist{hint}")
     try:
-        image = decode_image(image_bytes)
+        image_bytes = read_file(image_path, max_pixels)
+        image = decode_image(image_bytes, max_pixels)
     except CdtError as e:
         raise CdtError(f"image '{image_path}': {e}") from None
     params = {k: cfg[k] for k in ("occupied_thresh", "free_thresh", "negate", "mode")}
