@@ -31,6 +31,9 @@ from .input import DEFAULT_MAX_PIXELS
 from .locate import Locator
 from .topology import Topology
 
+# From this many goals on, batches use the compiled kernel (worth its load time).
+COMPILED_MIN = 4096
+
 
 @dataclass
 class GoalResult:
@@ -229,9 +232,15 @@ class Init:
 
     def distances(self, goals) -> np.ndarray:
         """Optimal length to each of (N, 2) goals; inf where unreachable or not free."""
-        goals = _points(goals)
-        length, _, _ = best_candidates(self.candidates, *self.map.locator.locate_all(goals), goals)
-        return length
+        return self._answer(_points(goals))[0]
+
+    def _answer(self, goals: np.ndarray):
+        """(length, row, via) of every goal: compiled for big batches, numpy otherwise."""
+        if len(goals) >= COMPILED_MIN:
+            from .getgoal_compiled import answer_batch
+
+            return answer_batch(self.map.locator, self.candidates, goals)
+        return best_candidates(self.candidates, *self.map.locator.locate_all(goals), goals)
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
@@ -260,8 +269,7 @@ class Init:
                 pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
             else:
                 errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
-        pidx, held = self.map.locator.locate_all(pts)
-        length, row, via = best_candidates(self.candidates, pidx, held, pts)
+        length, row, via = self._answer(pts)
         out = []
         chain = self._chain()
         for i in range(len(pts)):

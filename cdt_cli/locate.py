@@ -17,6 +17,8 @@ from .topology import Topology
 
 # Points this close (relative to the map size) to a cell count as inside it.
 REL_EPS = 1e-9
+# Points located per vectorised pass (bounds the (point, cell, edge) temporaries).
+CHUNK = 16384
 
 
 @dataclass(eq=False)
@@ -29,6 +31,7 @@ class Locator:
     bucket_ptr: np.ndarray  # (nx * ny + 1,) CSR into bucket_cells
     bucket_cells: np.ndarray  # cell ids
     planes: np.ndarray  # (C, K, 3): inside iff a x + b y <= c for every row
+    plane_count: np.ndarray  # (C,) rows of each cell that are real edges (the rest pad)
     eps: float
     _py: tuple | None = None  # plain-Python copies for locate_one, made on first use
 
@@ -67,6 +70,7 @@ class Locator:
             bucket_ptr=np.cumsum(bucket_ptr),
             bucket_cells=owner[order].astype(np.int32),
             planes=_half_planes(topo),
+            plane_count=np.diff(topo.cell_ptr).astype(np.int64),
             eps=float(eps),
         )
 
@@ -95,21 +99,29 @@ class Locator:
         return (s <= self.eps).all(axis=1)
 
     def locate_all(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point index, cell) for every cell whose closure holds each point, points in order."""
+        """(point index, cell) for every cell whose closure holds each point, points in order.
+
+        Works through the points in chunks so that memory stays bounded for any count.
+        """
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-        pidx, cells = self._pairs(pts)
-        inside = self._inside(pts, pidx, cells)
-        return pidx[inside], cells[inside]
+        out_p, out_c = [], []
+        for lo in range(0, len(pts), CHUNK):
+            chunk = pts[lo : lo + CHUNK]
+            pidx, cells = self._pairs(chunk)
+            inside = self._inside(chunk, pidx, cells)
+            out_p.append(pidx[inside] + lo)
+            out_c.append(cells[inside])
+        if not out_p:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int32)
+        return np.concatenate(out_p), np.concatenate(out_c)
 
     def locate(self, pts: np.ndarray) -> np.ndarray:
         """Cell id of each (N, 2) point, -1 where no cell holds it (obstacle or outside)."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-        pidx, cells = self._pairs(pts)
-        inside = self._inside(pts, pidx, cells)
+        pidx, cells = self.locate_all(pts)
         out = np.full(len(pts), -1, dtype=np.int64)
         # first containing cell per point: write in reverse so the first wins
-        sel = np.flatnonzero(inside)[::-1]
-        out[pidx[sel]] = cells[sel]
+        out[pidx[::-1]] = cells[::-1]
         return out
 
     def locate_one(self, x: float, y: float) -> list[int]:
