@@ -99,3 +99,18 @@ def test_bundled_map_paths(path, start, goals):
         assert np.array_equal(np.isfinite(d), reach)
         assert np.all(d[reach] <= want[reach] * (1 + 1e-9))
         np.testing.assert_allclose(d[reach], want[reach], rtol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["cluttered", "trap"])
+def test_large_batches_equal_the_per_goal_answers(name):
+    """Batches big enough for the compiled kernel give get_goal's lengths, goal by goal."""
+    m = cdt_cli.build_map(MAPS / TASKS[name]["image"])
+    init = m.set_init(tuple(TASKS[name]["start"]))
+    b = m.topology.bounds
+    goals = np.random.default_rng(3).uniform(b[:2], b[2:], (6000, 2))
+    goals[:50] = m.topology.corners[:50]  # corners: on walls, cutlines and pinch points
+    d = init.distances(goals)
+    single = np.array([init.get_goal(g).length for g in goals[::20]])
+    np.testing.assert_allclose(d[::20], single, rtol=1e-12)
+    results = init.get_goals(goals[:5000])
+    assert [r.reachable for r in results] == list(np.isfinite(d[:5000]))
