@@ -295,3 +295,36 @@ def test_real_maps_simplified(name, eps, radius):
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
     assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+
+
+BUNDLED = Path(__file__).resolve().parents[1] / "maps"
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "cluttered.png",
+        "trap.png",
+        "maze.png",
+        "museum.png",
+        "real/turtlebot3_world/turtlebot3_world.yaml",
+        "real/nav2_depot/depot.yaml",
+        "real/aws_small_house/map.yaml",
+        "real/authors_thpp/MESS.png",
+        "real/authors_thpp/TRAP.png",
+    ],
+)
+@pytest.mark.parametrize(("eps", "radius"), [(0.0, 0.0), (1.0, 0.0), (1.0, 2.0)])
+def test_bundled_maps(name, eps, radius):
+    """Every bundled map, as build-map reads it (thresholds, unknown as obstacle)."""
+    from cdt_cli.input import read_source
+
+    mask = read_source(BUNDLED / name, frame="pixel" if name.endswith(".yaml") else None).occupied
+    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    assert_valid_oriented(polys)
+    assert_conservative(mask, polys)
+    assert_inflated(mask, polys, radius)
+    if eps == 0 and radius == 0:
+        assert_exact(mask, polys)
+    else:
+        assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
