@@ -12,8 +12,9 @@ terms, each the length of a real path, whose minimum is exactly GetGoal's value:
 
 Point sources at the same place, or reached more cheaply through another source of the same
 cell, are dropped first. Cells are rasterised with numpy scanlines (the x-extent of a convex
-cell on every pixel row), and each cell's terms are broadcast over its bounding box in blocks of
-bounded size, so memory stays bounded and there is no Python work per pixel.
+cell on every pixel row); a cell's point sources are broadcast over its pixels in blocks of
+bounded size, and each cone is evaluated only on its own scanline runs (the cone meets a cell
+in a small part of it). Memory stays bounded and there is no Python work per pixel.
 
 Only numpy here (no geometry libraries), like the query path.
 """
@@ -94,52 +95,46 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
     rows, cols = grid.shape
     out = np.full(rows * cols, np.inf, np.float64)
     xs, ys = grid_centres(m, grid)
-    pts, cones = _cell_terms(init.candidates, t.n_cells)
-    to_grid = _grid_transform(m.frame, grid)
-    cone_grid = _grid_cones(cones[1], to_grid)
-    corners = to_grid(t.corners)
-    for cell, r0, lo, hi in _cell_rows(t, corners, grid.shape):
+    pts, (c_ptr, cones) = _cell_terms(init.candidates, t.n_cells)
+    scale, shift = _grid_affine(m.frame, grid)
+    cone_grid = _grid_cones(cones, scale, shift)
+    cx, cy, cg = (np.ascontiguousarray(cones[:, k]) for k in range(3))
+    for cell, r0, lo, hi in _cell_rows(t, t.corners * scale + shift, grid.shape):
         p0, p1 = pts[0][cell], pts[0][cell + 1]
-        k0, k1 = cones[0][cell], cones[0][cell + 1]
+        k0, k1 = c_ptr[cell], c_ptr[cell + 1]
         if p0 == p1 and k0 == k1:
             continue  # a cell the start does not reach
         n = np.maximum(hi - lo + 1, 0)
-        first = np.cumsum(n) - n  # flat index of each row's first pixel in the cell
+        first = np.cumsum(n) - n  # index of each row's first pixel among the cell's pixels
         row = np.repeat(np.arange(r0, r0 + len(lo)), n)
         col = np.repeat(lo - first, n) + np.arange(n.sum())
         best = _source_min(xs[col], ys[row], pts[1][p0:p1])
         for k, dr, c_lo, c_n in _cone_spans(cone_grid[k0:k1], r0, lo, hi):
             c = np.repeat(c_lo - np.cumsum(c_n) + c_n, c_n) + np.arange(c_n.sum())
             r = np.repeat(dr, c_n)
-            kk = np.repeat(k, c_n) + k0
-            cone = cones[1]
-            val = _dist(xs[c] - cone[kk, 0], ys[r0 + r] - cone[kk, 1])
-            val += cone[kk, 2]
+            kk = np.repeat(k + k0, c_n)
+            val = _dist(xs[c] - cx[kk], ys[r0 + r] - cy[kk])
+            val += cg[kk]
             np.minimum.at(best, first[r] + c - lo[r], val)
         flat = row * cols + col
         out[flat] = np.minimum(out[flat], best)
     return out.reshape(rows, cols).astype(dtype, copy=False)
 
 
-def _grid_transform(frame, grid: Grid):
-    """Map-frame points -> grid coordinates, where pixel centre (r, c) sits at (c, r)."""
-    origin = np.asarray(grid.origin)
-
-    def to_grid(xy: np.ndarray) -> np.ndarray:
-        return (frame.to_pixel(xy) - origin) / grid.step - 0.5
-
-    to_grid.axis_scale = 1.0 / (np.asarray(frame.scale) * grid.step)
-    return to_grid
+def _grid_affine(frame, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """(scale, shift) with grid = map * scale + shift: pixel centre (r, c) sits at (c, r)."""
+    scale = 1.0 / (np.asarray(frame.scale) * grid.step)
+    shift = (-np.asarray(frame.origin) / np.asarray(frame.scale) - grid.origin) / grid.step - 0.5
+    return scale, shift
 
 
-def _grid_cones(cones: np.ndarray, to_grid) -> np.ndarray:
+def _grid_cones(cones: np.ndarray, scale: np.ndarray, shift: np.ndarray) -> np.ndarray:
     """Cone apexes and edge directions (rx, ry, ux, uy, vx, vy) in grid coordinates, u to v
     counter-clockwise there too (a frame with y up mirrors them)."""
-    s = to_grid.axis_scale
-    u, v = cones[:, 3:5] * s, cones[:, 5:7] * s
-    if s[0] * s[1] < 0:
+    u, v = cones[:, 3:5] * scale, cones[:, 5:7] * scale
+    if scale[0] * scale[1] < 0:
         u, v = v, u
-    return np.column_stack([to_grid(cones[:, :2]), u, v])
+    return np.column_stack([cones[:, :2] * scale + shift, u, v])
 
 
 def _cone_spans(cg: np.ndarray, r0: int, lo: np.ndarray, hi: np.ndarray):
