@@ -30,6 +30,8 @@ from .getgoal import AX, AY, BX, BY, RX, RY, G
 
 # Elements per broadcast block (terms x rows x columns): a few MB of float64 per array.
 BLOCK = 1 << 18
+# Pixels of one cell handled at once (a huge open room is done in bands of rows).
+CHUNK = 1 << 20
 # Pixel centres this close to a cell (in pixels, relative to the grid size) count as inside it.
 REL_EPS = 1e-9
 
@@ -159,8 +161,9 @@ def _cone_spans(cg: np.ndarray, r0: int, lo: np.ndarray, hi: np.ndarray):
 
 
 def _cell_rows(t, corners: np.ndarray, shape: tuple[int, int]):
-    """Per cell: (cell, first row, first column, last column of every row) of the pixel centres
-    it holds (closed, within a hair), by intersecting each row with the cell's edges."""
+    """(cell, first row, first and last column of every row) of the pixel centres each cell
+    holds (closed, within a hair), by intersecting each row with the cell's edges; a cell
+    with many pixels comes in several bands of rows."""
     rows, cols = shape
     eps = REL_EPS * max(rows, cols, 1)
     counts = np.diff(t.cell_ptr)
@@ -186,7 +189,9 @@ def _cell_rows(t, corners: np.ndarray, shape: tuple[int, int]):
     lo = np.maximum(np.ceil(np.minimum.reduceat(x, first) - eps), 0).astype(np.int64)
     hi = np.minimum(np.floor(np.maximum.reduceat(x, first) + eps), cols - 1).astype(np.int64)
     cell, row = np.divmod(key[first], rows)
-    run = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1], True])
+    # runs of rows of one cell, cut so that each holds at most about CHUNK pixels
+    chunk = np.cumsum(np.maximum(hi - lo + 1, 0)) // CHUNK
+    run = np.flatnonzero(np.r_[True, (cell[1:] != cell[:-1]) | (chunk[1:] != chunk[:-1]), True])
     for a, b in zip(run[:-1].tolist(), run[1:].tolist(), strict=True):
         lo_c, hi_c = lo[a:b], hi[a:b]
         if (hi_c >= lo_c).any():
