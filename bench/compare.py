@@ -57,15 +57,35 @@ REAL = {
 }
 
 NOTES = {
-    "cluttered": "Many independent obstacles (14) with gaps between them: every gap doubles the "
-    "homotopy classes, so sampling planners keep finding a slightly worse class, and cdt's "
-    "envelopes have the most pieces.",
-    "trap": "A trap around the start: the direct line is blocked and the way out is a narrow "
-    "opening; samplers must first find the opening, cdt's Dijkstra over roots does not care.",
-    "maze": "One obstacle (a maze): a single homotopy class per goal but long corridors; "
-    "samplers must thread every corridor, a visibility graph sees only corners.",
-    "museum": "A 9706 x 9706 building: the pixel count hurts grid methods (FMM) and the long "
-    "wall outlines hurt the visibility graph; cdt works on corners only.",
+    "cluttered": "Many independent obstacles (14) with gaps between them: each gap multiplies "
+    "the homotopy classes, which is where the paper's rewiring triggers pile up. For a goal "
+    "near the straight line, though, many classes are almost as short as the best one, so a "
+    "sampler gets within 1% quickly.",
+    "trap": "A trap around the start: the way out is a narrow opening on the far side, so a "
+    "sampler's first paths leave by a poor route and its tree must grow through the opening "
+    "before the cost can drop; cdt's Dijkstra over roots is indifferent to it.",
+    "maze": "One obstacle (a maze): a single homotopy class per goal, but long corridors with "
+    "many corners; every corner a sampled path rounds loosely costs length, so 1% is hard for "
+    "samplers, while for cdt and the visibility graph only the corners count.",
+    "museum": "A 9706 x 9706 building: the pixel count is what a grid method (FMM) pays for, "
+    "the long wall outlines are what the visibility graph pays for (quadratic preparation); "
+    "cdt works on the polygon corners only.",
+    "authors THPP/MESS": "Cluttered, from the authors' THPP planner: small scattered obstacles.",
+    "authors THPP/TRAP": "The authors' trap map: concave obstacles that catch straight lines.",
+    "authors THPP/GAME": "A StarCraft-like map with long irregular outlines: many corners, "
+    "hence the visibility graph's slow preparation.",
+    "authors THPP/MAZE": "A maze: few obstacles, long corridors.",
+    "authors kSNPP/MESS": "Cluttered, from the authors' kSNPP planner.",
+    "authors kSNPP/MAZE": "A large maze (3300 x 2862) with a long single task.",
+    "authors kSNPP/GAME": "Game-like map with the most outline corners of the authors' set.",
+    "authors kSNPP/FLOOR": "A floor plan: rooms joined by doors (narrow gaps).",
+    "turtlebot3_world": "The TurtleBot3 simulation world (a ROS map, pixel frame here): a "
+    "hexagonal arena with nine pillars; small enough that FMM over its pixels is cheap.",
+    "willow_garage": "A SLAM map of an office: hundreds of independent obstacles (furniture "
+    "and scan noise) and gaps narrower than a pixel, where the pixel-centre raster of FMM "
+    "joins or splits passages differently from the polygons (hence its large maximum error); "
+    "too many corners for the visibility graph.",
+    "den501d": "A MovingAI Dragon Age map: rooms and corridors with many small obstacles.",
 }
 
 
@@ -244,7 +264,8 @@ def events_table(rows: list[dict]) -> str:
 
 def peer_table(rows: list[dict]) -> str:
     out = ["| map | visgraph prepare ms | visgraph query ms | cdt/visgraph AllInit | "
-           "cdt/visgraph query | visgraph max rel. diff | visgraph shorter than cdt | visgraph paths leaving free space | "
+           "cdt/visgraph query | visgraph max rel. diff | visgraph shorter than cdt | "
+           "visgraph paths leaving free space | "
            "FMM s | cdt AllInit / FMM | FMM rel. error median (max) |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -297,13 +318,13 @@ def map_notes(rows: list[dict], ompl: dict) -> str:
         if r["map"] in NOTES:
             text.append(NOTES[r["map"]])
         text.append(
-            f"cdt: {s['cells']} cells, {s['holes']} independent obstacles, "
+            f"cdt: {s['cells']} cells, {s['holes']} independent obstacle(s), "
             f"{st.get('envelope_updates')} envelope updates, {st.get('pieces')} pieces, "
             f"{st.get('encodings')} encodings; AllInit {fmt(r['all_init'][0])} ms, one goal "
             f"{fmt(r['get_goal'][0], 'us')} µs.")
         if r["map"] in PAPER_III:
             trig, holes = PAPER_III[r["map"]]
-            text.append(f"The paper counts {trig} rewiring triggers and {holes} obstacles here.")
+            text.append(f"The paper counts {trig} rewiring triggers and {holes} obstacle(s).")
         if r["map"] in ompl:
             parts = []
             for p, runs in ompl[r["map"]].items():
@@ -311,7 +332,15 @@ def map_notes(rows: list[dict], ompl: dict) -> str:
                 parts.append(f"{p} reached 1% in {sm['hit']}/{sm['n']} runs "
                              f"(median t_init {fmt(sm['t_init'][0])} ms)")
             text.append("OMPL: " + "; ".join(parts) + ".")
-        vg = r["visgraph"]
+        vg, f = r["visgraph"], r["fmm"]
+        if "skipped" not in vg:
+            text.append(f"extremitypathfinder prepares in {fmt(vg['t_prep'])} ms and answers in "
+                        f"{fmt(vg['t_query'])} ms (cdt's AllInit is "
+                        f"{ratio(r['all_init'][0], vg['t_prep'])}×, its query "
+                        f"{ratio(r['get_goal'][0], vg['t_query'])}× of that).")
+        if "skipped" not in f:
+            text.append(f"FMM takes {fmt(f['t'], 's')} s for the field, median error "
+                        f"{f['median_rel']:.1e}, max {f['max_rel']:.1e}.")
         if "skipped" not in vg and vg["max_rel"] > 1e-6:
             text.append(f"extremitypathfinder's lengths differ by up to {vg['max_rel']:.1%}; "
                         f"{vg['shorter']} of its paths are shorter than cdt's optimum and "
@@ -380,7 +409,7 @@ def report(rows, ompl, cfg, command, started, seconds, images) -> str:
 Made by `{command}` on {started:%Y-%m-%d %H:%M} UTC in {seconds / 60:.1f} min.
 Machine: {machine()}.
 Times are medians with (min–max); ratios are cdt / peer (below 1: cdt is faster), from the
-same run. cdt runs in-process with its defaults (`--simplify` 1 px, no inflation); repeats:
+same run. cdt runs in-process (after one warm-up build) with its defaults (`--simplify` 1 px, no inflation); repeats:
 build and set-init {cfg['reps']}× (1× on the museum, the authors' and
 Willow Garage maps), get-goal 20× per goal.
 
@@ -403,10 +432,14 @@ the image, so all answer the same question.
   process); {cfg['workers']} in parallel. The validity checks go through Python, so OMPL is
   slower here than in C++; the erosion costs OMPL up to a quarter pixel of clearance, which
   makes its paths at most a fraction of a pixel longer per corner.
-- **extremitypathfinder**: the exterior and hole rings of the start's component from
-  `m.topology` (`store` with `validate=False`, which also prepares), then `find_shortest_path`
-  per goal. Maps with more than {cfg['vg_max_vertices']} ring vertices are skipped (its
-  preparation is quadratic and takes minutes there).
+- **extremitypathfinder** (a Python library): the exterior and hole rings of the start's
+  component from `m.topology` (`store` with `validate=False`, which also prepares), then
+  `find_shortest_path` per goal. Maps with more than {cfg['vg_max_vertices']} ring vertices
+  are skipped (its preparation is quadratic and takes minutes there). Its answers are
+  checked: a path that leaves the polygons (shapely `covers`, 1e-7 tolerance) is counted.
+  Such paths are a known weakness of the library where a path runs along hole edges and
+  slips through vertices (jannikmi/extremitypathfinder issues #84, #47); the input rings
+  here are valid, without repeated or collinear vertices.
 - **scikit-fmm**: the cells sampled at pixel centres (free pixels), `skfmm.distance` (2nd order)
   from a 1.5 px circle around the start; relative error against cdt's exact
   `init.distances` at 5000 random free pixel centres more than 10 px from the start. Maps over
@@ -459,16 +492,21 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     cfg = {"reps": 1 if a.quick else 3, "seeds": 2 if a.quick else 10,
            "cap": 1.0 if a.quick else 10.0, "workers": 2,
-           "vg_max_vertices": 600 if a.quick else 2500, "fmm_max_pixels": 30e6,
+           "vg_max_vertices": 600 if a.quick else 2500,
+           "fmm_max_pixels": 30e6 if a.quick else 100e6,
            "ompl_maps": {"trap", "maze", "den501d"} if a.quick
-           else {"cluttered", "trap", "maze"}}
+           else {"cluttered", "trap", "maze", "museum"}}
     if a.maps:  # a restricted run exercises OMPL on every map it names
         cfg["ompl_maps"] = {c["name"] for c in cases(a.quick, a.maps)}
     command = "python bench/compare.py" + "".join(
         f" {x}" for x in (sys.argv[1:] if argv is None else argv))
     started, t0 = datetime.datetime.now(datetime.timezone.utc), time.perf_counter()
     rows, jobs = [], []
-    for case in cases(a.quick, a.maps):
+    todo = cases(a.quick, a.maps)
+    if todo:  # numba's compiled code loads on first use: keep that out of the first figures
+        m = cdt_cli.build_map(ROOT / "maps" / "maze.png")
+        m.set_init((50, 50)).get_goal((950, 950))
+    for case in todo:
         print(f"{case['name']} ...", file=sys.stderr, flush=True)
         row, job = bench_map(case, cfg)
         rows.append(row)

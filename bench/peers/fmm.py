@@ -19,9 +19,9 @@ def run(free: np.ndarray, start, order: int = 2) -> tuple[float, np.ma.MaskedArr
     import skfmm
 
     h, w = free.shape
-    ys, xs = np.mgrid[0:h, 0:w]
-    phi = np.hypot(xs + 0.5 - start[0], ys + 0.5 - start[1]) - R0
-    phi = np.ma.MaskedArray(phi, mask=~free)
+    xs = np.arange(w) + 0.5 - start[0]
+    ys = np.arange(h)[:, None] + 0.5 - start[1]
+    phi = np.ma.MaskedArray(np.hypot(xs, ys) - R0, mask=~free)
     t0 = time.perf_counter()
     d = skfmm.distance(phi, dx=1.0, order=order)
     return time.perf_counter() - t0, d + R0

@@ -1,0 +1,55 @@
+"""bench/compare.py --quick on one small map writes every table of the comparison."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("ompl")
+pytest.importorskip("extremitypathfinder")
+pytest.importorskip("skfmm")
+pytest.importorskip("matplotlib")
+
+ROOT = Path(__file__).resolve().parents[1]
+HEADINGS = ("### cdt", "### Homotopy-relevant events", "### OMPL",
+            "### extremitypathfinder and scikit-fmm", "### Per map")
+
+
+def table_rows(text: str, heading: str) -> list[str]:
+    """Data rows of the first markdown table after ``heading``."""
+    body = text.split(heading, 1)[1]
+    lines = [ln for ln in body.splitlines() if ln.startswith("|")]
+    rows = []
+    for ln in lines[2:]:
+        if not ln.startswith("|"):
+            break
+        rows.append(ln)
+    return rows
+
+
+def test_quick_one_map(tmp_path: Path) -> None:
+    out = tmp_path / "bench.md"
+    out.write_text("# Benchmarks\n\nkept text\n\n<!-- compare:begin -->\nold\n"
+                   "<!-- compare:end -->\n")
+    run = subprocess.run([sys.executable, str(ROOT / "bench" / "compare.py"), "--quick",
+                          "--maps", "trap", "--out", str(out)],
+                         capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert run.returncode == 0, run.stderr[-2000:]
+    text = out.read_text()
+    assert "kept text" in text and "\nold\n" not in text
+    assert text.count("<!-- compare:begin -->") == 1
+    for h in HEADINGS:
+        assert h in text, h
+    assert "python bench/compare.py --quick --maps trap" in text
+    cdt_rows = table_rows(text, "### cdt")
+    assert len(cdt_rows) == 1 and cdt_rows[0].startswith("| trap |")
+    planners = {r.split("|")[2].strip() for r in table_rows(text, "### OMPL")}
+    assert planners == {"RRT*", "PRM*", "Informed-RRT*", "BIT*"}
+    peer = table_rows(text, "### extremitypathfinder and scikit-fmm")[0].split("|")
+    fmm_error = float(peer[-2].split()[0])
+    assert 0 <= fmm_error < 0.05  # FMM is first-order accurate: a few per cent at most
+    assert (tmp_path / "images" / "bench_times.png").stat().st_size > 0
+    assert (tmp_path / "images" / "bench_ompl.png").stat().st_size > 0
