@@ -409,8 +409,8 @@ def report(rows, ompl, cfg, command, started, seconds, images) -> str:
 Made by `{command}` on {started:%Y-%m-%d %H:%M} UTC in {seconds / 60:.1f} min.
 Machine: {machine()}.
 Times are medians with (min–max); ratios are cdt / peer (below 1: cdt is faster), from the
-same run. cdt runs in-process (after one warm-up build) with its defaults (`--simplify` 1 px, no inflation); repeats:
-build and set-init {cfg['reps']}× (1× on the museum, the authors' and
+same run. cdt runs in-process (after one warm-up build) with its defaults (`--simplify` 1 px,
+no inflation); repeats: build and set-init {cfg['reps']}× (1× on the museum, the authors' and
 Willow Garage maps), get-goal 20× per goal.
 
 ### How the peers see cdt's free space
