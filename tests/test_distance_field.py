@@ -236,3 +236,60 @@ def test_missing_or_wrong_init_file_is_exit_2(files) -> None:
     code, _, err = run_cli("distance-field", tmp / "rooms.cdtmap", "-o", tmp / "x.npy")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert not (tmp / "x.npy").exists()
+
+
+def _geojson(tmp: Path) -> Path:
+    """A 40 x 25 world with negative coordinates and two obstacles, no raster."""
+
+    def ring(x0, y0, x1, y1):
+        return [[[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]]
+
+    features = [
+        ("boundary", ring(-20.0, -5.0, 20.0, 20.0)),
+        ("obstacle", ring(-5.0, 0.0, 0.0, 15.0)),
+        ("obstacle", ring(6.5, 4.0, 9.0, 20.0)),
+    ]
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "properties": {"role": r},
+                "geometry": {"type": "Polygon", "coordinates": c},
+            }
+            for r, c in features
+        ],
+    }
+    path = tmp / "world.geojson"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_geojson_map_grid_covers_its_bounds(tmp_path: Path) -> None:
+    m = build_map(_geojson(tmp_path))
+    init = m.set_init((-15.0, 10.0))
+    field = distance_field(init, scale=2, dtype=np.float64)
+    assert field.shape == (50, 80)  # 25 x 40 units, two cells per unit
+    rows, cols = np.indices(field.shape).reshape(2, -1)
+    pts = _centres(m, rows, cols, scale=2)
+    assert pts[:, 0].min() == -19.75 and pts[:, 1].max() == 19.75
+    ref = init.distances(pts).reshape(field.shape)
+    assert np.array_equal(np.isfinite(field), np.isfinite(ref))
+    np.testing.assert_allclose(field[np.isfinite(ref)], ref[np.isfinite(ref)], rtol=1e-9)
+
+
+def test_map_option_finds_a_moved_map(tmp_path: Path) -> None:
+    src = _rooms(tmp_path)
+    assert run_cli("build-map", src, "-o", tmp_path / "a.cdtmap", "-q")[0] == 0
+    init_file = tmp_path / "a.cdtinit"
+    assert run_cli("set-init", tmp_path / "a.cdtmap", "--start", 3, 3, "-o", init_file)[0] == 0
+    moved = tmp_path / "moved.cdtmap"
+    (tmp_path / "a.cdtmap").rename(moved)
+    code, _, err = run_cli("distance-field", init_file, "-o", tmp_path / "f.npy")
+    assert code == 2 and "--map" in err and not (tmp_path / "f.npy").exists()
+    code, _, err = run_cli("distance-field", init_file, "-o", tmp_path / "f.npy", "--map", moved)
+    assert code == 0, err
+    from cdt_cli.api import load_init
+
+    expected = distance_field(load_init(init_file, map_path=moved))
+    assert np.array_equal(np.load(tmp_path / "f.npy"), expected)

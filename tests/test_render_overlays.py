@@ -187,3 +187,27 @@ def test_cli_init_of_another_map_is_rejected(files, tmp_path: Path) -> None:
     )
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x.png").exists()
+
+
+def test_world_frame_canvas_field_is_get_goal_at_its_pixels(tmp_path: Path) -> None:
+    """A ROS map (y up, metres, offset origin): the heatmap samples the right places."""
+    _map_png(tmp_path)
+    (tmp_path / "blocks.yaml").write_text(
+        "image: blocks.png\nresolution: 0.05\norigin: [-2.0, 1.5, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.25\n"
+    )
+    m = build_map(tmp_path / "blocks.yaml")
+    assert m.frame.name == "world"
+    init = m.set_init((-1.5, 4.5))
+    canvas = plan_canvas(init)
+    field = canvas_field(canvas, init)
+    centres = canvas.pixel_centres()
+    rng = np.random.default_rng(9)
+    ij = np.argwhere(np.isfinite(field))[rng.integers(0, np.isfinite(field).sum(), 150)]
+    ref = [init.get_goal(centres[i, j]).length for i, j in ij]
+    np.testing.assert_allclose(field[ij[:, 0], ij[:, 1]], ref, rtol=1e-9)
+    # the start (0.5 m right of the origin, 1 m below the top edge: y points up) is at
+    # raster pixel (10, 20), so in the picture 5 times larger at (50, 100) minus half a pixel
+    sx, sy = canvas.to_image(np.array(init.start))
+    assert canvas.scale == 5 and (sx, sy) == pytest.approx((49.5, 99.5))
+    assert field[round(sy), round(sx)] < 0.05
