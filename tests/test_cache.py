@@ -258,6 +258,7 @@ def _default_options() -> dict:
         "frame": None,
         "simplify": None,
         "inflate": 0.0,
+        "close": 0,
     }
 
 

@@ -40,6 +40,13 @@ def parser() -> argparse.ArgumentParser:
     build = p.add_argument_group("map options (as build-map)")
     build.add_argument("--simplify", type=float, metavar="EPS", help="Tolerance in pixels.")
     build.add_argument("--inflate", type=float, default=0.0, metavar="R", help="Robot radius.")
+    build.add_argument(
+        "--close",
+        type=int,
+        default=0,
+        metavar="PX",
+        help="Merge speckle: close obstacles by a disc of PX pixels.",
+    )
     build.add_argument("--occupied-thresh", type=float, metavar="T")
     build.add_argument("--free-thresh", type=float, metavar="T")
     build.add_argument("--negate", action=argparse.BooleanOptionalAction, default=None)
@@ -70,6 +77,7 @@ def main(argv: list[str]) -> None:
         "frame": a.frame,
         "simplify": a.simplify,
         "inflate": a.inflate,
+        "close": a.close,
     }
     entry = entry_for(a.source, start, options, snap=a.snap, root=a.cache_dir)
     fill(entry, a.source, start, options, snap=a.snap, progress=None if a.quiet else _report)
