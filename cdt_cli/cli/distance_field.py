@@ -28,10 +28,9 @@ def distance_field(
         None, "--map", help="The .cdtmap, if it has moved since set-init."
     ),
 ) -> None:
-    """Write the geodesic distance from the start at every pixel centre of the map's raster.
+    """Write the exact distance from the start at every pixel centre of the map's raster.
 
-    .npy and .tiff hold float32 distances in the map's units, inf in obstacles and where the
-    start cannot reach; .png is a heatmap with iso-distance lines and a colour bar.
+    .npy, .tiff: float32 in map units, inf where blocked or unreachable. .png: a heatmap.
     """
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
