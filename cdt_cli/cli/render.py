@@ -30,7 +30,7 @@ def render(
     distance: bool = typer.Option(
         False, "--distance", help="The exact distance heatmap under the dissection (--init)."
     ),
-    rest: list[str] = typer.Argument(None, hidden=True, metavar="[Y of --goal X Y]"),
+    rest: list[str] = typer.Argument(None, hidden=True, metavar="Y of --goal X Y"),
 ) -> None:
     """Draw the map with its convex cells and cutlines, and optionally a start's plan."""
     from cdt_cli.api import load_init, load_map
