@@ -95,7 +95,9 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
     m = init.map
     t = m.topology
     rows, cols = grid.shape
-    out = np.full(rows * cols, np.inf, np.float64)
+    # values are computed in float64; rounding is monotone, so storing them rounded and
+    # taking minima there gives the rounded minimum
+    out = np.full(rows * cols, np.inf, dtype)
     xs, ys = grid_centres(m, grid)
     pts, (c_ptr, cones) = _cell_terms(init.candidates, t.n_cells)
     scale, shift = _grid_affine(m.frame, grid)
@@ -120,7 +122,7 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
             np.minimum.at(best, first[r] + c - lo[r], val)
         flat = row * cols + col
         out[flat] = np.minimum(out[flat], best)
-    return out.reshape(rows, cols).astype(dtype, copy=False)
+    return out.reshape(rows, cols)
 
 
 def _grid_affine(frame, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
