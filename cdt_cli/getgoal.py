@@ -36,6 +36,22 @@ class Candidates:
     table: np.ndarray  # (M, 7) float64
     root: np.ndarray  # (M,) int32 root id (V = the start)
     _cols: dict[str, np.ndarray] | None = None
+    _rows: dict[int, list[tuple]] | None = None
+
+    def rows_of(self, cell: int) -> list[tuple]:
+        """Cell ``cell``'s candidates as (row, rx, ry, g, ax, ay, dx, dy, 1/dd, side) tuples."""
+        if self._rows is None:
+            self._rows = {}
+        rows = self._rows.get(cell)
+        if rows is None:
+            c = self.columns
+            lo, hi = int(self.ptr[cell]), int(self.ptr[cell + 1])
+            cols = [
+                c[k][lo:hi].tolist()
+                for k in ("rx", "ry", "g", "ax", "ay", "dx", "dy", "inv_dd", "side_r")
+            ]
+            rows = self._rows[cell] = list(zip(range(lo, hi), *cols, strict=True))
+        return rows
 
     @property
     def columns(self) -> dict[str, np.ndarray]:
@@ -157,29 +173,27 @@ def evaluate(cols: dict[str, np.ndarray], idx: np.ndarray, x: np.ndarray, y: np.
 
 
 def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, int, float, float]:
-    """``best_candidates`` for one goal in plain Python (length, row, via x, via y)."""
+    """``best_candidates`` for one goal in plain Python (length, row, via x, via y).
+
+    A cell's rows become plain tuples on first use; a row whose lower bound g + |r - x| cannot
+    beat the best so far is skipped before the closed form.
+    """
+    rows = cand.rows_of(cell)
     best, row, bx, by = math.inf, -1, math.nan, math.nan
-    c = cand.columns
-    lo, hi = int(cand.ptr[cell]), int(cand.ptr[cell + 1])
-    if c.get("py") is None:
-        c["py"] = [
-            c[k].tolist() for k in ("rx", "ry", "g", "ax", "ay", "dx", "dy", "inv_dd", "side_r")
-        ]
-    rx, ry, g, ax, ay, dx, dy, inv, side = c["py"]
-    for k in range(lo, hi):
-        xa, ya = x - ax[k], y - ay[k]
-        sx = dx[k] * ya - dy[k] * xa
-        kk = 2.0 * sx * inv[k] if side[k] * sx > 0 else 0.0
-        wx = xa + kk * dy[k] - (rx[k] - ax[k])
-        wy = ya - kk * dx[k] - (ry[k] - ay[k])
-        den = dx[k] * wy - dy[k] * wx
-        if den != 0:
-            t = ((rx[k] - ax[k]) * wy - (ry[k] - ay[k]) * wx) / den
-        else:
-            t = (xa * dx[k] + ya * dy[k]) * inv[k]
+    for k, rx, ry, g, ax, ay, dx, dy, inv, side in rows:
+        if g + math.hypot(x - rx, y - ry) >= best:
+            continue
+        xa, ya = x - ax, y - ay
+        sx = dx * ya - dy * xa
+        kk = 2.0 * sx * inv if side * sx > 0 else 0.0
+        rax, ray = rx - ax, ry - ay
+        wx = xa + kk * dy - rax
+        wy = ya - kk * dx - ray
+        den = dx * wy - dy * wx
+        t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
         t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        qx, qy = ax[k] + t * dx[k], ay[k] + t * dy[k]
-        v = g[k] + math.hypot(qx - rx[k], qy - ry[k]) + math.hypot(x - qx, y - qy)
+        qx, qy = ax + t * dx, ay + t * dy
+        v = g + math.hypot(qx - rx, qy - ry) + math.hypot(x - qx, y - qy)
         if v < best:
             best, row, bx, by = v, k, qx, qy
     return best, row, bx, by

@@ -140,8 +140,11 @@ class Locator:
         for c in cells[ptr[b] : ptr[b + 1]]:
             rows = planes.get(c)
             if rows is None:
-                rows = planes[c] = self.planes[c].tolist()
-            if all(a * x + bb * y - cc <= eps for a, bb, cc in rows):
+                rows = planes[c] = self.planes[c, : self.plane_count[c]].tolist()
+            for a, bb, cc in rows:
+                if a * x + bb * y - cc > eps:
+                    break
+            else:
                 found.append(c)
         return found
 
