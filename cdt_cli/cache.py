@@ -77,15 +77,13 @@ def input_files(source: Path, data: bytes) -> list[Path]:
 
 def input_digest(source: str | os.PathLike) -> str:
     """SHA-256 of the raw bytes of the input file(s), each framed by its length."""
+    from cdt_cli.input import read_file
+
     source = Path(source)
     try:
-        data = source.read_bytes()
-    except FileNotFoundError:
-        raise CdtError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise CdtError(f"{source}: is a directory, not a map file") from None
-    except OSError as e:
-        raise CdtError(f"{source}: cannot read ({e.strerror or e})") from None
+        data = read_file(source)
+    except CdtError as e:
+        raise CdtError(f"{source}: {e}") from None
     h = hashlib.sha256()
     for i, path in enumerate(input_files(source, data)):
         try:
