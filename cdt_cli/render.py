@@ -422,12 +422,12 @@ def add_legend(image: np.ndarray, entries: Sequence[tuple[str, Colour | None]]) 
     return np.vstack([image, strip])
 
 
-def topology_legend(t: Topology) -> list[tuple[str, Colour | None]]:
-    """Legend entries with the topology's counts."""
+def topology_legend(t: Topology, *, tinted: bool = True) -> list[tuple[str, Colour | None]]:
+    """Legend entries with the topology's counts (a cell swatch when the cells are tinted)."""
     return [
         (f"free components: {t.n_components}", FREE),
         (f"obstacle holes: {int(np.sum(t.component_holes))}", OBSTACLE),
-        (f"cells: {t.n_cells}", CELL_PALETTE[0]),
+        (f"cells: {t.n_cells}", CELL_PALETTE[0] if tinted else None),
         (f"cutlines: {t.n_cutlines}", CUTLINE),
         (f"wall rings: {len(t.ring_ptr) - 1}", WALL),
         (f"corners: {len(t.corners)}, reflex: {int(np.count_nonzero(t.corner_reflex))}", None),
@@ -504,13 +504,11 @@ def render_plan(
     canvas = plan_canvas(init, max_size=max_size)
     draw_free_space(canvas, t)
     bar, unreached = None, False
-    entries = topology_legend(t)
+    entries = topology_legend(t, tinted=not distance)
     if distance:
         field = canvas_field(canvas, init)
         bar = draw_distance(canvas, field)
         unreached = unreached_free(canvas, init, field)
-        entries = [e for e in entries if not e[0].startswith("cells")]
-        entries.insert(0, (f"cells: {t.n_cells}", None))
     else:
         draw_cells(canvas, t)
     draw_walls(canvas, t)

@@ -11,6 +11,7 @@ from cli_run import run_cli
 
 from cdt_cli.api import build_map
 from cdt_cli.render import (
+    GOAL,
     PATH,
     canvas_field,
     distance_colours,
@@ -211,3 +212,19 @@ def test_world_frame_canvas_field_is_get_goal_at_its_pixels(tmp_path: Path) -> N
     sx, sy = canvas.to_image(np.array(init.start))
     assert canvas.scale == 5 and (sx, sy) == pytest.approx((49.5, 99.5))
     assert field[round(sy), round(sx)] < 0.05
+
+
+def test_unreachable_goal_is_a_cross_without_a_path(tmp_path: Path) -> None:
+    img = np.full((40, 60), 255, np.uint8)
+    img[:, 28:32] = 0  # a wall from top to bottom: two rooms
+    cv2.imwrite(str(tmp_path / "rooms.png"), img)
+    init = build_map(tmp_path / "rooms.png").set_init((5.0, 5.0))
+    (far,) = init.get_goals([(50.0, 30.0)])
+    assert not far.reachable and far.path is None
+    canvas = plan_canvas(init)
+    picture = render_plan(init, goals=[far])
+    x, y = np.round(canvas.to_image(np.array(far.goal))).astype(int)
+    k = canvas.mark // 2
+    for dx, dy in ((0, 0), (k, k), (-k, k), (k, -k), (-k, -k)):  # on both strokes
+        assert (picture[y + dy, x + dx] == GOAL).all()
+    assert not (picture[y, x + 2 * k + 3] == GOAL).all()  # beside the cross: background
