@@ -146,7 +146,7 @@ def files(tmp_path_factory) -> tuple[Path, Path, Path]:
 
 def test_cli_overlays_write_pictures(files) -> None:
     tmp, map_file, init_file = files
-    goal_args = ["--goal", "110", "70", "--goal", "8,75"]
+    goal_args = ["--goal", "110", "70", "--goal", "8", "75"]
     for extra in ([], goal_args, [*goal_args, "--distance"]):
         out = tmp / "plan.png"
         code, stdout, err = run_cli("render", map_file, "-o", out, "--init", init_file, *extra)
@@ -160,7 +160,7 @@ def test_cli_overlays_write_pictures(files) -> None:
     [
         (["--goal", "110", "70"], "--init"),
         (["--distance"], "--init"),
-        (["--init", "{init}", "--goal", "110"], "two numbers"),
+        (["--init", "{init}", "--goal", "110"], "expected 2 arguments"),
         (["--init", "{init}", "--goal", "60", "40"], "obstacle"),
         (["--init", "{init}", "--goal", "500", "40"], "outside"),
         (["--init", "{init}", "--goal", "x", "40"], "--goal"),

@@ -7,13 +7,12 @@ import sys
 
 import typer
 
-from cdt_cli.cli import get_goal, plan
+from cdt_cli.cli import get_goal, plan, render
 from cdt_cli.cli.build_map import build_map
 from cdt_cli.cli.cache import cache_clear, cache_list
 from cdt_cli.cli.distance_field import distance_field
 from cdt_cli.cli.export import export
 from cdt_cli.cli.info import info
-from cdt_cli.cli.render import render
 from cdt_cli.cli.set_init import set_init
 from cdt_cli.errors import CdtError
 
@@ -49,7 +48,7 @@ _argparse_command("get-goal", get_goal, "INIT [--goal X Y]... [--goals FILE|-] [
 
 
 app.command("export")(export)
-app.command("render")(render)
+_argparse_command("render", render, "MAP -o X.png [--init INIT] [--goal X Y]... [--distance]")
 app.command("distance-field")(distance_field)
 _argparse_command("plan", plan, "INPUT --start X Y [--goal X Y]... [build-map options]")
 
