@@ -373,7 +373,7 @@ def plots(rows: list[dict], ompl: dict, images: Path) -> list[str]:
     ax.set_yscale("log")
     ax.set_ylabel("seconds (median)")
     ax.set_xticks(np.arange(len(names)) + 0.4, names, rotation=40, ha="right", fontsize=8)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, ncol=len(series), loc="lower center", bbox_to_anchor=(0.5, 1.0))
     fig.tight_layout()
     fig.savefig(images / "bench_times.png", dpi=110)
     plt.close(fig)
