@@ -234,8 +234,15 @@ def machine() -> str:
         pass
     libs = ", ".join(f"{p} {metadata.version(p)}" for p in (
         "numpy", "shapely", "numba", "ompl", "extremitypathfinder", "scikit-fmm",
-        "opencv-python-headless"))
-    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        "opencv-python-headless", "matplotlib"))
+    try:
+        import psutil
+
+        cores = f"{psutil.cpu_count(logical=False)} physical / {os.cpu_count()} logical cores"
+        cores += f", {psutil.virtual_memory().total / 2**30:.0f} GiB RAM"
+    except ImportError:
+        cores = f"{os.cpu_count()} cores"
+    return (f"{cpu}, {cores}, Python {platform.python_version()}, "
             f"{platform.system()} {platform.release()}; {libs}")
 
 

@@ -20,10 +20,10 @@ HEADINGS = ("### cdt", "### Homotopy-relevant events", "### OMPL",
 
 def table_rows(text: str, heading: str) -> list[str]:
     """Data rows of the first markdown table after ``heading``."""
-    body = text.split(heading, 1)[1]
-    lines = [ln for ln in body.splitlines() if ln.startswith("|")]
+    lines = text.split(heading + "\n", 1)[1].splitlines()
+    first = next(i for i, ln in enumerate(lines) if ln.startswith("|"))
     rows = []
-    for ln in lines[2:]:
+    for ln in lines[first + 2:]:
         if not ln.startswith("|"):
             break
         rows.append(ln)
