@@ -437,8 +437,8 @@ the image, so all answer the same question.
   solution and once with the objective's cost threshold at 1.01 × optimum (it returns as soon
   as the threshold is met). Each run is a fresh process (OMPL's seed is set once per
   process); {cfg['workers']} in parallel. The validity checks go through Python, so OMPL is
-  slower here than in C++; the erosion costs OMPL up to a quarter pixel of clearance, which
-  makes its paths at most a fraction of a pixel longer per corner.
+  slower here than in C++; the erosion costs OMPL up to a quarter pixel of clearance (a
+  pixel on the museum), so its paths can be that much longer at each corner they round.
 - **extremitypathfinder** (a Python library): the exterior and hole rings of the start's
   component from `m.topology` (`store` with `validate=False`, which also prepares), then
   `find_shortest_path` per goal. Maps with more than {cfg['vg_max_vertices']} ring vertices
