@@ -158,7 +158,7 @@ def table(rows: list[dict]) -> str:
             f"{r['build_ms']:.1f} ({r['build_process_ms']:.0f}) | {r['set_init_ms']:.1f} | "
             f"{r['pieces']} | {r['get_goal_us']:.1f} | {r['batch_us_per_goal']:.2f} | "
             f"{r['query_process_ms']:.0f} ({r['import_baseline_ms']:.0f}) | "
-            f"{'%s / %s' % paper if paper else '-'} |"
+            f"{f'{paper[0]} / {paper[1]}' if paper else '-'} |"
         )
     return "\n".join(lines)
 

@@ -109,7 +109,12 @@ class Map:
 
     def locate(self, points) -> np.ndarray:
         """Cell of each point (-1: in an obstacle or outside the map)."""
-        return self.locator.locate(_points(points))
+        pts = _points(points)
+        if len(pts) >= COMPILED_MIN:
+            from .getgoal_compiled import locate_batch
+
+            return locate_batch(self.locator, pts)
+        return self.locator.locate(pts)
 
     def snap(self, point: tuple[float, float]) -> tuple[float, float]:
         """The nearest point of the free space (itself when already free)."""

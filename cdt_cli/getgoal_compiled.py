@@ -1,4 +1,5 @@
-"""GetGoal for large batches, compiled: point location and the closed form fused per goal.
+"""GetGoal for large batches, compiled: point location and the closed form fused per goal
+(and point location alone, for ``Map.locate`` on many points).
 
 The numpy path (``getgoal.best_candidates``) builds (goal, candidate) temporaries; for batches of
 many thousands of goals one compiled pass without temporaries is several times faster. This
@@ -52,6 +53,53 @@ def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
     return length, row, via
 
 
+def locate_batch(loc: Locator, pts: np.ndarray) -> np.ndarray:
+    """``Locator.locate`` for many points in one compiled pass (first holding cell, -1 none)."""
+    out = np.full(len(pts), -1, dtype=np.int64)
+    _locate(
+        np.ascontiguousarray(pts, dtype=np.float64),
+        loc.origin,
+        loc.size,
+        loc.shape[0],
+        loc.shape[1],
+        loc.bucket_ptr,
+        loc.bucket_cells,
+        loc.planes,
+        loc.plane_count,
+        loc.eps,
+        out,
+    )
+    return out
+
+
+@njit(cache=True)
+def _bucket(x, y, origin, size, nx, ny) -> int:
+    bi = min(max(int(math.floor((x - origin[0]) / size)), 0), nx - 1)
+    bj = min(max(int(math.floor((y - origin[1]) / size)), 0), ny - 1)
+    return bj * nx + bi
+
+
+@njit(cache=True)
+def _holds(planes, plane_count, cell, x, y, eps) -> bool:
+    for e in range(plane_count[cell]):
+        if planes[cell, e, 0] * x + planes[cell, e, 1] * y - planes[cell, e, 2] > eps:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _locate(pts, origin, size, nx, ny, bucket_ptr, bucket_cells, planes, plane_count, eps, out):
+    for i in range(len(pts)):
+        x, y = pts[i, 0], pts[i, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            continue
+        b = _bucket(x, y, origin, size, nx, ny)
+        for kb in range(bucket_ptr[b], bucket_ptr[b + 1]):
+            if _holds(planes, plane_count, bucket_cells[kb], x, y, eps):
+                out[i] = bucket_cells[kb]
+                break
+
+
 @njit(cache=True)
 def _answer(
     pts,
@@ -82,18 +130,11 @@ def _answer(
         x, y = pts[i, 0], pts[i, 1]
         if not (math.isfinite(x) and math.isfinite(y)):
             continue
-        bi = min(max(int(math.floor((x - origin[0]) / size)), 0), nx - 1)
-        bj = min(max(int(math.floor((y - origin[1]) / size)), 0), ny - 1)
-        b = bj * nx + bi
+        b = _bucket(x, y, origin, size, nx, ny)
         best, best_k, bqx, bqy = np.inf, -1, np.nan, np.nan
         for kb in range(bucket_ptr[b], bucket_ptr[b + 1]):
             cell = bucket_cells[kb]
-            inside = True
-            for e in range(plane_count[cell]):
-                if planes[cell, e, 0] * x + planes[cell, e, 1] * y - planes[cell, e, 2] > eps:
-                    inside = False
-                    break
-            if not inside:
+            if not _holds(planes, plane_count, cell, x, y, eps):
                 continue
             for k in range(cand_ptr[cell], cand_ptr[cell + 1]):
                 xa, ya = x - ax[k], y - ay[k]
