@@ -27,15 +27,7 @@ def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
     via = np.full((n, 2), np.nan)
     _answer(
         np.ascontiguousarray(goals, dtype=np.float64),
-        loc.origin,
-        loc.size,
-        loc.shape[0],
-        loc.shape[1],
-        loc.bucket_ptr,
-        loc.bucket_cells,
-        loc.planes,
-        loc.plane_count,
-        loc.eps,
+        *_grid(loc),
         cand.ptr,
         c["rx"],
         c["ry"],
@@ -53,22 +45,26 @@ def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
     return length, row, via
 
 
-def locate_batch(loc: Locator, pts: np.ndarray) -> np.ndarray:
-    """``Locator.locate`` for many points in one compiled pass (first holding cell, -1 none)."""
-    out = np.full(len(pts), -1, dtype=np.int64)
-    _locate(
-        np.ascontiguousarray(pts, dtype=np.float64),
+def _grid(loc: Locator) -> tuple:
+    """The locator's arrays in the order the kernels take them."""
+    nx, ny = loc.shape
+    return (
         loc.origin,
         loc.size,
-        loc.shape[0],
-        loc.shape[1],
+        nx,
+        ny,
         loc.bucket_ptr,
         loc.bucket_cells,
         loc.planes,
         loc.plane_count,
         loc.eps,
-        out,
     )
+
+
+def locate_batch(loc: Locator, pts: np.ndarray) -> np.ndarray:
+    """``Locator.locate`` for many points in one compiled pass (first holding cell, -1 none)."""
+    out = np.full(len(pts), -1, dtype=np.int64)
+    _locate(np.ascontiguousarray(pts, dtype=np.float64), *_grid(loc), out)
     return out
 
 
