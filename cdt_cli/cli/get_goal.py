@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from enum import Enum
 from pathlib import Path
 
-from cdt_cli.cli.options import ArgParser, parse_point
+from cdt_cli.cli.options import ArgParser, add_goal_option, parse_point
 from cdt_cli.errors import CdtError
 
 CHUNK = 65536
@@ -142,14 +142,7 @@ Exit code 0: every goal reachable; 3: some goal unreachable (the others are answ
 
 def add_goal_arguments(p) -> None:
     """The goal and output options, shared with ``cdt plan``."""
-    p.add_argument(
-        "--goal",
-        nargs=2,
-        action="append",
-        default=[],
-        metavar=("X", "Y"),
-        help="A goal point, in the map's frame (repeatable).",
-    )
+    add_goal_option(p, "A goal point, in the map's frame (repeatable).")
     p.add_argument(
         "--goals",
         dest="goals_file",

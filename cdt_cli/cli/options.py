@@ -32,6 +32,11 @@ class ArgParser(argparse.ArgumentParser):
         raise CdtError(f"{self.prog.removeprefix('cdt ')}: {message} (see {self.prog} --help)")
 
 
+def add_goal_option(p, help: str) -> None:
+    """``--goal X Y``, repeatable (values are parsed later with ``parse_point``)."""
+    p.add_argument("--goal", nargs=2, action="append", default=[], metavar=("X", "Y"), help=help)
+
+
 def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, float]:
     """Two numbers from the command line, finite, or a CdtError naming the option."""
     try:

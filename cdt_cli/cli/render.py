@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cdt_cli.cli.options import ArgParser, output_path, parse_point
+from cdt_cli.cli.options import ArgParser, add_goal_option, output_path, parse_point
 from cdt_cli.errors import CdtError
 
 HELP = "Draw the map with its convex cells and cutlines, and optionally a start's plan."
@@ -31,14 +31,7 @@ def parser() -> argparse.ArgumentParser:
         metavar="INIT",
         help="A .cdtinit of this map: draw its start and encoding-set pieces (colour = root).",
     )
-    p.add_argument(
-        "--goal",
-        nargs=2,
-        action="append",
-        default=[],
-        metavar=("X", "Y"),
-        help="Draw the optimal path to a goal (repeatable; needs --init).",
-    )
+    add_goal_option(p, "Draw the optimal path to a goal (repeatable; needs --init).")
     p.add_argument(
         "--distance",
         action="store_true",
