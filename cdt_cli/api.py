@@ -23,6 +23,7 @@ import numpy as np
 
 from .errors import CdtError, FileFormatError
 from .formats import cdtinit
+from .formats.cdtmap import load_locator_arrays
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
@@ -104,6 +105,7 @@ class Map:
             source_sha256=meta.get("source", {}).get("sha256", ""),
             params=meta.get("params", {}),
             meta=meta,
+            locator_arrays=self.locator.arrays(),
         )
         self.path = str(path)
 
@@ -376,12 +378,14 @@ def build_map(
 def load_map(path: str | os.PathLike) -> Map:
     """Load a .cdtmap file (checked before use)."""
     topo, doc = _load_map_file(path)
+    stored = load_locator_arrays(path, doc, topo)
     meta = dict(doc.meta)
     try:
         frame = Frame.from_dict(meta.get("frame", {}))
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
-    return Map(topology=topo, frame=frame, meta=meta, path=str(path))
+    locator = Locator.from_arrays(stored) if stored is not None else None
+    return Map(topology=topo, frame=frame, meta=meta, path=str(path), _locator=locator)
 
 
 def load_init(path: str | os.PathLike, *, map_path: str | os.PathLike | None = None) -> Init:

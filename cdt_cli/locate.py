@@ -35,6 +35,34 @@ class Locator:
     eps: float
     _py: tuple | None = None  # plain-Python copies for locate_one, made on first use
 
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The structure as arrays, for the map file (``from_arrays`` reads them back)."""
+        return {
+            "loc_origin": np.asarray(self.origin, dtype="<f8"),
+            "loc_size_eps": np.array([self.size, self.eps], dtype="<f8"),
+            "loc_shape": np.array(self.shape, dtype="<i8"),
+            "loc_bucket_ptr": np.asarray(self.bucket_ptr, dtype="<i8"),
+            "loc_bucket_cells": np.asarray(self.bucket_cells, dtype="<i4"),
+            "loc_planes": np.asarray(self.planes, dtype="<f8"),
+            "loc_plane_count": np.asarray(self.plane_count, dtype="<i8"),
+        }
+
+    @classmethod
+    def from_arrays(cls, a: dict[str, np.ndarray]) -> Locator:
+        """Inverse of ``arrays`` (the caller has validated them)."""
+        nx, ny = (int(v) for v in a["loc_shape"])
+        size, eps = (float(v) for v in a["loc_size_eps"])
+        return cls(
+            origin=a["loc_origin"],
+            size=size,
+            shape=(nx, ny),
+            bucket_ptr=a["loc_bucket_ptr"],
+            bucket_cells=a["loc_bucket_cells"],
+            planes=a["loc_planes"],
+            plane_count=a["loc_plane_count"],
+            eps=eps,
+        )
+
     @classmethod
     def build(cls, topo: Topology) -> Locator:
         xy = topo.corners[topo.cell_corners]

@@ -31,6 +31,9 @@ def test_round_trip_and_tools(path, tmp_path):
         b = back.topology.arrays()[name]
         assert a.dtype == b.dtype and np.array_equal(a, b), name
     assert back.frame == m.frame and back.map_id == m.map_id
+    stored, built = back.locator.arrays(), m.locator.arrays()
+    assert stored.keys() == built.keys()
+    assert all(np.array_equal(stored[k], built[k]) for k in stored)
     init = m.set_init(m.snap(tuple(back.topology.corners[0])))
     init.save(tmp_path / "m.cdtinit")
     again = cdt_cli.load_init(tmp_path / "m.cdtinit")
@@ -46,3 +49,20 @@ def test_round_trip_and_tools(path, tmp_path):
     code, _, _ = run_cli("render", out, "-o", tmp_path / "m.png", "--max-size", "800")
     img = cv2.imread(str(tmp_path / "m.png"))
     assert code == 0 and img is not None and max(img.shape[:2]) >= 600
+
+
+@pytest.mark.parametrize(
+    "key,value", [("loc_bucket_cells", 10**6), ("loc_plane_count", 0), ("loc_bucket_ptr", -1)]
+)
+def test_hostile_point_location_is_refused(tmp_path, key, value):
+    from cdt_cli.errors import FileFormatError
+    from cdt_cli.formats.container import Document, read_document, write_document
+
+    m = cdt_cli.build_map(MAPS / "maze.png")
+    m.save(tmp_path / "m.cdtmap")
+    doc = read_document(tmp_path / "m.cdtmap", format="cdtmap", max_version=1)
+    arrays = {k: np.array(v) for k, v in doc.arrays.items()}
+    arrays[key][-1] = value
+    write_document(tmp_path / "bad.cdtmap", Document(doc.header, arrays, doc.meta))
+    with pytest.raises(FileFormatError, match="point location"):
+        cdt_cli.load_map(tmp_path / "bad.cdtmap")

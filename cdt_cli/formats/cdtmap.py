@@ -24,10 +24,28 @@ SCHEMA: dict[str, tuple[str, int]] = {
 }
 
 
+# The point-location structure (cdt_cli.locate.Locator.arrays), stored beside the topology.
+LOCATOR_SCHEMA: dict[str, tuple[str, int]] = {
+    "loc_origin": ("<f8", 1),
+    "loc_size_eps": ("<f8", 1),
+    "loc_shape": ("<i8", 1),
+    "loc_bucket_ptr": ("<i8", 1),
+    "loc_bucket_cells": ("<i4", 1),
+    "loc_planes": ("<f8", 3),
+    "loc_plane_count": ("<i8", 1),
+}
+
+
 def save_map(
-    path: str | Path, topology: Topology, *, source_sha256: str, params: dict, meta: dict
+    path: str | Path,
+    topology: Topology,
+    *,
+    source_sha256: str,
+    params: dict,
+    meta: dict,
+    locator_arrays: dict[str, np.ndarray] | None = None,
 ) -> None:
-    """Write ``topology`` as a .cdtmap file (atomically)."""
+    """Write ``topology`` (and its point location, if given) as a .cdtmap file, atomically."""
     header = {
         "format": FORMAT,
         "version": VERSION,
@@ -35,7 +53,8 @@ def save_map(
         "source_sha256": source_sha256,
         "params": params,
     }
-    write_document(path, Document(header=header, arrays=topology.arrays(), meta=meta))
+    arrays = {**topology.arrays(), **(locator_arrays or {})}
+    write_document(path, Document(header=header, arrays=arrays, meta=meta))
 
 
 def load_map(path: str | Path) -> tuple[Topology, Document]:
@@ -47,6 +66,43 @@ def load_map(path: str | Path) -> tuple[Topology, Document]:
     except ValueError as exc:
         raise FileFormatError(f"{path}: invalid topology ({exc})") from None
     return topology, doc
+
+
+def load_locator_arrays(
+    path: str | Path, doc: Document, topology: Topology
+) -> dict[str, np.ndarray] | None:
+    """The stored point-location arrays, checked against the topology (None if absent)."""
+    a = doc.arrays
+    if not any(k in a for k in LOCATOR_SCHEMA):
+        return None
+    try:
+        for key, (dtype, ndim) in LOCATOR_SCHEMA.items():
+            _require(key in a, f"missing {key}")
+            _require(a[key].dtype == np.dtype(dtype) and a[key].ndim == ndim, f"bad {key}")
+        shape, se, ptr = a["loc_shape"], a["loc_size_eps"], a["loc_bucket_ptr"]
+        _require(len(shape) == 2 and shape.min() >= 1, "bad grid shape")
+        _require(
+            len(se) == 2 and np.isfinite(se).all() and se[0] > 0 and se[1] >= 0, "bad bucket size"
+        )
+        _require(
+            a["loc_origin"].shape == (2,) and np.isfinite(a["loc_origin"]).all(), "bad grid origin"
+        )
+        _require(len(ptr) == int(shape[0]) * int(shape[1]) + 1, "grid and pointers disagree")
+        _check_csr("loc_bucket_ptr", ptr, a["loc_bucket_cells"], 0)
+        _check_range("loc_bucket_cells", a["loc_bucket_cells"], 0, topology.n_cells)
+        counts = np.diff(topology.cell_ptr)
+        _require(np.array_equal(a["loc_plane_count"], counts), "plane counts disagree")
+        planes = a["loc_planes"]
+        _require(
+            planes.shape[0] == topology.n_cells
+            and planes.shape[2] == 3
+            and planes.shape[1] >= (counts.max() if len(counts) else 0),
+            "bad planes",
+        )
+        _require(bool(np.isfinite(planes).all()), "planes not finite")
+    except ValueError as exc:
+        raise FileFormatError(f"{path}: invalid point location ({exc})") from None
+    return {k: a[k] for k in LOCATOR_SCHEMA}
 
 
 def _require(ok: bool | np.bool_, message: str) -> None:
