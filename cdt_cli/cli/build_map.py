@@ -30,6 +30,7 @@ class Method(str, Enum):
 def build_map(
     source: Path = typer.Argument(
         ...,
+        metavar="INPUT",
         help="Map: PNG/PGM/BMP/TIFF/JPEG image, ROS map YAML, MovingAI .map, or GeoJSON.",
         show_default=False,
     ),

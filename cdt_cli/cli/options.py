@@ -8,12 +8,19 @@ import math
 import sys
 from pathlib import Path
 
-import typer
-
 from cdt_cli.errors import CdtError
 
-QUIET = typer.Option(False, "--quiet", "-q", help="No progress messages on stderr.")
-JSON = typer.Option(False, "--json", help="Print the summary as one JSON object.")
+
+def __getattr__(name: str):
+    """``QUIET`` and ``JSON``: typer options for the typer commands. Made on first use so that
+    the argparse commands (the query path above all) never import typer."""
+    if name not in ("QUIET", "JSON"):
+        raise AttributeError(name)
+    import typer
+
+    if name == "QUIET":
+        return typer.Option(False, "--quiet", "-q", help="No progress messages on stderr.")
+    return typer.Option(False, "--json", help="Print the summary as one JSON object.")
 
 
 class ArgParser(argparse.ArgumentParser):
