@@ -27,7 +27,7 @@ from .formats.cdtmap import load_locator_arrays
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
-from .getgoal import Candidates, best_candidates, best_one, build_candidates, trace_path
+from .getgoal import Candidates, best_one, build_candidates, trace_path
 from .input import DEFAULT_MAX_PIXELS
 from .locate import Locator
 from .topology import Topology
@@ -242,12 +242,28 @@ class Init:
         return self._answer(_points(goals))[0]
 
     def _answer(self, goals: np.ndarray):
-        """(length, row, via) of every goal: compiled for big batches, numpy otherwise."""
+        """(length, row, via) of every goal, the minimum over every cell that holds it.
+
+        Big batches run compiled; a few goals run in plain Python, so that answering them
+        never loads the compiler.
+        """
         if len(goals) >= COMPILED_MIN:
             from .getgoal_compiled import answer_batch
 
             return answer_batch(self.map.locator, self.candidates, goals)
-        return best_candidates(self.candidates, *self.map.locator.locate_all(goals), goals)
+        n = len(goals)
+        length = np.full(n, np.inf)
+        row = np.full(n, -1, dtype=np.int64)
+        via = np.full((n, 2), np.nan)
+        for i, (x, y) in enumerate(goals.tolist()):
+            if not (math.isfinite(x) and math.isfinite(y)):
+                continue
+            cells = self.map.locator.locate_one(x, y)
+            if cells:
+                length[i], row[i], via[i, 0], via[i, 1] = min(
+                    best_one(self.candidates, c, x, y) for c in cells
+                )
+        return length, row, via
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""

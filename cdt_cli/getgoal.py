@@ -9,8 +9,8 @@ closed form: for goal x in cell C,
 where the candidates are the envelope pieces on C's cutlines whose root lies strictly on the far
 side (r sees all of J, and J sees all of convex C), every reflex corner of C (J = {r}), and the
 start when C holds it. The inner minimum is branch-free: reflect x across J's line when it is on
-r's side, intersect r -> x' with the line and clamp to J. One goal is a handful of numpy
-operations; a batch is one vectorised pass over all (goal, candidate) pairs.
+r's side, intersect r -> x' with the line and clamp to J. A few goals are answered in plain
+Python (``best_one``); batches of thousands run compiled (``getgoal_compiled``).
 
 Only numpy here: the query command must start fast.
 """
@@ -149,29 +149,6 @@ def _cell_centroids(topo: Topology) -> np.ndarray:
     return s / counts[:, None]
 
 
-def evaluate(cols: dict[str, np.ndarray], idx: np.ndarray, x: np.ndarray, y: np.ndarray):
-    """Value and via-point q of candidate rows ``idx`` for goals (x, y), paired elementwise."""
-    ax, ay, dx, dy = cols["ax"][idx], cols["ay"][idx], cols["dx"][idx], cols["dy"][idx]
-    inv = cols["inv_dd"][idx]
-    rax, ray = cols["rax"][idx], cols["ray"][idx]
-    xa, ya = x - ax, y - ay
-    sx = dx * ya - dy * xa
-    # reflect the goal across the cutline's line when it is on the root's side
-    k = np.where(cols["side_r"][idx] * sx > 0, 2.0 * sx * inv, 0.0)
-    wx = xa + k * dy - rax  # (reflected goal) - root
-    wy = ya - k * dx - ray
-    den = dx * wy - dy * wx
-    num = rax * wy - ray * wx
-    ok = den != 0
-    t = np.where(ok, num / np.where(ok, den, 1.0), (xa * dx + ya * dy) * inv)
-    np.clip(t, 0.0, 1.0, out=t)
-    qx = ax + t * dx
-    qy = ay + t * dy
-    val = cols["g"][idx] + np.hypot(qx - cols["rx"][idx], qy - cols["ry"][idx])
-    val += np.hypot(x - qx, y - qy)
-    return val, qx, qy
-
-
 def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, int, float, float]:
     """``best_candidates`` for one goal in plain Python (length, row, via x, via y).
 
@@ -197,45 +174,6 @@ def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, in
         if v < best:
             best, row, bx, by = v, k, qx, qy
     return best, row, bx, by
-
-
-def best_candidates(cand: Candidates, pidx: np.ndarray, cells: np.ndarray, goals: np.ndarray):
-    """Best candidate of each of (N, 2) goals over all (goal, cell) pairs that hold it.
-
-    ``pidx``/``cells`` pair goals with every cell whose closure holds them, goals in order: a
-    goal on a cutline is answered by either cell, but a goal on a pinch point touches cells of
-    two wedges that are reached differently, so the minimum is over all of them.
-    Returns (length, row index, via point q); length inf and row -1 where no candidate is
-    reached.
-    """
-    n = len(goals)
-    length = np.full(n, np.inf)
-    row = np.full(n, -1, dtype=np.int64)
-    via = np.full((n, 2), np.nan)
-    start, stop = cand.ptr[cells], cand.ptr[cells + 1]
-    cnt = stop - start
-    if cnt.sum() == 0:
-        return length, row, via
-    gid = np.repeat(pidx, cnt)
-    idx = np.repeat(start, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-    val, qx, qy = evaluate(cand.columns, idx, goals[gid, 0], goals[gid, 1])
-    new = np.empty(len(gid), dtype=bool)
-    new[0] = True
-    np.not_equal(gid[1:], gid[:-1], out=new[1:])
-    offs = np.flatnonzero(new)
-    gi = gid[offs]
-    best = np.minimum.reduceat(val, offs)
-    seg = np.cumsum(new) - 1
-    # first row attaining the minimum in each goal's run
-    first = np.full(len(gi), -1, dtype=np.int64)
-    pos = np.flatnonzero(val == best[seg])[::-1]
-    first[seg[pos]] = pos
-    finite = np.isfinite(best)
-    length[gi] = best
-    pick = first[finite]
-    row[gi[finite]] = idx[pick]
-    via[gi[finite]] = np.column_stack([qx[pick], qy[pick]])
-    return length, row, via
 
 
 def trace_path(

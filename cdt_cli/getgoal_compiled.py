@@ -1,10 +1,9 @@
 """GetGoal for large batches, compiled: point location and the closed form fused per goal
 (and point location alone, for ``Map.locate`` on many points).
 
-The numpy path (``getgoal.best_candidates``) builds (goal, candidate) temporaries; for batches of
-many thousands of goals one compiled pass without temporaries is several times faster. This
-module imports numba, so it is loaded only for large batches: a query process answering a
-few goals never compiles or loads it.
+The same closed form as ``getgoal.best_one`` (plain Python, for a few goals), in one compiled
+pass for batches of thousands of goals. This module imports numba, so it is loaded only for
+large batches: a query process answering a few goals never compiles or loads it.
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ from .locate import Locator
 
 
 def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
-    """(length, row, via) for (N, 2) goals, as ``best_candidates`` over every holding cell."""
+    """(length, row, via) for (N, 2) goals: the best candidate over every cell holding each."""
     c = cand.columns
     n = len(goals)
     length = np.full(n, np.inf)
