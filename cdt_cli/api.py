@@ -90,6 +90,14 @@ class Map:
             self._locator = Locator.build(self.topology)
         return self._locator
 
+    def to_local(self, points) -> np.ndarray:
+        """Map-frame points (N, 2) -> the local frame the topology is stored and planned in."""
+        return np.asarray(points, dtype=np.float64)
+
+    def to_user(self, points) -> np.ndarray:
+        """Local-frame points (N, 2) (topology coordinates) -> the map's frame."""
+        return np.asarray(points, dtype=np.float64)
+
     @property
     def map_id(self) -> str:
         if "map_id" not in self.meta:
