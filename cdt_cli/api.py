@@ -27,7 +27,7 @@ from .formats.cdtmap import load_locator_arrays
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
-from .getgoal import Candidates, best_one, build_candidates, trace_path
+from .getgoal import Candidates, best_over, build_candidates, trace_path
 from .input import DEFAULT_MAX_PIXELS
 from .locate import Locator
 from .topology import Topology
@@ -46,6 +46,7 @@ class GoalResult:
     path: np.ndarray | None  # (N, 2) waypoints start -> goal
     error: str | None = None  # why the goal could not be answered (outside, in an obstacle)
     snapped_from: tuple[float, float] | None = None  # the goal as given, when --snap moved it
+    local_path: np.ndarray | None = field(default=None, repr=False)  # path in the local frame
 
     @property
     def turns(self) -> int:
@@ -75,10 +76,15 @@ def _map_id(topo: Topology) -> str:
 
 @dataclass(eq=False)
 class Map:
-    """A built (or loaded) map: the topology graph and its point location."""
+    """A built (or loaded) map: the topology graph and its point location.
+
+    The topology is stored in a local frame (a raster's pixel frame; a GeoJSON map translated
+    and scaled by a power of two); ``frame`` maps it to the map's own coordinates, in which
+    every public method takes and returns points and lengths.
+    """
 
     topology: Topology
-    frame: Frame
+    frame: Frame  # local frame -> the map's frame
     meta: dict = field(default_factory=dict)
     path: str | None = None
     _locator: Locator | None = None
@@ -92,11 +98,23 @@ class Map:
 
     def to_local(self, points) -> np.ndarray:
         """Map-frame points (N, 2) -> the local frame the topology is stored and planned in."""
-        return np.asarray(points, dtype=np.float64)
+        return self.frame.to_pixel(points)
 
     def to_user(self, points) -> np.ndarray:
         """Local-frame points (N, 2) (topology coordinates) -> the map's frame."""
-        return np.asarray(points, dtype=np.float64)
+        return self.frame.to_frame(points)
+
+    @property
+    def unit(self) -> float:
+        """Map-frame length of one local unit (lengths are planned locally, then scaled)."""
+        return abs(self.frame.scale[0])
+
+    @property
+    def user_bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) of the map domain in the map's frame."""
+        b = self.to_user(np.asarray(self.topology.bounds, np.float64).reshape(2, 2))
+        lo, hi = b.min(axis=0), b.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
     @property
     def map_id(self) -> str:
@@ -118,19 +136,22 @@ class Map:
         self.path = str(path)
 
     def locate(self, points) -> np.ndarray:
-        """Cell of each point (-1: in an obstacle or outside the map)."""
-        pts = _points(points)
-        if len(pts) >= COMPILED_MIN:
-            from .getgoal_compiled import locate_batch
+        """Cell of each map-frame point (-1: in an obstacle or outside the map)."""
+        return self.locate_local(self.to_local(_points(points)))
 
-            return locate_batch(self.locator, pts)
+    def locate_local(self, pts: np.ndarray) -> np.ndarray:
+        """Cell of each local-frame point (-1: in an obstacle or outside the map)."""
         return self.locator.locate(pts)
 
     def snap(self, point: tuple[float, float]) -> tuple[float, float]:
-        """The nearest point of the free space (itself when already free)."""
-        p = np.asarray(point, dtype=np.float64)
-        if self.locate(p[None])[0] >= 0:
-            return float(p[0]), float(p[1])
+        """The nearest point of the free space (itself when already free), map frame.
+
+        The nearest boundary point is moved toward its cell's interior by the least power of two
+        that keeps it free after rounding to the map's frame, so a snapped point is always free.
+        """
+        p = self.to_local(np.asarray(point, dtype=np.float64)[None])[0]
+        if self.locate_local(p[None])[0] >= 0:
+            return float(point[0]), float(point[1])
         t = self.topology
         nxt = np.arange(len(t.ring_corners)) + 1
         nxt[t.ring_ptr[1:] - 1] = t.ring_ptr[:-1]
@@ -139,8 +160,14 @@ class Map:
         dd = np.where((d * d).sum(axis=1) > 0, (d * d).sum(axis=1), 1.0)
         s = np.clip(((p - a) * d).sum(axis=1) / dd, 0.0, 1.0)
         q = a + s[:, None] * d
-        k = int(np.argmin(np.hypot(*(q - p).T)))
-        return float(q[k, 0]), float(q[k, 1])
+        q = q[int(np.argmin(np.hypot(*(q - p).T)))]
+        cell = self.locator.cells_at((float(q[0]), float(q[1])))
+        centre = t.cell_polygon(cell[0]).mean(axis=0) if cell else q
+        for k in range(60, -1, -1):
+            x, y = self.to_user(q + (centre - q) * 2.0**-k)
+            if self.locate([(x, y)])[0] >= 0:
+                return float(x), float(y)
+        raise CdtError(f"no free point found near ({point[0]:g}, {point[1]:g})")
 
     def describe_point(self, point: tuple[float, float]) -> str | None:
         """Why a point is not free ("outside the map", "inside an obstacle"), or None."""
@@ -149,7 +176,7 @@ class Map:
             return "not a finite point"
         if self.locate([point])[0] >= 0:
             return None
-        xmin, ymin, xmax, ymax = self.topology.bounds.tolist()
+        xmin, ymin, xmax, ymax = self.user_bounds
         if not (xmin <= x <= xmax and ymin <= y <= ymax):
             return f"outside the map (x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}])"
         return "inside an obstacle"
@@ -168,7 +195,7 @@ class Map:
         if self._graph is None:
             self._graph = CellGraph.build(self.topology)
         t0 = time.perf_counter()
-        enc = set_init(self.topology, self._graph, self.locator, start)
+        enc = set_init(self.topology, self._graph, self.locator, tuple(self.to_local(start)))
         piece_ptr, piece_t, piece_root = enc.piece_ptr, enc.piece_t, enc.piece_root
         cand = build_candidates(
             self.topology, enc.start, enc.start_cells, enc.g, piece_ptr, piece_t, piece_root
@@ -204,7 +231,8 @@ class Init:
 
     @property
     def start(self) -> tuple[float, float]:
-        s = self.arrays["start"]
+        """The start, in the map's frame."""
+        s = self.map.to_user(self.arrays["start"])
         return float(s[0]), float(s[1])
 
     @property
@@ -247,10 +275,11 @@ class Init:
 
     def distances(self, goals) -> np.ndarray:
         """Optimal length to each of (N, 2) goals; inf where unreachable or not free."""
-        return self._answer(_points(goals))[0]
+        return self._answer(self.map.to_local(_points(goals)))[0] * self.map.unit
 
     def _answer(self, goals: np.ndarray):
-        """(length, row, via) of every goal, the minimum over every cell that holds it.
+        """(length, row, via) of every local-frame goal (local lengths), the minimum over every
+        cell that holds it.
 
         Big batches run compiled; a few goals run in plain Python, so that answering them
         never loads the compiler.
@@ -268,29 +297,49 @@ class Init:
                 continue
             cells = self.map.locator.locate_one(x, y)
             if cells:
-                length[i], row[i], via[i, 0], via[i, 1] = min(
-                    best_one(self.candidates, c, x, y) for c in cells
-                )
+                length[i], row[i], via[i, 0], via[i, 1] = best_over(self.candidates, cells, x, y)
         return length, row, via
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
-        x, y = _point(goal, "goal")
+        goal = _point(goal, "goal")
+        x, y = self.map.to_local(goal).tolist()
         cells = self.map.locator.locate_one(x, y)
         if not cells:
-            return self.get_goals([(x, y)], snap=snap)[0]
-        length, row, qx, qy = min(best_one(self.candidates, c, x, y) for c in cells)
+            return self.get_goals([goal], snap=snap)[0]
+        length, row, qx, qy = best_over(self.candidates, cells, x, y)
         if row < 0:
-            return GoalResult((x, y), False, math.inf, None)
-        root = int(self.arrays["cand_root"][row])
-        path = trace_path((x, y), (qx, qy), root, *self._chain())
-        return GoalResult((x, y), True, length, path)
+            return GoalResult(goal, False, math.inf, None)
+        local = self.local_path((x, y), (qx, qy), row)
+        path = self._user_path(goal, local)
+        return GoalResult(goal, True, length * self.map.unit, path, local_path=local)
+
+    def local_path(self, local_goal: tuple[float, float], via: tuple[float, float], row: int):
+        """The local-frame waypoints of an answered goal (candidate ``row``, entry ``via``)."""
+        root = int(self.candidates.root[row])
+        return trace_path(local_goal, via, root, self.candidates.table[row], *self._chain())
+
+    def _user_path(self, goal, local: np.ndarray) -> np.ndarray:
+        """A local path in the map's frame, ending at the goal as given (not at its round trip
+        through the local frame)."""
+        path = self.map.to_user(local)
+        path[-1] = goal
+        return path
+
+    def encoding(self, result: GoalResult) -> list[int]:
+        """The CDT encoding (cell sequence) of an answered goal's path; [] when unreachable."""
+        from .getgoal import cell_sequence
+
+        if result.local_path is None:
+            return []
+        return cell_sequence(self.map.topology, self.map.locator, result.local_path)
 
     def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
         """GetGoal for many goals at once (vectorised), with paths."""
         pts = _points(goals)
         given = pts.copy()
         cells = self.map.locate(pts)
+        local = self.map.to_local(pts)
         errors: dict[int, str] = {}
         for i in np.flatnonzero(cells < 0).tolist():
             why = self.map.describe_point((float(pts[i, 0]), float(pts[i, 1])))
@@ -298,11 +347,12 @@ class Init:
                 continue
             if snap and why != "not a finite point":
                 pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
+                local[i] = self.map.to_local(pts[i])
             else:
                 errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
-        length, row, via = self._answer(pts)
+        length, row, via = self._answer(local)
+        length *= self.map.unit
         out = []
-        chain = self._chain()
         for i in range(len(pts)):
             goal = (float(pts[i, 0]), float(pts[i, 1]))
             moved = (
@@ -313,11 +363,12 @@ class Init:
             elif row[i] < 0:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
             else:
-                root = int(self.candidates.root[row[i]])
-                path = trace_path(
-                    (goal[0], goal[1]), (float(via[i, 0]), float(via[i, 1])), root, *chain
+                lg = (float(local[i, 0]), float(local[i, 1]))
+                local_path = self.local_path(lg, (float(via[i, 0]), float(via[i, 1])), int(row[i]))
+                path = self._user_path(goal, local_path)
+                out.append(
+                    GoalResult(goal, True, float(length[i]), path, None, moved, local_path)
                 )
-                out.append(GoalResult(goal, True, float(length[i]), path, None, moved))
         return out
 
 
@@ -377,7 +428,7 @@ def build_map(
     )
     t_read = time.perf_counter() - t0
     method = method or DEFAULT_METHOD
-    topo, times = build_topology(
+    topo, local, times = build_topology(
         src, simplify=simplify, inflate=inflate, method=method, progress=progress
     )
     t1 = time.perf_counter()
@@ -396,7 +447,7 @@ def build_map(
         "seconds": times,
         "raster_shape": list(src.occupied.shape) if src.occupied is not None else None,
     }
-    return Map(topology=topo, frame=src.frame, meta=meta, _locator=loc)
+    return Map(topology=topo, frame=local, meta=meta, _locator=loc)
 
 
 def load_map(path: str | os.PathLike) -> Map:
@@ -408,7 +459,7 @@ def load_map(path: str | os.PathLike) -> Map:
         frame = Frame.from_dict(meta.get("frame", {}))
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
-    locator = Locator.from_arrays(stored) if stored is not None else None
+    locator = Locator.from_arrays(stored, topo) if stored is not None else None
     return Map(topology=topo, frame=frame, meta=meta, path=str(path), _locator=locator)
 
 

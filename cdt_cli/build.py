@@ -6,6 +6,7 @@ loading a saved map and answering queries stays light.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -13,6 +14,7 @@ import numpy as np
 
 from .dissection import DEFAULT_METHOD, dissect
 from .errors import CdtError, finite_nonnegative
+from .frame import Frame
 from .input import Source
 from .polygons import free_space_from_geometry, free_space_from_mask
 from .topology import Topology
@@ -25,37 +27,40 @@ def build_topology(
     inflate: float = 0.0,
     method: str = DEFAULT_METHOD,
     progress: Callable[[str], None] | None = None,
-) -> tuple[Topology, dict[str, float]]:
-    """The convex-dissection topology of a map, in the map's frame, and seconds per stage.
+) -> tuple[Topology, Frame, dict[str, float]]:
+    """The convex-dissection topology of a map in its local frame, that frame, and seconds per
+    stage.
 
-    ``simplify`` is in pixels for rasters (default 1) and in the map's units for GeoJSON
-    (default 0: planned exactly as given); ``inflate`` (robot radius) is in the map's units.
+    The topology is built and stored in a *local frame* (``local_frame``), never in the map's
+    own coordinates, so that a map in UTM metres or at a scale of 1e-6 is planned exactly like
+    the same map in pixels. ``simplify`` is in pixels for rasters (default 1) and in the map's
+    units for GeoJSON (default 0: planned exactly as given); ``inflate`` (robot radius) is in
+    the map's units.
     """
-    import shapely
-
     inflate = finite_nonnegative(inflate, "--inflate")
     if simplify is not None:
         simplify = finite_nonnegative(simplify, "--simplify")
     times: dict[str, float] = {}
     t0 = time.perf_counter()
-    frame = source.frame
+    frame = local_frame(source)
+    unit = abs(frame.scale[0])
     if source.occupied is not None:
         polys = free_space_from_mask(
             source.occupied,
             simplify=1.0 if simplify is None else simplify,
-            inflate=frame.length_to_pixels(inflate),
+            inflate=inflate / unit,
             progress=progress,
         )
-        if frame.name != "pixel" or frame.origin != (0.0, 0.0) or frame.scale != (1.0, 1.0):
-            polys = list(shapely.transform(np.asarray(polys, dtype=object), frame.to_frame))
         h, w = source.occupied.shape
-        box = frame.to_frame(np.array([[0.0, 0.0], [w, h]], dtype=np.float64))
-        bounds = (*box.min(axis=0).tolist(), *box.max(axis=0).tolist())
+        bounds = (0.0, 0.0, float(w), float(h))
     else:
+        import shapely
+
+        free = shapely.transform(source.free_space, frame.to_pixel)
         polys = free_space_from_geometry(
-            source.free_space, simplify=simplify or 0.0, inflate=inflate
+            free, simplify=(simplify or 0.0) / unit, inflate=inflate / unit
         )
-        bounds = tuple(float(v) for v in source.free_space.bounds)
+        bounds = tuple(float(v) for v in free.bounds)
     times["polygons"] = time.perf_counter() - t0
     if not polys:
         what = "after inflation by the robot radius" if inflate > 0 else "in the map"
@@ -65,7 +70,27 @@ def build_topology(
     t1 = time.perf_counter()
     topo = dissect(polys, bounds, method=method)
     times["dissection"] = time.perf_counter() - t1
-    return topo, times
+    return topo, frame, times
+
+
+def local_frame(source: Source) -> Frame:
+    """The frame a map is planned in, as the affine map local -> the map's own coordinates.
+
+    A raster is planned in its pixel frame (small exact numbers whatever its georeferencing).
+    A GeoJSON map is translated to its lower-left corner and scaled by a power of two to an
+    extent of 512-1024: both steps are exact on the coordinates (the translation by Sterbenz's
+    lemma within the map's extent), so no answer depends on where the map sits or its units.
+    """
+    if source.occupied is not None:
+        return source.frame
+    xmin, ymin, xmax, ymax = (float(v) for v in source.free_space.bounds)
+    extent = max(xmax - xmin, ymax - ymin)
+    if not (math.isfinite(extent) and extent > 0):
+        raise CdtError("the GeoJSON free space has no extent")
+    step = 2.0 ** (math.floor(math.log2(extent)) - 9)
+    if not (math.isfinite(step) and step > 0):
+        raise CdtError(f"the GeoJSON map's extent {extent:g} is out of range")
+    return Frame(source.frame.name, (xmin, ymin), (step, step))
 
 
 def summary(topo: Topology) -> dict[str, int]:

@@ -10,7 +10,7 @@ where the candidates are the envelope pieces on C's cutlines whose root lies str
 side (r sees all of J, and J sees all of convex C), every reflex corner of C (J = {r}), and the
 start when C holds it. The inner minimum is branch-free: reflect x across J's line when it is on
 r's side, intersect r -> x' with the line and clamp to J. A few goals are answered in plain
-Python (``best_one``); batches of thousands run compiled (``getgoal_compiled``).
+Python (``best_over``); batches of thousands run compiled (``getgoal_compiled``).
 
 Only numpy here: the query command must start fast.
 """
@@ -149,39 +149,53 @@ def _cell_centroids(topo: Topology) -> np.ndarray:
     return s / counts[:, None]
 
 
-def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, int, float, float]:
-    """``best_candidates`` for one goal in plain Python (length, row, via x, via y).
+def best_over(
+    cand: Candidates, cells: list[int], x: float, y: float
+) -> tuple[float, int, float, float]:
+    """GetGoal's closed form for one goal over the cells that hold it, in plain Python:
+    (length, row, via x, via y), row -1 when no candidate reaches the goal.
 
     A cell's rows become plain tuples on first use; a row whose lower bound g + |r - x| cannot
-    beat the best so far is skipped before the closed form.
+    beat the best so far is skipped. ``getgoal_compiled`` runs the very same operations in the
+    same order (cells in ``Locator.locate_one`` order), so batch lengths equal these bit for bit.
     """
-    rows = cand.rows_of(cell)
     best, row, bx, by = math.inf, -1, math.nan, math.nan
-    for k, rx, ry, g, ax, ay, dx, dy, inv, side in rows:
-        if g + math.hypot(x - rx, y - ry) >= best:
-            continue
-        xa, ya = x - ax, y - ay
-        sx = dx * ya - dy * xa
-        kk = 2.0 * sx * inv if side * sx > 0 else 0.0
-        rax, ray = rx - ax, ry - ay
-        wx = xa + kk * dy - rax
-        wy = ya - kk * dx - ray
-        den = dx * wy - dy * wx
-        t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        qx, qy = ax + t * dx, ay + t * dy
-        v = g + math.hypot(qx - rx, qy - ry) + math.hypot(x - qx, y - qy)
-        if v < best:
-            best, row, bx, by = v, k, qx, qy
+    for cell in cells:
+        for k, rx, ry, g, ax, ay, dx, dy, inv, side in cand.rows_of(cell):
+            ux, uy = x - rx, y - ry
+            if g + math.sqrt(ux * ux + uy * uy) >= best:
+                continue
+            xa, ya = x - ax, y - ay
+            sx = dx * ya - dy * xa
+            kk = 2.0 * sx * inv if side * sx > 0 else 0.0
+            rax, ray = rx - ax, ry - ay
+            wx = xa + kk * dy - rax
+            wy = ya - kk * dx - ray
+            den = dx * wy - dy * wx
+            t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            qx, qy = ax + t * dx, ay + t * dy
+            ex, ey, fx, fy = qx - rx, qy - ry, x - qx, y - qy
+            v = g + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
+            if v < best:
+                best, row, bx, by = v, k, qx, qy
     return best, row, bx, by
 
 
 def trace_path(
-    goal: tuple[float, float], via: tuple[float, float], root: int, root_xy: list, parent: list
+    goal: tuple[float, float],
+    via: tuple[float, float],
+    root: int,
+    row: np.ndarray,
+    root_xy: list,
+    parent: list,
 ) -> np.ndarray:
     """Waypoints start -> ... -> root -> (via) -> goal of one answered goal.
 
-    ``root_xy`` and ``parent`` are plain lists (a root chain is short; arrays cost more here).
+    ``row`` is the candidate's table row. ``via`` is a turn exactly when the closed form
+    clamped it to an end of the candidate's interval J (else it lies on the segment root ->
+    goal): it is then kept however small the turn, since dropping it would cut the corner
+    there. ``root_xy`` and ``parent`` are plain lists (a root chain is short).
     """
     chain = []
     r = root
@@ -189,42 +203,37 @@ def trace_path(
         chain.append(root_xy[r])
         r = parent[r]
     pts = chain[::-1]
-    lx, ly = pts[-1]
-    gx, gy = goal
-    vx, vy = via
-    detour = (
-        math.hypot(vx - lx, vy - ly) + math.hypot(gx - vx, gy - vy) - math.hypot(gx - lx, gy - ly)
-    )
-    if detour > 1e-12 * max(1.0, abs(gx), abs(gy), abs(lx), abs(ly)):
-        pts.append((vx, vy))
-    if (gx, gy) != tuple(pts[-1]) or len(pts) == 1:
-        pts.append((gx, gy))
+    ax, ay, bx, by = (float(v) for v in row[[AX, AY, BX, BY]])
+    end_b = (ax + (bx - ax), ay + (by - ay))  # the closed form's q at t = 1, bit for bit
+    if via in ((ax, ay), end_b) and via != tuple(pts[-1]) and via != tuple(goal):
+        pts.append(via)
+    if tuple(goal) != tuple(pts[-1]) or len(pts) == 1:
+        pts.append(goal)
     return np.array(pts, dtype=np.float64)
 
 
 def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
-    """The cells a path visits in order: its CDT encoding (the paper's Gamma of the path).
+    """The cells a local-frame path visits in order: its CDT encoding (the paper's Gamma).
 
     Walks each segment through the convex cells: in a cell the segment leaves where it first
-    crosses an outward half-plane; the next cell is the one holding the exit point that the
-    segment goes deepest into (corners and cutlines belong to several cells).
+    crosses an edge's line outward; the next cell is the one holding the exit point that the
+    segment goes deepest into (corners and cutlines belong to several cells). An exit point
+    rounded off every cell continues into the cells across the current cell's cutlines.
     """
     seq: list[int] = []
-    planes = locator.planes
     for p, q in zip(path[:-1], path[1:], strict=True):
         d = q - p
         if not d.any():
             continue
-        s = 0.0
+        s, cur = 0.0, -1
         for _ in range(4 * topo.n_cells + 4):
             x = p + s * d
+            cells = locator.cells_at((float(x[0]), float(x[1])))
+            if not cells and cur >= 0:
+                cells = _across_cutlines(topo, cur)
             best, best_exit = -1, s
-            for c in locator.cells_at((float(x[0]), float(x[1]))):
-                pl = planes[c]
-                nd = pl[:, 0] * d[0] + pl[:, 1] * d[1]
-                slack = pl[:, 2] + locator.eps - (pl[:, 0] * p[0] + pl[:, 1] * p[1])
-                out = nd > 0
-                exit_s = float(np.min(slack[out] / nd[out])) if out.any() else np.inf
+            for c in cells:
+                exit_s = _exit(locator.edge_xy[topo.cell_ptr[c] : topo.cell_ptr[c + 1]], p, d)
                 if exit_s > best_exit + 1e-12:
                     best, best_exit = c, exit_s
             if best < 0:
@@ -233,5 +242,21 @@ def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
                 seq.append(best)
             if best_exit >= 1.0:
                 break
-            s = best_exit
+            s, cur = best_exit, best
     return seq
+
+
+def _exit(edges: np.ndarray, p: np.ndarray, d: np.ndarray) -> float:
+    """Parameter s where p + s d leaves the convex cell with these (ax, ay, bx, by) edges."""
+    nx, ny = edges[:, 3] - edges[:, 1], edges[:, 0] - edges[:, 2]  # outward normals (ccw)
+    nd = nx * d[0] + ny * d[1]
+    slack = nx * (edges[:, 0] - p[0]) + ny * (edges[:, 1] - p[1])
+    out = nd > 0
+    return float(np.min(slack[out] / nd[out])) if out.any() else np.inf
+
+
+def _across_cutlines(topo: Topology, cell: int) -> list[int]:
+    """The cells that share a cutline with ``cell``."""
+    cuts = topo.cell_edge_cutline[topo.cell_ptr[cell] : topo.cell_ptr[cell + 1]]
+    pairs = topo.cutline_cells[cuts[cuts >= 0]]
+    return sorted(set(pairs.ravel().tolist()) - {cell})

@@ -1,9 +1,12 @@
-"""Point location: which convex cell holds a point, in O(1) per point and vectorised.
+"""Point location: which convex cells hold a point, in O(1) per point, decided exactly.
 
 A uniform grid of buckets lists the cells whose bounding box meets each bucket; a point is then
-tested against those few cells with exact half-plane inequalities (closed, with a tolerance of
-a few ulps of the map's size, so that points on walls, cutlines and corners belong to every
-cell they touch). Only numpy: the query command loads this without geometry libraries.
+tested against those few cells with the orientation predicate of every cell edge
+(``predicates``): a point is in a cell's closure iff it is on no edge's outer side, so a point
+on a wall, cutline or corner belongs to every cell it touches, and a point off a boundary is
+decided by exact arithmetic on its floats. No tolerance: a point a hair inside an obstacle, or
+past a pinch point, is never put in a cell it is not in. Only numpy: the query command loads
+this without geometry libraries.
 """
 
 from __future__ import annotations
@@ -13,54 +16,48 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .predicates import orient_sign, orient_signs
 from .topology import Topology
 
-# Points this close (relative to the map size) to a cell count as inside it.
-REL_EPS = 1e-9
 # Points located per vectorised pass (bounds the (point, cell, edge) temporaries).
 CHUNK = 16384
 
 
 @dataclass(eq=False)
 class Locator:
-    """Bucket grid over the cells plus each cell's half-planes (padded to the widest cell)."""
+    """Bucket grid over the cells, plus every cell's edges (flat, in the topology's order)."""
 
     origin: np.ndarray  # (2,) lower corner of the grid
     size: float  # bucket edge length
     shape: tuple[int, int]  # (nx, ny)
     bucket_ptr: np.ndarray  # (nx * ny + 1,) CSR into bucket_cells
     bucket_cells: np.ndarray  # cell ids
-    planes: np.ndarray  # (C, K, 3): inside iff a x + b y <= c for every row
-    plane_count: np.ndarray  # (C,) rows of each cell that are real edges (the rest pad)
-    eps: float
+    cell_ptr: np.ndarray  # (C + 1,) the topology's cell CSR
+    edge_xy: np.ndarray  # (sum, 4) ax, ay, bx, by of every cell edge, counter-clockwise
     _py: tuple | None = None  # plain-Python copies for locate_one, made on first use
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The structure as arrays, for the map file (``from_arrays`` reads them back)."""
+        """The grid as arrays, for the map file (``from_arrays`` reads them back)."""
         return {
             "loc_origin": np.asarray(self.origin, dtype="<f8"),
-            "loc_size_eps": np.array([self.size, self.eps], dtype="<f8"),
+            "loc_size": np.array([self.size], dtype="<f8"),
             "loc_shape": np.array(self.shape, dtype="<i8"),
             "loc_bucket_ptr": np.asarray(self.bucket_ptr, dtype="<i8"),
             "loc_bucket_cells": np.asarray(self.bucket_cells, dtype="<i4"),
-            "loc_planes": np.asarray(self.planes, dtype="<f8"),
-            "loc_plane_count": np.asarray(self.plane_count, dtype="<i8"),
         }
 
     @classmethod
-    def from_arrays(cls, a: dict[str, np.ndarray]) -> Locator:
-        """Inverse of ``arrays`` (the caller has validated them)."""
+    def from_arrays(cls, a: dict[str, np.ndarray], topo: Topology) -> Locator:
+        """Inverse of ``arrays`` (the caller has validated them); edges come from ``topo``."""
         nx, ny = (int(v) for v in a["loc_shape"])
-        size, eps = (float(v) for v in a["loc_size_eps"])
         return cls(
             origin=a["loc_origin"],
-            size=size,
+            size=float(a["loc_size"][0]),
             shape=(nx, ny),
             bucket_ptr=a["loc_bucket_ptr"],
             bucket_cells=a["loc_bucket_cells"],
-            planes=a["loc_planes"],
-            plane_count=a["loc_plane_count"],
-            eps=eps,
+            cell_ptr=np.asarray(topo.cell_ptr, dtype=np.int64),
+            edge_xy=cell_edges(topo),
         )
 
     @classmethod
@@ -73,14 +70,16 @@ class Locator:
         np.minimum.at(lo, cell_of, xy)
         np.maximum.at(hi, cell_of, xy)
         bmin, bmax = lo.min(axis=0), hi.max(axis=0)
-        extent = float(max(bmax[0] - bmin[0], bmax[1] - bmin[1], 1e-12))
-        eps = REL_EPS * max(extent, float(np.abs(np.concatenate([bmin, bmax])).max()), 1.0)
+        extent = float(max(bmax[0] - bmin[0], bmax[1] - bmin[1]))
         n = int(np.clip(np.sqrt(topo.n_cells) * 2, 1, 2048))
-        size = extent / n * (1 + 1e-9)
+        size = extent / n * (1 + 1e-9) if extent > 0 else 1.0
         nx = int(np.floor((bmax[0] - bmin[0]) / size)) + 1
         ny = int(np.floor((bmax[1] - bmin[1]) / size)) + 1
-        i0 = np.floor((lo - eps - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
-        i1 = np.floor((hi + eps - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
+        # a cell is listed in every bucket its closed bounding box meets; a point's bucket is
+        # computed by the same monotone float operations, so a point in the box never falls
+        # in a bucket that does not list the cell
+        i0 = np.floor((lo - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
+        i1 = np.floor((hi - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
         spans = (i1 - i0 + 1).prod(axis=1)
         owner = np.repeat(np.arange(topo.n_cells), spans)
         k = np.arange(spans.sum()) - np.repeat(np.cumsum(spans) - spans, spans)
@@ -97,37 +96,47 @@ class Locator:
             shape=(nx, ny),
             bucket_ptr=np.cumsum(bucket_ptr),
             bucket_cells=owner[order].astype(np.int32),
-            planes=_half_planes(topo),
-            plane_count=np.diff(topo.cell_ptr).astype(np.int64),
-            eps=float(eps),
+            cell_ptr=np.asarray(topo.cell_ptr, dtype=np.int64),
+            edge_xy=cell_edges(topo),
         )
 
-    def _pairs(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point index, candidate cell) for every candidate of every point."""
+    def bucket_of(self, x: float, y: float) -> int:
+        """The bucket a point falls in (points outside the grid: the nearest border bucket)."""
         nx, ny = self.shape
-        ij = np.floor((pts - self.origin) / self.size)
-        ok = np.isfinite(ij).all(axis=1)
-        ok &= (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
-        # points a hair outside the grid still count (eps)
-        ij = np.where(np.isfinite(ij), ij, 0).astype(np.int64)
-        ij[:, 0] = ij[:, 0].clip(0, nx - 1)
-        ij[:, 1] = ij[:, 1].clip(0, ny - 1)
-        b = ij[:, 1] * nx + ij[:, 0]
+        i = min(max(math.floor((x - self.origin[0]) / self.size), 0), nx - 1)
+        j = min(max(math.floor((y - self.origin[1]) / self.size), 0), ny - 1)
+        return j * nx + i
+
+    def _pairs(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point index, candidate cell) for every candidate of every finite point."""
+        nx, ny = self.shape
+        finite = np.isfinite(pts).all(axis=1)
+        ij = np.floor((np.where(finite[:, None], pts, self.origin) - self.origin) / self.size)
+        i = ij[:, 0].clip(0, nx - 1).astype(np.int64)
+        j = ij[:, 1].clip(0, ny - 1).astype(np.int64)
+        b = j * nx + i
         start, stop = self.bucket_ptr[b], self.bucket_ptr[b + 1]
-        cnt = np.where(np.isfinite(pts).all(axis=1), stop - start, 0)
+        cnt = np.where(finite, stop - start, 0)
         pidx = np.repeat(np.arange(len(pts)), cnt)
         off = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
         cells = self.bucket_cells[np.repeat(start, cnt) + off]
         return pidx, cells
 
     def _inside(self, pts: np.ndarray, pidx: np.ndarray, cells: np.ndarray) -> np.ndarray:
-        pl = self.planes[cells]
-        p = pts[pidx]
-        s = pl[:, :, 0] * p[:, None, 0] + pl[:, :, 1] * p[:, None, 1] - pl[:, :, 2]
-        return (s <= self.eps).all(axis=1)
+        """Whether each (point, cell) pair has the point in the cell's closure (exact)."""
+        counts = self.cell_ptr[cells + 1] - self.cell_ptr[cells]
+        pair = np.repeat(np.arange(len(cells)), counts)
+        edge = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        e = self.edge_xy[self.cell_ptr[cells][pair] + edge]
+        p = pts[pidx][pair]
+        outside = orient_signs(e[:, 0], e[:, 1], e[:, 2], e[:, 3], p[:, 0], p[:, 1]) < 0
+        bad = np.zeros(len(cells), dtype=bool)
+        bad[pair[outside]] = True
+        return ~bad
 
     def locate_all(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point index, cell) for every cell whose closure holds each point, points in order.
+        """(point index, cell) for every cell whose closure holds each point, points in order
+        and each point's cells in bucket order (as ``locate_one`` lists them).
 
         Works through the points in chunks so that memory stays bounded for any count.
         """
@@ -153,24 +162,22 @@ class Locator:
         return out
 
     def locate_one(self, x: float, y: float) -> list[int]:
-        """Every cell holding one point, in plain Python: a few microseconds, no array overhead."""
-        nx, ny = self.shape
-        i = math.floor((x - self.origin[0]) / self.size)
-        j = math.floor((y - self.origin[1]) / self.size)
-        if not (0 <= i < nx and 0 <= j < ny):
-            return self.cells_at((x, y))
-        b = j * nx + i
+        """Every cell holding one point, in plain Python: a few microseconds, no array overhead.
+
+        Same predicate and same bucket order as ``locate_all``."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return []
         if self._py is None:
             self._py = (self.bucket_ptr.tolist(), self.bucket_cells.tolist(), {})
-        ptr, cells, planes = self._py
-        eps = self.eps
+        ptr, bucket_cells, edges = self._py
+        b = self.bucket_of(x, y)
         found = []
-        for c in cells[ptr[b] : ptr[b + 1]]:
-            rows = planes.get(c)
+        for c in bucket_cells[ptr[b] : ptr[b + 1]]:
+            rows = edges.get(c)
             if rows is None:
-                rows = planes[c] = self.planes[c, : self.plane_count[c]].tolist()
-            for a, bb, cc in rows:
-                if a * x + bb * y - cc > eps:
+                rows = edges[c] = self.edge_xy[self.cell_ptr[c] : self.cell_ptr[c + 1]].tolist()
+            for ax, ay, bx, by in rows:
+                if orient_sign(ax, ay, bx, by, x, y) < 0:
                     break
             else:
                 found.append(c)
@@ -178,29 +185,13 @@ class Locator:
 
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
-        pts = np.asarray([pt], dtype=np.float64)
-        pidx, cells = self._pairs(pts)
-        return sorted(set(cells[self._inside(pts, pidx, cells)].tolist()))
+        return sorted(self.locate_one(float(pt[0]), float(pt[1])))
 
 
-def _half_planes(topo: Topology) -> np.ndarray:
-    """Outward edge normals of each counter-clockwise cell, as a x + b y <= c rows."""
-    counts = np.diff(topo.cell_ptr)
-    k = int(counts.max()) if len(counts) else 1
-    planes = np.zeros((topo.n_cells, k, 3))
-    planes[:, :, 2] = 1.0  # padding rows: 0 <= 1 always holds
-    cell_of = np.repeat(np.arange(topo.n_cells), counts)
-    pos = np.arange(len(topo.cell_corners)) - np.repeat(topo.cell_ptr[:-1], counts)
+def cell_edges(topo: Topology) -> np.ndarray:
+    """(ax, ay, bx, by) of every cell edge in the topology's flat order (counter-clockwise)."""
     nxt = np.arange(len(topo.cell_corners)) + 1
     nxt[topo.cell_ptr[1:] - 1] = topo.cell_ptr[:-1]
     p = topo.corners[topo.cell_corners]
     q = topo.corners[topo.cell_corners[nxt]]
-    e = q - p
-    length = np.hypot(e[:, 0], e[:, 1])
-    length[length == 0] = 1.0
-    # counter-clockwise: interior on the left; outward normal (e_y, -e_x)
-    a, b = e[:, 1] / length, -e[:, 0] / length
-    planes[cell_of, pos, 0] = a
-    planes[cell_of, pos, 1] = b
-    planes[cell_of, pos, 2] = a * p[:, 0] + b * p[:, 1]
-    return planes
+    return np.ascontiguousarray(np.hstack([p, q]), dtype=np.float64)

@@ -52,15 +52,16 @@ def test_round_trip_and_tools(path, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "key,value", [("loc_bucket_cells", 10**6), ("loc_plane_count", 0), ("loc_bucket_ptr", -1)]
+    "key,value", [("loc_bucket_cells", 10**6), ("loc_size", 0), ("loc_bucket_ptr", -1)]
 )
 def test_hostile_point_location_is_refused(tmp_path, key, value):
     from cdt_cli.errors import FileFormatError
+    from cdt_cli.formats.cdtmap import VERSION
     from cdt_cli.formats.container import Document, read_document, write_document
 
     m = cdt_cli.build_map(MAPS / "maze.png")
     m.save(tmp_path / "m.cdtmap")
-    doc = read_document(tmp_path / "m.cdtmap", format="cdtmap", max_version=1)
+    doc = read_document(tmp_path / "m.cdtmap", format="cdtmap", max_version=VERSION)
     arrays = {k: np.array(v) for k, v in doc.arrays.items()}
     arrays[key][-1] = value
     write_document(tmp_path / "bad.cdtmap", Document(doc.header, arrays, doc.meta))

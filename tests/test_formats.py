@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError, FileFormatError
-from cdt_cli.formats import container
+from cdt_cli.formats import cdtmap, container
 from cdt_cli.formats.cdtmap import load_map, save_map, validate_topology
 from cdt_cli.formats.container import Document, encode_document, read_document, write_document
 from cdt_cli.topology import Topology
@@ -195,7 +195,7 @@ def test_map_round_trip(tmp_path: Path, make) -> None:
     back, doc = load_map(path)
     assert_same_topology(topology, back)
     assert doc.meta == meta
-    assert doc.header["format"] == "cdtmap" and doc.header["version"] == 1
+    assert doc.header["format"] == "cdtmap" and doc.header["version"] == cdtmap.VERSION
     assert doc.header["source_sha256"] == "ab" * 32 and doc.header["params"] == {"simplify": 1.0}
     assert doc.header["created_by"].startswith("cdt ")
 
@@ -304,8 +304,17 @@ def test_wrong_format_and_future_version(tmp_path: Path) -> None:
     write_document(path, Document({"format": "cdtinit", "version": 1}, {}, {}))
     with pytest.raises(FileFormatError, match="'cdtinit' file, not a 'cdtmap'"):
         load_map(path)
-    write_document(path, Document({"format": "cdtmap", "version": 2}, {}, {}))
+    write_document(path, Document({"format": "cdtmap", "version": cdtmap.VERSION + 1}, {}, {}))
     with pytest.raises(FileFormatError, match="newer cdt"):
+        load_map(path)
+
+
+def test_older_map_version_asks_for_a_rebuild(tmp_path: Path) -> None:
+    """A version-1 map stored its topology in the map's own frame: never planned on as local."""
+    path = tmp_path / "old.cdtmap"
+    arrays = square_with_hole().arrays()
+    write_document(path, Document({"format": "cdtmap", "version": 1}, arrays, {}))
+    with pytest.raises(FileFormatError, match="older cdt.*rebuild"):
         load_map(path)
 
 
@@ -385,7 +394,7 @@ def test_map_with_wrong_dtype_is_rejected(tmp_path: Path) -> None:
     arrays = square_with_hole().arrays()
     arrays["corners"] = arrays["corners"].astype(np.float32)
     path = tmp_path / "m.cdtmap"
-    write_document(path, Document({"format": "cdtmap", "version": 1}, arrays, {}))
+    write_document(path, Document({"format": "cdtmap", "version": cdtmap.VERSION}, arrays, {}))
     with pytest.raises(FileFormatError, match="corners"):
         load_map(path)
 
@@ -437,7 +446,7 @@ def test_invalid_topology_is_rejected(tmp_path: Path, change) -> None:
     arrays = {k: v.copy() for k, v in square_with_hole().arrays().items()}
     change(arrays)
     path = tmp_path / "m.cdtmap"
-    write_document(path, Document({"format": "cdtmap", "version": 1}, arrays, {}))
+    write_document(path, Document({"format": "cdtmap", "version": cdtmap.VERSION}, arrays, {}))
     with pytest.raises(FileFormatError, match="invalid topology"):
         load_map(path)
 
@@ -467,7 +476,7 @@ def test_any_index_change_is_caught_or_harmless(tmp_path: Path, name, where, val
     flat = arrays[name].reshape(-1)
     flat[int(where * flat.size)] = value
     path = tmp_path / "m.cdtmap"
-    write_document(path, Document({"format": "cdtmap", "version": 1}, arrays, {}))
+    write_document(path, Document({"format": "cdtmap", "version": cdtmap.VERSION}, arrays, {}))
     try:
         t, _ = load_map(path)
     except FileFormatError:

@@ -195,7 +195,6 @@ def get_goal(
 ) -> None:
     """GetGoal for every goal given, streamed to stdout in the chosen format."""
     from cdt_cli.api import load_init
-    from cdt_cli.getgoal import cell_sequence
 
     if not goal and goals_file is None:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
@@ -207,7 +206,7 @@ def get_goal(
             for r in init.get_goals(chunk, snap=snap):
                 d = r.to_json()
                 if encoding and r.path is not None:
-                    d["encoding"] = cell_sequence(init.map.topology, init.map.locator, r.path)
+                    d["encoding"] = init.encoding(r)
                 if r.error:
                     bad += 1
                     print(f"cdt: {r.error}", file=sys.stderr)

@@ -7,6 +7,8 @@ from pathlib import Path
 import typer
 
 from cdt_cli.cli.options import JSON, print_json, print_table
+from cdt_cli.formats.cdtmap import VERSION
+from cdt_cli.frame import Frame
 
 
 def info(
@@ -25,7 +27,7 @@ def info(
             "file": str(file),
             "format": doc.header["format"],
             "version": doc.header["version"],
-            "start": a["start"].tolist(),
+            "start": _init_start(doc),
             "map": doc.meta.get("map_path"),
             "roots_reached": int((a["g"] < float("inf")).sum()),
             "pieces": len(a["piece_t"]),
@@ -37,7 +39,7 @@ def info(
         from cdt_cli.api import load_map
 
         m = load_map(file)
-        doc = read_document(file, format="cdtmap", max_version=1)
+        doc = read_document(file, format="cdtmap", max_version=VERSION)
         meta = m.meta
         d = {
             "file": str(file),
@@ -47,7 +49,7 @@ def info(
             "source": meta.get("source"),
             "params": meta.get("params"),
             "frame": m.frame.to_dict(),
-            "bounds": m.topology.bounds.tolist(),
+            "bounds": list(m.user_bounds),
             **meta.get("summary", {}),
         }
         title = f"{file}: map of {d.get('cells')} convex cells"
@@ -56,3 +58,8 @@ def info(
         return
     rows = [(k, v) for k, v in d.items() if k not in ("file",)]
     print_table(title, rows)
+
+
+def _init_start(doc) -> list[float]:
+    """The init's start in its map's frame (the file stores it in the map's local frame)."""
+    return Frame.from_dict(doc.meta.get("frame", {})).to_frame(doc.arrays["start"]).tolist()

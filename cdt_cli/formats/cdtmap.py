@@ -17,7 +17,7 @@ from cdt_cli.formats.container import Document, read_document, write_document
 from cdt_cli.topology import ARRAY_DTYPES, Topology
 
 FORMAT = "cdtmap"
-VERSION = 1
+VERSION = 2  # 2: topology in the local frame, exact point location (no planes)
 _TWO_D = ("corners", "cutlines", "cutline_cells")
 SCHEMA: dict[str, tuple[str, int]] = {
     name: (dtype, 2 if name in _TWO_D else 1) for name, dtype in ARRAY_DTYPES.items()
@@ -27,12 +27,10 @@ SCHEMA: dict[str, tuple[str, int]] = {
 # The point-location structure (cdt_cli.locate.Locator.arrays), stored beside the topology.
 LOCATOR_SCHEMA: dict[str, tuple[str, int]] = {
     "loc_origin": ("<f8", 1),
-    "loc_size_eps": ("<f8", 1),
+    "loc_size": ("<f8", 1),
     "loc_shape": ("<i8", 1),
     "loc_bucket_ptr": ("<i8", 1),
     "loc_bucket_cells": ("<i4", 1),
-    "loc_planes": ("<f8", 3),
-    "loc_plane_count": ("<i8", 1),
 }
 
 
@@ -60,6 +58,11 @@ def save_map(
 def load_map(path: str | Path) -> tuple[Topology, Document]:
     """Read and validate a .cdtmap file; the Document gives its header and meta."""
     doc = read_document(path, format=FORMAT, max_version=VERSION, schema=SCHEMA)
+    if doc.header["version"] < VERSION:
+        raise FileFormatError(
+            f"{path}: made by an older cdt (cdtmap version {doc.header['version']}): "
+            "rebuild it with cdt build-map"
+        )
     topology = Topology.from_arrays(doc.arrays)
     try:
         validate_topology(topology)
@@ -79,27 +82,15 @@ def load_locator_arrays(
         for key, (dtype, ndim) in LOCATOR_SCHEMA.items():
             _require(key in a, f"missing {key}")
             _require(a[key].dtype == np.dtype(dtype) and a[key].ndim == ndim, f"bad {key}")
-        shape, se, ptr = a["loc_shape"], a["loc_size_eps"], a["loc_bucket_ptr"]
+        shape, size, ptr = a["loc_shape"], a["loc_size"], a["loc_bucket_ptr"]
         _require(len(shape) == 2 and shape.min() >= 1, "bad grid shape")
-        _require(
-            len(se) == 2 and np.isfinite(se).all() and se[0] > 0 and se[1] >= 0, "bad bucket size"
-        )
+        _require(len(size) == 1 and np.isfinite(size).all() and size[0] > 0, "bad bucket size")
         _require(
             a["loc_origin"].shape == (2,) and np.isfinite(a["loc_origin"]).all(), "bad grid origin"
         )
         _require(len(ptr) == int(shape[0]) * int(shape[1]) + 1, "grid and pointers disagree")
         _check_csr("loc_bucket_ptr", ptr, a["loc_bucket_cells"], 0)
         _check_range("loc_bucket_cells", a["loc_bucket_cells"], 0, topology.n_cells)
-        counts = np.diff(topology.cell_ptr)
-        _require(np.array_equal(a["loc_plane_count"], counts), "plane counts disagree")
-        planes = a["loc_planes"]
-        _require(
-            planes.shape[0] == topology.n_cells
-            and planes.shape[2] == 3
-            and planes.shape[1] >= (counts.max() if len(counts) else 0),
-            "bad planes",
-        )
-        _require(bool(np.isfinite(planes).all()), "planes not finite")
     except ValueError as exc:
         raise FileFormatError(f"{path}: invalid point location ({exc})") from None
     return {k: a[k] for k in LOCATOR_SCHEMA}
