@@ -226,7 +226,7 @@ class Init:
     map: Map
     arrays: dict[str, np.ndarray]
     stats: dict = field(default_factory=dict)
-    _root_xy: tuple[list, list] | None = None
+    _root_xy: tuple[list, list, set] | None = None
     _cand: Candidates | None = None
 
     @property
@@ -242,11 +242,13 @@ class Init:
             self._cand = Candidates(ptr=a["cand_ptr"], table=a["cand_table"], root=a["cand_root"])
         return self._cand
 
-    def _chain(self) -> tuple[list, list]:
-        """Root coordinates and parents as plain lists, for tracing paths."""
+    def _chain(self) -> tuple[list, list, set]:
+        """Root coordinates and parents as plain lists, and the set of corner coordinates, for
+        tracing paths."""
         if self._root_xy is None:
             xy = np.vstack([self.map.topology.corners, self.arrays["start"][None]])
-            self._root_xy = (xy.tolist(), self.arrays["parent"].tolist())
+            corners = set(map(tuple, self.map.topology.corners.tolist()))
+            self._root_xy = (xy.tolist(), self.arrays["parent"].tolist(), corners)
         return self._root_xy
 
     def save(self, path: str | os.PathLike) -> None:

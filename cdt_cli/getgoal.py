@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .predicates import orient_sign
 from .topology import Topology
 
 # candidate columns
@@ -39,7 +40,8 @@ class Candidates:
     _rows: dict[int, list[tuple]] | None = None
 
     def rows_of(self, cell: int) -> list[tuple]:
-        """Cell ``cell``'s candidates as (row, rx, ry, g, ax, ay, dx, dy, 1/dd, side) tuples."""
+        """Cell ``cell``'s candidates as (row, rx, ry, g, ax, ay, bx, by, dx, dy, 1/dd, side)
+        tuples."""
         if self._rows is None:
             self._rows = {}
         rows = self._rows.get(cell)
@@ -48,7 +50,7 @@ class Candidates:
             lo, hi = int(self.ptr[cell]), int(self.ptr[cell + 1])
             cols = [
                 c[k][lo:hi].tolist()
-                for k in ("rx", "ry", "g", "ax", "ay", "dx", "dy", "inv_dd", "side_r")
+                for k in ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
             ]
             rows = self._rows[cell] = list(zip(range(lo, hi), *cols, strict=True))
         return rows
@@ -58,9 +60,11 @@ class Candidates:
         """Contiguous per-candidate columns, with what does not depend on the goal precomputed."""
         if self._cols is None:
             t = self.table
-            rx, ry, g, ax, ay = (np.ascontiguousarray(t[:, k]) for k in (RX, RY, G, AX, AY))
-            dx = t[:, BX] - ax
-            dy = t[:, BY] - ay
+            rx, ry, g, ax, ay, bx, by = (
+                np.ascontiguousarray(t[:, k]) for k in (RX, RY, G, AX, AY, BX, BY)
+            )
+            dx = bx - ax
+            dy = by - ay
             dd = dx * dx + dy * dy
             inv = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0)
             self._cols = {
@@ -69,6 +73,8 @@ class Candidates:
                 "g": g,
                 "ax": ax,
                 "ay": ay,
+                "bx": bx,
+                "by": by,
                 "dx": dx,
                 "dy": dy,
                 "inv_dd": inv,
@@ -101,8 +107,7 @@ def build_candidates(
     a = topo.corners[topo.cutlines[cut_of, 0]]
     b = topo.corners[topo.cutlines[cut_of, 1]]
     d = b - a
-    pa = a + piece_t[:, :1] * d
-    pb = a + piece_t[:, 1:2] * d
+    pa, pb = _on_cutline(a, b, piece_t[:, :1]), _on_cutline(a, b, piece_t[:, 1:2])
     rxy = root_xy[piece_root]
     side_r = d[:, 0] * (rxy[:, 1] - a[:, 1]) - d[:, 1] * (rxy[:, 0] - a[:, 0])
     cell_mid = _cell_centroids(topo)
@@ -140,6 +145,18 @@ def build_candidates(
     )
 
 
+def _on_cutline(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points a + t (b - a) of cutlines, exactly a (or b) where the computed point could only
+    differ from that end by rounding: a piece end a few ulps from a corner is that corner, so a
+    path turning there turns at the corner itself, not a rounding error beside it."""
+    d = b - a
+    p = a + t * d
+    ulps = 4 * np.spacing(np.maximum(np.abs(a), np.abs(b)).max(axis=1, keepdims=True))
+    reach = np.hypot(d[:, :1], d[:, 1:])
+    p = np.where(t * reach <= ulps, a, p)
+    return np.where((1 - t) * reach <= ulps, b, p)
+
+
 def _cell_centroids(topo: Topology) -> np.ndarray:
     """A point strictly inside each convex cell (vertex mean)."""
     counts = np.diff(topo.cell_ptr)
@@ -159,9 +176,9 @@ def best_over(
     beat the best so far is skipped. ``getgoal_compiled`` runs the very same operations in the
     same order (cells in ``Locator.locate_one`` order), so batch lengths equal these bit for bit.
     """
-    best, row, bx, by = math.inf, -1, math.nan, math.nan
+    best, row, vx, vy = math.inf, -1, math.nan, math.nan
     for cell in cells:
-        for k, rx, ry, g, ax, ay, dx, dy, inv, side in cand.rows_of(cell):
+        for k, rx, ry, g, ax, ay, bx, by, dx, dy, inv, side in cand.rows_of(cell):
             ux, uy = x - rx, y - ry
             if g + math.sqrt(ux * ux + uy * uy) >= best:
                 continue
@@ -173,13 +190,17 @@ def best_over(
             wy = ya - kk * dx - ray
             den = dx * wy - dy * wx
             t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-            qx, qy = ax + t * dx, ay + t * dy
+            if t <= 0.0:
+                qx, qy = ax, ay
+            elif t >= 1.0:
+                qx, qy = bx, by
+            else:
+                qx, qy = ax + t * dx, ay + t * dy
             ex, ey, fx, fy = qx - rx, qy - ry, x - qx, y - qy
             v = g + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
             if v < best:
-                best, row, bx, by = v, k, qx, qy
-    return best, row, bx, by
+                best, row, vx, vy = v, k, qx, qy
+    return best, row, vx, vy
 
 
 def trace_path(
@@ -189,13 +210,19 @@ def trace_path(
     row: np.ndarray,
     root_xy: list,
     parent: list,
+    corners: set,
 ) -> np.ndarray:
     """Waypoints start -> ... -> root -> (via) -> goal of one answered goal.
 
-    ``row`` is the candidate's table row. ``via`` is a turn exactly when the closed form
+    ``row`` is the candidate's table row. ``via`` can be a turn only when the closed form
     clamped it to an end of the candidate's interval J (else it lies on the segment root ->
-    goal): it is then kept however small the turn, since dropping it would cut the corner
-    there. ``root_xy`` and ``parent`` are plain lists (a root chain is short).
+    goal). At an end of J that is a cutline end (a corner of the free space) it is kept unless
+    it lies exactly on that segment, however small the turn: dropping it would cut the corner.
+    At an end of J inside the cutline (a crossover of two envelope pieces, in the open free
+    space) it is kept unless the turn there is below rounding (1e-12 rad), where the exact
+    path is the straight one through the crossover and the computed crossover is a rounding
+    error beside it. ``root_xy`` and ``parent`` are plain lists (a root chain is short);
+    ``corners`` is the set of corner coordinates.
     """
     chain = []
     r = root
@@ -203,13 +230,26 @@ def trace_path(
         chain.append(root_xy[r])
         r = parent[r]
     pts = chain[::-1]
-    ax, ay, bx, by = (float(v) for v in row[[AX, AY, BX, BY]])
-    end_b = (ax + (bx - ax), ay + (by - ay))  # the closed form's q at t = 1, bit for bit
-    if via in ((ax, ay), end_b) and via != tuple(pts[-1]) and via != tuple(goal):
+    (lx, ly), (gx, gy), (vx, vy) = pts[-1], goal, via
+    if _is_turn(row, (lx, ly), (gx, gy), (vx, vy), corners):
         pts.append(via)
     if tuple(goal) != tuple(pts[-1]) or len(pts) == 1:
         pts.append(goal)
     return np.array(pts, dtype=np.float64)
+
+
+def _is_turn(row, last, goal, via, corners: set) -> bool:
+    """Whether the path last -> via -> goal must keep ``via`` (see ``trace_path``)."""
+    ends = ((float(row[AX]), float(row[AY])), (float(row[BX]), float(row[BY])))
+    if via not in ends or via == last or via == goal:
+        return False
+    (lx, ly), (gx, gy), (vx, vy) = last, goal, via
+    if via in corners:
+        return orient_sign(lx, ly, gx, gy, vx, vy) != 0 or not (
+            min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
+        )
+    cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
+    return abs(cross) > 1e-12 * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
 
 
 def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:

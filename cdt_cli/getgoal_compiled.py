@@ -27,7 +27,8 @@ def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
     length = np.full(n, np.inf)
     row = np.full(n, -1, dtype=np.int64)
     via = np.full((n, 2), np.nan)
-    cols = [c[k] for k in ("rx", "ry", "g", "ax", "ay", "dx", "dy", "inv_dd", "side_r")]
+    names = ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
+    cols = [c[k] for k in names]
     for lo in range(0, n, CHUNK):
         pidx, cells = loc.locate_all(goals[lo : lo + CHUNK])
         _answer(goals, pidx + lo, cells.astype(np.int64), cand.ptr, *cols, length, row, via)
@@ -35,7 +36,9 @@ def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
 
 
 @njit(cache=True)
-def _answer(pts, pidx, pcell, cand_ptr, rx, ry, g, ax, ay, dx, dy, inv, side, length, row, via):
+def _answer(
+    pts, pidx, pcell, cand_ptr, rx, ry, g, ax, ay, bx, by, dx, dy, inv, side, length, row, via
+):
     for p in range(len(pidx)):
         i, cell = pidx[p], pcell[p]
         x, y = pts[i, 0], pts[i, 1]
@@ -55,8 +58,12 @@ def _answer(pts, pidx, pcell, cand_ptr, rx, ry, g, ax, ay, dx, dy, inv, side, le
                 t = (rax * wy - ray * wx) / den
             else:
                 t = (xa * dx[k] + ya * dy[k]) * inv[k]
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-            qx, qy = ax[k] + t * dx[k], ay[k] + t * dy[k]
+            if t <= 0.0:
+                qx, qy = ax[k], ay[k]
+            elif t >= 1.0:
+                qx, qy = bx[k], by[k]
+            else:
+                qx, qy = ax[k] + t * dx[k], ay[k] + t * dy[k]
             ex, ey, fx, fy = qx - rx[k], qy - ry[k], x - qx, y - qy
             v = g[k] + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
             if v < best:

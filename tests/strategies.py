@@ -83,11 +83,18 @@ def free_points(draw: st.DrawFn, polygons: list[Polygon]) -> tuple[float, float]
     if where == "vertex":
         return float(a[0]), float(a[1])
     if where == "edge":
+        # a + f (b - a) rounds off the edge, to either side: keep it only where GEOS's robust
+        # predicate says it is in the closed free space (the product decides exactly too)
         f = draw(st.integers(1, 7)) / 8
-        return float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1]))
+        p = float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1]))
+        return p if poly.covers(shapely.Point(p)) else (float(a[0]), float(a[1]))
     x0, y0, x1, y1 = poly.bounds
     for _ in range(20):
-        p = (draw(st.floats(x0, x1)), draw(st.floats(y0, y1)))
+        # no subnormals: the oracle's floating-point predicates underflow there
+        p = (
+            draw(st.floats(x0, x1, allow_subnormal=False)),
+            draw(st.floats(y0, y1, allow_subnormal=False)),
+        )
         if poly.covers(shapely.Point(p)):
             return p
     q = poly.representative_point()

@@ -31,7 +31,7 @@ ORACLE_MAX_REFLEX = 1500
 
 
 def random_free(m: cdt_cli.Map, n: int, seed: int) -> np.ndarray:
-    b = m.topology.bounds
+    b = np.asarray(m.user_bounds)
     rng = np.random.default_rng(seed)
     pts = rng.uniform(b[:2], b[2:], (n * 200, 2))
     return pts[m.locate(pts) >= 0][:n]
@@ -84,17 +84,18 @@ def test_bundled_map_paths(path, start, goals):
         if not r.reachable:
             continue
         assert r.length == pytest.approx(dist, rel=1e-12)
-        assert np.allclose(r.path[0], start, rtol=0, atol=0)
+        assert r.path[0] == pytest.approx(start, rel=1e-15, abs=1e-15)
         assert np.array_equal(r.path[-1], g)
         seg = np.hypot(*np.diff(r.path, axis=0).T).sum()
         assert seg == pytest.approx(r.length, rel=1e-12)
-        px = m.frame.to_pixel(r.path)
-        # world-frame vertices at pixel corners come back a few ulps off the lattice
-        lattice = np.round(px)
-        px = np.where(np.abs(px - lattice) < 1e-9, lattice, px)
-        assert not path_crosses_blocked(src.occupied, px), (g.tolist(), r.path.tolist())
+        # the path is planned in the pixel frame and checked there exactly; the map-frame path
+        # is that path converted once
+        assert np.array_equal(m.to_user(r.local_path)[:-1], r.path[:-1])
+        assert not path_crosses_blocked(src.occupied, r.local_path), (g.tolist(), r.path.tolist())
     if int(m.topology.corner_reflex.sum()) <= ORACLE_MAX_REFLEX:
-        want = oracle.shortest_lengths(polygons_of(m), start, [tuple(g) for g in goals])
+        local = [tuple(p) for p in m.to_local(goals)]
+        want = oracle.shortest_lengths(polygons_of(m), tuple(m.to_local(start)), local)
+        want = want * m.unit
         reach = np.isfinite(want)
         assert np.array_equal(np.isfinite(d), reach)
         assert np.all(d[reach] <= want[reach] * (1 + 1e-9))
@@ -111,6 +112,6 @@ def test_large_batches_equal_the_per_goal_answers(name):
     goals[:50] = m.topology.corners[:50]  # corners: on walls, cutlines and pinch points
     d = init.distances(goals)
     single = np.array([init.get_goal(g).length for g in goals[::20]])
-    np.testing.assert_allclose(d[::20], single, rtol=1e-12)
+    assert np.array_equal(d[::20], single)  # bit for bit: one closed form, two compilations
     results = init.get_goals(goals[:5000])
     assert [r.reachable for r in results] == list(np.isfinite(d[:5000]))
