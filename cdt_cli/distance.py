@@ -38,7 +38,8 @@ REL_EPS = 1e-9
 
 @dataclass(frozen=True)
 class Grid:
-    """Pixel centres ``origin + (c + 0.5, r + 0.5) * step`` in the map's pixel frame."""
+    """Pixel centres ``origin + (c + 0.5, r + 0.5) * step`` in the map's local frame (a
+    raster's pixel frame)."""
 
     origin: tuple[float, float]
     step: float  # source pixels per grid pixel
@@ -56,16 +57,17 @@ def map_grid(m, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> 
         if h <= 0 or w <= 0:
             raise CdtError(f"grid shape must be positive, got {h} x {w}")
         origin = (0.0, 0.0)
-    else:
-        b = np.asarray(m.topology.bounds, np.float64)
-        px = m.frame.to_pixel(np.array([[b[0], b[1]], [b[2], b[3]]]))
-        lo, hi = np.floor(px.min(axis=0)), np.ceil(px.max(axis=0))
-        origin = (float(lo[0]), float(lo[1]))
+        step = 1.0 / scale
+    else:  # one grid cell per map unit, on whole map units
+        b = np.asarray(m.user_bounds, np.float64)
+        lo, hi = np.floor(b[:2]), np.ceil(b[2:])
+        origin = tuple(float(v) for v in m.to_local(lo))
         w, h = (max(1, int(v)) for v in hi - lo)
+        step = 1.0 / scale / m.unit
     rows, cols = max(1, round(h * scale)), max(1, round(w * scale))
     if rows * cols > 2**31:
         raise CdtError(f"a {rows} x {cols} field is too large (lower --scale)")
-    return Grid(origin, 1.0 / scale, (rows, cols))
+    return Grid(origin, step, (rows, cols))
 
 
 def distance_field(
@@ -81,26 +83,26 @@ def distance_field(
     return distance_on_grid(init, map_grid(init.map, shape=shape, scale=scale), dtype=dtype)
 
 
-def grid_centres(m, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """Map-frame x of every grid column and y of every grid row (the frame is axis-aligned)."""
+def grid_centres(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Local-frame x of every grid column and y of every grid row."""
     rows, cols = grid.shape
-    fo, fs = m.frame.origin, m.frame.scale
     u = grid.origin[0] + (np.arange(cols) + 0.5) * grid.step
     v = grid.origin[1] + (np.arange(rows) + 0.5) * grid.step
-    return fo[0] + fs[0] * u, fo[1] + fs[1] * v
+    return u, v
 
 
 def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
-    """``distance_field`` on any grid of the map's pixel frame (e.g. a picture's pixels)."""
+    """``distance_field`` on any grid of the map's local frame (e.g. a picture's pixels), in
+    the map's units."""
     m = init.map
     t = m.topology
     rows, cols = grid.shape
     # values are computed in float64; rounding is monotone, so storing them rounded and
     # taking minima there gives the rounded minimum
     out = np.full(rows * cols, np.inf, dtype)
-    xs, ys = grid_centres(m, grid)
+    xs, ys = grid_centres(grid)
     pts, (c_ptr, cones) = _cell_terms(init.candidates, t.n_cells)
-    scale, shift = _grid_affine(m.frame, grid)
+    scale, shift = _grid_affine(grid)
     cone_grid = _grid_cones(cones, scale, shift)
     cx, cy, cg = (np.ascontiguousarray(cones[:, k]) for k in range(3))
     for cell, r0, lo, hi in _cell_rows(t, t.corners * scale + shift, grid.shape):
@@ -121,14 +123,14 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
             val += cg[kk]
             np.minimum.at(best, first[r] + c - lo[r], val)
         flat = row * cols + col
-        out[flat] = np.minimum(out[flat], best)
+        out[flat] = np.minimum(out[flat], (best * m.unit).astype(dtype))
     return out.reshape(rows, cols)
 
 
-def _grid_affine(frame, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """(scale, shift) with grid = map * scale + shift: pixel centre (r, c) sits at (c, r)."""
-    scale = 1.0 / (np.asarray(frame.scale) * grid.step)
-    shift = (-np.asarray(frame.origin) / np.asarray(frame.scale) - grid.origin) / grid.step - 0.5
+def _grid_affine(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """(scale, shift) with grid = local * scale + shift: pixel centre (r, c) sits at (c, r)."""
+    scale = np.full(2, 1.0 / grid.step)
+    shift = -np.asarray(grid.origin) / grid.step - 0.5
     return scale, shift
 
 

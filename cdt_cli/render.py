@@ -1,7 +1,7 @@
 """Pictures of a map's topology: obstacles, free space, cells and cutlines, plus a legend.
 
 Layers are separate functions on a :class:`MapCanvas`, which owns the image and the transform
-from map coordinates to image pixels: the base (free space, cells, walls, cutlines), then the
+from the map's local frame (a raster's pixel frame) to image pixels: the base (free space, cells, walls, cutlines), then the
 plan overlays (an exact distance heatmap with iso-distance lines, encoding-set pieces on the
 cutlines coloured by root, optimal paths, the start), then a legend and a colour bar.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -21,6 +21,7 @@ from cdt_cli.topology import Topology
 
 if TYPE_CHECKING:
     from cdt_cli.api import GoalResult, Init
+    from cdt_cli.frame import Frame
 
 Colour = tuple[int, int, int]  # BGR
 
@@ -53,14 +54,6 @@ CELL_ALPHA = 0.5
 _SHIFT = 4  # fractional bits of cv2 drawing coordinates: lines land where they belong
 _ONE = 1 << _SHIFT
 _LEGEND_ROW = 26
-
-
-class FrameLike(Protocol):
-    """What a canvas needs of ``cdt_cli.frame.Frame``: both directions of the affine map."""
-
-    def to_pixel(self, xy: np.ndarray) -> np.ndarray: ...
-
-    def to_frame(self, xy_px: np.ndarray) -> np.ndarray: ...
 
 
 def _fixed(pts: np.ndarray) -> np.ndarray:
@@ -100,23 +93,22 @@ def draw_points(img: np.ndarray, pts: np.ndarray, colour: Colour, *, radius: int
 
 @dataclass
 class MapCanvas:
-    """An image of the map area and the transform map frame -> image pixels.
+    """An image of the map area and the transform from the map's local frame (a raster's pixel
+    frame) to image pixels.
 
     Image coordinates follow cv2: the centre of pixel (row r, column c) is (c, r), so a map
     point at source-pixel position p lands at ``(p - origin) * scale - 0.5``.
     """
 
     image: np.ndarray  # (h, w, 3) BGR uint8
-    scale: float  # image pixels per source unit (raster pixel, or map unit without a frame)
-    origin: tuple[float, float]  # source coordinates of the image's top-left corner
-    frame: FrameLike | None = None
+    scale: float  # image pixels per local unit (a raster pixel)
+    origin: tuple[float, float]  # local coordinates of the image's top-left corner
 
     @classmethod
     def fit(
         cls,
         bounds: Sequence[float] | np.ndarray,
         *,
-        frame: FrameLike | None = None,
         raster_shape: tuple[int, int] | None = None,
         max_size: int = 2000,
         min_size: int = 600,
@@ -129,10 +121,7 @@ class MapCanvas:
         if raster_shape is not None:
             lo, hi = np.zeros(2), np.array([raster_shape[1], raster_shape[0]], np.float64)
         else:
-            x0, y0, x1, y1 = np.asarray(bounds, np.float64)
-            box = np.array([[x0, y0], [x1, y1]])
-            src = frame.to_pixel(box) if frame is not None else box
-            lo, hi = src.min(axis=0), src.max(axis=0)
+            lo, hi = np.asarray(bounds, np.float64)[:2], np.asarray(bounds, np.float64)[2:]
         span = np.maximum(hi - lo, 1e-12)
         long_side = float(span.max())
         target = min(max_size, max(long_side, min(min_size, max_size)))
@@ -140,7 +129,7 @@ class MapCanvas:
         w, h = (max(1, round(float(s) * scale)) for s in span)
         image = np.empty((h, w, 3), np.uint8)
         image[:] = OBSTACLE
-        return cls(image, scale, (float(lo[0]), float(lo[1])), frame)
+        return cls(image, scale, (float(lo[0]), float(lo[1])))
 
     @property
     def size(self) -> tuple[int, int]:
@@ -148,18 +137,15 @@ class MapCanvas:
         return self.image.shape[1], self.image.shape[0]
 
     def to_image(self, xy: np.ndarray) -> np.ndarray:
-        """Map-frame points (..., 2) -> image coordinates (float, cv2 convention)."""
-        xy = np.asarray(xy, np.float64)
-        src = self.frame.to_pixel(xy) if self.frame is not None else xy
-        return (src - np.asarray(self.origin)) * self.scale - 0.5
+        """Local-frame points (..., 2) -> image coordinates (float, cv2 convention)."""
+        return (np.asarray(xy, np.float64) - np.asarray(self.origin)) * self.scale - 0.5
 
     def to_map(self, ij: np.ndarray) -> np.ndarray:
-        """Image coordinates (..., 2) -> map-frame points: e.g. every pixel centre for a heatmap."""
-        src = (np.asarray(ij, np.float64) + 0.5) / self.scale + np.asarray(self.origin)
-        return self.frame.to_frame(src) if self.frame is not None else src
+        """Image coordinates (..., 2) -> local-frame points: e.g. every pixel centre."""
+        return (np.asarray(ij, np.float64) + 0.5) / self.scale + np.asarray(self.origin)
 
     def pixel_centres(self) -> np.ndarray:
-        """(h, w, 2) map-frame coordinates of the centre of every image pixel."""
+        """(h, w, 2) local-frame coordinates of the centre of every image pixel."""
         w, h = self.size
         cols, rows = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
         return self.to_map(np.stack([cols, rows], axis=-1))
@@ -308,7 +294,7 @@ def canvas_field(canvas: MapCanvas, init: Init) -> np.ndarray:
 def unreached_free(canvas: MapCanvas, init: Init, field: np.ndarray) -> bool:
     """Whether some canvas pixel is free space the start cannot reach (for the legend)."""
     inf = ~np.isfinite(field)
-    return bool(inf.any() and (init.map.locate(canvas.pixel_centres()[inf]) >= 0).any())
+    return bool(inf.any() and (init.map.locate_local(canvas.pixel_centres()[inf]) >= 0).any())
 
 
 def root_colour(root: int) -> Colour:
@@ -349,17 +335,18 @@ def draw_start(canvas: MapCanvas, start: Sequence[float]) -> None:
     canvas.points(xy, START, radius=canvas.mark)
 
 
-def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult]) -> None:
+def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult], to_local) -> None:
     """Optimal paths (a white halo under a dark line, so they read over coloured pieces) and
-    their goals; an unreachable goal is a cross."""
+    their goals; an unreachable goal is a cross. The canvas is in the map's local frame:
+    ``to_local`` converts a goal given in the map's frame."""
     for r in results:
-        if r.path is not None:
-            canvas.polyline(r.path, PATH_HALO, thickness=canvas.line + 4)
+        if r.local_path is not None:
+            canvas.polyline(r.local_path, PATH_HALO, thickness=canvas.line + 4)
     for r in results:
-        if r.path is not None:
-            canvas.polyline(r.path, PATH, thickness=canvas.line + 1)
+        if r.local_path is not None:
+            canvas.polyline(r.local_path, PATH, thickness=canvas.line + 1)
     for r in results:
-        g = np.asarray(r.goal, np.float64)[None]
+        g = to_local(np.asarray(r.goal, np.float64)[None])
         if r.reachable:
             canvas.points(g, PATH_HALO, radius=canvas.mark + 1)
             canvas.points(g, GOAL, radius=canvas.mark - 1)
@@ -394,7 +381,7 @@ def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> n
     return np.vstack([image, strip])
 
 
-def frame_units(frame: FrameLike | None) -> str:
+def frame_units(frame: Frame | None) -> str:
     """What a map-frame length is measured in, for captions."""
     name = getattr(frame, "name", "pixel")
     return {"world": "m", "geojson": "map units"}.get(name, "pixels")
@@ -438,17 +425,18 @@ def topology_canvas(
     topology: Topology,
     *,
     occupied: np.ndarray | None = None,
-    frame: FrameLike | None = None,
+    raster_shape: tuple[int, int] | None = None,
     max_size: int = 2000,
 ) -> MapCanvas:
     """The base picture without legend: background, cells, walls and cutlines.
 
-    ``occupied`` is a raster in the pixel frame; ``frame`` maps the topology's coordinates to
-    it (without a frame they are taken as pixel coordinates when a raster is given, else the
-    bounds are fitted to the image).
+    The topology is in its local frame: a raster's pixel frame, so ``occupied`` (that raster)
+    or ``raster_shape`` set the picture's area; without either the bounds are fitted to it.
     """
-    shape = None if occupied is None else np.shape(occupied)[:2]
-    canvas = MapCanvas.fit(topology.bounds, frame=frame, raster_shape=shape, max_size=max_size)
+    shape = np.shape(occupied)[:2] if occupied is not None else raster_shape
+    canvas = MapCanvas.fit(
+        topology.bounds, raster_shape=tuple(shape) if shape else None, max_size=max_size
+    )
     if occupied is None:
         draw_free_space(canvas, topology)
     else:
@@ -463,23 +451,24 @@ def render_topology(
     topology: Topology,
     *,
     occupied: np.ndarray | None = None,
-    frame: FrameLike | None = None,
+    raster_shape: tuple[int, int] | None = None,
     max_size: int = 2000,
 ) -> np.ndarray:
     """BGR uint8 picture of the topology with a legend strip below the map area."""
-    canvas = topology_canvas(topology, occupied=occupied, frame=frame, max_size=max_size)
+    canvas = topology_canvas(
+        topology, occupied=occupied, raster_shape=raster_shape, max_size=max_size
+    )
     return add_legend(canvas.image, topology_legend(topology))
 
 
 def plan_canvas(init: Init, *, size: int | None = None, max_size: int = 2000) -> MapCanvas:
-    """A blank canvas over the init's map: its raster when it was built from one, else its
-    bounds; ``size`` fixes the long side (e.g. the raster times a scale)."""
+    """A blank canvas over the init's map (in its local frame): its raster when it was built
+    from one, else its bounds; ``size`` fixes the long side (e.g. the raster times a scale)."""
     m = init.map
     shape = m.meta.get("raster_shape")
     low = min(600, max_size) if size is None else size
     return MapCanvas.fit(
         m.topology.bounds,
-        frame=m.frame,
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size if size is None else size,
         min_size=low,
@@ -515,8 +504,8 @@ def render_plan(
     draw_cutlines(canvas, t)
     # thin pieces over a heatmap, so that the colours underneath stay readable
     n_roots = draw_pieces(canvas, t, init, thickness=1 if distance else None)
-    draw_paths(canvas, goals)
-    draw_start(canvas, init.start)
+    draw_paths(canvas, goals, init.map.to_local)
+    draw_start(canvas, init.arrays["start"])
     entries += [
         (f"start {_point_text(init.start)}", START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
@@ -543,14 +532,14 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
     if shape:
         long_side = max(shape) * scale
     else:
-        px = m.frame.to_pixel(np.asarray(m.topology.bounds, np.float64).reshape(2, 2))
-        long_side = float(np.ptp(px, axis=0).max()) * scale
+        box = np.asarray(m.topology.bounds, np.float64).reshape(2, 2)
+        long_side = float(np.ptp(box, axis=0).max()) * scale
     canvas = plan_canvas(init, size=max(600, round(long_side)))
     draw_free_space(canvas, m.topology)
     field = canvas_field(canvas, init)
     bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
-    draw_start(canvas, init.start)
+    draw_start(canvas, init.arrays["start"])
     entries = [(f"start {_point_text(init.start)}", START), ("obstacle", OBSTACLE)]
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))

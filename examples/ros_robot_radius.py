@@ -33,8 +33,9 @@ GOAL = (1.8, 0.5)
 
 def zoomed_canvas(m: cdt_cli.Map, margin: float = 0.3, size: int = 700) -> MapCanvas:
     """A canvas on the free space only (most of this map is unknown), cells and walls drawn."""
-    lo, hi = m.topology.corners.min(axis=0) - margin, m.topology.corners.max(axis=0) + margin
-    canvas = MapCanvas.fit([*lo, *hi], frame=m.frame, min_size=size, max_size=size)
+    pad = margin / m.unit  # the topology (and the canvas) are in the map's pixel frame
+    lo, hi = m.topology.corners.min(axis=0) - pad, m.topology.corners.max(axis=0) + pad
+    canvas = MapCanvas.fit([*lo, *hi], min_size=size, max_size=size)
     draw_free_space(canvas, m.topology)
     draw_cells(canvas, m.topology)
     draw_walls(canvas, m.topology)
@@ -59,10 +60,10 @@ def main(out: Path) -> None:
         json.dumps({"radius": ROBOT_RADIUS, **r.to_json()}, indent=1) + "\n"
     )
     canvas = zoomed_canvas(robot)
-    canvas.polyline(point.path, (160, 160, 160), thickness=2)
-    canvas.polyline(r.path, (40, 40, 220), thickness=3)
-    canvas.points([START], (40, 160, 40), radius=6)
-    canvas.points([GOAL], (200, 90, 20), radius=6)
+    canvas.polyline(point.local_path, (160, 160, 160), thickness=2)
+    canvas.polyline(r.local_path, (40, 40, 220), thickness=3)
+    canvas.points(robot.to_local([START]), (40, 160, 40), radius=6)
+    canvas.points(robot.to_local([GOAL]), (200, 90, 20), radius=6)
     legend = [("robot path (inflated map)", (40, 40, 220)), ("point path", (160, 160, 160))]
     write_png(out / "turtlebot3.png", add_legend(canvas.image, legend))
     print(f"path and picture in {out}/")

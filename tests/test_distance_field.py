@@ -36,7 +36,7 @@ def _start(m, name: str) -> tuple[float, float]:
             return tuple(task["start"])
     t = m.topology
     big = int(np.argmax([abs(_area(t.cell_polygon(i))) for i in range(t.n_cells)]))
-    return tuple(t.cell_polygon(big).mean(axis=0))
+    return tuple(m.to_user(t.cell_polygon(big).mean(axis=0)).tolist())
 
 
 def _area(xy: np.ndarray) -> float:
@@ -51,9 +51,14 @@ def planned(request):
     return init, distance_field(init, dtype=np.float64)
 
 
-def _centres(m, rows, cols, **grid_args) -> np.ndarray:
-    xs, ys = grid_centres(m, map_grid(m, **grid_args))
+def _local_centres(m, rows, cols, **grid_args) -> np.ndarray:
+    xs, ys = grid_centres(map_grid(m, **grid_args))
     return np.column_stack([xs[cols], ys[rows]])
+
+
+def _centres(m, rows, cols, **grid_args) -> np.ndarray:
+    """Grid pixel centres in the map's frame (as a user would ask for them)."""
+    return m.to_user(_local_centres(m, rows, cols, **grid_args))
 
 
 def test_field_equals_get_goal_on_random_pixels(planned) -> None:
@@ -78,7 +83,7 @@ def test_obstacles_are_inf_and_float32_is_the_rounded_field(planned) -> None:
     m = init.map
     rng = np.random.default_rng(11)
     rows, cols = rng.integers(0, field.shape[0], 20000), rng.integers(0, field.shape[1], 20000)
-    cells = m.locate(_centres(m, rows, cols))
+    cells = m.locate_local(_local_centres(m, rows, cols))
     assert (cells < 0).any()
     assert np.isinf(field[rows, cols][cells < 0]).all()
     f32 = distance_field(init)

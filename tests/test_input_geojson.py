@@ -280,9 +280,9 @@ def test_reads_back_what_export_writes(tmp_path):
     occupied[3:6, 3:6] = occupied[6:9, 6:9] = True  # two obstacles meeting at corner (6, 6)
     occupied[0, :] = True
     raster = Source(occupied, None, Frame.identity(), "0" * 64, {}, "mem", "image")
-    topo, _ = build_topology(raster, simplify=0.0)
+    topo, frame, _ = build_topology(raster, simplify=0.0)
     path = tmp_path / "export.geojson"
-    path.write_text(json.dumps(topology_to_geojson(topo)))
+    path.write_text(json.dumps(topology_to_geojson(topo, frame)))
     fs = read_source(path).free_space
     assert fs.is_valid and fs.area == pytest.approx((~occupied).sum())
     assert blocked_near(fs, 6, 6)

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from test_formats import fan, square_with_hole, topology_from_cells, two_triangles
 
 from cdt_cli.formats.geojson_export import topology_to_geojson
+from cdt_cli.frame import Frame
 from cdt_cli.render import (
     CELL_PALETTE,
     FREE,
@@ -38,28 +39,8 @@ def shoelace(ring: list[list[float]]) -> float:
     return 0.5 * float(np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]))
 
 
-class Flip:
-    """A world-like frame: y up, 0.5 units per pixel, origin at the image's bottom-left."""
-
-    def __init__(self, height: int) -> None:
-        self.origin = np.array([-3.0, -2.0 + 0.5 * height])
-        self.scale = np.array([0.5, -0.5])
-
-    def to_frame(self, xy_px: np.ndarray) -> np.ndarray:
-        return self.origin + self.scale * np.asarray(xy_px, np.float64)
-
-    def to_pixel(self, xy: np.ndarray) -> np.ndarray:
-        return (np.asarray(xy, np.float64) - self.origin) / self.scale
-
-
-def in_frame(t: Topology, frame: Flip) -> Topology:
-    """The same topology with corners and bounds mapped through ``frame`` (orientation flips
-    with y, which neither export nor rendering looks at)."""
-    arrays = t.arrays()
-    arrays["corners"] = frame.to_frame(t.corners)
-    lo, hi = frame.to_frame(t.bounds[:2]), frame.to_frame(t.bounds[2:])
-    arrays["bounds"] = np.r_[np.minimum(lo, hi), np.maximum(lo, hi)]
-    return Topology.from_arrays(arrays)
+# A world-like frame: y up, 0.5 units per pixel, origin at the image's bottom-left.
+FLIP = Frame("world", (-3.0, 3.0), (0.5, -0.5))
 
 
 # ---------------------------------------------------------------- GeoJSON
@@ -105,17 +86,23 @@ def test_geojson_areas_and_orientation(make) -> None:
     assert sum(shoelace(rings[0]) for rings in cells) == pytest.approx(free_area)
 
 
-def test_geojson_keeps_the_map_frame() -> None:
-    t = in_frame(square_with_hole(), Flip(10))
-    gj = topology_to_geojson(t)
-    assert gj["bbox"] == t.bounds.tolist()
+def test_geojson_is_written_in_the_map_frame() -> None:
+    """The local topology is exported in the map's frame; a mirroring frame (y up) reverses the
+    rings so that shells stay counter-clockwise and holes clockwise."""
+    t = square_with_hole()
+    gj = topology_to_geojson(t, FLIP)
+    box = FLIP.to_frame(t.bounds.reshape(2, 2))
+    assert gj["bbox"] == [*box.min(axis=0).tolist(), *box.max(axis=0).tolist()]
     geometries = [f["geometry"] for f in gj["features"]]
     xy = np.array(
         [p for g in geometries if g["type"] == "Polygon" for r in g["coordinates"] for p in r]
         + [p for g in geometries if g["type"] == "LineString" for p in g["coordinates"]]
     )
-    assert xy.min(axis=0).tolist() == t.bounds[:2].tolist()
-    assert xy.max(axis=0).tolist() == t.bounds[2:].tolist()
+    assert xy.min(axis=0).tolist() == gj["bbox"][:2] and xy.max(axis=0).tolist() == gj["bbox"][2:]
+    for g in geometries:
+        if g["type"] == "Polygon":
+            assert shoelace(g["coordinates"][0]) > 0
+            assert all(shoelace(h) < 0 for h in g["coordinates"][1:])
 
 
 # ---------------------------------------------------------------- rendering
@@ -144,25 +131,8 @@ def test_render_without_raster_fits_the_bounds() -> None:
     assert len(np.unique(map_area(image, canvas).reshape(-1, 3), axis=0)) > 3
 
 
-def test_render_over_raster_in_a_flipped_frame() -> None:
-    occupied = np.zeros((10, 10), bool)
-    occupied[4:6, 4:6] = True
-    frame = Flip(10)
-    t = in_frame(square_with_hole(), frame)
-    image = render_topology(t, occupied=occupied, frame=frame)
-    canvas = MapCanvas.fit(t.bounds, frame=frame, raster_shape=occupied.shape)
-    assert canvas.image.shape[:2] == (600, 600) and image.shape[1] == 600
-    # Pixel (row 4, col 4) of the raster is occupied; in the frame its centre is to_frame(4.5, 4.5).
-    assert pixel_at(image, canvas, frame.to_frame([4.5, 4.5])) == OBSTACLE
-    assert pixel_at(image, canvas, frame.to_frame([1.5, 8.5])) not in (FREE, OBSTACLE)
-    # Corners of the map land on the image corners (cv2 pixel centres at integers).
-    np.testing.assert_allclose(canvas.to_image(frame.to_frame([0, 0])), [-0.5, -0.5])
-    np.testing.assert_allclose(canvas.to_image(frame.to_frame([10, 10])), [599.5, 599.5])
-
-
 def test_canvas_maps_image_pixels_back_to_the_map() -> None:
-    frame = Flip(40)
-    canvas = MapCanvas.fit([0, 0, 1, 1], frame=frame, raster_shape=(40, 30), max_size=900)
+    canvas = MapCanvas.fit([0, 0, 1, 1], raster_shape=(40, 30), max_size=900)
     centres = canvas.pixel_centres()
     assert centres.shape == (*canvas.image.shape[:2], 2)
     np.testing.assert_allclose(canvas.to_image(centres)[5, 7], [7, 5], atol=1e-9)
@@ -251,21 +221,21 @@ def test_real_map_export_and_render(name: str) -> None:
     from cdt_cli.input import read_source
 
     src = read_source(REAL / name)
-    t, _ = build_topology(src)
+    t, _, _ = build_topology(src)
     features = topology_to_geojson(t)["features"]
     free = [f["geometry"] for f in features if f["properties"]["role"] == "free"]
     cells = [f["geometry"]["coordinates"] for f in features if f["properties"]["role"] == "cell"]
     free_area = sum(shoelace(r) for g in free for rings in [g["coordinates"]] for r in rings)
     assert abs(sum(shoelace(rings[0]) for rings in cells)) == pytest.approx(abs(free_area))
 
-    image = render_topology(t, occupied=src.occupied, frame=src.frame)
-    canvas = MapCanvas.fit(t.bounds, frame=src.frame, raster_shape=src.occupied.shape)
+    image = render_topology(t, occupied=src.occupied)
+    canvas = MapCanvas.fit(t.bounds, raster_shape=src.occupied.shape)
     h, w = canvas.image.shape[:2]
     assert image.shape[1] == w and image.shape[0] > h
     # Pixels deep inside obstacles (5 x 5 blocked around them) are drawn as obstacle.
     blocked = cv2.erode(src.occupied.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
     rows, cols = np.nonzero(blocked[2:-2, 2:-2])
     pick = np.random.default_rng(0).choice(len(rows), size=min(200, len(rows)), replace=False)
-    xy = src.frame.to_frame(np.c_[cols[pick] + 2.5, rows[pick] + 2.5])
+    xy = np.c_[cols[pick] + 2.5, rows[pick] + 2.5]  # the topology is in the pixel frame
     ij = np.round(canvas.to_image(xy)).astype(int)
     assert np.all(image[ij[:, 1], ij[:, 0]] == OBSTACLE)

@@ -202,14 +202,14 @@ def test_world_frame_canvas_field_is_get_goal_at_its_pixels(tmp_path: Path) -> N
     init = m.set_init((-1.5, 4.5))
     canvas = plan_canvas(init)
     field = canvas_field(canvas, init)
-    centres = canvas.pixel_centres()
+    centres = m.to_user(canvas.pixel_centres())  # the canvas is in the map's pixel frame
     rng = np.random.default_rng(9)
     ij = np.argwhere(np.isfinite(field))[rng.integers(0, np.isfinite(field).sum(), 150)]
     ref = [init.get_goal(centres[i, j]).length for i, j in ij]
     np.testing.assert_allclose(field[ij[:, 0], ij[:, 1]], ref, rtol=1e-9)
     # the start (0.5 m right of the origin, 1 m below the top edge: y points up) is at
     # raster pixel (10, 20), so in the picture 5 times larger at (50, 100) minus half a pixel
-    sx, sy = canvas.to_image(np.array(init.start))
+    sx, sy = canvas.to_image(m.to_local(np.array(init.start)))
     assert canvas.scale == 5 and (sx, sy) == pytest.approx((49.5, 99.5))
     assert field[round(sy), round(sx)] < 0.05
 

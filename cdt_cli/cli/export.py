@@ -21,6 +21,6 @@ def export(
 
     output_path(output)
     m = load_map(file)
-    data = json.dumps(topology_to_geojson(m.topology)).encode()
+    data = json.dumps(topology_to_geojson(m.topology, m.frame)).encode()
     atomic_write_bytes(output, data)
     print(f"{output}: {m.topology.n_cells} cells, {m.topology.n_cutlines} cutlines")

@@ -65,8 +65,8 @@ def render(
         raise CdtError("--goal and --distance need --init (a .cdtinit of this map)")
     if init_file is None:
         m = load_map(file)
-        frame = m.frame if m.meta.get("raster_shape") else None
-        image = render_topology(m.topology, frame=frame, max_size=max_size)
+        shape = m.meta.get("raster_shape")
+        image = render_topology(m.topology, raster_shape=shape, max_size=max_size)
     else:
         init = load_init(init_file, map_path=file)
         results = init.get_goals(points) if points else []

@@ -8,12 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from cdt_cli.frame import Frame
 from cdt_cli.topology import Topology
 
 
-def _closed(points: list[list[float]], ids: list[int]) -> list[list[float]]:
-    """A GeoJSON linear ring through ``points[ids]``: the first position repeated at the end."""
-    return [points[i] for i in ids] + [points[ids[0]]]
+def _closed(points: list[list[float]], ids: list[int], flip: bool) -> list[list[float]]:
+    """A GeoJSON linear ring through ``points[ids]`` (reversed when the frame mirrors, so that
+    shells stay counter-clockwise): the first position repeated at the end."""
+    ring = [points[i] for i in (ids[::-1] if flip else ids)]
+    return ring + [ring[0]]
 
 
 def _inside(point: np.ndarray, ring: np.ndarray) -> bool:
@@ -27,18 +30,20 @@ def _inside(point: np.ndarray, ring: np.ndarray) -> bool:
     return bool(np.count_nonzero(crosses & (x < x_at)) % 2)
 
 
-def _component_geometry(t: Topology, points: list[list[float]], rings: list[int]) -> dict:
+def _component_geometry(
+    t: Topology, points: list[list[float]], rings: list[int], flip: bool
+) -> dict:
     """Polygon for one outer ring with its holes; MultiPolygon if a component has several."""
     outers = [j for j in rings if not t.ring_is_hole[j]]
     holes = [j for j in rings if t.ring_is_hole[j]] if outers else []
-    polygons = [[_closed(points, t.ring(j).tolist())] for j in outers]
+    polygons = [[_closed(points, t.ring(j).tolist(), flip)] for j in outers]
     for h in holes:
         owner = 0
         if len(outers) > 1:
             probe = t.corners[t.ring(h)[0]]
             inside = (i for i, j in enumerate(outers) if _inside(probe, t.corners[t.ring(j)]))
             owner = next(inside, 0)
-        polygons[owner].append(_closed(points, t.ring(h).tolist()))
+        polygons[owner].append(_closed(points, t.ring(h).tolist(), flip))
     if len(polygons) == 1:
         return {"type": "Polygon", "coordinates": polygons[0]}
     return {"type": "MultiPolygon", "coordinates": polygons}
@@ -48,30 +53,35 @@ def _feature(geometry: dict, properties: dict) -> dict:
     return {"type": "Feature", "properties": properties, "geometry": geometry}
 
 
-def topology_to_geojson(topology: Topology) -> dict:
-    """A FeatureCollection with ``free`` (per component), ``cell`` and ``cutline`` features."""
+def topology_to_geojson(topology: Topology, frame: Frame | None = None) -> dict:
+    """A FeatureCollection with ``free`` (per component), ``cell`` and ``cutline`` features, in
+    the map's frame: ``frame`` maps the topology's local coordinates to it (None: as stored)."""
     t = topology
-    points = t.corners.tolist()
+    xy = t.corners if frame is None else frame.to_frame(t.corners)
+    flip = frame is not None and frame.scale[0] * frame.scale[1] < 0
+    box = np.asarray(t.bounds, np.float64).reshape(2, 2)
+    box = box if frame is None else frame.to_frame(box)
+    points = xy.tolist()
     features = []
     for k in range(t.n_components):
         rings = np.flatnonzero(t.ring_component == k).tolist()
         if rings:
-            geometry = _component_geometry(t, points, rings)
+            geometry = _component_geometry(t, points, rings, flip)
             props = {"role": "free", "component": k, "holes": int(t.component_holes[k])}
             features.append(_feature(geometry, props))
     ptr, cell_corners = t.cell_ptr.tolist(), t.cell_corners.tolist()
     for i in range(t.n_cells):
-        ring = _closed(points, cell_corners[ptr[i] : ptr[i + 1]])
+        ring = _closed(points, cell_corners[ptr[i] : ptr[i + 1]], flip)
         geometry = {"type": "Polygon", "coordinates": [ring]}
         props = {"role": "cell", "cell": i, "component": int(t.cell_component[i])}
         features.append(_feature(geometry, props))
-    ends = t.corners[t.cutlines].tolist()
+    ends = xy[t.cutlines].tolist()
     cells = t.cutline_cells.tolist()
     for e in range(t.n_cutlines):
         geometry = {"type": "LineString", "coordinates": ends[e]}
         features.append(_feature(geometry, {"role": "cutline", "cutline": e, "cells": cells[e]}))
     return {
         "type": "FeatureCollection",
-        "bbox": [float(v) for v in t.bounds],
+        "bbox": [*box.min(axis=0).tolist(), *box.max(axis=0).tolist()],
         "features": features,
     }
