@@ -10,8 +10,6 @@ import math
 import time
 from collections.abc import Callable
 
-import numpy as np
-
 from .dissection import DEFAULT_METHOD, dissect
 from .errors import CdtError, finite_nonnegative
 from .frame import Frame

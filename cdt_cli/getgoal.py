@@ -241,7 +241,7 @@ def trace_path(
 def _is_turn(row, last, goal, via, corners: set) -> bool:
     """Whether the path last -> via -> goal must keep ``via`` (see ``trace_path``)."""
     ends = ((float(row[AX]), float(row[AY])), (float(row[BX]), float(row[BY])))
-    if via not in ends or via == last or via == goal:
+    if via not in ends or via in (last, goal):
         return False
     (lx, ly), (gx, gy), (vx, vy) = last, goal, via
     if via in corners:

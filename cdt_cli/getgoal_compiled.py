@@ -54,10 +54,7 @@ def _answer(
             wx = xa + kk * dy[k] - rax
             wy = ya - kk * dx[k] - ray
             den = dx[k] * wy - dy[k] * wx
-            if den != 0.0:
-                t = (rax * wy - ray * wx) / den
-            else:
-                t = (xa * dx[k] + ya * dy[k]) * inv[k]
+            t = (rax * wy - ray * wx) / den if den != 0.0 else (xa * dx[k] + ya * dy[k]) * inv[k]
             if t <= 0.0:
                 qx, qy = ax[k], ay[k]
             elif t >= 1.0:

@@ -50,7 +50,9 @@ def orient_signs(ax, ay, bx, by, px, py) -> np.ndarray:
     zero = ((ax == px) | (by == py)) & ((ay == py) | (bx == px))
     unsure = np.flatnonzero((np.abs(det) <= bound) & ~zero)
     if len(unsure):
-        cols = [np.broadcast_to(np.asarray(v, np.float64), det.shape)[unsure].tolist()
-                for v in (ax, ay, bx, by, px, py)]
+        cols = [
+            np.broadcast_to(np.asarray(v, np.float64), det.shape)[unsure].tolist()
+            for v in (ax, ay, bx, by, px, py)
+        ]
         out[unsure] = [orient_exact(*row) for row in zip(*cols, strict=True)]
     return out

@@ -1,9 +1,10 @@
 """Pictures of a map's topology: obstacles, free space, cells and cutlines, plus a legend.
 
 Layers are separate functions on a :class:`MapCanvas`, which owns the image and the transform
-from the map's local frame (a raster's pixel frame) to image pixels: the base (free space, cells, walls, cutlines), then the
-plan overlays (an exact distance heatmap with iso-distance lines, encoding-set pieces on the
-cutlines coloured by root, optimal paths, the start), then a legend and a colour bar.
+from the map's local frame (a raster's pixel frame) to image pixels: the base (free space,
+cells, walls, cutlines), then the plan overlays (an exact distance heatmap with iso-distance
+lines, encoding-set pieces on the cutlines coloured by root, optimal paths, the start), then a
+legend and a colour bar.
 """
 
 from __future__ import annotations
