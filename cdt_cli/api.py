@@ -141,6 +141,11 @@ class Map:
 
     def locate_local(self, pts: np.ndarray) -> np.ndarray:
         """Cell of each local-frame point (-1: in an obstacle or outside the map)."""
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        if len(pts) >= COMPILED_MIN:
+            from .getgoal_compiled import locate_batch
+
+            return locate_batch(self.locator, pts)
         return self.locator.locate(pts)
 
     def snap(self, point: tuple[float, float]) -> tuple[float, float]:
@@ -305,7 +310,7 @@ class Init:
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
         goal = _point(goal, "goal")
-        x, y = self.map.to_local(goal).tolist()
+        x, y = self.map.frame.point_to_pixel(*goal)
         cells = self.map.locator.locate_one(x, y)
         if not cells:
             return self.get_goals([goal], snap=snap)[0]

@@ -56,11 +56,17 @@ class Frame:
 
     def to_frame(self, xy_px: np.ndarray) -> np.ndarray:
         """Pixel-frame points (..., 2) -> map-frame points (float64)."""
+        if self.origin == (0.0, 0.0) and self.scale == (1.0, 1.0):
+            return np.array(xy_px, np.float64)
         return np.asarray(self.origin) + np.asarray(self.scale) * np.asarray(xy_px, np.float64)
 
     def to_pixel(self, xy: np.ndarray) -> np.ndarray:
         """Map-frame points (..., 2) -> pixel-frame points (float64)."""
         return (np.asarray(xy, np.float64) - np.asarray(self.origin)) / np.asarray(self.scale)
+
+    def point_to_pixel(self, x: float, y: float) -> tuple[float, float]:
+        """``to_pixel`` of one point in plain Python (the same float operations, bit for bit)."""
+        return (x - self.origin[0]) / self.scale[0], (y - self.origin[1]) / self.scale[1]
 
     def length_to_pixels(self, length: float) -> float:
         """A length in map units (e.g. a robot radius in metres) as a length in pixels."""

@@ -240,7 +240,8 @@ def trace_path(
 
 def _is_turn(row, last, goal, via, corners: set) -> bool:
     """Whether the path last -> via -> goal must keep ``via`` (see ``trace_path``)."""
-    ends = ((float(row[AX]), float(row[AY])), (float(row[BX]), float(row[BY])))
+    r = row.tolist()
+    ends = ((r[AX], r[AY]), (r[BX], r[BY]))
     if via not in ends or via in (last, goal):
         return False
     (lx, ly), (gx, gy), (vx, vy) = last, goal, via

@@ -16,11 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .predicates import orient_sign, orient_signs
+from .predicates import ERRBOUND, orient_sign
 from .topology import Topology
 
-# Points located per vectorised pass (bounds the (point, cell, edge) temporaries).
-CHUNK = 16384
 
 
 @dataclass(eq=False)
@@ -35,6 +33,9 @@ class Locator:
     cell_ptr: np.ndarray  # (C + 1,) the topology's cell CSR
     edge_xy: np.ndarray  # (sum, 4) ax, ay, bx, by of every cell edge, counter-clockwise
     _py: tuple | None = None  # plain-Python copies for locate_one, made on first use
+
+    def __post_init__(self) -> None:
+        self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The grid as arrays, for the map file (``from_arrays`` reads them back)."""
@@ -100,84 +101,56 @@ class Locator:
             edge_xy=cell_edges(topo),
         )
 
-    def bucket_of(self, x: float, y: float) -> int:
-        """The bucket a point falls in (points outside the grid: the nearest border bucket)."""
-        nx, ny = self.shape
-        i = min(max(math.floor((x - self.origin[0]) / self.size), 0), nx - 1)
-        j = min(max(math.floor((y - self.origin[1]) / self.size), 0), ny - 1)
-        return j * nx + i
-
-    def _pairs(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point index, candidate cell) for every candidate of every finite point."""
-        nx, ny = self.shape
-        finite = np.isfinite(pts).all(axis=1)
-        ij = np.floor((np.where(finite[:, None], pts, self.origin) - self.origin) / self.size)
-        i = ij[:, 0].clip(0, nx - 1).astype(np.int64)
-        j = ij[:, 1].clip(0, ny - 1).astype(np.int64)
-        b = j * nx + i
-        start, stop = self.bucket_ptr[b], self.bucket_ptr[b + 1]
-        cnt = np.where(finite, stop - start, 0)
-        pidx = np.repeat(np.arange(len(pts)), cnt)
-        off = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        cells = self.bucket_cells[np.repeat(start, cnt) + off]
-        return pidx, cells
-
-    def _inside(self, pts: np.ndarray, pidx: np.ndarray, cells: np.ndarray) -> np.ndarray:
-        """Whether each (point, cell) pair has the point in the cell's closure (exact)."""
-        counts = self.cell_ptr[cells + 1] - self.cell_ptr[cells]
-        pair = np.repeat(np.arange(len(cells)), counts)
-        edge = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        e = self.edge_xy[self.cell_ptr[cells][pair] + edge]
-        p = pts[pidx][pair]
-        outside = orient_signs(e[:, 0], e[:, 1], e[:, 2], e[:, 3], p[:, 0], p[:, 1]) < 0
-        bad = np.zeros(len(cells), dtype=bool)
-        bad[pair[outside]] = True
-        return ~bad
-
-    def locate_all(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point index, cell) for every cell whose closure holds each point, points in order
-        and each point's cells in bucket order (as ``locate_one`` lists them).
-
-        Works through the points in chunks so that memory stays bounded for any count.
-        """
-        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-        out_p, out_c = [], []
-        for lo in range(0, len(pts), CHUNK):
-            chunk = pts[lo : lo + CHUNK]
-            pidx, cells = self._pairs(chunk)
-            inside = self._inside(chunk, pidx, cells)
-            out_p.append(pidx[inside] + lo)
-            out_c.append(cells[inside])
-        if not out_p:
-            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int32)
-        return np.concatenate(out_p), np.concatenate(out_c)
-
     def locate(self, pts: np.ndarray) -> np.ndarray:
-        """Cell id of each (N, 2) point, -1 where no cell holds it (obstacle or outside)."""
+        """Cell id of each (N, 2) point (the first that holds it), -1 where none does."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-        pidx, cells = self.locate_all(pts)
         out = np.full(len(pts), -1, dtype=np.int64)
-        # first containing cell per point: write in reverse so the first wins
-        out[pidx[::-1]] = cells[::-1]
+        for i, (x, y) in enumerate(pts.tolist()):
+            cells = self.locate_one(x, y)
+            if cells:
+                out[i] = cells[0]
         return out
 
     def locate_one(self, x: float, y: float) -> list[int]:
-        """Every cell holding one point, in plain Python: a few microseconds, no array overhead.
+        """Every cell holding one point, in bucket order, in plain Python: a few microseconds.
 
-        Same predicate and same bucket order as ``locate_all``."""
+        Each edge is tested with the float filter of ``predicates.orient_sign`` written out
+        here (a call per edge would double the time; the sign cases first, as in Shewchuk's
+        orient2d), and with ``orient_sign`` itself where the filter cannot decide. The compiled
+        batch kernels run the same filter and leave to this function every point they cannot
+        decide."""
+        x, y = float(x), float(y)
         if not (math.isfinite(x) and math.isfinite(y)):
             return []
         if self._py is None:
             self._py = (self.bucket_ptr.tolist(), self.bucket_cells.tolist(), {})
         ptr, bucket_cells, edges = self._py
-        b = self.bucket_of(x, y)
+        nx, ny = self.shape
+        i = min(max(math.floor((x - self._ox) / self.size), 0), nx - 1)
+        j = min(max(math.floor((y - self._oy) / self.size), 0), ny - 1)
+        b = j * nx + i
         found = []
         for c in bucket_cells[ptr[b] : ptr[b + 1]]:
             rows = edges.get(c)
             if rows is None:
                 rows = edges[c] = self.edge_xy[self.cell_ptr[c] : self.cell_ptr[c + 1]].tolist()
             for ax, ay, bx, by in rows:
-                if orient_sign(ax, ay, bx, by, x, y) < 0:
+                left = (ax - x) * (by - y)
+                right = (ay - y) * (bx - x)
+                if left > 0.0:
+                    if right <= 0.0:
+                        continue
+                    bound = ERRBOUND * (left + right)
+                elif left < 0.0:
+                    if right >= 0.0:
+                        break
+                    bound = -ERRBOUND * (left + right)
+                else:
+                    bound = math.inf  # let orient_sign decide (zero factor or underflow)
+                det = left - right
+                if det > bound:
+                    continue
+                if det < -bound or orient_sign(ax, ay, bx, by, x, y) < 0:
                     break
             else:
                 found.append(c)
