@@ -9,9 +9,7 @@ import cv2
 import numpy as np
 import pytest
 from cli_run import run_cli
-
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "real"
-MAPS = Path(__file__).resolve().parents[1] / "maps"
+from data_paths import MAPS, data_file
 
 
 def _png(path: Path, img: np.ndarray) -> Path:
@@ -112,11 +110,10 @@ def test_output_folder_missing(tmp_path):
     assert code == 2 and "does not exist" in err and len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/maps not present")
 @pytest.mark.parametrize("name", ["map_office.yaml", "map_office_raw.yaml"])
 def test_real_yaml_with_broken_image_path(tmp_path, name):
     out = tmp_path / "m.cdtmap"
-    code, _, err = run_cli("build-map", SHARED / "ros/turtlebot3/pr434_office" / name, "-o", out)
+    code, _, err = run_cli("build-map", data_file(f"ros/turtlebot3/pr434_office/{name}"), "-o", out)
     assert code == 2 and "does not exist" in err and not out.exists()
     assert len(err.strip().splitlines()) == 1
 

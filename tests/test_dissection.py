@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from unittest import mock
 
 import numpy as np
 import pytest
 import shapely
+from data_paths import MAPS, data_file
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -16,8 +16,6 @@ from cdt_cli.dissection import METHODS, dissect
 from cdt_cli.errors import CdtError
 from cdt_cli.polygons import free_space_from_mask
 from cdt_cli.topology import Topology
-
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 
 
 def _turns(xy: np.ndarray) -> np.ndarray:
@@ -29,8 +27,9 @@ def _turns(xy: np.ndarray) -> np.ndarray:
 
 
 def _area(xy: np.ndarray) -> float:
-    return 0.5 * float(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1),
-                                                                          xy[:, 1]))
+    return 0.5 * float(
+        np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1])
+    )
 
 
 def _wedge_holds(t: Topology, nxt: np.ndarray, prv: np.ndarray, c: int, d: np.ndarray) -> bool:
@@ -120,11 +119,13 @@ def obstacle_maps(draw) -> list[shapely.Polygon]:
     for _ in range(draw(st.integers(0, 12))):
         x, y = draw(st.integers(-1, w)), draw(st.integers(-1, h))
         if draw(st.booleans()):
-            obstacles.append(shapely.box(x, y, x + draw(st.integers(1, 4)),
-                                         y + draw(st.integers(1, 4))))
+            obstacles.append(
+                shapely.box(x, y, x + draw(st.integers(1, 4)), y + draw(st.integers(1, 4)))
+            )
         else:
-            pts = [(x, y)] + [(x + draw(st.integers(-3, 3)), y + draw(st.integers(-3, 3)))
-                              for _ in range(2)]
+            pts = [(x, y)] + [
+                (x + draw(st.integers(-3, 3)), y + draw(st.integers(-3, 3))) for _ in range(2)
+            ]
             tri = shapely.Polygon(pts)
             if tri.is_valid and tri.area > 0:
                 obstacles.append(tri)
@@ -185,8 +186,11 @@ def test_geos_triangulation_fallback(polys):
 @pytest.mark.parametrize("method", METHODS)
 def test_pinch_corners_are_split_per_wedge(method):
     """Two holes meeting at a corner and a hole touching the shell's edge: no path through."""
-    holes = [[(2, 2), (4, 2), (4, 4), (2, 4)], [(4, 4), (6, 4), (6, 6), (4, 6)],
-             [(8, 0), (9, 1), (8, 2), (7, 1)]]
+    holes = [
+        [(2, 2), (4, 2), (4, 4), (2, 4)],
+        [(4, 4), (6, 4), (6, 6), (4, 6)],
+        [(8, 0), (9, 1), (8, 2), (7, 1)],
+    ]
     poly = shapely.Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], holes)
     t = dissect([poly], (0, 0, 10, 10), method)
     check_topology(t, [poly])
@@ -211,11 +215,14 @@ def test_clockwise_input_is_oriented():
         check_topology(dissect([poly], (0, 0, 3, 3), method), [poly])
 
 
-@pytest.mark.parametrize("bad", [
-    [shapely.Polygon()],
-    [shapely.Polygon([(0, 0), (2, 2), (2, 0), (0, 2)])],
-    [shapely.Point(0, 0)],
-])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        [shapely.Polygon()],
+        [shapely.Polygon([(0, 0), (2, 2), (2, 0), (0, 2)])],
+        [shapely.Point(0, 0)],
+    ],
+)
 def test_bad_input_is_a_user_error(bad):
     with pytest.raises(CdtError):
         dissect(bad, (0, 0, 1, 1))
@@ -227,17 +234,15 @@ def test_unknown_method_is_a_user_error():
 
 
 REAL = [
-    "real/ros/turtlebot3/noetic_turtlebot3_navigation/map.yaml",
-    "real/ros/lse_arena/lse_arena.yaml",
-    "real/movingai/bgmaps/AR0500SR.map",
+    "ros/turtlebot3/noetic_turtlebot3_navigation/map.yaml",
+    "ros/lse_arena/lse_arena.yaml",
+    "movingai/bgmaps/AR0500SR.map",
 ]
 
 
 @pytest.mark.parametrize("name", REAL)
 def test_real_maps(name):
-    path = SHARED / "maps" / name
-    if not path.exists():
-        pytest.skip(f"{path} not available")
+    path = data_file(name)
     from cdt_cli.input import read_source
 
     occ = read_source(path, frame="pixel").occupied
@@ -250,13 +255,16 @@ def test_real_maps(name):
     assert min(counts.values()) > 0
 
 
-@pytest.mark.parametrize("name", ["real/ros/turtlebot3/noetic_turtlebot3_navigation/map.yaml",
-                                  "real/ros/nav2_bringup/depot.yaml"])
-def test_real_maps_in_world_metres(name):
+@pytest.mark.parametrize(
+    "path",
+    [
+        data_file("ros/turtlebot3/noetic_turtlebot3_navigation/map.yaml"),
+        MAPS / "real" / "nav2_depot" / "depot.yaml",
+    ],
+    ids=lambda p: p.name,
+)
+def test_real_maps_in_world_metres(path):
     """World frame: y flipped and coordinates like -10.05 + k * 0.05 that do not round-trip."""
-    path = SHARED / "maps" / name
-    if not path.exists():
-        pytest.skip(f"{path} not available")
     from cdt_cli.input import read_source
 
     src = read_source(path)

@@ -18,7 +18,6 @@ from cdt_cli.errors import CdtError
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = ROOT / "maps"
-SHARED = ROOT.parent / "shared"
 TASKS = json.loads((MAPS / "tasks.json").read_text())
 BUNDLED = {
     "cluttered": MAPS / "cluttered.png",

@@ -9,12 +9,12 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 import oracle
 import pytest
 import shapely
+from data_paths import data_file
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from movingai_scen import load_cases
@@ -26,8 +26,6 @@ from cdt_cli.dissection import dissect
 from cdt_cli.frame import Frame
 from cdt_cli.polygons import free_space_from_mask
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "real"
-POLYANYA = SHARED / "movingai-polyanya"
 REL = 1e-9
 
 
@@ -93,10 +91,9 @@ POLYANYA_MAPS = [
 ]
 
 
-@pytest.mark.skipif(not POLYANYA.is_dir(), reason="../shared/maps not present")
 @pytest.mark.parametrize("name", POLYANYA_MAPS)
 def test_polyanya_lengths_on_every_scenario_line(name):
-    occupied, cases = load_cases(POLYANYA / f"{name}.map")
+    occupied, cases = load_cases(data_file(f"movingai-polyanya/{name}.map"))
     polys = free_space_from_mask(occupied, simplify=0)
     h, w = occupied.shape
     m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())

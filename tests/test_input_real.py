@@ -1,4 +1,4 @@
-"""Every real map under ../shared/maps reads to a sane mask (or fails cleanly, naming why)."""
+"""Every real map in tests/data reads to a sane mask (or fails cleanly, naming why)."""
 
 from __future__ import annotations
 
@@ -8,19 +8,16 @@ import cv2
 import numpy as np
 import pytest
 import yaml
+from data_paths import DATA, data_files
 
 from cdt_cli.errors import CdtError
 from cdt_cli.input import read_source
 
-MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
-if not MAPS.is_dir():
-    pytest.skip(f"{MAPS} is absent", allow_module_level=True)
+YAMLS = data_files("*.yaml")
+GRIDS = data_files("*.map")
+AUTHORS = data_files("authors/**/*.png")
 
-YAMLS = sorted(MAPS.rglob("*.yaml"))
-GRIDS = sorted(MAPS.rglob("*.map"))
-AUTHORS = sorted((MAPS / "authors").rglob("*.png"))
-
-# Start and goals of the authors' experiments (pixel x, y), from maps/real/SOURCES.md.
+# Start and goals of the authors' experiments (pixel x, y), from tests/data/SOURCES.md.
 TASKS = {
     "THPP/MESS.png": [(708, 281), (368, 535), (116, 82), (129, 1161), (933, 1193)],
     "THPP/TRAP.png": [(660, 958), (435, 327), (306, 1177), (203, 58), (1168, 316)],
@@ -34,7 +31,7 @@ TASKS = {
 
 
 def ids(paths):
-    return [str(p.relative_to(MAPS)) for p in paths]
+    return [str(p.relative_to(DATA)) for p in paths]
 
 
 def sane(mask: np.ndarray, shape: tuple[int, int]) -> None:
@@ -82,5 +79,5 @@ def test_movingai(path):
 def test_authors_png(path):
     src = read_source(path)
     sane(src.occupied, cv2.imread(str(path), cv2.IMREAD_UNCHANGED).shape[:2])
-    for x, y in TASKS.get(str(path.relative_to(MAPS / "authors")), []):
+    for x, y in TASKS.get(str(path.relative_to(DATA / "authors")), []):
         assert not src.occupied[y, x], f"task point {(x, y)} is blocked"

@@ -6,11 +6,11 @@ Expected answers are derived here by geometry, or checked between independent me
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
+from data_paths import data_file
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from movingai_scen import load_cases, read_map
@@ -25,8 +25,6 @@ from oracle import (
 from raster_check import path_crosses_blocked
 from strategies import free_points, occupancy_grids, polygon_maps
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-POLYANYA = SHARED / "maps" / "real" / "movingai-polyanya"
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
 
 WORLD = shapely.box(0, 0, 10, 10)
@@ -178,10 +176,9 @@ def test_read_map_handles_crlf(tmp_path):
     )
 
 
-@pytest.mark.skipif(not POLYANYA.is_dir(), reason="shared maps not available")
 @pytest.mark.parametrize("name", ["da2/ht_store.map", "dao/den403d.map"])
 def test_polyanya_lengths_match_the_oracle(name):
-    occupied, cases = load_cases(POLYANYA / name)
+    occupied, cases = load_cases(data_file(f"movingai-polyanya/{name}"))
     polys = pixel_polygons(occupied)
     rng = np.random.default_rng(0)
     for i in rng.choice(len(cases), 8, replace=False):
@@ -189,9 +186,8 @@ def test_polyanya_lengths_match_the_oracle(name):
         assert shortest_length(polys, s, g) == pytest.approx(expected, abs=1e-6), (i, s, g)
 
 
-@pytest.mark.skipif(not POLYANYA.is_dir(), reason="shared maps not available")
 def test_polyanya_unreachable_rows():
-    occupied, cases = load_cases(POLYANYA / "dao" / "lak519d.map")
+    occupied, cases = load_cases(data_file("movingai-polyanya/dao/lak519d.map"))
     unreachable = [c for c in cases if math.isinf(c[2])][:2]
     assert unreachable
     polys = pixel_polygons(occupied)

@@ -8,14 +8,12 @@ import cv2
 import numpy as np
 import pytest
 import shapely
+from data_paths import MAPS, data_file
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError
 from cdt_cli.polygons import INFLATE_FACTOR, free_space_from_geometry, free_space_from_mask
-
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
-
 
 # --- checks -----------------------------------------------------------------------------------
 
@@ -256,40 +254,35 @@ def read_mask(path: Path) -> np.ndarray:
     return (grey < 128) | (grey == 205)
 
 
+# SLAM maps, anti-aliased drawings and MovingAI grids (CRLF in Berlin); the SLAM maps are the
+# bundled ones and permissively licensed copies in tests/data.
 REAL_MAPS = [
-    "real/ros/nav2_bringup/turtlebot3_world.pgm",
-    "real/ros/willow_garage/willow-2010-02-18-0.10.pgm",
-    "real/ros/mdr_environments/brsu-c069/map.pgm",
-    "real/ros/turtlebot3/pr434_office/map_office_raw.pgm",
-    "real/ros/ogm2pgbm/dmro_mapjuly.pgm",
-    "authors/THPP/MESS.png",
-    "authors/kSNPP/realMap2_Dil.png",
-    "real/movingai/dao/den501d.map",
-    "real/movingai/street/Berlin_0_256.map",
-    "real/movingai/bgmaps/AR0500SR.map",
+    MAPS / "real/turtlebot3_world/turtlebot3_world.pgm",
+    MAPS / "real/aws_small_house/map.pgm",
+    data_file("ros/willow_garage/willow-2010-02-18-0.10.pgm"),
+    data_file("ros/aws_robomaker/bookstore/map.pgm"),
+    data_file("ros/turtlebot3/pr434_office/map_office_raw.pgm"),
+    MAPS / "real/authors_thpp/MESS.png",
+    data_file("authors/kSNPP/realMap2_Dil.png"),
+    data_file("movingai/dao/den501d.map"),
+    data_file("movingai/street/Berlin_0_256.map"),
+    data_file("movingai/bgmaps/AR0500SR.map"),
 ]
 
 
-def real_mask(name: str) -> np.ndarray:
-    path = SHARED / name
-    if not path.exists():
-        pytest.skip(f"{path} not available")
-    return read_mask(path)
-
-
-@pytest.mark.parametrize("name", REAL_MAPS)
-def test_real_maps_exact(name):
-    mask = real_mask(name)
+@pytest.mark.parametrize("path", REAL_MAPS, ids=lambda p: p.name)
+def test_real_maps_exact(path):
+    mask = read_mask(path)
     exact = free_space_from_mask(mask, simplify=0)
     assert_valid_oriented(exact)
     assert_exact(mask, exact)
     assert_conservative(mask, exact)
 
 
-@pytest.mark.parametrize("name", REAL_MAPS)
+@pytest.mark.parametrize("path", REAL_MAPS, ids=lambda p: p.name)
 @pytest.mark.parametrize(("eps", "radius"), [(1.0, 0.0), (1.0, 2.0)])
-def test_real_maps_simplified(name, eps, radius):
-    mask = real_mask(name)
+def test_real_maps_simplified(path, eps, radius):
+    mask = read_mask(path)
     polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
@@ -297,7 +290,7 @@ def test_real_maps_simplified(name, eps, radius):
     assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
 
 
-BUNDLED = Path(__file__).resolve().parents[1] / "maps"
+BUNDLED = MAPS
 
 
 @pytest.mark.parametrize(

@@ -8,6 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from data_paths import MAPS, data_file
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_formats import fan, square_with_hole, topology_from_cells, two_triangles
@@ -238,19 +239,18 @@ def test_geojson_sorts_holes_between_outer_rings() -> None:
     assert second[1][0] == [14.0, 4.0]
 
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-REAL = SHARED / "maps" / "real"
-REAL_MAPS = ["ros/nav2_bringup/turtlebot3_world.yaml", "movingai/dao/arena.map"]
+REAL_MAPS = [
+    MAPS / "real" / "turtlebot3_world" / "turtlebot3_world.yaml",
+    data_file("movingai/dao/arena.map"),
+]
 
 
-@pytest.mark.parametrize("name", REAL_MAPS)
-def test_real_map_export_and_render(name: str) -> None:
-    if not (REAL / name).exists():
-        pytest.skip(f"{REAL / name} is not available")
+@pytest.mark.parametrize("path", REAL_MAPS, ids=lambda p: p.name)
+def test_real_map_export_and_render(path: Path) -> None:
     from cdt_cli.build import build_topology
     from cdt_cli.input import read_source
 
-    src = read_source(REAL / name)
+    src = read_source(path)
     t, _ = build_topology(src)
     features = topology_to_geojson(t)["features"]
     free = [f["geometry"] for f in features if f["properties"]["role"] == "free"]

@@ -20,6 +20,7 @@ import oracle
 import pytest
 import shapely
 from cli_run import run_cli
+from data_paths import data_file
 from raster_check import path_crosses_blocked
 
 from cdt_cli.api import build_map, load_init, load_map
@@ -31,8 +32,7 @@ from cdt_cli.occupancy import close_blocked
 from cdt_cli.polygons import free_space_from_mask
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-WILLOW = SHARED / "maps/real/ros/willow_garage/willow-2010-02-18-0.10.yaml"
+WILLOW = data_file("ros/willow_garage/willow-2010-02-18-0.10.yaml")
 MAZE = REPO / "maps" / "maze.png"
 
 
@@ -134,7 +134,6 @@ def test_close_is_refused_where_it_means_nothing(tmp_path):
         assert "close" in line and not out.exists()
 
 
-@pytest.mark.skipif(not WILLOW.is_file(), reason="../shared/maps not present")
 def test_close_on_a_real_slam_map_removes_holes_and_cells():
     plain = build_map(WILLOW).meta["summary"]
     closed = build_map(WILLOW, close=2).meta["summary"]

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 import shapely
+from data_paths import MAPS, data_file
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import occupancy_grids
@@ -17,13 +18,12 @@ from cdt_cli.errors import CdtError
 from cdt_cli.polygons import free_space_from_mask
 from cdt_cli.simplify import simplify_polygons, simplify_ring
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-
 
 def _n_vertices(polys) -> int:
-    return int(np.sum(shapely.get_num_coordinates(polys))
-               - np.sum(1 + shapely.get_num_interior_rings(polys)))
+    return int(
+        np.sum(shapely.get_num_coordinates(polys))
+        - np.sum(1 + shapely.get_num_interior_rings(polys))
+    )
 
 
 def _check(inp: list[shapely.Polygon], out: list[shapely.Polygon], tol: float) -> None:
@@ -96,8 +96,11 @@ def _maze(cells: int, seed: int) -> np.ndarray:
     blocked[1, 1] = False
     while stack:
         r, c = stack[-1]
-        nbrs = [(r + dr, c + dc) for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0))
-                if 0 <= r + dr < cells and 0 <= c + dc < cells and not seen[r + dr, c + dc]]
+        nbrs = [
+            (r + dr, c + dc)
+            for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0))
+            if 0 <= r + dr < cells and 0 <= c + dc < cells and not seen[r + dr, c + dc]
+        ]
         if not nbrs:
             stack.pop()
             continue
@@ -156,10 +159,9 @@ def test_bad_ring_shape():
 
 
 def _real_maps() -> list[Path]:
-    paths = sorted((REPO / "maps").glob("*.png"))
-    paths += [SHARED / "maps/authors/THPP/MESS.png",
-              SHARED / "maps/real/ros/willow_garage/willow-full.pgm"]
-    return [p for p in paths if p.exists()]
+    paths = sorted(MAPS.glob("*.png"))
+    paths += [MAPS / "real/authors_thpp/MESS.png", data_file("ros/willow_garage/willow-full.pgm")]
+    return paths
 
 
 @pytest.mark.parametrize("path", _real_maps(), ids=lambda p: p.name)
