@@ -7,8 +7,10 @@ path: the root is the apex of the homotopy class's funnel (the paper's Algorithm
 closed form). ``improve`` answers "where does a new root strictly improve this envelope?"
 exactly, splitting at the crossovers of two pieces (at most two per pair).
 
-Envelopes live in one growable pool (``Pool``): cutline c's pieces, sorted by t0, are rows
-``start[c] : start[c] + count[c]``; an update writes the new list at the end of the pool.
+Envelopes live in one growable pool of plain arrays, passed to every function: ``pt`` (rows
+(t0, t1)) and ``proot`` (each row's root); cutline c's pieces, sorted by t0, are rows
+``start[c] : start[c] + count[c]``, and ``replace`` writes an updated list at the end of the
+pool (``used`` rows so far), reallocating it when full.
 Compiled with numba: SetInit spends its time here.
 """
 
