@@ -330,7 +330,8 @@ class Init:
         """A local path in the map's frame, ending at the goal as given (not at its round trip
         through the local frame)."""
         path = self.map.to_user(local)
-        path[-1] = goal
+        if path is not local:  # an identity frame shares the local path, which ends at the goal
+            path[-1] = goal
         return path
 
     def encoding(self, result: GoalResult) -> list[int]:

@@ -57,7 +57,7 @@ class Frame:
     def to_frame(self, xy_px: np.ndarray) -> np.ndarray:
         """Pixel-frame points (..., 2) -> map-frame points (float64)."""
         if self.origin == (0.0, 0.0) and self.scale == (1.0, 1.0):
-            return np.array(xy_px, np.float64)
+            return np.asarray(xy_px, np.float64)
         return np.asarray(self.origin) + np.asarray(self.scale) * np.asarray(xy_px, np.float64)
 
     def to_pixel(self, xy: np.ndarray) -> np.ndarray:
