@@ -7,6 +7,9 @@ line starts with the file it is about.
 
 from __future__ import annotations
 
+import os
+import re
+import stat
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -94,29 +97,82 @@ def read_source(
     return source
 
 
+#: Largest file each text reader accepts: a map_server YAML is a few lines; a GeoJSON map is
+#: parsed into Python objects about ten times its size.
+MAX_TEXT_BYTES = {"ros": 1 << 20, "geojson": 256 << 20}
+_GRID_SIZE = re.compile(rb"^\s*(height|width)\s+(\d{1,12})\s*$", re.M | re.I)
+
+
 def read_file(p: Path, max_pixels: int = DEFAULT_MAX_PIXELS) -> bytes:
     """The bytes of a regular file (a device or pipe could be endless), errors as CdtError.
 
-    An image's size is read from its first bytes, so an image above ``max_pixels`` is refused
-    before the rest of the file is read.
+    Nothing is read beyond what the file's kind can need: an image's size is read from its
+    header (wherever the format puts it) and checked against ``max_pixels`` before the rest
+    is read, a binary PNM is read up to its last pixel, YAML and GeoJSON files have a size
+    cap, and a file larger than its declared content can need is refused unread.
     """
-    from cdt_cli.input.image import HEADER_BYTES, check_pixels, image_size
-
     try:
-        if p.exists() and not p.is_dir() and not p.is_file():
-            raise CdtError("not a regular file")
-        with p.open("rb") as f:
-            head = f.read(HEADER_BYTES)
-            size = image_size(head) if detect_kind(p, head) == "image" else None
-            if size is not None:
-                check_pixels(*size, max_pixels)
-            return head + f.read()
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
         raise CdtError("no such file") from None
     except IsADirectoryError:
         raise CdtError("is a directory, not a map file") from None
     except OSError as e:
         raise CdtError(f"cannot read ({e.strerror or e})") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise CdtError("is a directory, not a map file")
+        if not stat.S_ISREG(st.st_mode):
+            raise CdtError("not a regular file")
+        head = os.pread(fd, HEAD_BYTES, 0)
+        kind = detect_kind(p, head)
+        need = _bytes_needed(kind, fd, head, max_pixels)
+        if need is not None and st.st_size > need and not (kind == "image" and _is_raw_pnm(head)):
+            raise CdtError(
+                f"the file is {st.st_size:,} bytes, more than a {kind} map of this size "
+                f"can need ({need:,})"
+            )
+        return _read_exactly(fd, min(st.st_size, need) if need is not None else st.st_size)
+    except OSError as e:
+        raise CdtError(f"cannot read ({e.strerror or e})") from None
+    finally:
+        os.close(fd)
+
+
+HEAD_BYTES = 1 << 16
+
+
+def _is_raw_pnm(head: bytes) -> bool:
+    """Binary PNM/PAM: its length is fixed by the header, so trailing bytes are just ignored."""
+    return head[:1] == b"P" and head[1:2] in b"4567"
+
+
+def _bytes_needed(kind: str, fd: int, head: bytes, max_pixels: int) -> int | None:
+    """The most bytes a file of ``kind`` with this header can need (None: no bound known)."""
+    if kind in MAX_TEXT_BYTES:
+        return MAX_TEXT_BYTES[kind]
+    if kind == "movingai":
+        size = {k.lower(): int(v) for k, v in _GRID_SIZE.findall(head)}
+        if len(size) == 2:
+            return (size[b"width"] + 2) * size[b"height"] + len(head)
+        return 2 * max_pixels + len(head)
+    from cdt_cli.input.image import check_pixels, file_reader, image_header
+
+    header = image_header(file_reader(fd))
+    if header is None:  # a format cv2 reads that we do not parse: decoded, then checked
+        return min(8 * max_pixels, 1 << 31) + (1 << 20)
+    check_pixels(header.width, header.height, max_pixels)
+    if header.data_bytes is not None:
+        return header.data_bytes
+    # compressed or not, no real encoder spends more than twice the raw 16-bit RGBA size
+    return 2 * (8 * header.width + 16) * header.height + (1 << 20)
+
+
+def _read_exactly(fd: int, n: int) -> bytes:
+    """``n`` bytes from the start (fewer if the file shrank meanwhile)."""
+    with open(fd, "rb", closefd=False) as f:
+        return f.read(n)
 
 
 def _read_kind(

@@ -19,7 +19,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
 from cdt_cli.frame import Frame
 from cdt_cli.input import Source
 
@@ -46,17 +46,26 @@ def _ring(coords: Any, what: str) -> np.ndarray:
         xy = np.array(flat, dtype=np.float64).reshape(-1, 2)
     except OverflowError:
         raise CdtError(f"{what}: a coordinate is out of range") from None
-    if not np.isfinite(xy).all():
-        raise CdtError(f"{what}: a coordinate is out of range")
+    if not np.isfinite(xy).all() or np.abs(xy).max() > MAX_MAGNITUDE:
+        raise CdtError(f"{what}: a coordinate is out of range (|x| <= {MAX_MAGNITUDE:g})")
     if np.any(xy[1:] != xy[:-1], axis=1).sum() < 2:  # fewer than 3 points once repeats go
         raise CdtError(f"{what}: a ring needs at least 3 distinct points")
     return xy
 
 
 def _polygon(rings: Any, what: str) -> Polygon:
+    """A Polygon from its rings; every hole must lie inside the shell (RFC 7946 3.1.6), since
+    a hole outside it or around it would otherwise turn into free space nobody declared."""
     if not isinstance(rings, list) or not rings:
         raise CdtError(f"{what}: a Polygon needs at least one ring")
-    return Polygon(_ring(rings[0], what), [_ring(r, what) for r in rings[1:]])
+    shell = _ring(rings[0], what)
+    holes = [_ring(r, what) for r in rings[1:]]
+    if holes:
+        area = _polygonal(shapely.make_valid(Polygon(shell)))
+        for k, hole in enumerate(holes, 1):
+            if not area.covers(_polygonal(shapely.make_valid(Polygon(hole)))):
+                raise CdtError(f"{what}: hole {k} (ring {k + 1}) is not inside its shell")
+    return Polygon(shell, holes)
 
 
 def _geometry(geom: Any, what: str, types: tuple[str, ...]) -> shapely.Geometry:
@@ -90,6 +99,14 @@ def _as_multipolygon(geom: shapely.Geometry) -> MultiPolygon:
     return MultiPolygon(polys)
 
 
+#: The roles a polygon feature may have (design.md, "GeoJSON maps"). A polygon with another
+#: role, or none, is refused: dropping it silently would let paths through an obstacle.
+ROLES = ("boundary", "obstacle", "free")
+#: Polygon roles that ``cdt export`` writes beside the free space and the reader skips.
+IGNORED_ROLES = ("cell",)
+_POLYGONAL = ("Polygon", "MultiPolygon")
+
+
 def free_space_of(doc: Any) -> MultiPolygon:
     """Free space of a parsed GeoJSON document (see the module docstring)."""
     if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
@@ -97,14 +114,21 @@ def free_space_of(doc: Any) -> MultiPolygon:
     features = doc.get("features")
     if not isinstance(features, list):
         raise CdtError("'features' must be a list")
-    by_role: dict[str, list] = {"boundary": [], "obstacle": [], "free": []}
+    by_role: dict[str, list] = {role: [] for role in ROLES}
     for i, f in enumerate(features):
         if not isinstance(f, dict):
             raise CdtError(f"feature {i} is not an object")
         props = f.get("properties") or {}
         role = props.get("role") if isinstance(props, dict) else None
-        if role in by_role:
-            by_role[role].append((i, f.get("geometry")))
+        geometry = f.get("geometry")
+        polygonal = isinstance(geometry, dict) and geometry.get("type") in _POLYGONAL
+        if isinstance(role, str) and role in by_role:
+            by_role[role].append((i, geometry))
+        elif polygonal and not (isinstance(role, str) and role in IGNORED_ROLES):
+            raise CdtError(
+                f"feature {i}: a {geometry['type']} needs a role, one of "
+                f"{', '.join(map(repr, ROLES))}; got {shown(repr(role), 60)}"
+            )
     boundary, obstacles, free = by_role["boundary"], by_role["obstacle"], by_role["free"]
     if len(boundary) > 1:
         raise CdtError(f"{len(boundary)} features have role 'boundary'; expected one")

@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import MAX_MAGNITUDE, CdtError, bounded, shown
 from cdt_cli.frame import Frame
 from cdt_cli.input import DEFAULT_MAX_PIXELS, Source, read_file
 from cdt_cli.input.image import blocked_mask, decode_image
@@ -38,8 +38,25 @@ def _origin(doc: dict) -> tuple[float, float]:
     v = doc["origin"]
     if not isinstance(v, list) or len(v) not in (2, 3):
         raise CdtError(f"'origin' must be [x, y, yaw], got {v!r}")
-    xs = [_number({"origin": x}, "origin") for x in v]
+    xs = [bounded(_number({"origin": x}, "origin"), "'origin'") for x in v]
     return xs[0], xs[1]
+
+
+#: Smallest pixel size relative to the map's coordinates: below it, neighbouring pixel corners
+#: would be fewer than ~5000 float steps apart and the world frame could not keep them apart.
+MIN_RELATIVE_RESOLUTION = 1e-12
+
+
+def check_world_extent(origin: tuple[float, float], resolution: float, shape: tuple) -> None:
+    """The world frame of an image of ``shape`` must be representable, pixel by pixel."""
+    reach = max(abs(origin[0]), abs(origin[1])) + resolution * max(shape[0], shape[1])
+    if reach > MAX_MAGNITUDE:
+        raise CdtError(f"the map reaches {reach:.3g} in world units, beyond {MAX_MAGNITUDE:g}")
+    if resolution < MIN_RELATIVE_RESOLUTION * reach:
+        raise CdtError(
+            f"'resolution' {resolution!r} is too fine for coordinates of {reach:.3g}: "
+            "pixels would be below floating-point precision"
+        )
 
 
 def _negate(doc: dict) -> bool:
@@ -68,9 +85,7 @@ def parse_map_yaml(data: bytes, overrides: dict[str, Any]) -> dict[str, Any]:
     image = doc["image"]
     if not isinstance(image, str) or not image.strip():
         raise CdtError(f"'image' must be a file name, got {image!r}")
-    resolution = _number(doc, "resolution")
-    if resolution <= 0:
-        raise CdtError(f"'resolution' must be positive, got {resolution!r}")
+    resolution = bounded(_number(doc, "resolution"), "'resolution'", positive=True)
     mode = doc.get("mode", "trinary")
     if mode not in MODES:
         raise CdtError(f"'mode' must be one of {', '.join(MODES)}, got {mode!r}")
@@ -79,6 +94,14 @@ def parse_map_yaml(data: bytes, overrides: dict[str, Any]) -> dict[str, Any]:
         out[key] = _number(doc, key) if overrides[key] is None else overrides[key]
     out["negate"] = _negate(doc) if overrides["negate"] is None else bool(overrides["negate"])
     return out
+
+
+def _exists(path: Path) -> bool:
+    """Whether ``path`` exists; a name the system cannot even look up (too long) does not."""
+    try:
+        return path.exists()
+    except OSError:
+        return False
 
 
 def read_ros_yaml(
@@ -102,15 +125,21 @@ def read_ros_yaml(
     image_path = Path(cfg["image"])
     if not image_path.is_absolute():
         image_path = path.parent / image_path
-    if not image_path.exists():
+    if not _exists(image_path):
         beside = path.parent / image_path.name
-        hint = f" (a file '{beside}' exists: fix the YAML's image path)" if beside.is_file() else ""
-        raise CdtError(f"image '{image_path}' does not exist{hint}")
+        hint = (
+            f" (a file '{shown(beside)}' exists: fix the YAML's image path)"
+            if _exists(beside)
+            else ""
+        )
+        raise CdtError(f"image '{shown(image_path)}' does not exist{hint}")
     try:
         image_bytes = read_file(image_path, max_pixels)
         image = decode_image(image_bytes, max_pixels)
     except CdtError as e:
-        raise CdtError(f"image '{image_path}': {e}") from None
+        raise CdtError(f"image '{shown(image_path)}': {e}") from None
+    if frame != "pixel":
+        check_world_extent(cfg["origin"], cfg["resolution"], image.shape)
     params = {k: cfg[k] for k in ("occupied_thresh", "free_thresh", "negate", "mode")}
     params["unknown"] = unknown
     blocked = blocked_mask(image, **params)
