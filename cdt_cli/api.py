@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import CdtError, FileFormatError
 from .formats import cdtinit
-from .formats.cdtmap import load_locator_arrays
+from .formats.cdtmap import check_map_meta, load_locator_arrays
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
@@ -395,9 +395,12 @@ def load_map(path: str | os.PathLike) -> Map:
     """Load a .cdtmap file (checked before use)."""
     topo, doc = _load_map_file(path)
     stored = load_locator_arrays(path, doc, topo)
-    meta = dict(doc.meta)
+    # The identity is the digest of the content, recomputed: an id written into the file
+    # (re-signed, or copied from another map) is never trusted.
+    meta = {**doc.meta, "map_id": _map_id(topo)}
     try:
         frame = Frame.from_dict(meta.get("frame", {}))
+        check_map_meta(frame.origin + frame.scale, meta.get("raster_shape"))
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
     locator = Locator.from_arrays(stored) if stored is not None else None

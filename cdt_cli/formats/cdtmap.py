@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from cdt_cli import __version__
-from cdt_cli.errors import FileFormatError
+from cdt_cli.errors import FileFormatError, bounded, shown
 from cdt_cli.formats.container import Document, read_document, write_document
 from cdt_cli.topology import ARRAY_DTYPES, Topology
 
@@ -66,6 +66,30 @@ def load_map(path: str | Path) -> tuple[Topology, Document]:
     except ValueError as exc:
         raise FileFormatError(f"{path}: invalid topology ({exc})") from None
     return topology, doc
+
+
+def check_map_meta(frame_numbers: tuple[float, ...], raster_shape: object) -> None:
+    """The meta a map file carries beside its arrays, bounded: frame origin and scale within
+    the supported magnitudes (a scale of 1e-320 would divide to inf), and the raster shape
+    None or two positive whole numbers of at most MAX_RASTER_SIDE (it sizes pictures and
+    distance fields)."""
+    for v in frame_numbers:
+        bounded(v, "frame value")
+    if raster_shape is None:
+        return
+    if (
+        not isinstance(raster_shape, list)
+        or len(raster_shape) != 2
+        or not all(
+            isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_RASTER_SIDE
+            for n in raster_shape
+        )
+    ):
+        raise FileFormatError(f"raster_shape {shown(raster_shape, 60)} is not two sizes")
+
+
+#: Longest raster side a map file may declare (a 400-million-pixel raster is 20000 x 20000).
+MAX_RASTER_SIDE = 1 << 24
 
 
 def load_locator_arrays(

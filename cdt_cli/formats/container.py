@@ -18,13 +18,14 @@ from __future__ import annotations
 import hashlib
 import os
 import secrets
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import msgpack
 import numpy as np
 
-from cdt_cli.errors import CdtError, FileFormatError
+from cdt_cli.errors import CdtError, FileFormatError, shown
 
 _DIGEST_KEY = "sha256"
 _LENGTH_KEY = "payload_bytes"
@@ -44,20 +45,22 @@ class Document:
     meta: dict = field(default_factory=dict)  # small JSON-like data (summary, frame, paths)
 
 
-def atomic_write_bytes(path: str | Path, *chunks: bytes | bytearray | memoryview) -> None:
+def atomic_write_bytes(
+    path: str | Path, *chunks: bytes | bytearray | memoryview, mode: int = 0o666
+) -> None:
     """Write ``chunks`` to ``path`` so that readers see the old file or the new one, never a mix.
 
     The bytes go to a temp file in the same folder (same file system, so the rename is atomic),
     are fsynced, then renamed over the target. Any failure (even an interrupt) removes the temp
     file; an OS error becomes CdtError naming the path, since an unwritable output is a user
-    problem.
+    problem. ``mode`` is the new file's permissions (less the umask).
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
     try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
     except OSError as exc:
-        raise CdtError(f"cannot write {path}: {exc.strerror}") from exc
+        raise CdtError(f"cannot write {shown(path)}: {exc.strerror}") from exc
     try:
         with os.fdopen(fd, "wb") as f:
             for chunk in chunks:
@@ -68,7 +71,7 @@ def atomic_write_bytes(path: str | Path, *chunks: bytes | bytearray | memoryview
     except BaseException as exc:
         tmp.unlink(missing_ok=True)
         if isinstance(exc, OSError):
-            raise CdtError(f"cannot write {path}: {exc.strerror or exc}") from exc
+            raise CdtError(f"cannot write {shown(path)}: {exc.strerror or exc}") from exc
         raise
     _fsync_dir(path.parent)
 
@@ -289,6 +292,38 @@ def decode_document(
     return Document(header=header, arrays=arrays, meta=payload["meta"])
 
 
+#: Largest .cdtmap / .cdtinit accepted. Far above any real map's (a million-cell map is a few
+#: hundred MB); it only stops a hostile or mistaken file from being read into memory whole.
+MAX_FILE_BYTES = 2 << 30
+
+
+def read_bounded(path: str | Path, format: str, limit: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, or a FileFormatError saying why
+    not (a device such as /dev/zero, a pipe or a folder is refused before anything is read)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise FileFormatError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise FileFormatError(f"{path}: is a folder, not a {format} file")
+        if not stat.S_ISREG(st.st_mode):
+            raise FileFormatError(f"{path}: not a regular file")
+        if st.st_size > limit:
+            raise FileFormatError(
+                f"{path}: {st.st_size:,} bytes is larger than any {format} file ({limit:,})"
+            )
+        with open(fd, "rb", closefd=False) as f:
+            return f.read(limit + 1)
+    except OSError as exc:
+        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+
+
 def read_document(
     path: str | Path,
     *,
@@ -302,15 +337,7 @@ def read_document(
     empty, not msgpack, wrong format, newer version, truncated, corrupt, bad arrays) raises
     FileFormatError with one line naming the file. The returned arrays are read-only.
     """
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except FileNotFoundError:
-        raise FileFormatError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise FileFormatError(f"{path}: is a folder, not a {format} file") from None
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    data = read_bounded(path, format)
     return decode_document(
         data, format=format, max_version=max_version, schema=schema, name=str(path)
     )
