@@ -282,6 +282,6 @@ def test_cache_list_and_clear(rooms):
     assert code == 0 and "rooms.png" in text and "(30, 35)" in text and "inflate=1.0" in text
     code, out, _ = run_cli("cache", "clear", "--cache-dir", cache)
     assert code == 0 and "removed 2 cached maps" in out
-    assert [p.name for p in cache.iterdir()] == ["notes.txt"]
+    assert sorted(p.name for p in cache.iterdir()) == ["CACHEDIR.TAG", "notes.txt"]
     assert json.loads(run_cli("cache", "list", "--cache-dir", cache, "--json")[1])["entries"] == []
     assert "removed 0" in run_cli("cache", "clear", "--cache-dir", rooms / "absent")[1]

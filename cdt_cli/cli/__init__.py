@@ -6,11 +6,13 @@ the query command goes straight to its module, so answering a goal never imports
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import importlib
 import os
 import sys
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, shown
 
 # argparse-parsed commands: name -> (module, usage line for the command list)
 ARGPARSE_COMMANDS = {
@@ -79,26 +81,72 @@ def build_app():
 
 
 def main() -> None:
-    """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
+    """Entry point: bad input is one line on stderr and exit code 2, never a traceback.
+
+    An OSError (a file that cannot be read or written, a full disk, closed output) is the
+    environment, not a bug: exit 2 naming the file. Exit 1 is for internal errors only, and
+    their traceback is shown with ``--debug`` (or ``CDT_DEBUG=1``).
+    """
     args = sys.argv[1:]
+    debug = "--debug" in args or bool(os.environ.get("CDT_DEBUG"))
+    args = [a for a in args if a != "--debug"]
+    if not debug:
+        import warnings
+
+        warnings.simplefilter("ignore", RuntimeWarning)  # numpy noise on extreme inputs
     try:
+        if sys.stdout is None:
+            raise CdtError("standard output is closed")
         if args[:1] and args[0] in ARGPARSE_COMMANDS:
             _module(args[0]).main(args[1:])
         else:
             build_app()(args=args, prog_name="cdt")
+        sys.stdout.flush()  # a full disk or closed pipe shows here, not at interpreter exit
     except CdtError as e:
-        print(f"cdt: error: {e}", file=sys.stderr)
-        sys.exit(2)
+        _fail(f"cdt: error: {e}", 2)
     except KeyboardInterrupt:
-        print("cdt: interrupted", file=sys.stderr)
-        sys.exit(130)
+        _fail("cdt: interrupted", 130)
     except BrokenPipeError:
+        _quiet_stdout()
         sys.exit(0)
-    except Exception as e:  # an internal error: still one line, exit 1
-        if os.environ.get("CDT_DEBUG"):
+    except OSError as e:
+        if debug:
             raise
-        print(
-            f"cdt: internal error: {type(e).__name__}: {e} (set CDT_DEBUG=1 for details)",
-            file=sys.stderr,
+        _fail(f"cdt: error: {_os_error_text(e)}", 2)
+    except MemoryError:
+        _fail("cdt: error: out of memory (the input needs more than this machine allows)", 2)
+    except Exception as e:  # an internal error: still one line, exit 1
+        if debug:
+            raise
+        _fail(
+            f"cdt: internal error: {type(e).__name__}: {shown(e, 300)} (run with --debug "
+            "for details)",
+            1,
         )
-        sys.exit(1)
+
+
+def _os_error_text(e: OSError) -> str:
+    what = e.strerror or str(e)
+    if e.filename is not None:
+        return f"{shown(e.filename)}: {what}"
+    if e.errno in (errno.ENOSPC, errno.EPIPE, errno.EBADF, errno.EIO):
+        return f"cannot write the output: {what}"
+    return what
+
+
+def _fail(message: str, code: int) -> None:
+    _quiet_stdout()
+    with contextlib.suppress(Exception):
+        print(message, file=sys.stderr, flush=True)
+    sys.exit(code)
+
+
+def _quiet_stdout() -> None:
+    """Drop output that cannot be written any more, so that Python's own flush at exit does not
+    print a second message (or change the exit code) for a full disk or a closed pipe."""
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+    with contextlib.suppress(Exception):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)

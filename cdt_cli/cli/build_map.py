@@ -77,7 +77,7 @@ def build_map(
     """Build the convex-dissection topology of a map and save it (initialise once)."""
     from cdt_cli.api import build_map as build
 
-    output_path(output, ".cdtmap")
+    output_path(output, ".cdtmap", inputs=(source,))
     t0 = time.perf_counter()
     m = build(
         source,

@@ -64,7 +64,8 @@ def cache_list(cache_dir: Path | None = CACHE_DIR, json_out: bool = JSON) -> Non
         starts = ", ".join(f"({s[0]:g}, {s[1]:g})" for s in e["starts"] if s) or "none"
         print(
             f"  {name}  [{_options_text(e['options'])}]  {human_size(e['size_bytes'])}  "
-            f"{human_age(e['age_seconds'])}\n    starts: {starts}"
+            f"built {human_age(e['age_seconds'])}, last used {human_age(e['last_used_seconds'])}"
+            f"\n    starts: {starts}"
         )
 
 

@@ -33,14 +33,13 @@ def distance_field(
     .npy, .tiff: float32 in map units, inf where blocked or unreachable. .png: a heatmap.
     """
     suffix = output.suffix.lower()
-    if suffix not in FORMATS:
-        raise CdtError(f"output {output} should end in one of {', '.join(FORMATS)}")
-    output_path(output)
+    output_path(output, tuple(FORMATS), inputs=(init_file, map_file))
     if not (math.isfinite(scale) and scale > 0):
         raise CdtError(f"--scale must be a positive number, got {scale:g}")
     from cdt_cli.api import load_init
 
     init = load_init(init_file, map_path=map_file)
+    check_field_size(init.map, scale)
     t0 = time.perf_counter()
     if suffix == ".png":
         from cdt_cli.render import render_distance_field, write_png
@@ -55,6 +54,19 @@ def distance_field(
         write_field(output, field)
         what = f"{field.shape[1]}x{field.shape[0]} float32 field"
     print(f"{output}: {what} in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
+
+
+def check_field_size(m, scale: float) -> None:
+    """Refuse a field above the pixel budget before allocating it (``--scale 1000``)."""
+    from cdt_cli.distance import map_grid
+    from cdt_cli.input import DEFAULT_MAX_PIXELS
+
+    rows, cols = map_grid(m, scale=scale).shape
+    if rows * cols > DEFAULT_MAX_PIXELS:
+        raise CdtError(
+            f"--scale {scale:g} makes a {rows} x {cols} field, more than "
+            f"{DEFAULT_MAX_PIXELS:,} pixels (lower --scale)"
+        )
 
 
 def write_field(path: Path, field) -> None:

@@ -19,7 +19,7 @@ def export(
     from cdt_cli.formats.container import atomic_write_bytes
     from cdt_cli.formats.geojson_export import topology_to_geojson
 
-    output_path(output)
+    output_path(output, (".geojson", ".json"), inputs=(file,))
     m = load_map(file)
     data = json.dumps(topology_to_geojson(m.topology)).encode()
     atomic_write_bytes(output, data)

@@ -13,7 +13,14 @@ from collections.abc import Iterator
 from enum import Enum
 from pathlib import Path
 
-from cdt_cli.cli.options import ArgParser, add_goal_option, parse_point
+from cdt_cli.cli.options import (
+    ArgParser,
+    add_goal_option,
+    check_goals_source,
+    goal_lines,
+    parse_goal_line,
+    parse_point,
+)
 from cdt_cli.errors import CdtError
 
 CHUNK = 65536
@@ -27,45 +34,27 @@ class Format(str, Enum):
     geojson = "geojson"
 
 
-def _goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
-    stream = sys.stdin if source == "-" else None
-    if stream is None:
-        try:
-            stream = open(source, encoding="utf-8")  # noqa: SIM115 - closed below
-        except OSError as e:
-            raise CdtError(f"goals file {source}: {e.strerror or e}") from None
-    try:
-        for n, line in enumerate(stream, 1):
-            text = line.split("#", 1)[0].strip()
-            if text:
-                yield source, n, text
-    finally:
-        if stream is not sys.stdin:
-            stream.close()
-
-
-def _parse(where: str, n: int, text: str) -> tuple[float, float]:
-    parts = text.replace(",", " ").split()
-    if len(parts) != 2:
-        raise CdtError(f"{where}:{n}: expected 'x,y' or 'x y', got {text!r}")
-    return parse_point(parts, f"{where}:{n}")
-
-
 def _goals(goal: list[list[str]], goals_file: str | None) -> Iterator[tuple[float, float]]:
     for g in goal:
         yield parse_point(g, "--goal")
     if goals_file is not None:
-        for where, n, text in _goal_lines(goals_file):
-            yield _parse(where, n, text)
+        for where, n, text in goal_lines(goals_file):
+            yield parse_goal_line(where, n, text)
 
 
 def _chunks(it: Iterator, size: int) -> Iterator[list]:
+    """Lists of up to ``size`` items; on a bad goal, the goals before it come first."""
     chunk = []
-    for item in it:
-        chunk.append(item)
-        if len(chunk) == size:
+    try:
+        for item in it:
+            chunk.append(item)
+            if len(chunk) == size:
+                yield chunk
+                chunk = []
+    except CdtError:
+        if chunk:
             yield chunk
-            chunk = []
+        raise
     if chunk:
         yield chunk
 
@@ -126,7 +115,12 @@ class _Writer:
             if "encoding" in d:
                 out.write(f"  cells: {' '.join(map(str, d['encoding']))}\n")
 
-    def close(self) -> None:
+    def close(self, complete: bool = True) -> None:
+        """End the document; after an error it stays open, so that no parser takes what was
+        answered before the error for the whole answer."""
+        if not complete:
+            self.out.flush()
+            return
         if self.fmt is Format.json:
             self.out.write("\n]\n")
         elif self.fmt is Format.geojson:
@@ -199,9 +193,12 @@ def get_goal(
 
     if not goal and goals_file is None:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
+    if goals_file is not None:
+        check_goals_source(goals_file)
     init = load_init(init_file, map_path=map_file)
     writer = _Writer(Format(fmt))
     bad = unreachable = 0
+    complete = False
     try:
         for chunk in _chunks(_goals(goal, goals_file), CHUNK):
             for r in init.get_goals(chunk, snap=snap):
@@ -214,8 +211,9 @@ def get_goal(
                 elif not r.reachable:
                     unreachable += 1
                 writer.write(d, r.turns)
+        complete = True
     finally:
-        writer.close()
+        writer.close(complete)
     if bad:
         sys.exit(2)
     if unreachable:

@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
+import stat
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, shown
 
 
 def __getattr__(name: str):
@@ -23,6 +27,9 @@ def __getattr__(name: str):
     return typer.Option(False, "--json", help="Print the summary as one JSON object.")
 
 
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+
 class ArgParser(argparse.ArgumentParser):
     """argparse for the commands that take repeated ``--goal X Y`` (typer cannot), with cdt's
     error style: one line on stderr, exit code 2."""
@@ -34,6 +41,8 @@ class ArgParser(argparse.ArgumentParser):
             allow_abbrev=False,
             formatter_class=argparse.RawDescriptionHelpFormatter,
         )
+        # "--goal 5 -5e6": a negative number in any float spelling is a value, not an option
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> None:
         raise CdtError(f"{self.prog.removeprefix('cdt ')}: {message} (see {self.prog} --help)")
@@ -49,24 +58,127 @@ def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, 
     try:
         x, y = (float(v) for v in values)
     except (TypeError, ValueError):
-        raise CdtError(
-            f"{what} must be two numbers X Y, got {' '.join(map(str, values))}"
-        ) from None
+        got = shown(" ".join(map(str, values)), 80)
+        raise CdtError(f"{what} must be two numbers X Y, got {got}") from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise CdtError(f"{what} must be finite, got {x} {y}")
     return x, y
 
 
-def output_path(path: Path, suffix: str | None = None) -> Path:
-    """An output file whose folder exists (checked before any work is done)."""
+def output_path(
+    path: Path, suffix: str | tuple[str, ...] | None = None, *, inputs: tuple = ()
+) -> Path:
+    """An output file that can be written without harm, checked before any work is done.
+
+    Its folder must exist; it must not be a folder or a device (an atomic rename would replace
+    the device node); its name must end in ``suffix`` (one of them, if a tuple) and be short
+    enough for the temp file written beside it; and it must not be one of ``inputs`` (same
+    path, or the same file under another name), so that no command overwrites what it reads.
+    """
+    try:
+        return _checked_output(Path(path), suffix, inputs)
+    except OSError as e:
+        raise CdtError(f"output {shown(path)}: {e.strerror or e}") from None
+
+
+def _checked_output(path: Path, suffix: str | tuple[str, ...] | None, inputs: tuple) -> Path:
     folder = path.parent if str(path.parent) else Path(".")
+    name_max = os.pathconf(folder, "PC_NAME_MAX") if folder.is_dir() else 255
+    if len(os.fsencode(path.name)) + _TEMP_NAME_EXTRA > name_max:
+        longest = name_max - _TEMP_NAME_EXTRA
+        raise CdtError(f"output {shown(path)}: file name longer than {longest} bytes")
     if not folder.is_dir():
-        raise CdtError(f"output folder {folder} does not exist")
+        raise CdtError(f"output folder {shown(folder)} does not exist")
     if path.is_dir():
-        raise CdtError(f"output {path} is a folder, not a file")
-    if suffix and path.suffix.lower() != suffix:
-        raise CdtError(f"output {path} should end in {suffix}")
+        raise CdtError(f"output {shown(path)} is a folder, not a file")
+    if path.exists() and not path.is_file():
+        raise CdtError(f"output {shown(path)} exists and is not a regular file")
+    suffixes = (suffix,) if isinstance(suffix, str) else suffix
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise CdtError(f"output {shown(path)} should end in {' or '.join(suffixes)}")
+    for source in inputs:
+        if source is not None and _same_file(path, Path(source)):
+            raise CdtError(f"output {shown(path)} is the input {shown(source)}: not overwriting it")
     return path
+
+
+_TEMP_NAME_EXTRA = len("..0123456789ab.tmp")  # the atomic write's temp name around the name
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+#: Longest goal line read (characters): a line of two numbers and a comment fits many times.
+MAX_GOAL_LINE = 4096
+
+
+def check_goals_source(source: str) -> None:
+    """``-`` (stdin), a regular file or a pipe: a device such as /dev/zero is refused unread."""
+    if source == "-":
+        return
+    try:
+        st = os.stat(source)
+    except OSError as e:
+        raise CdtError(f"goals file {shown(source)}: {e.strerror or e}") from None
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISFIFO(st.st_mode)):
+        raise CdtError(f"goals file {shown(source)}: not a regular file or a pipe")
+
+
+def goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
+    """(source, line number, text) of every goal line of a file or of stdin ("-"), comments
+    and blank lines skipped; a line longer than MAX_GOAL_LINE or not UTF-8 is an error."""
+    check_goals_source(source)
+    if source == "-":
+        if sys.stdin is None:
+            raise CdtError("--goals -: standard input is closed")
+        stream = getattr(sys.stdin, "buffer", sys.stdin)
+        yield from _lines(stream, "stdin")
+        return
+    try:
+        stream = open(source, "rb")  # noqa: SIM115 - closed below
+    except OSError as e:
+        raise CdtError(f"goals file {shown(source)}: {e.strerror or e}") from None
+    with stream:
+        yield from _lines(stream, shown(source))
+
+
+def _lines(stream, where: str) -> Iterator[tuple[str, int, str]]:
+    n = 0
+    while True:
+        try:
+            line = stream.readline(MAX_GOAL_LINE + 1)
+        except OSError as e:
+            raise CdtError(f"{where}: cannot read ({e.strerror or e})") from None
+        if not line:
+            return
+        n += 1
+        if len(line) > MAX_GOAL_LINE:
+            raise CdtError(f"{where}:{n}: line longer than {MAX_GOAL_LINE} characters")
+        if isinstance(line, bytes):
+            try:
+                line = line.decode("utf-8")
+            except UnicodeDecodeError as e:
+                raise CdtError(
+                    f"{where}:{n}: not UTF-8 text (byte 0x{line[e.start]:02x} at column "
+                    f"{e.start + 1})"
+                ) from None
+        text = line.split("#", 1)[0].strip()
+        if text:
+            yield where, n, text
+
+
+def parse_goal_line(where: str, n: int, text: str) -> tuple[float, float]:
+    """A goal line 'x,y' or 'x y' as a finite point, or a CdtError naming file:line."""
+    parts = text.replace(",", " ").split()
+    if len(parts) != 2:
+        raise CdtError(f"{where}:{n}: expected 'x,y' or 'x y', got {shown(repr(text), 80)}")
+    return parse_point(parts, f"{where}:{n}")
 
 
 def progress_printer(quiet: bool):

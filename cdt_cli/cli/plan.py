@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from cdt_cli.cli import get_goal
-from cdt_cli.cli.options import ArgParser, parse_point
+from cdt_cli.cli.options import ArgParser, check_goals_source, parse_point
 from cdt_cli.errors import CdtError
 
 HELP = """Paths from a map file in one command: build-map, set-init and get-goal, cached.
@@ -53,13 +53,19 @@ def parser() -> argparse.ArgumentParser:
     build.add_argument("--unknown", choices=["obstacle", "free"], default="obstacle")
     build.add_argument("--frame", choices=["pixel", "world"], help="For ROS maps (default world).")
     p.add_argument("--cache-dir", type=Path, metavar="DIR", help="Cache folder to use.")
+    p.add_argument(
+        "--cache-max",
+        metavar="SIZE",
+        help="Cache size cap, e.g. 500M or 2G (default $CDT_CACHE_MAX, else 2G); the least "
+        "recently used entries are removed past it.",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="No progress messages on stderr.")
     return p
 
 
 def main(argv: list[str]) -> None:
     """Run ``cdt plan`` with its arguments (parsed here: --goal X Y repeats)."""
-    from cdt_cli.cache import entry_for, fill
+    from cdt_cli.cache import entry_for, evict, fill, max_bytes_from
 
     a = parser().parse_args(argv)
     start = parse_point(a.start, "--start")
@@ -67,8 +73,9 @@ def main(argv: list[str]) -> None:
         parse_point(g, "--goal")  # bad goals are refused before any build
     if not a.goal and a.goals_file is None:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
-    if a.goals_file not in (None, "-") and not Path(a.goals_file).is_file():
-        raise CdtError(f"goals file {a.goals_file}: no such file")
+    if a.goals_file is not None:
+        check_goals_source(a.goals_file)
+    max_bytes = max_bytes_from(a.cache_max)
     options = {
         "occupied_thresh": a.occupied_thresh,
         "free_thresh": a.free_thresh,
@@ -80,7 +87,11 @@ def main(argv: list[str]) -> None:
         "close": a.close,
     }
     entry = entry_for(a.source, start, options, snap=a.snap, root=a.cache_dir)
-    fill(entry, a.source, start, options, snap=a.snap, progress=None if a.quiet else _report)
+    progress = None if a.quiet else _report
+    fill(entry, a.source, start, options, snap=a.snap, progress=progress)
+    removed = evict(entry.root, max_bytes, keep=entry.map_key)
+    if removed and progress is not None:
+        progress(f"cache over {max_bytes:,} bytes: removed {len(removed)} least recently used")
     get_goal.get_goal(
         entry.init_file, a.goal, a.goals_file, a.fmt, a.encoding, entry.map_file, a.snap
     )

@@ -57,7 +57,7 @@ def render(
     from cdt_cli.api import load_init, load_map
     from cdt_cli.render import render_plan, render_topology, write_png
 
-    output_path(output, ".png")
+    output_path(output, ".png", inputs=(file, init_file))
     if max_size < 16:
         raise CdtError(f"--max-size must be at least 16 pixels, got {max_size}")
     points = [parse_point(g, "--goal") for g in goals]

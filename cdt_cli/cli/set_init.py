@@ -26,7 +26,7 @@ def set_init(
 
     from cdt_cli.api import load_map
 
-    output_path(output, ".cdtinit")
+    output_path(output, ".cdtinit", inputs=(map_file,))
     xy = parse_point(start, "--start")
     t0 = time.perf_counter()
     m = load_map(map_file)
