@@ -114,6 +114,8 @@ def main() -> None:
             raise
         _fail(f"cdt: error: {_os_error_text(e)}", 2)
     except MemoryError:
+        if debug:
+            raise
         _fail("cdt: error: out of memory (the input needs more than this machine allows)", 2)
     except Exception as e:  # an internal error: still one line, exit 1
         if debug:

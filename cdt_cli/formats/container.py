@@ -317,7 +317,7 @@ def read_bounded(path: str | Path, format: str, limit: int = MAX_FILE_BYTES) -> 
                 f"{path}: {st.st_size:,} bytes is larger than any {format} file ({limit:,})"
             )
         with open(fd, "rb", closefd=False) as f:
-            return f.read(limit + 1)
+            return f.read(st.st_size)  # what it holds now; growing meanwhile is not read
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
     finally:

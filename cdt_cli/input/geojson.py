@@ -53,34 +53,36 @@ def _ring(coords: Any, what: str) -> np.ndarray:
     return xy
 
 
-def _polygon(rings: Any, what: str) -> Polygon:
-    """A Polygon from its rings; every hole must lie inside the shell (RFC 7946 3.1.6), since
-    a hole outside it or around it would otherwise turn into free space nobody declared."""
+def _polygon(rings: Any, what: str) -> shapely.Geometry:
+    """The area of a Polygon: its shell (made valid) minus its holes (made valid). Every hole
+    must lie inside the shell (RFC 7946 3.1.6): one outside or around it would otherwise turn
+    into free space nobody declared. Subtracting, rather than making the ring set valid as a
+    whole, keeps a hole that touches the shell along an edge an obstacle (GEOS's make_valid
+    turns such a hole into a line and drops it)."""
     if not isinstance(rings, list) or not rings:
         raise CdtError(f"{what}: a Polygon needs at least one ring")
-    shell = _ring(rings[0], what)
-    holes = [_ring(r, what) for r in rings[1:]]
-    if holes:
-        area = _polygonal(shapely.make_valid(Polygon(shell)))
-        for k, hole in enumerate(holes, 1):
-            if not area.covers(_polygonal(shapely.make_valid(Polygon(hole)))):
-                raise CdtError(f"{what}: hole {k} (ring {k + 1}) is not inside its shell")
-    return Polygon(shell, holes)
+    area = _polygonal(shapely.make_valid(Polygon(_ring(rings[0], what))))
+    holes = []
+    for k, ring in enumerate(rings[1:], 1):
+        hole = _polygonal(shapely.make_valid(Polygon(_ring(ring, what))))
+        if not area.covers(hole):
+            raise CdtError(f"{what}: hole {k} (ring {k + 1}) is not inside its shell")
+        holes.append(hole)
+    return area.difference(shapely.union_all(holes)) if holes else area
 
 
 def _geometry(geom: Any, what: str, types: tuple[str, ...]) -> shapely.Geometry:
-    """A valid polygonal shapely geometry from a GeoJSON geometry object."""
+    """A valid polygonal shapely geometry from a GeoJSON geometry object (the parts of a
+    MultiPolygon are united)."""
     if not isinstance(geom, dict) or geom.get("type") not in types:
         got = geom.get("type") if isinstance(geom, dict) else type(geom).__name__
         raise CdtError(f"{what} must be a {' or '.join(types)}, got {got}")
     coords = geom.get("coordinates")
     if geom["type"] == "Polygon":
-        shape = _polygon(coords, what)
-    else:
-        if not isinstance(coords, list):
-            raise CdtError(f"{what}: MultiPolygon coordinates must be a list of polygons")
-        shape = MultiPolygon([_polygon(c, what) for c in coords])
-    return _polygonal(shapely.make_valid(shape))
+        return _polygonal(_polygon(coords, what))
+    if not isinstance(coords, list):
+        raise CdtError(f"{what}: MultiPolygon coordinates must be a list of polygons")
+    return _polygonal(shapely.union_all([_polygon(c, what) for c in coords]))
 
 
 def _polygonal(geom: shapely.Geometry) -> shapely.Geometry:
