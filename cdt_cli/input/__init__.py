@@ -129,10 +129,7 @@ def read_file(p: Path, max_pixels: int = DEFAULT_MAX_PIXELS) -> bytes:
         kind = detect_kind(p, head)
         need = _bytes_needed(kind, fd, head, max_pixels)
         if need is not None and st.st_size > need and not (kind == "image" and _is_raw_pnm(head)):
-            raise CdtError(
-                f"the file is {st.st_size:,} bytes, more than a {kind} map of this size "
-                f"can need ({need:,})"
-            )
+            raise CdtError(_too_large(kind, st.st_size, need))
         return _read_exactly(fd, min(st.st_size, need) if need is not None else st.st_size)
     except OSError as e:
         raise CdtError(f"cannot read ({e.strerror or e})") from None
@@ -140,7 +137,16 @@ def read_file(p: Path, max_pixels: int = DEFAULT_MAX_PIXELS) -> bytes:
         os.close(fd)
 
 
+#: Bytes read first, to tell the kind (and a grid's declared size); image headers that sit
+#: further in (a TIFF directory, a JPEG frame after other segments) are read with a seek.
 HEAD_BYTES = 1 << 16
+
+
+def _too_large(kind: str, size: int, need: int) -> str:
+    label = {"ros": "ROS map YAML", "geojson": "GeoJSON map"}.get(kind)
+    if label is not None:
+        return f"the file is {size:,} bytes; a {label} is at most {need:,}"
+    return f"the file is {size:,} bytes, more than a {kind} map of its size can need ({need:,})"
 
 
 def _is_raw_pnm(head: bytes) -> bool:

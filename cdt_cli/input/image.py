@@ -23,9 +23,8 @@ from cdt_cli.occupancy import check_options, classify
 
 DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.25
-#: Bytes read first: enough for the header of every format but TIFF (whose directory may sit
-#: anywhere) and JPEG (whose frame header may follow any number of other segments).
-HEADER_BYTES = 1 << 16
+#: Bytes of a run of JPEG fill bytes (0xFF) skipped per read.
+_FILL_CHUNK = 1 << 16
 #: A PNM/PAM header longer than this (comments) is refused: no real file has one.
 _PNM_HEADER_MAX = 1 << 20
 #: Marker segments walked before a JPEG's frame header; real files have a few dozen.
@@ -129,7 +128,7 @@ def _jpeg_size(read: Read) -> tuple[int, int] | None:
         if len(marker) < 2 or marker[0] != 0xFF:
             return None
         if marker[1] == 0xFF:  # fill bytes: skip the whole run at once
-            run = read(i + 1, HEADER_BYTES)
+            run = read(i + 1, _FILL_CHUNK)
             stripped = run.lstrip(b"\xff")
             if not stripped:
                 i += 1 + len(run)

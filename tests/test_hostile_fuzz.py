@@ -1,0 +1,254 @@
+"""Fuzz over command lines with hostile files and values (issue 13): every run exits 0, 2, 3 or 4,
+never 1, shows no traceback, stays in bounded memory, and touches no file but its output.
+
+Each example runs ``cdt`` in a subprocess under an address-space limit, from a fresh output
+folder, against a pool of valid and hostile input files that must come out byte-identical.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cdt_cli import api
+
+REPO = Path(__file__).resolve().parents[1]
+MEMORY_LIMIT = 2 << 30  # bytes of address space per run (a normal run needs about 1 GB)
+ALLOWED_EXITS = {0, 2, 3, 4}
+
+
+def _write(path: Path, data: bytes) -> str:
+    path.write_bytes(data)
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def pool(tmp_path_factory) -> dict[str, list[str]]:
+    """Input files by role: a valid one of each kind first, then hostile ones."""
+    d = tmp_path_factory.mktemp("pool")
+    img = np.full((40, 60), 255, np.uint8)
+    img[:, 40:42] = 0
+    img[10:25, 15:22] = 0
+    cv2.imwrite(str(d / "rooms.png"), img)
+    m = api.build_map(d / "rooms.png")
+    m.save(d / "m.cdtmap")
+    m.set_init((5, 17)).save(d / "m.cdtinit")
+    yaml = "image: rooms.png\nresolution: {r}\norigin: {o}\nnegate: 0\n"
+    yaml += "occupied_thresh: 0.65\nfree_thresh: 0.2\n"
+    square = [[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]
+    feature = {"type": "Feature", "properties": {"role": "boundary"}}
+
+    def geojson(rings, role="boundary") -> bytes:
+        f = {**feature, "properties": {"role": role} if role else {}}
+        f["geometry"] = {"type": "Polygon", "coordinates": rings}
+        return json.dumps({"type": "FeatureCollection", "features": [f]}).encode()
+
+    map_bytes = (d / "m.cdtmap").read_bytes()
+    png = (d / "rooms.png").read_bytes()
+    huge_png = b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + b"IHDR"
+    huge_png += struct.pack(">IIBBBBB", 40000, 40000, 8, 0, 0, 0, 0) + b"\0" * 4
+    (d / "folder").mkdir()
+    sources = [
+        str(d / "rooms.png"),
+        _write(d / "r.yaml", yaml.format(r="0.05", o="[0, 0, 0]").encode()),
+        _write(d / "g.geojson", geojson([square])),
+        _write(d / "grid.map", b"type octile\nheight 3\nwidth 4\nmap\n..@.\n....\n.@..\n"),
+        _write(d / "res.yaml", yaml.format(r="1e250", o="[0, 0, 0]").encode()),
+        _write(d / "origin.yaml", yaml.format(r="0.05", o="[1e300, -1e300, 0]").encode()),
+        _write(
+            d / "longimg.yaml",
+            yaml.replace("rooms.png", "a" * 5000).format(r="1", o="[0,0]").encode(),
+        ),
+        _write(d / "wide.pgm", b"P5\n" + b"9" * 5000 + b" 10\n255\n"),
+        _write(d / "maxval.pgm", b"P5\n4 2\n100\n" + bytes([0, 50, 100, 100, 100, 100, 100, 100])),
+        _write(d / "huge.png", huge_png),
+        _write(d / "cut.png", png[: len(png) // 2]),
+        _write(d / "roles.geojson", geojson([square], role=None)),
+        _write(d / "rolelist.geojson", geojson([square]).replace(b'"boundary"', b'["boundary"]')),
+        _write(d / "hole.geojson", geojson([square, [[20, 20], [30, 20], [30, 30], [20, 20]]])),
+        _write(d / "nan.geojson", geojson([square]).replace(b"10]", b"1e999]")),
+        _write(d / "empty.png", b""),
+        _write(d / "noise.bin", np.random.default_rng(1).bytes(3000)),
+        str(d / "folder"),
+        "/dev/zero",
+        str(d / ("n" * 300 + ".png")),
+    ]
+    maps = [
+        str(d / "m.cdtmap"),
+        str(d / "m.cdtinit"),
+        _write(d / "cut.cdtmap", map_bytes[: len(map_bytes) // 3]),
+        _write(d / "flip.cdtmap", map_bytes[:-5] + bytes([map_bytes[-5] ^ 1]) + map_bytes[-4:]),
+        str(d / "rooms.png"),
+        "/dev/zero",
+        str(d / "folder"),
+        str(d / "missing.cdtmap"),
+    ]
+    inits = [str(d / "m.cdtinit"), str(d / "m.cdtmap"), "/dev/zero", str(d / "missing.cdtinit")]
+    goals = [
+        _write(d / "goals.txt", b"35 35\n30,5\n# comment\n5 35\n"),
+        _write(d / "ff.txt", b"35 35\n\xff\xfe 1\n"),
+        _write(d / "long.txt", b"35 35\n" + b"7" * 100_000 + b"\n"),
+        _write(d / "bad.txt", b"35 35\nnot a goal\n"),
+        "/dev/zero",
+        "-",
+    ]
+    return {"dir": [str(d)], "sources": sources, "maps": maps, "inits": inits, "goals": goals}
+
+
+NUMBERS = ["5", "17", "35", "0", "-0", "0.5", "-5e6", "1e308", "-1e308", "1e-320", "nan", "inf"]
+NUMBERS += ["x", "9" * 400, "1e200", "60", "40"]
+number = st.sampled_from(NUMBERS)
+point = st.tuples(number, number)
+
+
+def _pick(items):
+    return st.sampled_from(items)
+
+
+@st.composite
+def command(draw, pool) -> tuple[list[str], str]:
+    """(arguments, the input that a -o equal to it would overwrite)."""
+    kind = draw(
+        _pick(
+            [
+                "build-map",
+                "set-init",
+                "get-goal",
+                "info",
+                "export",
+                "render",
+                "distance-field",
+                "plan",
+                "cache",
+            ]
+        )
+    )
+    out_names = {
+        "build-map": ["o.cdtmap", "o.png", "a" * 300 + ".cdtmap"],
+        "set-init": ["o.cdtinit", "o.cdtmap"],
+        "export": ["o.geojson", "o.cdtmap", "o.json"],
+        "render": ["o.png", "o.jpg"],
+        "distance-field": ["o.npy", "o.png", "o.tiff", "o.txt"],
+    }
+    if kind in ("build-map", "plan"):
+        first = draw(_pick(pool["sources"]))
+    elif kind in ("get-goal", "distance-field"):
+        first = draw(_pick(pool["inits"]))
+    else:
+        first = draw(_pick(pool["maps"]))
+    args = [kind, first]
+    if kind == "cache":
+        args = ["cache", draw(_pick(["list", "clear"])), "--cache-dir", "cache"]
+        if args[1] == "list" and draw(st.booleans()):
+            args.append("--json")
+        return args, ""
+    if kind in ("set-init", "plan"):
+        args += ["--start", *draw(point)]
+    if kind in ("get-goal", "plan", "render"):
+        for g in draw(st.lists(point, max_size=3)):
+            args += ["--goal", *g]
+        if kind != "render" and draw(st.booleans()):
+            args += ["--goals", draw(_pick(pool["goals"]))]
+        if kind != "render" and draw(st.booleans()):
+            args += ["--format", draw(_pick(["text", "json", "jsonl", "csv", "geojson"]))]
+        if kind != "render" and draw(st.booleans()):
+            args.append("--snap")
+    if kind == "render" and draw(st.booleans()):
+        args += ["--init", draw(_pick(pool["inits"]))]
+        if draw(st.booleans()):
+            args.append("--distance")
+    if kind == "distance-field" and draw(st.booleans()):
+        args += ["--scale", draw(_pick(["0.5", "2", "1000", "1e-300", "nan", "-1"]))]
+    if kind == "build-map":
+        for opt, values in draw(
+            st.lists(
+                _pick(
+                    [
+                        ("--simplify", ["0", "1", "-1", "1e308", "nan"]),
+                        ("--inflate", ["0", "0.5", "1e200", "-2"]),
+                        ("--close", ["0", "1", "99999"]),
+                        ("--max-pixels", ["10", "0", "1000000"]),
+                        ("--occupied-thresh", ["0.5", "2", "nan"]),
+                        ("--frame", ["world", "pixel", "geojson"]),
+                    ]
+                ),
+                max_size=2,
+            )
+        ):
+            args += [opt, draw(_pick(values))]
+    if kind == "plan":
+        args += ["--cache-dir", "cache", "-q"]
+        if draw(st.booleans()):
+            args += ["--cache-max", draw(_pick(["1", "1k", "2G", "lots", "-1"]))]
+        if draw(st.booleans()):
+            args += ["--inflate", draw(_pick(["0.5", "1e200", "nan"]))]
+    if kind in out_names:
+        own = [first] if first.startswith(pool["dir"][0]) else []  # never a device as output
+        out = draw(_pick(out_names[kind] + own))
+        args += ["-o", out]
+    return args, first
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in folder.rglob("*") if p.is_file()}
+
+
+def _limit() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+@settings(
+    max_examples=int(os.environ.get("CDT_FUZZ_EXAMPLES", "24")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+    derandomize="CDT_FUZZ_EXAMPLES" not in os.environ,
+    database=None,
+)
+@given(data=st.data())
+def test_hostile_command_lines(pool, data):
+    args, _ = data.draw(command(pool))
+    pool_dir = Path(pool["dir"][0])
+    before = _snapshot(pool_dir)
+    out = Path(tempfile.mkdtemp(prefix="cdt-fuzz-"))
+    try:
+        env = {**os.environ, "PYTHONPATH": str(REPO), "XDG_CACHE_HOME": str(out / "xdg")}
+        env.pop("CDT_DEBUG", None)
+        with open("/dev/zero", "rb") as stdin:  # --goals - reads an endless stdin
+            r = subprocess.run(
+                [sys.executable, "-m", "cdt_cli", *args],
+                cwd=out,
+                stdin=stdin,
+                capture_output=True,
+                env=env,
+                preexec_fn=_limit,
+                timeout=120,
+            )
+        err = r.stderr.decode("utf-8", "replace")
+        shown = f"cdt {' '.join(a[:60] for a in args)}\n{err[-2000:]}"
+        assert r.returncode in ALLOWED_EXITS, shown
+        assert "Traceback" not in err and "internal error" not in err, shown
+        assert "Warning" not in err, shown
+        if "Usage:" not in err:  # typer's boxed usage errors belong to another issue
+            lines = err.strip().splitlines()
+            assert all(line.startswith(("cdt: ", "  ")) for line in lines), shown
+            assert all(len(line) < 1000 for line in lines), shown
+            if r.returncode == 2:  # bad input, or a goal not in free space (get-goal's code)
+                assert any(x.startswith(("cdt: error:", "cdt: goal")) for x in lines), shown
+        assert _snapshot(pool_dir) == before, f"an input was touched: {shown}"
+        assert not list(pool_dir.glob(".*.tmp")), shown
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
