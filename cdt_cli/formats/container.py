@@ -15,10 +15,12 @@ Only numpy and msgpack are imported: the query command loads map files and must 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import secrets
 import stat
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -297,31 +299,44 @@ def decode_document(
 MAX_FILE_BYTES = 2 << 30
 
 
-def read_bounded(path: str | Path, format: str, limit: int = MAX_FILE_BYTES) -> bytes:
-    """The bytes of a regular file of at most ``limit`` bytes, or a FileFormatError saying why
-    not (a device such as /dev/zero, a pipe or a folder is refused before anything is read)."""
+@contextlib.contextmanager
+def open_regular(path: str | Path, what: str) -> Iterator[tuple[int, os.stat_result]]:
+    """A file descriptor and stat of a regular file, or a CdtError (without the path) saying
+    why not. Opened non-blocking and checked on the descriptor: a FIFO does not hang the open,
+    a device such as /dev/zero is refused before a byte is read, and no swap between a check
+    and the open can slip one in."""
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
-        raise FileFormatError(f"{path}: no such file") from None
+        raise CdtError("no such file") from None
+    except IsADirectoryError:
+        raise CdtError(f"is a folder, not {what}") from None
     except OSError as exc:
-        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        raise CdtError(f"cannot read ({exc.strerror or exc})") from None
     try:
         st = os.fstat(fd)
         if stat.S_ISDIR(st.st_mode):
-            raise FileFormatError(f"{path}: is a folder, not a {format} file")
+            raise CdtError(f"is a folder, not {what}")
         if not stat.S_ISREG(st.st_mode):
-            raise FileFormatError(f"{path}: not a regular file")
-        if st.st_size > limit:
-            raise FileFormatError(
-                f"{path}: {st.st_size:,} bytes is larger than any {format} file ({limit:,})"
-            )
-        with open(fd, "rb", closefd=False) as f:
-            return f.read(st.st_size)  # what it holds now; growing meanwhile is not read
+            raise CdtError("not a regular file")
+        yield fd, st
     except OSError as exc:
-        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        raise CdtError(f"cannot read ({exc.strerror or exc})") from None
     finally:
         os.close(fd)
+
+
+def read_bounded(path: str | Path, format: str, limit: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, or a FileFormatError naming the
+    file and saying why not (see ``open_regular``)."""
+    try:
+        with open_regular(path, f"a {format} file") as (fd, st):
+            if st.st_size > limit:
+                raise CdtError(f"{st.st_size:,} bytes is larger than any {format} file ({limit:,})")
+            with open(fd, "rb", closefd=False) as f:
+                return f.read(st.st_size)  # what it holds now; growing meanwhile is not read
+    except CdtError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
 
 
 def read_document(

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import re
-import stat
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -111,30 +110,16 @@ def read_file(p: Path, max_pixels: int = DEFAULT_MAX_PIXELS) -> bytes:
     is read, a binary PNM is read up to its last pixel, YAML and GeoJSON files have a size
     cap, and a file larger than its declared content can need is refused unread.
     """
-    try:
-        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except FileNotFoundError:
-        raise CdtError("no such file") from None
-    except IsADirectoryError:
-        raise CdtError("is a directory, not a map file") from None
-    except OSError as e:
-        raise CdtError(f"cannot read ({e.strerror or e})") from None
-    try:
-        st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise CdtError("is a directory, not a map file")
-        if not stat.S_ISREG(st.st_mode):
-            raise CdtError("not a regular file")
+    from cdt_cli.formats.container import open_regular
+
+    with open_regular(p, "a map file") as (fd, st):
         head = os.pread(fd, HEAD_BYTES, 0)
         kind = detect_kind(p, head)
         need = _bytes_needed(kind, fd, head, max_pixels)
-        if need is not None and st.st_size > need and not (kind == "image" and _is_raw_pnm(head)):
+        if st.st_size > need and not (kind == "image" and _is_raw_pnm(head)):
             raise CdtError(_too_large(kind, st.st_size, need))
-        return _read_exactly(fd, min(st.st_size, need) if need is not None else st.st_size)
-    except OSError as e:
-        raise CdtError(f"cannot read ({e.strerror or e})") from None
-    finally:
-        os.close(fd)
+        with open(fd, "rb", closefd=False) as f:
+            return f.read(min(st.st_size, need))
 
 
 #: Bytes read first, to tell the kind (and a grid's declared size); image headers that sit
@@ -154,8 +139,8 @@ def _is_raw_pnm(head: bytes) -> bool:
     return head[:1] == b"P" and head[1:2] in b"4567"
 
 
-def _bytes_needed(kind: str, fd: int, head: bytes, max_pixels: int) -> int | None:
-    """The most bytes a file of ``kind`` with this header can need (None: no bound known)."""
+def _bytes_needed(kind: str, fd: int, head: bytes, max_pixels: int) -> int:
+    """The most bytes a file of ``kind`` with this header can need."""
     if kind in MAX_TEXT_BYTES:
         return MAX_TEXT_BYTES[kind]
     if kind == "movingai":
@@ -173,12 +158,6 @@ def _bytes_needed(kind: str, fd: int, head: bytes, max_pixels: int) -> int | Non
         return header.data_bytes
     # compressed or not, no real encoder spends more than twice the raw 16-bit RGBA size
     return 2 * (8 * header.width + 16) * header.height + (1 << 20)
-
-
-def _read_exactly(fd: int, n: int) -> bytes:
-    """``n`` bytes from the start (fewer if the file shrank meanwhile)."""
-    with open(fd, "rb", closefd=False) as f:
-        return f.read(n)
 
 
 def _read_kind(
