@@ -680,3 +680,21 @@ def test_a_bad_goal_line_in_a_document_format_keeps_the_goals_before_it(built, f
         json.loads(out)
     code, out, err = run_cli("get-goal", built / "m.cdtinit", "--goals", f, "--format", "jsonl")
     assert code == 2 and [json.loads(x)["goal"] for x in out.splitlines()] == [[35, 35], [30, 5]]
+
+
+def test_plans_running_together_under_a_tiny_cap_all_succeed(rooms):
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    base = [sys.executable, "-m", "cdt_cli", "plan", str(rooms / "rooms.png"), *START, *GOAL]
+    base += ["--format", "jsonl", "--cache-dir", str(rooms / "cache"), "--cache-max", "1"]
+    procs = [
+        subprocess.Popen(
+            [*base, "--inflate", r], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
+        )
+        for r in ("0", "0.5", "1", "0")
+    ]
+    results = [(p.communicate(timeout=120), p.returncode)[::-1] for p in procs]
+    results = [(code, out, err) for code, (out, err) in results]
+    assert all(code == 0 for code, _, _ in results), [err for _, _, err in results]
+    assert results[0][1] == results[3][1]  # same question, same answer, whoever filled it
+    want = api.build_map(rooms / "rooms.png", inflate=1).set_init((5, 17)).get_goal((35, 35))
+    assert json.loads(results[2][1])["length"] == pytest.approx(want.length, rel=1e-12)
