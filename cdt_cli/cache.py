@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import re
 import stat
@@ -141,7 +142,11 @@ def map_key(digest: str, suffix: str, options: Mapping[str, object]) -> str:
 
     ``options`` are the build options as given (None = the file's or the default value): an
     unset option and its default value give two keys for one result, which only costs a build.
+    A non-finite number (``--inflate nan``) is refused here, naming the option.
     """
+    for name, value in options.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise CdtError(f"--{name.replace('_', '-')} must be a finite number, got {value}")
     return _hash(
         {
             "input": digest,

@@ -586,6 +586,16 @@ CASES = {
         "--scale",
         "1000",
     ),
+    "plan --inflate nan": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--inflate",
+        "nan",
+    ),
     "frame scale 1e-320": lambda d: ("info", _crafted_meta(d, "scale", 1e-320)),
     "raster_shape 1e18": lambda d: (
         "render",
