@@ -24,6 +24,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdt_cli import api
+from cdt_cli.formats import cdtmap
+from cdt_cli.formats.container import read_document, write_document
 
 REPO = Path(__file__).resolve().parents[1]
 MEMORY_LIMIT = 2 << 30  # bytes of address space per run (a normal run needs about 1 GB)
@@ -96,6 +98,15 @@ def pool(tmp_path_factory) -> dict[str, list[str]]:
         str(d / "folder"),
         str(d / "missing.cdtmap"),
     ]
+    for name, key, value in (("shape", "raster_shape", [10**18, 10**18]), ("tiny", "frame", None)):
+        doc = read_document(d / "m.cdtmap", format="cdtmap", max_version=cdtmap.VERSION)
+        doc.meta[key] = value if value is not None else {**doc.meta["frame"], "scale": [1e-320] * 2}
+        write_document(d / f"{name}.cdtmap", doc)
+        maps.append(str(d / f"{name}.cdtmap"))
+    other = api.build_map(d / "g.geojson")
+    other.meta["map_id"] = m.map_id  # re-signed with the first map's id
+    other.save(d / "resigned.cdtmap")
+    maps.append(str(d / "resigned.cdtmap"))
     inits = [str(d / "m.cdtinit"), str(d / "m.cdtmap"), "/dev/zero", str(d / "missing.cdtinit")]
     goals = [
         _write(d / "goals.txt", b"35 35\n30,5\n# comment\n5 35\n"),
@@ -166,6 +177,10 @@ def command(draw, pool) -> tuple[list[str], str]:
             args += ["--format", draw(_pick(["text", "json", "jsonl", "csv", "geojson"]))]
         if kind != "render" and draw(st.booleans()):
             args.append("--snap")
+        if kind == "get-goal" and draw(st.booleans()):
+            args += ["--map", draw(_pick(pool["maps"]))]
+    if kind == "render" and draw(st.booleans()):
+        args += ["--max-size", draw(_pick(["16", "5", "100000", "x"]))]
     if kind == "render" and draw(st.booleans()):
         args += ["--init", draw(_pick(pool["inits"]))]
         if draw(st.booleans()):
