@@ -596,6 +596,14 @@ CASES = {
         "--inflate",
         "nan",
     ),
+    "render --max-size 100000": lambda d: (
+        "render",
+        d / "m.cdtmap",
+        "-o",
+        d / "x.png",
+        "--max-size",
+        "100000",
+    ),
     "frame scale 1e-320": lambda d: ("info", _crafted_meta(d, "scale", 1e-320)),
     "raster_shape 1e18": lambda d: (
         "render",

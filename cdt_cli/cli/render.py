@@ -11,6 +11,7 @@ from pathlib import Path
 from cdt_cli.cli.options import ArgParser, add_goal_option, output_path, parse_point
 from cdt_cli.errors import CdtError
 
+MAX_PICTURE_SIDE = 20000
 HELP = "Draw the map with its convex cells and cutlines, and optionally a start's plan."
 
 
@@ -58,8 +59,8 @@ def render(
     from cdt_cli.render import render_plan, render_topology, write_png
 
     output_path(output, ".png", inputs=(file, init_file))
-    if max_size < 16:
-        raise CdtError(f"--max-size must be at least 16 pixels, got {max_size}")
+    if not 16 <= max_size <= MAX_PICTURE_SIDE:  # a 100000-pixel side would need ~30 GB
+        raise CdtError(f"--max-size must be 16 to {MAX_PICTURE_SIDE} pixels, got {max_size}")
     points = [parse_point(g, "--goal") for g in goals]
     if init_file is None and (points or distance):
         raise CdtError("--goal and --distance need --init (a .cdtinit of this map)")
