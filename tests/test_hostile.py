@@ -636,10 +636,21 @@ def test_bad_input_is_one_line_and_exit_2(built, case):
 
 
 def test_a_huge_goal_is_outside_the_map_without_warnings(built):
-    r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e308", "1", "--goal", "35", "35"])
+    r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e99", "1", "--goal", "35", "35"])
     assert r.returncode == 2 and "outside the map" in r.stderr
     assert "Warning" not in r.stderr and "Traceback" not in r.stderr
     assert "length" in r.stdout  # the good goal is still answered
+    r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e308", "1"])
+    assert "outside any map" in one_error(r.returncode, r.stderr)
+    (built / "g.txt").write_text("35 35\n-1e300 5\n")
+    code, out, err = run_cli("get-goal", built / "m.cdtinit", "--goals", built / "g.txt")
+    assert "g.txt:2" in one_error(code, err) and "outside any map" in err
+    # a 4 x 2 map: 1e308 once overflowed the point location into a cell (an internal error)
+    (built / "tiny.pgm").write_bytes(
+        b"P5\n4 2\n100\n" + bytes([0, 50, 100, 100, 100, 100, 100, 100])
+    )
+    args = ("plan", built / "tiny.pgm", "--start", "1e308", "5", *GOAL, "--cache-dir", built / "c")
+    assert "outside any map" in one_error(*run_cli(*args, "-q")[::2])
 
 
 def test_negative_numbers_in_every_spelling_are_values(built):

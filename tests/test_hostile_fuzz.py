@@ -120,7 +120,7 @@ def pool(tmp_path_factory) -> dict[str, list[str]]:
 
 
 NUMBERS = ["5", "17", "35", "0", "-0", "0.5", "-5e6", "1e308", "-1e308", "1e-320", "nan", "inf"]
-NUMBERS += ["x", "9" * 400, "1e200", "60", "40"]
+NUMBERS += ["x", "9" * 400, "1e200", "1e99", "-1e99", "60", "40"]
 number = st.sampled_from(NUMBERS)
 point = st.tuples(number, number)
 

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from cdt_cli.errors import CdtError, shown
+from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
 
 
 def __getattr__(name: str):
@@ -62,6 +62,8 @@ def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, 
         raise CdtError(f"{what} must be two numbers X Y, got {got}") from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise CdtError(f"{what} must be finite, got {x} {y}")
+    if max(abs(x), abs(y)) > MAX_MAGNITUDE:  # no map reaches there; products would overflow
+        raise CdtError(f"{what} {x:g} {y:g} is beyond {MAX_MAGNITUDE:g}, outside any map")
     return x, y
 
 
