@@ -43,6 +43,10 @@ class ArgParser(argparse.ArgumentParser):
         )
         # "--goal 5 -5e6": a negative number in any float spelling is a value, not an option
         self._negative_number_matcher = _NEGATIVE_NUMBER
+        # read by cdt_cli.cli.main before any parser runs; declared here for --help
+        self.add_argument(
+            "--debug", action="store_true", help="Show the traceback of an internal error."
+        )
 
     def error(self, message: str) -> None:
         raise CdtError(f"{self.prog.removeprefix('cdt ')}: {message} (see {self.prog} --help)")
