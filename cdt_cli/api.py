@@ -155,9 +155,14 @@ class Map:
         return "inside an obstacle"
 
     def set_init(self, start, *, snap: bool = False) -> Init:
-        """SetInit: exact encoding sets of every cutline for ``start``."""
+        """SetInit: exact encoding sets of every cutline for ``start``.
+
+        ``start`` may be a list of points: one init from all of them (see ``set_init_sources``).
+        """
         from .setinit import CellGraph, set_init
 
+        if np.ndim(start) == 2:
+            return self.set_init_sources(start, snap=snap)
         start = _point(start, "start")
         moved = None
         why = self.describe_point(start)
@@ -191,6 +196,56 @@ class Map:
         }
         return Init(map=self, arrays=arrays, stats=stats)
 
+    def set_init_sources(self, starts, *, snap: bool = False) -> Init:
+        """One SetInit from several starts (a Dijkstra seeded with all of them): every answer
+        is the distance to the nearest start, and ``Init.source_of`` names that start."""
+        from .setinit import CellGraph, set_init_sources
+
+        given = [_point(p, f"start {k}") for k, p in enumerate(np.asarray(starts, float))]
+        if not given:
+            raise CdtError("no start given")
+        points, moved = [], {}
+        for k, p in enumerate(given):
+            why = self.describe_point(p)
+            if why is not None and (not snap or why == "not a finite point"):
+                raise CdtError(f"start {k} ({p[0]:g}, {p[1]:g}) is {why}")
+            points.append(p if why is None else self.snap(p))
+            if why is not None:
+                moved[k] = list(p)
+        if self._graph is None:
+            self._graph = CellGraph.build(self.topology)
+        t0 = time.perf_counter()
+        local = self.to_local(points)
+        enc = set_init_sources(self.topology, self._graph, self.locator, local)
+        cells = enc.cells_of_starts if len(points) > 1 else enc.start_cells
+        cand = build_candidates(
+            self.topology, enc.starts, cells, enc.g, enc.piece_ptr, enc.piece_t, enc.piece_root
+        )
+        stats = {**enc.stats, "seconds": time.perf_counter() - t0, "sources": len(points)}
+        if moved:
+            stats["snapped_from"] = {str(k): v for k, v in moved.items()}
+        arrays = {
+            "start": local[0],
+            "sources": local,
+            "start_cells": np.asarray(enc.start_cells, dtype=np.int32),
+            "g": enc.g,
+            "parent": enc.parent,
+            "piece_ptr": enc.piece_ptr,
+            "piece_t": enc.piece_t,
+            "piece_root": enc.piece_root,
+            "cand_ptr": cand.ptr,
+            "cand_table": cand.table,
+            "cand_root": cand.root,
+        }
+        return Init(map=self, arrays=arrays, stats=stats)
+
+    def pairs(self, starts, goals, *, jobs: int | None = None, scheduler: str | None = None):
+        """Answer (starts[i], goals[i]) for every i: one SetInit per distinct start, in
+        parallel over ``jobs`` processes (default: every core) or a Dask ``scheduler``."""
+        from .pairs import pairs
+
+        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler)
+
 
 @dataclass(eq=False)
 class Init:
@@ -217,9 +272,25 @@ class Init:
     def _chain(self) -> tuple[list, list]:
         """Root coordinates and parents as plain lists, for tracing paths."""
         if self._root_xy is None:
-            xy = np.vstack([self.map.topology.corners, self.arrays["start"][None]])
+            xy = np.vstack([self.map.topology.corners, self._local_starts()])
             self._root_xy = (xy.tolist(), self.arrays["parent"].tolist())
         return self._root_xy
+
+    def _local_starts(self) -> np.ndarray:
+        """(K, 2) every start in the topology's frame (root V + k is start k)."""
+        return np.asarray(self.arrays.get("sources", self.arrays["start"])).reshape(-1, 2)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """(K, 2) every start of this init, in the map's frame (one row for a single start)."""
+        return self.map.to_user(self._local_starts())
+
+    def source_of(self, result: GoalResult) -> int | None:
+        """Index of the start an answered goal's path comes from (None: not reachable)."""
+        if result.path is None:
+            return None
+        d = np.hypot(*(self.starts - np.asarray(result.path[0], dtype=np.float64)).T)
+        return int(np.argmin(d))
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the .cdtinit file atomically; it refers to the map file by path and id."""

@@ -88,9 +88,13 @@ def build_candidates(
     piece_t: np.ndarray,
     piece_root: np.ndarray,
 ) -> Candidates:
-    """Gather every cell's candidates from the envelopes (pieces CSR per cutline) and roots."""
+    """Gather every cell's candidates from the envelopes (pieces CSR per cutline) and roots.
+
+    Several starts: ``start`` is (K, 2) and ``start_cells`` a list of cell lists (roots V + k).
+    """
     n = len(topo.corners)
-    root_xy = np.vstack([topo.corners, np.asarray(start, dtype=np.float64)[None]])
+    starts = np.asarray(start, dtype=np.float64).reshape(-1, 2)
+    root_xy = np.vstack([topo.corners, starts])
     rows_cell: list[np.ndarray] = []
     rows: list[np.ndarray] = []
     roots: list[np.ndarray] = []
@@ -123,11 +127,12 @@ def build_candidates(
     rows_cell.append(cell_of[keep])
     rows.append(np.column_stack([vx, g[corner[keep]], vx, vx]))
     roots.append(corner[keep])
-    sc = np.asarray(start_cells, dtype=np.int64)
-    sxy = np.repeat(root_xy[n][None], len(sc), axis=0)
-    rows_cell.append(sc)
-    rows.append(np.column_stack([sxy, np.zeros(len(sc)), sxy, sxy]))
-    roots.append(np.full(len(sc), n))
+    for k, cells_k in enumerate([start_cells] if len(starts) == 1 else start_cells):
+        sc = np.asarray(cells_k, dtype=np.int64)
+        sxy = np.repeat(root_xy[n + k][None], len(sc), axis=0)
+        rows_cell.append(sc)
+        rows.append(np.column_stack([sxy, np.zeros(len(sc)), sxy, sxy]))
+        roots.append(np.full(len(sc), n + k))
 
     cells = np.concatenate(rows_cell)
     order = np.argsort(cells, kind="stable")

@@ -334,7 +334,7 @@ def draw_pieces(canvas: MapCanvas, t: Topology, init: Init, *, thickness: int | 
     """Encoding-set pieces on the cutlines, coloured by root, and each root as a small dot of
     the same colour; returns the number of distinct roots."""
     segs, roots = piece_segments(t, init)
-    xy = np.vstack([t.corners, init.arrays["start"][None]])
+    xy = np.vstack([t.corners, init._local_starts()])
     for r in np.unique(roots).tolist():
         colour = root_colour(r)
         canvas.segments(segs[roots == r], colour, thickness=thickness or canvas.line)

@@ -93,33 +93,53 @@ def _ptr(owner: np.ndarray, n: int) -> np.ndarray:
 
 @dataclass
 class EncodingSets:
-    """SetInit's result: root distances and parents, and every cutline's envelope."""
+    """SetInit's result: root distances and parents, and every cutline's envelope.
 
-    start: tuple[float, float]
-    start_cells: list[int]
-    g: np.ndarray  # (V + 1,) root distances (inf: not a root or unreached); g[V] is the start
-    parent: np.ndarray  # (V + 1,) parent root, -1 for the start and for unreached
+    Root ids: 0..V-1 are the map's corners, V + k is start k (one start: V alone).
+    """
+
+    start: tuple[float, float]  # the first start
+    start_cells: list[int]  # the cells holding the first start
+    g: np.ndarray  # (V + K,) root distances (inf: not a root or unreached); g[V + k] = 0
+    parent: np.ndarray  # (V + K,) parent root, -1 for the starts and for unreached
     piece_ptr: np.ndarray  # (E + 1,) cutline -> its envelope pieces
     piece_t: np.ndarray  # (P, 2) interval [t0, t1] of each piece on its cutline
     piece_root: np.ndarray  # (P,) root of each piece
     stats: dict = field(default_factory=dict)
+    starts: np.ndarray | None = None  # (K, 2) every start, in order
+    cells_of_starts: list[list[int]] | None = None  # the cells holding each start
 
 
 def set_init(
     topo: Topology, graph: CellGraph, locator: Locator, start: tuple[float, float]
 ) -> EncodingSets:
-    """Run SetInit from ``start`` (a free point of the map, in the map's frame)."""
-    sx, sy = float(start[0]), float(start[1])
-    if not (math.isfinite(sx) and math.isfinite(sy)):
-        raise CdtError(f"start ({start[0]}, {start[1]}) is not a finite point")
-    start_cells = locator.cells_at((sx, sy))
-    if not start_cells:
-        raise CdtError(f"start ({sx:g}, {sy:g}) is not in free space")
-    xy = graph.xy.copy()
-    xy[-1] = sx, sy
+    """Run SetInit from ``start`` (a free point of the map, in the topology's frame)."""
+    return set_init_sources(topo, graph, locator, [start])
+
+
+def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts) -> EncodingSets:
+    """SetInit from several starts at once: a Dijkstra seeded with all of them (g = 0 each).
+
+    Every envelope then holds the distance to the *nearest* start, and a root chain ends at
+    the start it came from, so each answer names its source.
+    """
+    pts = np.asarray(starts, dtype=np.float64).reshape(-1, 2)
+    if len(pts) == 0:
+        raise CdtError("no start given")
+    cells: list[list[int]] = []
+    for sx, sy in pts.tolist():
+        if not (math.isfinite(sx) and math.isfinite(sy)):
+            raise CdtError(f"start ({sx}, {sy}) is not a finite point")
+        found = locator.cells_at((sx, sy))
+        if not found:
+            raise CdtError(f"start ({sx:g}, {sy:g}) is not in free space")
+        cells.append(list(found))
+    xy = np.vstack([graph.xy[:-1], pts])
+    start_ptr = np.cumsum([0] + [len(c) for c in cells]).astype(np.int64)
     g, parent, piece_ptr, piece_t, piece_root, counts = _propagate(
         xy,
-        np.asarray(start_cells, dtype=np.int64),
+        start_ptr,
+        np.asarray([c for cs in cells for c in cs], dtype=np.int64),
         graph.reflex_ptr,
         graph.reflex_ids,
         graph.edge_ptr,
@@ -139,14 +159,16 @@ def set_init(
         "encodings": len(np.unique(piece_root)),
     }
     return EncodingSets(
-        (sx, sy),
-        start_cells,
+        (float(pts[0, 0]), float(pts[0, 1])),
+        cells[0],
         g,
         parent.astype(np.int32),
         piece_ptr,
         piece_t,
         piece_root.astype(np.int32),
         stats,
+        pts,
+        cells,
     )
 
 
@@ -185,6 +207,7 @@ def _clip(line, rx, ry, e0x, e0y, e1x, e1y, sg, out) -> bool:
 @njit(cache=True)
 def _propagate(
     xy,
+    start_ptr,
     start_cells,
     reflex_ptr,
     reflex_ids,
@@ -197,13 +220,17 @@ def _propagate(
     margin,
     min_width,
 ):
-    """Dijkstra over roots; settling a root propagates its windows through the cells."""
-    n = len(xy) - 1  # the start's root id
+    """Dijkstra over roots; settling a root propagates its windows through the cells.
+
+    Roots n..n+K-1 are the K starts (start k lies in ``start_cells[start_ptr[k]:...]``).
+    """
+    n_starts = len(start_ptr) - 1
+    n = len(xy) - n_starts  # the first start's root id
     n_cut = len(lines)
-    g = np.full(n + 1, np.inf)
-    parent = np.full(n + 1, -1, dtype=np.int64)
-    done = np.zeros(n + 1, dtype=np.bool_)
-    g[n] = 0.0
+    g = np.full(n + n_starts, np.inf)
+    parent = np.full(n + n_starts, -1, dtype=np.int64)
+    done = np.zeros(n + n_starts, dtype=np.bool_)
+    g[n:] = 0.0
     # envelope pool
     cap = 4 * n_cut + 16
     pt = np.empty((cap, 2))
@@ -218,7 +245,7 @@ def _propagate(
     ab = np.empty(2)
     pq = np.empty(2)
     counts = np.zeros(3, dtype=np.int64)
-    heap = [(0.0, n)]
+    heap = [(0.0, n + k) for k in range(n_starts)]
     while len(heap) > 0:
         d, r = heapq.heappop(heap)
         if done[r] or d > g[r]:
@@ -226,7 +253,10 @@ def _propagate(
         done[r] = True
         counts[0] += 1
         rx, ry = xy[r, 0], xy[r, 1]
-        fan = start_cells if r == n else fan_cells[fan_ptr[r] : fan_ptr[r + 1]]
+        if r >= n:
+            fan = start_cells[start_ptr[r - n] : start_ptr[r - n + 1]]
+        else:
+            fan = fan_cells[fan_ptr[r] : fan_ptr[r + 1]]
         for cell in fan:
             for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
                 v = reflex_ids[k]

@@ -1,6 +1,7 @@
 """The ``cdt`` command: one module per subcommand, each a thin call into the library.
 
-``get-goal``, ``plan`` and ``render`` parse their own arguments (``--goal X Y`` repeats);
+``set-init``, ``get-goal``, ``pairs``, ``plan`` and ``render`` parse their own arguments
+(``--start X Y`` and ``--goal X Y`` repeat);
 the query command goes straight to its module, so answering a goal never imports typer.
 """
 
@@ -14,9 +15,11 @@ from cdt_cli.errors import CdtError
 
 # argparse-parsed commands: name -> (module, usage line for the command list)
 ARGPARSE_COMMANDS = {
+    "set-init": ("set_init", "MAP --start X Y [--start X Y]... -o X.cdtinit [--json]"),
     "get-goal": ("get_goal", "INIT [--goal X Y]... [--goals FILE|-] [--format ...]"),
     "render": ("render", "MAP -o X.png [--init INIT] [--goal X Y]... [--distance]"),
     "plan": ("plan", "INPUT --start X Y [--goal X Y]... [build-map options]"),
+    "pairs": ("pairs", "MAP (--pairs FILE|- | --scen FILE.scen) [--jobs N] [--format ...]"),
 }
 
 
@@ -33,7 +36,6 @@ def build_app():
     from cdt_cli.cli.distance_field import distance_field
     from cdt_cli.cli.export import export
     from cdt_cli.cli.info import info
-    from cdt_cli.cli.set_init import set_init
 
     app = typer.Typer(
         name="cdt",
@@ -64,9 +66,10 @@ def build_app():
         )(entry)
 
     app.command("build-map")(build_map)
-    app.command("set-init")(set_init)
+    listed("set-init")
     app.command("info")(info)
     listed("get-goal")
+    listed("pairs")
     app.command("export")(export)
     listed("render")
     app.command("distance-field")(distance_field)

@@ -77,11 +77,13 @@ def _fmt(v: float) -> str:
 class _Writer:
     """Writes results in one format, streaming (json and geojson wrap them in one document)."""
 
-    def __init__(self, fmt: Format) -> None:
+    def __init__(self, fmt: Format, lead: tuple[str, ...] = ()) -> None:
+        """``lead``: fields written before the goal: "start" (a point), "source" (an index)."""
         out = sys.stdout
-        self.fmt, self.out, self.n = fmt, out, 0
+        self.fmt, self.out, self.n, self.lead = fmt, out, 0, lead
         if fmt is Format.csv:
-            out.write("goal_x,goal_y,reachable,length,turns,path\n")
+            head = "".join("start_x,start_y," if k == "start" else f"{k}," for k in lead)
+            out.write(head + "goal_x,goal_y,reachable,length,turns,path\n")
         elif fmt is Format.json:
             out.write("[")
         elif fmt is Format.geojson:
@@ -104,12 +106,12 @@ class _Writer:
             length = "" if d["length"] is None else _fmt(d["length"])
             gx, gy = d["goal"]
             out.write(
-                f"{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
+                f"{self._lead_csv(d)}{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
                 f"{turns if d['reachable'] else ''},{path}\n"
             )
         else:
             gx, gy = d["goal"]
-            head = f"goal ({_fmt(gx)}, {_fmt(gy)})"
+            head = f"{self._lead_text(d)}goal ({_fmt(gx)}, {_fmt(gy)})"
             if "error" in d:
                 out.write(f"{head}: not answered: {d['error']}\n")
             elif not d["reachable"]:
@@ -125,6 +127,23 @@ class _Writer:
                 out.write(f"  (snapped from ({_fmt(sx)}, {_fmt(sy)}))\n")
             if "encoding" in d:
                 out.write(f"  cells: {' '.join(map(str, d['encoding']))}\n")
+
+    def _lead_csv(self, d: dict) -> str:
+        cells = []
+        for k in self.lead:
+            v = d.get(k)
+            if k == "start":
+                cells.append(f"{_fmt(v[0])},{_fmt(v[1])}")
+            else:
+                cells.append("" if v is None else str(v))
+        return "".join(c + "," for c in cells)
+
+    def _lead_text(self, d: dict) -> str:
+        s = d.get("start")
+        text = f"start ({_fmt(s[0])}, {_fmt(s[1])}) " if "start" in self.lead and s else ""
+        if "source" in self.lead and d.get("source") is not None:
+            text += f"[source {d['source']}] "
+        return text
 
     def close(self) -> None:
         if self.fmt is Format.json:
@@ -200,12 +219,15 @@ def get_goal(
     if not goal and goals_file is None:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
     init = load_init(init_file, map_path=map_file)
-    writer = _Writer(Format(fmt))
+    several = len(init.starts) > 1  # answers name their nearest start
+    writer = _Writer(Format(fmt), lead=("source",) if several else ())
     bad = unreachable = 0
     try:
         for chunk in _chunks(_goals(goal, goals_file), CHUNK):
             for r in init.get_goals(chunk, snap=snap):
                 d = r.to_json()
+                if several:
+                    d["source"] = init.source_of(r)
                 if encoding and r.path is not None:
                     d["encoding"] = cell_sequence(init.map.topology, init.map.locator, r.path)
                 if r.error:

@@ -29,6 +29,8 @@ SCHEMA: dict[str, tuple[str, int]] = {
     "cand_table": ("<f8", 2),
     "cand_root": ("<i4", 1),
 }
+# Written only when present: an init from several starts keeps all of them (root V + k).
+OPTIONAL: dict[str, tuple[str, int]] = {"sources": ("<f8", 2)}
 
 
 def save_init(
@@ -43,7 +45,11 @@ def save_init(
             "source_sha256": map_id,
             "params": params,
         },
-        arrays={k: np.ascontiguousarray(arrays[k], dtype=SCHEMA[k][0]) for k in SCHEMA},
+        arrays={
+            k: np.ascontiguousarray(arrays[k], dtype=kind[0])
+            for k, kind in {**SCHEMA, **OPTIONAL}.items()
+            if k in arrays
+        },
         meta=meta,
     )
     write_document(path, doc)
@@ -65,7 +71,10 @@ def check_against_map(
         doc,
         name,
         [
-            (len(a["g"]) == n_corners + 1, "made for a map with another number of corners"),
+            (
+                len(a["g"]) == n_corners + len(a.get("sources", [0])),
+                "made for a map with another number of corners",
+            ),
             (len(a["cand_ptr"]) == n_cells + 1, "made for a map with other cells"),
             (_in_range(a["start_cells"], 0, n_cells), "start cell out of range"),
             (len(a["piece_ptr"]) == n_cutlines + 1, "made for a map with other cutlines"),
@@ -76,7 +85,11 @@ def check_against_map(
 def _check(doc: Document, name: str, extra: list[tuple[bool, str]]) -> None:
     a = doc.arrays
     n_roots = len(a["g"])
+    src = a.get("sources", a["start"][None])
     checks = [
+        (src.dtype == np.float64 and src.ndim == 2 and src.shape[1:] == (2,), "bad sources"),
+        (len(src) >= 1 and np.array_equal(src[0], a["start"]), "sources do not begin at start"),
+        (np.isfinite(src).all(), "a source is not finite"),
         (a["start"].shape == (2,), "start is not a point"),
         (np.isfinite(a["start"]).all(), "start is not finite"),
         (len(a["parent"]) == n_roots, "parent and g differ in length"),

@@ -1,0 +1,142 @@
+"""cdt pairs: optimal paths for many (start, goal) pairs, one SetInit per distinct start.
+
+Pairs come from a file of ``sx,sy,gx,gy`` lines (or stdin) or from a MovingAI scenario
+(``.scen``, whose coordinates are cell corners of the pixel frame). Rows come out in input
+order, each with its start; exit codes as get-goal (3: some unreachable, 2: some not free).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from cdt_cli.cli.get_goal import Format, _goal_lines, _Writer
+from cdt_cli.cli.options import ArgParser, parse_point
+from cdt_cli.errors import CdtError
+
+HELP = """Answer many (start, goal) pairs: one SetInit per distinct start, in parallel.
+
+Exit code 0: every pair reachable; 3: some pair unreachable (the others are answered);
+2: bad input, e.g. a start or goal outside the map or inside an obstacle."""
+
+FORMATS = ("jsonl", "csv", "json", "text")
+
+
+def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, goals) from ``sx,sy,gx,gy`` lines (commas or spaces; '#' comments)."""
+    starts, goals = [], []
+    for where, n, text in _goal_lines(source):
+        parts = text.replace(",", " ").split()
+        if len(parts) != 4:
+            raise CdtError(f"{where}:{n}: expected 'sx,sy,gx,gy', got {text!r}")
+        starts.append(parse_point(parts[:2], f"{where}:{n}"))
+        goals.append(parse_point(parts[2:], f"{where}:{n}"))
+    return _arrays(starts, goals)
+
+
+def read_scen(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, goals) of a MovingAI scenario, in the pixel frame (x y taken as a corner).
+
+    A line is ``bucket map width height sx sy gx gy optimal`` (tab-separated); an optional
+    ``version`` line heads the file.
+    """
+    starts, goals = [], []
+    for where, n, text in _goal_lines(path):
+        if n == 1 and text.split()[0].lower() == "version":
+            continue
+        fields = text.split("\t") if "\t" in text else text.split()
+        if len(fields) != 9:
+            raise CdtError(
+                f"{where}:{n}: a scenario line has 9 fields "
+                f"(bucket map width height sx sy gx gy optimal), got {len(fields)}"
+            )
+        starts.append(parse_point(fields[4:6], f"{where}:{n}"))
+        goals.append(parse_point(fields[6:8], f"{where}:{n}"))
+    return _arrays(starts, goals)
+
+
+def _arrays(starts: list, goals: list) -> tuple[np.ndarray, np.ndarray]:
+    if not starts:
+        raise CdtError("no pairs given")
+    return np.array(starts, dtype=np.float64), np.array(goals, dtype=np.float64)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = ArgParser("cdt pairs", HELP)
+    p.add_argument("map_file", metavar="MAP", type=Path, help="A .cdtmap file from build-map.")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument(
+        "--pairs",
+        dest="pairs_file",
+        metavar="FILE|-",
+        help="Pairs, one 'sx,sy,gx,gy' per line in the map's frame ('#' comments), - for stdin.",
+    )
+    src.add_argument(
+        "--scen",
+        dest="scen_file",
+        metavar="FILE.scen",
+        help="A MovingAI scenario; its x y are corners of the map's pixel frame.",
+    )
+    p.add_argument(
+        "--format", dest="fmt", choices=FORMATS, default="jsonl", help="Output (default: jsonl)."
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="Worker processes (default: every core; 1: this process only).",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Run the SetInits on a Dask cluster (e.g. tcp://host:8786); needs cdt-cli[dask].",
+    )
+    return p
+
+
+def main(argv: list[str]) -> None:
+    """Run ``cdt pairs`` with its arguments."""
+    a = parser().parse_args(argv)
+    if a.jobs is not None and a.jobs < 1:
+        raise CdtError(f"--jobs must be at least 1, got {a.jobs}")
+    run_pairs(a.map_file, a.pairs_file, a.scen_file, a.fmt, a.jobs, a.scheduler)
+
+
+def run_pairs(
+    map_file: Path,
+    pairs_file: str | None,
+    scen_file: str | None,
+    fmt: str,
+    jobs: int | None,
+    scheduler: str | None,
+) -> None:
+    """Read the pairs, answer them all, write the rows in input order."""
+    from cdt_cli.api import load_map
+
+    m = load_map(map_file)
+    if scen_file is not None:
+        starts, goals = read_scen(scen_file)
+        starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
+    else:
+        starts, goals = read_pairs(pairs_file)
+    results = m.pairs(starts, goals, jobs=jobs, scheduler=scheduler)
+    writer = _Writer(Format(fmt), lead=("start",))
+    bad = unreachable = 0
+    try:
+        for r in results:
+            if r.error:
+                bad += 1
+                print(f"cdt: {r.error}", file=sys.stderr)
+            elif not r.reachable:
+                unreachable += 1
+            writer.write(r.to_json(), r.turns)
+    finally:
+        writer.close()
+    if bad:
+        sys.exit(2)
+    if unreachable:
+        sys.exit(3)
