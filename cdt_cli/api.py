@@ -292,6 +292,23 @@ class Init:
         d = np.hypot(*(self.starts - np.asarray(result.path[0], dtype=np.float64)).T)
         return int(np.argmin(d))
 
+    def distance_field(
+        self, *, shape: tuple[int, int] | None = None, scale: float = 1.0, dtype=np.float32
+    ) -> np.ndarray:
+        """The exact distance at every pixel centre of the map's raster (rows x cols; inf where
+        blocked or unreachable); ``scale`` times finer; ``field_grid`` says where pixels are."""
+        from .distance import distance_field
+
+        return distance_field(self, shape=shape, scale=scale, dtype=dtype)
+
+    def field_grid(self, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> dict:
+        """Where ``distance_field``'s pixels lie in the map's frame: ``origin`` (the outer
+        corner of pixel [0, 0]), ``step`` (signed map units per column and per row), ``shape``
+        and the map's ``frame``; pixel [r, c] is the point origin + (c + 0.5, r + 0.5) * step."""
+        from .distance import field_georef, map_grid
+
+        return field_georef(self.map, map_grid(self.map, shape=shape, scale=scale))
+
     def save(self, path: str | os.PathLike) -> None:
         """Write the .cdtinit file atomically; it refers to the map file by path and id."""
         if self.map.path is None:
@@ -461,7 +478,7 @@ def build_map(
         "method": method,
     }
     meta = {
-        "source": {"path": str(source), "kind": src.kind, "sha256": src.sha256},
+        "source": {"path": src.path, "kind": src.kind, "sha256": src.sha256},
         "params": params,
         "summary": summary(topo),
         "seconds": times,

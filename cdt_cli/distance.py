@@ -81,6 +81,21 @@ def distance_field(
     return distance_on_grid(init, map_grid(init.map, shape=shape, scale=scale), dtype=dtype)
 
 
+def field_georef(m, grid: Grid) -> dict:
+    """Where a grid's pixels lie in the map's frame (for sidecars and GeoTIFF tags).
+
+    ``origin``: the map-frame point of pixel [0, 0]'s outer corner; ``step``: signed map units
+    per column (x) and per row (y; negative in a world frame, whose y points up).
+    """
+    fo, fs = m.frame.origin, m.frame.scale
+    return {
+        "origin": [fo[0] + fs[0] * grid.origin[0], fo[1] + fs[1] * grid.origin[1]],
+        "step": [fs[0] * grid.step, fs[1] * grid.step],
+        "shape": list(grid.shape),
+        "frame": m.frame.to_dict(),
+    }
+
+
 def grid_centres(m, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     """Map-frame x of every grid column and y of every grid row (the frame is axis-aligned)."""
     rows, cols = grid.shape

@@ -30,7 +30,8 @@ def distance_field(
 ) -> None:
     """Write the exact distance from the start at every pixel centre of the map's raster.
 
-    .npy, .tiff: float32 in map units, inf where blocked or unreachable. .png: a heatmap.
+    .npy (with a .npy.json sidecar: origin, step, frame), .tiff: float32 in map units, inf
+    where blocked or unreachable; a world-frame map gives a GeoTIFF. .png: a heatmap.
     """
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
@@ -49,16 +50,24 @@ def distance_field(
         write_png(output, image)
         what = f"{image.shape[1]}x{image.shape[0]} heatmap"
     else:
-        from cdt_cli.distance import distance_field as field_of
+        from cdt_cli.distance import distance_on_grid, field_georef, map_grid
 
-        field = field_of(init, scale=scale)
-        write_field(output, field)
+        grid = map_grid(init.map, scale=scale)
+        field = distance_on_grid(init, grid)
+        write_field(output, field, field_georef(init.map, grid))
         what = f"{field.shape[1]}x{field.shape[0]} float32 field"
     print(f"{output}: {what} in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
 
 
-def write_field(path: Path, field) -> None:
-    """A float32 field as .npy or TIFF, written atomically."""
+# GeoTIFF tags (GeoTIFF 1.0): pixel size, the tie of pixel (0, 0)'s corner to the map, keys.
+MODEL_PIXEL_SCALE, MODEL_TIEPOINT, GEO_KEY_DIRECTORY = 33550, 33922, 34735
+
+
+def write_field(path: Path, field, georef: dict) -> None:
+    """A float32 field written atomically: .npy with a ``.npy.json`` sidecar holding its grid,
+    or TIFF (GeoTIFF tags when the map is in a world frame, whose y points up)."""
+    import json
+
     import numpy as np
 
     from cdt_cli.formats.container import atomic_write_bytes
@@ -68,10 +77,33 @@ def write_field(path: Path, field) -> None:
         buf = io.BytesIO()
         np.save(buf, field, allow_pickle=False)
         atomic_write_bytes(path, buf.getbuffer())
+        side = {**georef, "pixel": "value [r, c] is at origin + (c + 0.5, r + 0.5) * step"}
+        atomic_write_bytes(sidecar_path(path), (json.dumps(side, indent=1) + "\n").encode())
         return
-    import cv2
+    import tifffile
 
-    ok, enc = cv2.imencode(".tiff", field)
-    if not ok:
-        raise CdtError(f"cannot encode a {field.shape} field as TIFF")
-    atomic_write_bytes(path, enc.tobytes())
+    buf = io.BytesIO()
+    tifffile.imwrite(buf, field, extratags=geotiff_tags(georef))
+    atomic_write_bytes(path, buf.getbuffer())
+
+
+def sidecar_path(path: Path) -> Path:
+    """``X.npy`` -> ``X.npy.json`` (never ``X.json``, which may be the map itself)."""
+    return path.with_name(path.name + ".json")
+
+
+def geotiff_tags(georef: dict) -> list[tuple]:
+    """tifffile extratags georeferencing a north-up field (a world frame); none otherwise.
+
+    Keys: a projected model (GTModelType 1) of a user-defined CRS (32767), pixels as areas
+    (GTRasterType 1), linear unit metre (9001: a ROS map's unit).
+    """
+    (ox, oy), (sx, sy) = georef["origin"], georef["step"]
+    if georef["frame"]["name"] != "world" or not (sx > 0 > sy):
+        return []
+    keys = (1, 1, 0, 4, 1024, 0, 1, 1, 1025, 0, 1, 1, 3072, 0, 1, 32767, 3076, 0, 1, 9001)
+    return [
+        (MODEL_PIXEL_SCALE, "d", 3, (sx, -sy, 0.0), False),
+        (MODEL_TIEPOINT, "d", 6, (0.0, 0.0, 0.0, ox, oy, 0.0), False),
+        (GEO_KEY_DIRECTORY, "H", len(keys), keys, False),
+    ]

@@ -77,6 +77,13 @@ def read_source(
     from cdt_cli.input.image import check_max_pixels
     from cdt_cli.occupancy import check_close
 
+    if isinstance(path, np.ndarray):  # a map in memory: see input/array.py
+        from cdt_cli.input.array import read_array
+
+        check_close(close)
+        source = read_array(path, unknown=unknown, frame=frame, max_pixels=max_pixels,
+                            occupied_thresh=occupied_thresh, free_thresh=free_thresh, negate=negate)
+        return _closed(source, close) if close else source
     p = Path(path)
     try:
         check_max_pixels(max_pixels)
