@@ -166,13 +166,18 @@ def _worker_task(groups: list[Group]) -> list[list]:
 
 
 def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
-    """Groups on ``jobs`` processes (the map is sent once per process, not per task)."""
+    """Groups on ``jobs`` processes (the map is sent once per process, not per task).
+
+    The first group is answered here before the workers start: that loads the compiled
+    kernels once, and forked workers inherit them instead of each loading its own.
+    """
     jobs = min(jobs, len(groups))
     if jobs <= 1:
         return answer_groups(m, groups)
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
+    first = answer_groups(m, groups[:1])
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     with ProcessPoolExecutor(
         max_workers=jobs,
@@ -180,8 +185,8 @@ def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
         initializer=_init_worker,
         initargs=(m,),
     ) as pool:
-        parts = list(pool.map(_worker_task, _tasks(groups, jobs)))
-    return [answer for part in parts for answer in part]
+        parts = list(pool.map(_worker_task, _tasks(groups[1:], jobs)))
+    return first + [answer for part in parts for answer in part]
 
 
 def _run_dask(m, groups: list[Group], address: str) -> list[list]:

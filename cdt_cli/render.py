@@ -434,28 +434,47 @@ def topology_legend(t: Topology, *, tinted: bool = True) -> list[tuple[str, Colo
     ]
 
 
+STYLES = ("full", "plain")  # plain: the map and the paths only (no cells, pieces, legend)
+
+
+def free_space_box(t: Topology, margin: float = 0.02) -> tuple[float, float, float, float]:
+    """The free space's bounding box (x0, y0, x1, y1), grown by ``margin`` of its long side so
+    that walls at its edge stay visible: ``render --crop`` on a large SLAM map."""
+    lo, hi = t.corners.min(axis=0), t.corners.max(axis=0)
+    pad = margin * float(max(hi - lo))
+    return float(lo[0] - pad), float(lo[1] - pad), float(hi[0] + pad), float(hi[1] + pad)
+
+
 def topology_canvas(
     topology: Topology,
     *,
     occupied: np.ndarray | None = None,
     frame: FrameLike | None = None,
     max_size: int = 2000,
+    window: Sequence[float] | None = None,
+    style: str = "full",
 ) -> MapCanvas:
     """The base picture without legend: background, cells, walls and cutlines.
 
     ``occupied`` is a raster in the pixel frame; ``frame`` maps the topology's coordinates to
     it (without a frame they are taken as pixel coordinates when a raster is given, else the
-    bounds are fitted to the image).
+    bounds are fitted to the image). ``window`` (x0, y0, x1, y1, topology coordinates) shows
+    that box only; ``style="plain"`` leaves out the cells and cutlines.
     """
-    shape = None if occupied is None else np.shape(occupied)[:2]
-    canvas = MapCanvas.fit(topology.bounds, frame=frame, raster_shape=shape, max_size=max_size)
+    if window is not None and occupied is not None:
+        raise ValueError("a window is drawn from the polygons, not from a raster")
+    shape = None if occupied is None or window is not None else np.shape(occupied)[:2]
+    box = topology.bounds if window is None else window
+    canvas = MapCanvas.fit(box, frame=frame, raster_shape=shape, max_size=max_size)
     if occupied is None:
         draw_free_space(canvas, topology)
     else:
         draw_occupancy(canvas, occupied)
-    draw_cells(canvas, topology)
+    if style != "plain":
+        draw_cells(canvas, topology)
     draw_walls(canvas, topology)
-    draw_cutlines(canvas, topology)
+    if style != "plain":
+        draw_cutlines(canvas, topology)
     return canvas
 
 
@@ -465,20 +484,34 @@ def render_topology(
     occupied: np.ndarray | None = None,
     frame: FrameLike | None = None,
     max_size: int = 2000,
+    window: Sequence[float] | None = None,
+    style: str = "full",
 ) -> np.ndarray:
-    """BGR uint8 picture of the topology with a legend strip below the map area."""
-    canvas = topology_canvas(topology, occupied=occupied, frame=frame, max_size=max_size)
+    """BGR uint8 picture of the topology with a legend strip below the map area (none when
+    ``style="plain"``)."""
+    canvas = topology_canvas(
+        topology, occupied=occupied, frame=frame, max_size=max_size, window=window, style=style
+    )
+    if style == "plain":
+        return canvas.image
     return add_legend(canvas.image, topology_legend(topology))
 
 
-def plan_canvas(init: Init, *, size: int | None = None, max_size: int = 2000) -> MapCanvas:
-    """A blank canvas over the init's map: its raster when it was built from one, else its
-    bounds; ``size`` fixes the long side (e.g. the raster times a scale)."""
+def plan_canvas(
+    init: Init,
+    *,
+    size: int | None = None,
+    max_size: int = 2000,
+    window: Sequence[float] | None = None,
+) -> MapCanvas:
+    """A blank canvas over the init's map: ``window`` (x0, y0, x1, y1 in topology coordinates)
+    when given, else its raster when it was built from one, else its bounds; ``size`` fixes
+    the long side (e.g. the raster times a scale)."""
     m = init.map
-    shape = m.meta.get("raster_shape")
+    shape = m.meta.get("raster_shape") if window is None else None
     low = min(600, max_size) if size is None else size
     return MapCanvas.fit(
-        m.topology.bounds,
+        m.topology.bounds if window is None else window,
         frame=m.frame,
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size if size is None else size,
@@ -496,12 +529,17 @@ def render_plan(
     goals: Sequence[GoalResult] = (),
     distance: bool = False,
     max_size: int = 2000,
+    window: Sequence[float] | None = None,
+    style: str = "full",
 ) -> np.ndarray:
     """The map's dissection with a start's plan: encoding-set pieces coloured by root, the
     optimal paths to ``goals``, optionally the exact distance heatmap under the dissection,
-    a legend and (with the heatmap) a colour bar below."""
+    a legend and (with the heatmap) a colour bar below. ``window``: show that box only (see
+    ``plan_canvas``); ``style="plain"``: the map, the heatmap if asked, the start and the
+    paths, without cells, cutlines, pieces or legend."""
     t = init.map.topology
-    canvas = plan_canvas(init, max_size=max_size)
+    plain = style == "plain"
+    canvas = plan_canvas(init, max_size=max_size, window=window)
     draw_free_space(canvas, t)
     bar, unreached = None, False
     entries = topology_legend(t, tinted=not distance)
@@ -509,14 +547,19 @@ def render_plan(
         field = canvas_field(canvas, init)
         bar = draw_distance(canvas, field)
         unreached = unreached_free(canvas, init, field)
-    else:
+    elif not plain:
         draw_cells(canvas, t)
     draw_walls(canvas, t)
-    draw_cutlines(canvas, t)
-    # thin pieces over a heatmap, so that the colours underneath stay readable
-    n_roots = draw_pieces(canvas, t, init, thickness=1 if distance else None)
+    if not plain:
+        draw_cutlines(canvas, t)
+        # thin pieces over a heatmap, so that the colours underneath stay readable
+        n_roots = draw_pieces(canvas, t, init, thickness=1 if distance else None)
     draw_paths(canvas, goals)
-    draw_start(canvas, init.start)
+    for start in init._local_starts():
+        draw_start(canvas, start)
+    if plain:
+        image = canvas.image
+        return image if bar is None else add_colour_bar(image, *bar, frame_units(init.map.frame))
     entries += [
         (f"start {_point_text(init.start)}", START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),

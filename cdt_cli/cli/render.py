@@ -37,12 +37,31 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="The exact distance heatmap under the dissection (needs --init).",
     )
+    view = p.add_mutually_exclusive_group()
+    view.add_argument(
+        "--crop",
+        action="store_true",
+        help="Show only the free space's bounding box (large SLAM maps are mostly unknown).",
+    )
+    view.add_argument(
+        "--window",
+        nargs=4,
+        metavar=("X0", "Y0", "X1", "Y1"),
+        help="Show only this box, two opposite corners in the map's frame.",
+    )
+    p.add_argument(
+        "--style",
+        choices=("full", "plain"),  # render.STYLES (not imported here: it loads OpenCV)
+        default="full",
+        help="full (default): cells, cutlines, pieces and a legend; plain: the map and paths.",
+    )
     return p
 
 
 def main(argv: list[str]) -> None:
     a = parser().parse_args(argv)
-    render(a.file, a.output, a.max_size, a.init_file, a.goal, a.distance)
+    view = "crop" if a.crop else a.window
+    render(a.file, a.output, a.max_size, a.init_file, a.goal, a.distance, view, a.style)
 
 
 def render(
@@ -52,8 +71,13 @@ def render(
     init_file: Path | None,
     goals: list[list[str]],
     distance: bool,
+    view: str | list[str] | None = None,
+    style: str = "full",
 ) -> None:
-    """Render the map, or with an init its start, pieces, paths and distance field."""
+    """Render the map, or with an init its start, pieces, paths and distance field.
+
+    ``view``: None (the whole map), "crop" (the free space's box) or four numbers (a window).
+    """
     from cdt_cli.api import load_init, load_map
     from cdt_cli.render import render_plan, render_topology, write_png
 
@@ -66,13 +90,38 @@ def render(
     if init_file is None:
         m = load_map(file)
         frame = m.frame if m.meta.get("raster_shape") else None
-        image = render_topology(m.topology, frame=frame, max_size=max_size)
+        image = render_topology(
+            m.topology, frame=frame, max_size=max_size, window=_window(m, view), style=style
+        )
     else:
         init = load_init(init_file, map_path=file)
         results = init.get_goals(points) if points else []
         for r in results:
             if r.error:
                 raise CdtError(r.error)
-        image = render_plan(init, goals=results, distance=distance, max_size=max_size)
+        image = render_plan(
+            init,
+            goals=results,
+            distance=distance,
+            max_size=max_size,
+            window=_window(init.map, view),
+            style=style,
+        )
     write_png(output, image)
     print(f"{output}: {image.shape[1]}x{image.shape[0]} picture")
+
+
+def _window(m, view) -> tuple[float, float, float, float] | None:
+    """The box to show, in topology coordinates (a --window is given in the map's frame)."""
+    from cdt_cli.render import free_space_box
+
+    if view is None:
+        return None
+    if view == "crop":
+        return free_space_box(m.topology)
+    x0, y0 = parse_point(view[:2], "--window")
+    x1, y1 = parse_point(view[2:], "--window")
+    if x0 == x1 or y0 == y1:
+        raise CdtError(f"--window {x0:g} {y0:g} {x1:g} {y1:g} has no area")
+    (a, b), (c, d) = m.to_local([[x0, y0], [x1, y1]]).tolist()
+    return min(a, c), min(b, d), max(a, c), max(b, d)
