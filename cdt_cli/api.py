@@ -239,6 +239,13 @@ class Map:
         }
         return Init(map=self, arrays=arrays, stats=stats)
 
+    def shortest_in_class(self, start, goal, encoding):
+        """The shortest path from start to goal homotopic to a path with this CDT encoding
+        (cells in order, as ``get-goal --encoding`` prints them): a ``homotopy.ClassPath``."""
+        from .homotopy import map_shortest_in_class
+
+        return map_shortest_in_class(self, _point(start, "start"), _point(goal, "goal"), encoding)
+
     def pairs(self, starts, goals, *, jobs: int | None = None, scheduler: str | None = None):
         """Answer (starts[i], goals[i]) for every i: one SetInit per distinct start, in
         parallel over ``jobs`` processes (default: every core) or a Dask ``scheduler``."""
@@ -291,6 +298,15 @@ class Init:
             return None
         d = np.hypot(*(self.starts - np.asarray(result.path[0], dtype=np.float64)).T)
         return int(np.argmin(d))
+
+    def alternatives(self, goal, k: int) -> list:
+        """Up to ``k`` pairwise non-homotopic shortest paths to ``goal``, shortest first (the
+        first is ``get_goal``'s), each a ``homotopy.ClassPath`` with its ``encoding``."""
+        from .homotopy import map_alternatives
+
+        if len(self.starts) > 1:
+            raise CdtError("alternatives need an init from one start")
+        return map_alternatives(self.map, self.start, _point(goal, "goal"), k)
 
     def distance_field(
         self, *, shape: tuple[int, int] | None = None, scale: float = 1.0, dtype=np.float32

@@ -194,13 +194,49 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--map", dest="map_file", type=Path, help="The .cdtmap, if it has moved since set-init."
     )
+    cls = p.add_mutually_exclusive_group()
+    cls.add_argument(
+        "--in-class",
+        metavar="ENC",
+        help="The shortest path homotopic to this encoding (cells joined by commas, as "
+        "--encoding prints them).",
+    )
+    cls.add_argument(
+        "--alternatives",
+        type=int,
+        metavar="K",
+        help="Up to K pairwise non-homotopic shortest paths per goal, shortest first.",
+    )
     return p
 
 
 def main(argv: list[str]) -> None:
     """Run ``cdt get-goal`` with its arguments (parsed here: --goal X Y repeats)."""
     a = parser().parse_args(argv)
+    if a.in_class is not None or a.alternatives is not None:
+        classes(a)
+        return
     get_goal(a.init_file, a.goal, a.goals_file, a.fmt, a.encoding, a.map_file, a.snap)
+
+
+def classes(a: argparse.Namespace) -> None:
+    """``--in-class`` / ``--alternatives``: rows per homotopy class (cli/homotopy.py)."""
+    from cdt_cli.api import load_init
+    from cdt_cli.cli.homotopy import write_classes
+
+    if a.alternatives is not None and a.alternatives < 1:
+        raise CdtError(f"--alternatives must be at least 1, got {a.alternatives}")
+    goals = list(_goals(a.goal, a.goals_file))
+    if not goals:
+        raise CdtError("no goals: give --goal X Y or --goals FILE")
+    init = load_init(a.init_file, map_path=a.map_file)
+    writer = _Writer(Format(a.fmt))
+    try:
+        missing = write_classes(init, goals, a.in_class, a.alternatives, writer)
+    finally:
+        writer.close()
+    if missing:
+        sys.exit(3)
 
 
 def get_goal(
