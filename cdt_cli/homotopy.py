@@ -126,29 +126,26 @@ def funnel(start: Point, goal: Point, portals: list[tuple[Point, Point]]) -> lis
     i = 1
     while i < len(gates):
         pl, pr = gates[i]
+        turn = None  # the funnel side that the new portal crosses over: its end is a turn
         if _area2(apex, right, pr) <= 0.0:  # pr does not widen the funnel on the right
             if apex == right or _area2(apex, left, pr) > 0.0:
                 right, right_i = pr, i
-            else:  # crosses over the left side: its end is a turn
-                if left != path[-1]:
-                    path.append(left)
-                apex, apex_i = left, left_i
-                left = right = apex
-                left_i = right_i = apex_i
-                i = apex_i + 1
-                continue
-        if _area2(apex, left, pl) >= 0.0:  # pl does not widen the funnel on the left
+            else:
+                turn = left, left_i
+        if turn is None and _area2(apex, left, pl) >= 0.0:  # nor pl on the left
             if apex == left or _area2(apex, right, pl) < 0.0:
                 left, left_i = pl, i
             else:
-                if right != path[-1]:
-                    path.append(right)
-                apex, apex_i = right, right_i
-                left = right = apex
-                left_i = right_i = apex_i
-                i = apex_i + 1
-                continue
-        i += 1
+                turn = right, right_i
+        if turn is None:
+            i += 1
+            continue
+        apex, apex_i = turn
+        if apex != path[-1]:
+            path.append(apex)
+        left = right = apex
+        left_i = right_i = apex_i
+        i = apex_i + 1
     if path[-1] != goal or len(path) == 1:
         path.append(goal)
     return path

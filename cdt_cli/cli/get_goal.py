@@ -153,6 +153,27 @@ class _Writer:
         self.out.flush()
 
 
+class Outcome:
+    """Tallies answers for the exit code: 2 if some goal was not answered (its error is
+    printed), else 3 if some goal is unreachable, else 0."""
+
+    def __init__(self) -> None:
+        self.bad = self.unreachable = 0
+
+    def note(self, r) -> None:
+        if r.error:
+            self.bad += 1
+            print(f"cdt: {r.error}", file=sys.stderr)
+        elif not r.reachable:
+            self.unreachable += 1
+
+    def exit(self) -> None:
+        if self.bad:
+            sys.exit(2)
+        if self.unreachable:
+            sys.exit(3)
+
+
 HELP = """Answer the globally optimal path to each goal (GetGoal).
 
 Exit code 0: every goal reachable; 3: some goal unreachable (the others are answered);
@@ -257,7 +278,7 @@ def get_goal(
     init = load_init(init_file, map_path=map_file)
     several = len(init.starts) > 1  # answers name their nearest start
     writer = _Writer(Format(fmt), lead=("source",) if several else ())
-    bad = unreachable = 0
+    outcome = Outcome()
     try:
         for chunk in _chunks(_goals(goal, goals_file), CHUNK):
             for r in init.get_goals(chunk, snap=snap):
@@ -266,15 +287,8 @@ def get_goal(
                     d["source"] = init.source_of(r)
                 if encoding and r.path is not None:
                     d["encoding"] = cell_sequence(init.map.topology, init.map.locator, r.path)
-                if r.error:
-                    bad += 1
-                    print(f"cdt: {r.error}", file=sys.stderr)
-                elif not r.reachable:
-                    unreachable += 1
+                outcome.note(r)
                 writer.write(d, r.turns)
     finally:
         writer.close()
-    if bad:
-        sys.exit(2)
-    if unreachable:
-        sys.exit(3)
+    outcome.exit()

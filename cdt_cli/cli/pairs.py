@@ -8,12 +8,11 @@ order, each with its start; exit codes as get-goal (3: some unreachable, 2: some
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from cdt_cli.cli.get_goal import Format, _goal_lines, _Writer
+from cdt_cli.cli.get_goal import Format, Outcome, _goal_lines, _Writer
 from cdt_cli.cli.options import ArgParser, parse_point
 from cdt_cli.errors import CdtError
 
@@ -125,18 +124,11 @@ def run_pairs(
         starts, goals = read_pairs(pairs_file)
     results = m.pairs(starts, goals, jobs=jobs, scheduler=scheduler)
     writer = _Writer(Format(fmt), lead=("start",))
-    bad = unreachable = 0
+    outcome = Outcome()
     try:
         for r in results:
-            if r.error:
-                bad += 1
-                print(f"cdt: {r.error}", file=sys.stderr)
-            elif not r.reachable:
-                unreachable += 1
+            outcome.note(r)
             writer.write(r.to_json(), r.turns)
     finally:
         writer.close()
-    if bad:
-        sys.exit(2)
-    if unreachable:
-        sys.exit(3)
+    outcome.exit()
