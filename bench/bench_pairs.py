@@ -6,6 +6,7 @@ For each map of ../shared/maps/real/movingai-polyanya (built pixel-exact, not ti
 - `cdt pairs MAP --scen SCEN` as a process, with --jobs 1 and with every core (median of
   ``--repeat`` runs; includes interpreter start and loading the compiled kernels);
 - `Map.pairs(starts, goals, jobs=1)` in one process (no interpreter start);
+- the same through a local Dask cluster of 2 worker processes (what a cluster adds);
 - one SetInit + GetGoal per line, serially in one process (`Map.set_init(s).get_goal(g)`);
 - one `cdt set-init` + `cdt get-goal` process pair per line, timed on the first ``--cli-lines``
   lines and scaled to the whole scenario (what the command line cost before `cdt pairs`);
@@ -78,6 +79,7 @@ def bench_map(folder: Path, name: str, repeat: int, cli_lines: int, tmp: Path) -
     t0 = time.perf_counter()
     m.pairs(starts, goals, jobs=1)
     in_process = time.perf_counter() - t0
+    on_dask = dask_time(m, starts, goals)
     t0 = time.perf_counter()
     for s, g in zip(starts.tolist(), goals.tolist(), strict=True):
         m.set_init(tuple(s)).get_goal(tuple(g))
@@ -103,12 +105,27 @@ def bench_map(folder: Path, name: str, repeat: int, cli_lines: int, tmp: Path) -
         "pairs_jobsN_s": runs["jobsN"],
         "serial_s": serial,
         "in_process_s": in_process,
+        "dask_s": on_dask,
         "cli_per_line_s": statistics.median(per_cli),
         "polyanya_median_us": float(np.median(poly_us)),
         "polyanya_total_ms": float(poly_us.sum() / 1e3),
         "max_len_diff": float(np.max(np.abs(lengths[ok] - poly_len[ok]))),
         "unreachable_agree": bool(np.array_equal(~np.isfinite(lengths), ~ok)),
     }
+
+
+def dask_time(m, starts, goals) -> float:
+    """``Map.pairs`` through a local Dask cluster of 2 worker processes (cluster start not
+    timed; connecting, sending the map and the tasks are): the overhead a cluster adds."""
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        return float("nan")
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        m.pairs(starts[:2], goals[:2], scheduler=cluster.scheduler_address)  # warm the workers
+        t0 = time.perf_counter()
+        m.pairs(starts, goals, scheduler=cluster.scheduler_address)
+        return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -122,11 +139,12 @@ def main() -> None:
     print(
         "| map | lines (starts) | `cdt pairs` --jobs 1 s (ms/line) | `cdt pairs` "
         f"--jobs {cores} s (ms/line) | `Map.pairs` in-process s (ms/line) | "
+        "`Map.pairs` on a local 2-worker Dask cluster s | "
         "SetInit per line, in-process s (ms/line) | "
         "set-init + get-goal processes per line s (whole scenario, estimated) | "
         "Polyanya us/query median (total ms) | max length diff to Polyanya |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for name in a.maps:
             r = bench_map(
@@ -138,6 +156,7 @@ def main() -> None:
                 f"| {r['pairs_jobs1_s']:.2f} ({1e3 * r['pairs_jobs1_s'] / n:.2f}) "
                 f"| {r['pairs_jobsN_s']:.2f} ({1e3 * r['pairs_jobsN_s'] / n:.2f}) "
                 f"| {r['in_process_s']:.2f} ({1e3 * r['in_process_s'] / n:.2f}) "
+                f"| {r['dask_s']:.2f} "
                 f"| {r['serial_s']:.2f} ({1e3 * r['serial_s'] / n:.2f}) "
                 f"| {r['cli_per_line_s']:.2f} ({r['cli_per_line_s'] * n:.0f}) "
                 f"| {r['polyanya_median_us']:.1f} ({r['polyanya_total_ms']:.1f}) "

@@ -96,3 +96,31 @@ def test_a_start_in_an_obstacle_is_refused(tmp_path):
         m.set_init([tuple(free[0]), blocked])
     snapped = m.set_init([tuple(free[0]), blocked], snap=True)
     assert m.locate(snapped.starts[1:])[0] >= 0
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda a: a.update(sources=a["sources"][::-1].copy()), "do not begin at start"),
+        (lambda a: a.update(sources=a["sources"][:1].copy()), "another number of corners"),
+        (lambda a: a.update(sources=np.full((3, 2), np.nan)), "not finite|begin at start"),
+    ],
+)
+def test_damaged_sources_are_refused(tmp_path, change, message):
+    m, free = _grid_map(tmp_path, 7)
+    init = m.set_init(free[:3])
+    init.save(tmp_path / "s.cdtinit")
+    from cdt_cli.formats import cdtinit
+
+    doc = cdtinit.load_init(tmp_path / "s.cdtinit")
+    arrays = {k: np.array(v) for k, v in doc.arrays.items()}
+    change(arrays)
+    cdtinit.save_init(
+        tmp_path / "bad.cdtinit",
+        arrays,
+        map_id=m.map_id,
+        params=doc.header["params"],
+        meta=doc.meta,
+    )
+    with pytest.raises(cdt_cli.FileFormatError, match=message):
+        cdt_cli.load_init(tmp_path / "bad.cdtinit")

@@ -86,12 +86,13 @@ def _check(doc: Document, name: str, extra: list[tuple[bool, str]]) -> None:
     a = doc.arrays
     n_roots = len(a["g"])
     src = a.get("sources", a["start"][None])
+    src_ok = src.dtype == np.float64 and src.ndim == 2 and src.shape[1] == 2 and len(src) >= 1
     checks = [
-        (src.dtype == np.float64 and src.ndim == 2 and src.shape[1:] == (2,), "bad sources"),
-        (len(src) >= 1 and np.array_equal(src[0], a["start"]), "sources do not begin at start"),
-        (np.isfinite(src).all(), "a source is not finite"),
         (a["start"].shape == (2,), "start is not a point"),
         (np.isfinite(a["start"]).all(), "start is not finite"),
+        (src_ok, "sources are not (K, 2) points"),
+        (src_ok and np.array_equal(src[0], a["start"]), "sources do not begin at start"),
+        (src_ok and np.isfinite(src).all(), "a source is not finite"),
         (len(a["parent"]) == n_roots, "parent and g differ in length"),
         (a["piece_t"].shape[1:] == (2,), "piece intervals are not pairs"),
         (a["cand_table"].shape[1:] == (7,), "candidate rows are not 7 wide"),
