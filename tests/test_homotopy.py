@@ -197,3 +197,21 @@ def test_unreachable_goal_has_no_class(tmp_path):
     m = cdt_cli.build_map(tmp_path / "split.png", simplify=0)
     assert m.set_init((3.0, 3.0)).alternatives((25.0, 5.0), 3) == []
     assert len(cell_sequence(m.topology, m.locator, np.array([[3.0, 3.0], [5.0, 5.0]]))) >= 1
+
+
+def test_cli_goals_outside_free_space_or_unreachable_still_answer_the_others(tmp_path):
+    blocked = np.zeros((20, 30), bool)
+    blocked[:, 14:16] = True
+    blocked[5:9, 4:8] = True
+    cv2.imwrite(str(tmp_path / "split.png"), np.where(blocked, 0, 255).astype(np.uint8))
+    m = cdt_cli.build_map(tmp_path / "split.png", simplify=0)
+    m.save(tmp_path / "split.cdtmap")
+    m.set_init((2.0, 2.0)).save(tmp_path / "s.cdtinit")
+    base = ("get-goal", tmp_path / "s.cdtinit", "--alternatives", "2", "--format", "jsonl")
+    code, out, err = run_cli(*base, "--goal", "10", "15", "--goal", "6", "7")
+    rows = [json.loads(x) for x in out.splitlines()]
+    assert code == 2 and "inside an obstacle" in err
+    assert [r["rank"] for r in rows[:2]] == [0, 1] and rows[2]["error"]
+    code, out, _ = run_cli(*base, "--goal", "10", "15", "--goal", "25", "5")
+    rows = [json.loads(x) for x in out.splitlines()]
+    assert code == 3 and rows[-1]["reachable"] is False and len(rows) == 3

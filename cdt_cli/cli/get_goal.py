@@ -251,13 +251,13 @@ def classes(a: argparse.Namespace) -> None:
     if not goals:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
     init = load_init(a.init_file, map_path=a.map_file)
-    writer = _Writer(Format(a.fmt))
+    writer = _Writer(Format(a.fmt), lead=("rank",) if a.alternatives else ())
+    outcome = Outcome()
     try:
-        missing = write_classes(init, goals, a.in_class, a.alternatives, writer)
+        write_classes(init, goals, a.in_class, a.alternatives, writer, outcome)
     finally:
         writer.close()
-    if missing:
-        sys.exit(3)
+    outcome.exit()
 
 
 def get_goal(

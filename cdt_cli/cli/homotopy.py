@@ -2,37 +2,40 @@
 
 from __future__ import annotations
 
-import sys
+import math
 
 
-def write_classes(init, goals, in_class: str | None, alternatives: int | None, writer) -> int:
-    """Write the class paths for each goal; returns how many goals had none (unreachable).
+def write_classes(init, goals, in_class: str | None, alternatives: int | None, writer, outcome):
+    """Write the class paths for each goal, noting each answer in ``outcome`` (exit code).
 
     ``--in-class ENC``: one row per goal, the shortest path homotopic to ENC; ``--alternatives
-    K``: up to K rows per goal (shortest first), each with its ``rank`` and ``encoding``.
+    K``: up to K rows per goal (shortest first), each with its ``rank`` and ``encoding``. A goal
+    outside free space gets a row with its ``error``, one in another component an unreachable
+    row; the other goals are still answered.
     """
+    from cdt_cli.api import GoalResult
     from cdt_cli.errors import CdtError
     from cdt_cli.homotopy import parse_encoding
 
     if len(init.starts) > 1:
         raise CdtError("--in-class and --alternatives need an init from one start")
     walk = parse_encoding(in_class) if in_class is not None else None
-    missing = 0
     for goal in goals:
-        if walk is not None:
+        why = init.map.describe_point(goal)
+        if why is not None:
+            rows = [
+                GoalResult(goal, False, math.inf, None, f"goal ({goal[0]:g}, {goal[1]:g}) is {why}")
+            ]
+        elif walk is not None:
             rows = [init.map.shortest_in_class(init.start, goal, walk)]
         else:
-            rows = init.alternatives(goal, alternatives)
-        if not rows:
-            missing += 1
-            print(
-                f"cdt: goal ({goal[0]:g}, {goal[1]:g}) is unreachable from the start",
-                file=sys.stderr,
-            )
-            writer.write({"goal": list(goal), "reachable": False, "length": None, "path": None}, 0)
+            rows = init.alternatives(goal, alternatives) or [
+                GoalResult(goal, False, math.inf, None)
+            ]
         for rank, r in enumerate(rows):
             d = r.to_json()
-            if walk is None:
+            if walk is None and r.path is not None:
                 d["rank"] = rank
+            if isinstance(r, GoalResult):
+                outcome.note(r)
             writer.write(d, r.turns)
-    return missing
