@@ -64,7 +64,7 @@ def algorithm4(graph, s, g, walk) -> float:
     """The paper's GetShortestPath: start at the cutlines' midpoints, relax each crossing to
     its best point between its neighbours, repeat until the length stops falling."""
     gates = [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
-    xs = [s] + [((l[0] + r[0]) / 2, (l[1] + r[1]) / 2) for l, r in gates] + [g]
+    xs = [s] + [((p[0] + q[0]) / 2, (p[1] + q[1]) / 2) for p, q in gates] + [g]
     cost = math.inf
     for _ in range(20000):
         for k in range(1, len(xs) - 1):
