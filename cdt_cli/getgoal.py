@@ -10,7 +10,7 @@ where the candidates are the envelope pieces on C's cutlines whose root lies str
 side (r sees all of J, and J sees all of convex C), every reflex corner of C (J = {r}), and the
 start when C holds it. The inner minimum is branch-free: reflect x across J's line when it is on
 r's side, intersect r -> x' with the line and clamp to J. A few goals are answered in plain
-Python (``best_one``); batches of thousands run compiled (``getgoal_compiled``).
+Python (``best_over``); batches of thousands run compiled (``getgoal_compiled``).
 
 Only numpy here: the query command must start fast.
 """
@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .predicates import orient_sign
 from .topology import Topology
 
 # candidate columns
@@ -39,7 +40,8 @@ class Candidates:
     _rows: dict[int, list[tuple]] | None = None
 
     def rows_of(self, cell: int) -> list[tuple]:
-        """Cell ``cell``'s candidates as (row, rx, ry, g, ax, ay, dx, dy, 1/dd, side) tuples."""
+        """Cell ``cell``'s candidates as (row, rx, ry, g, ax, ay, bx, by, dx, dy, 1/dd, side)
+        tuples."""
         if self._rows is None:
             self._rows = {}
         rows = self._rows.get(cell)
@@ -48,7 +50,7 @@ class Candidates:
             lo, hi = int(self.ptr[cell]), int(self.ptr[cell + 1])
             cols = [
                 c[k][lo:hi].tolist()
-                for k in ("rx", "ry", "g", "ax", "ay", "dx", "dy", "inv_dd", "side_r")
+                for k in ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
             ]
             rows = self._rows[cell] = list(zip(range(lo, hi), *cols, strict=True))
         return rows
@@ -58,9 +60,11 @@ class Candidates:
         """Contiguous per-candidate columns, with what does not depend on the goal precomputed."""
         if self._cols is None:
             t = self.table
-            rx, ry, g, ax, ay = (np.ascontiguousarray(t[:, k]) for k in (RX, RY, G, AX, AY))
-            dx = t[:, BX] - ax
-            dy = t[:, BY] - ay
+            rx, ry, g, ax, ay, bx, by = (
+                np.ascontiguousarray(t[:, k]) for k in (RX, RY, G, AX, AY, BX, BY)
+            )
+            dx = bx - ax
+            dy = by - ay
             dd = dx * dx + dy * dy
             inv = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0)
             self._cols = {
@@ -69,6 +73,8 @@ class Candidates:
                 "g": g,
                 "ax": ax,
                 "ay": ay,
+                "bx": bx,
+                "by": by,
                 "dx": dx,
                 "dy": dy,
                 "inv_dd": inv,
@@ -105,8 +111,7 @@ def build_candidates(
     a = topo.corners[topo.cutlines[cut_of, 0]]
     b = topo.corners[topo.cutlines[cut_of, 1]]
     d = b - a
-    pa = a + piece_t[:, :1] * d
-    pb = a + piece_t[:, 1:2] * d
+    pa, pb = _on_cutline(a, b, piece_t[:, :1]), _on_cutline(a, b, piece_t[:, 1:2])
     rxy = root_xy[piece_root]
     side_r = d[:, 0] * (rxy[:, 1] - a[:, 1]) - d[:, 1] * (rxy[:, 0] - a[:, 0])
     cell_mid = _cell_centroids(topo)
@@ -145,6 +150,18 @@ def build_candidates(
     )
 
 
+def _on_cutline(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points a + t (b - a) of cutlines, exactly a (or b) where the computed point could only
+    differ from that end by rounding: a piece end a few ulps from a corner is that corner, so a
+    path turning there turns at the corner itself, not a rounding error beside it."""
+    d = b - a
+    p = a + t * d
+    ulps = 4 * np.spacing(np.maximum(np.abs(a), np.abs(b)).max(axis=1, keepdims=True))
+    reach = np.hypot(d[:, :1], d[:, 1:])
+    p = np.where(t * reach <= ulps, a, p)
+    return np.where((1 - t) * reach <= ulps, b, p)
+
+
 def _cell_centroids(topo: Topology) -> np.ndarray:
     """A point strictly inside each convex cell (vertex mean)."""
     counts = np.diff(topo.cell_ptr)
@@ -154,39 +171,63 @@ def _cell_centroids(topo: Topology) -> np.ndarray:
     return s / counts[:, None]
 
 
-def best_one(cand: Candidates, cell: int, x: float, y: float) -> tuple[float, int, float, float]:
-    """``best_candidates`` for one goal in plain Python (length, row, via x, via y).
+def best_over(
+    cand: Candidates, cells: list[int], x: float, y: float
+) -> tuple[float, int, float, float]:
+    """GetGoal's closed form for one goal over the cells that hold it, in plain Python:
+    (length, row, via x, via y), row -1 when no candidate reaches the goal.
 
     A cell's rows become plain tuples on first use; a row whose lower bound g + |r - x| cannot
-    beat the best so far is skipped before the closed form.
+    beat the best so far is skipped. ``getgoal_compiled`` runs the very same operations in the
+    same order (cells in ``Locator.locate_one`` order), so batch lengths equal these bit for bit.
     """
-    rows = cand.rows_of(cell)
-    best, row, bx, by = math.inf, -1, math.nan, math.nan
-    for k, rx, ry, g, ax, ay, dx, dy, inv, side in rows:
-        if g + math.hypot(x - rx, y - ry) >= best:
-            continue
-        xa, ya = x - ax, y - ay
-        sx = dx * ya - dy * xa
-        kk = 2.0 * sx * inv if side * sx > 0 else 0.0
-        rax, ray = rx - ax, ry - ay
-        wx = xa + kk * dy - rax
-        wy = ya - kk * dx - ray
-        den = dx * wy - dy * wx
-        t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        qx, qy = ax + t * dx, ay + t * dy
-        v = g + math.hypot(qx - rx, qy - ry) + math.hypot(x - qx, y - qy)
-        if v < best:
-            best, row, bx, by = v, k, qx, qy
-    return best, row, bx, by
+    best, row, vx, vy = math.inf, -1, math.nan, math.nan
+    for cell in cells:
+        for k, rx, ry, g, ax, ay, bx, by, dx, dy, inv, side in cand.rows_of(cell):
+            ux, uy = x - rx, y - ry
+            if g + math.sqrt(ux * ux + uy * uy) >= best:
+                continue
+            xa, ya = x - ax, y - ay
+            sx = dx * ya - dy * xa
+            kk = 2.0 * sx * inv if side * sx > 0 else 0.0
+            rax, ray = rx - ax, ry - ay
+            wx = xa + kk * dy - rax
+            wy = ya - kk * dx - ray
+            den = dx * wy - dy * wx
+            t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
+            if t <= 0.0:
+                qx, qy = ax, ay
+            elif t >= 1.0:
+                qx, qy = bx, by
+            else:
+                qx, qy = ax + t * dx, ay + t * dy
+            ex, ey, fx, fy = qx - rx, qy - ry, x - qx, y - qy
+            v = g + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
+            if v < best:
+                best, row, vx, vy = v, k, qx, qy
+    return best, row, vx, vy
 
 
 def trace_path(
-    goal: tuple[float, float], via: tuple[float, float], root: int, root_xy: list, parent: list
+    goal: tuple[float, float],
+    via: tuple[float, float],
+    root: int,
+    row: np.ndarray,
+    root_xy: list,
+    parent: list,
+    corners: set,
 ) -> np.ndarray:
     """Waypoints start -> ... -> root -> (via) -> goal of one answered goal.
 
-    ``root_xy`` and ``parent`` are plain lists (a root chain is short; arrays cost more here).
+    ``row`` is the candidate's table row. ``via`` can be a turn only when the closed form
+    clamped it to an end of the candidate's interval J (else it lies on the segment root ->
+    goal). At an end of J that is a cutline end (a corner of the free space) it is kept unless
+    it lies exactly on that segment, however small the turn: dropping it would cut the corner.
+    At an end of J inside the cutline (a crossover of two envelope pieces, in the open free
+    space) it is kept unless the turn there is below rounding (1e-12 rad), where the exact
+    path is the straight one through the crossover and the computed crossover is a rounding
+    error beside it. ``root_xy`` and ``parent`` are plain lists (a root chain is short);
+    ``corners`` is the set of corner coordinates.
     """
     chain = []
     r = root
@@ -194,42 +235,50 @@ def trace_path(
         chain.append(root_xy[r])
         r = parent[r]
     pts = chain[::-1]
-    lx, ly = pts[-1]
-    gx, gy = goal
-    vx, vy = via
-    detour = (
-        math.hypot(vx - lx, vy - ly) + math.hypot(gx - vx, gy - vy) - math.hypot(gx - lx, gy - ly)
-    )
-    if detour > 1e-12 * max(1.0, abs(gx), abs(gy), abs(lx), abs(ly)):
-        pts.append((vx, vy))
-    if (gx, gy) != tuple(pts[-1]) or len(pts) == 1:
-        pts.append((gx, gy))
+    (lx, ly), (gx, gy), (vx, vy) = pts[-1], goal, via
+    if _is_turn(row, (lx, ly), (gx, gy), (vx, vy), corners):
+        pts.append(via)
+    if tuple(goal) != tuple(pts[-1]) or len(pts) == 1:
+        pts.append(goal)
     return np.array(pts, dtype=np.float64)
 
 
+def _is_turn(row, last, goal, via, corners: set) -> bool:
+    """Whether the path last -> via -> goal must keep ``via`` (see ``trace_path``)."""
+    ends = ((float(row[AX]), float(row[AY])), (float(row[BX]), float(row[BY])))
+    if via not in ends or via == last or via == goal:
+        return False
+    (lx, ly), (gx, gy), (vx, vy) = last, goal, via
+    if via in corners:
+        return orient_sign(lx, ly, gx, gy, vx, vy) != 0 or not (
+            min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
+        )
+    cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
+    return abs(cross) > 1e-12 * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
+
+
 def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
-    """The cells a path visits in order: its CDT encoding (the paper's Gamma of the path).
+    """The cells a local-frame path visits in order: its CDT encoding (the paper's Gamma).
 
     Walks each segment through the convex cells: in a cell the segment leaves where it first
-    crosses an outward half-plane; the next cell is the one holding the exit point that the
-    segment goes deepest into (corners and cutlines belong to several cells).
+    crosses an edge's line outward; the next cell is the one holding the exit point that the
+    segment goes deepest into (corners and cutlines belong to several cells). An exit point
+    rounded off every cell continues into the cells across the current cell's cutlines.
     """
     seq: list[int] = []
-    planes = locator.planes
     for p, q in zip(path[:-1], path[1:], strict=True):
         d = q - p
         if not d.any():
             continue
-        s = 0.0
+        s, cur = 0.0, -1
         for _ in range(4 * topo.n_cells + 4):
             x = p + s * d
+            cells = locator.cells_at((float(x[0]), float(x[1])))
+            if not cells and cur >= 0:
+                cells = _across_cutlines(topo, cur)
             best, best_exit = -1, s
-            for c in locator.cells_at((float(x[0]), float(x[1]))):
-                pl = planes[c]
-                nd = pl[:, 0] * d[0] + pl[:, 1] * d[1]
-                slack = pl[:, 2] + locator.eps - (pl[:, 0] * p[0] + pl[:, 1] * p[1])
-                out = nd > 0
-                exit_s = float(np.min(slack[out] / nd[out])) if out.any() else np.inf
+            for c in cells:
+                exit_s = _exit(locator.edge_xy[topo.cell_ptr[c] : topo.cell_ptr[c + 1]], p, d)
                 if exit_s > best_exit + 1e-12:
                     best, best_exit = c, exit_s
             if best < 0:
@@ -238,5 +287,21 @@ def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
                 seq.append(best)
             if best_exit >= 1.0:
                 break
-            s = best_exit
+            s, cur = best_exit, best
     return seq
+
+
+def _exit(edges: np.ndarray, p: np.ndarray, d: np.ndarray) -> float:
+    """Parameter s where p + s d leaves the convex cell with these (ax, ay, bx, by) edges."""
+    nx, ny = edges[:, 3] - edges[:, 1], edges[:, 0] - edges[:, 2]  # outward normals (ccw)
+    nd = nx * d[0] + ny * d[1]
+    slack = nx * (edges[:, 0] - p[0]) + ny * (edges[:, 1] - p[1])
+    out = nd > 0
+    return float(np.min(slack[out] / nd[out])) if out.any() else np.inf
+
+
+def _across_cutlines(topo: Topology, cell: int) -> list[int]:
+    """The cells that share a cutline with ``cell``."""
+    cuts = topo.cell_edge_cutline[topo.cell_ptr[cell] : topo.cell_ptr[cell + 1]]
+    pairs = topo.cutline_cells[cuts[cuts >= 0]]
+    return sorted(set(pairs.ravel().tolist()) - {cell})

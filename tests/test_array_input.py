@@ -22,7 +22,7 @@ def _pixels(seed: int = 0) -> np.ndarray:
 
 
 def _goals(m, n: int = 300, seed: int = 1) -> np.ndarray:
-    b = m.topology.bounds
+    b = np.asarray(m.user_bounds)
     pts = np.random.default_rng(seed).uniform(b[:2], b[2:], (4 * n, 2))
     return pts[m.locate(pts) >= 0][:n]
 

@@ -271,7 +271,6 @@ def get_goal(
 ) -> None:
     """GetGoal for every goal given, streamed to stdout in the chosen format."""
     from cdt_cli.api import load_init
-    from cdt_cli.getgoal import cell_sequence
 
     if not goal and goals_file is None:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
@@ -286,7 +285,7 @@ def get_goal(
                 if several:
                     d["source"] = init.source_of(r)
                 if encoding and r.path is not None:
-                    d["encoding"] = cell_sequence(init.map.topology, init.map.locator, r.path)
+                    d["encoding"] = init.encoding(r)
                 outcome.note(r)
                 writer.write(d, r.turns)
     finally:
