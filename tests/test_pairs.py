@@ -164,6 +164,10 @@ def test_bad_pairs_are_one_line_errors(grid):
     assert code == 2 and "--jobs" in err
     code, _, err = run_cli("pairs", d / "g.cdtmap", "--scen", d / "missing.scen")
     assert code == 2 and "missing.scen" in err
+    code, _, err = run_cli(
+        "pairs", d / "g.cdtmap", "--scen", d / "g.map.scen", "--scheduler", "nonsense::"
+    )
+    assert code == 2 and "cannot reach the Dask scheduler" in err and err.count("\n") == 1
 
 
 def test_a_start_in_an_obstacle_fails_only_its_rows(grid):
