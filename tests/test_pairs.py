@@ -108,6 +108,13 @@ def test_jobs_1_and_jobs_2_print_the_same(grid):
     header = outs[0][1].splitlines()[0]
     assert header.startswith("start_x,start_y,goal_x,goal_y,reachable,length")
     assert len(json.loads(outs[1][1])) == len(grid[2])
+    code, out, _ = run_cli(
+        "pairs", d / "g.cdtmap", "--scen", d / "g.map.scen", "--jobs", "1", "--format", "geojson"
+    )
+    features = json.loads(out)["features"]
+    assert code == 0 and [f["properties"]["start"] for f in features] == [
+        r["start"] for r in json.loads(outs[1][1])
+    ]
 
 
 def test_random_pairs_in_input_order(grid):

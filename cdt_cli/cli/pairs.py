@@ -21,7 +21,7 @@ HELP = """Answer many (start, goal) pairs: one SetInit per distinct start, in pa
 Exit code 0: every pair reachable; 3: some pair unreachable (the others are answered);
 2: bad input, e.g. a start or goal outside the map or inside an obstacle."""
 
-FORMATS = ("jsonl", "csv", "json", "text")
+FORMATS = ("jsonl", "csv", "json", "geojson", "text")
 
 
 def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
