@@ -1,9 +1,10 @@
 """Pictures of a map's topology: obstacles, free space, cells and cutlines, plus a legend.
 
 Layers are separate functions on a :class:`MapCanvas`, which owns the image and the transform
-from the map's local frame (a raster's pixel frame) to image pixels: the base (free space, cells, walls, cutlines), then the
-plan overlays (an exact distance heatmap with iso-distance lines, encoding-set pieces on the
-cutlines coloured by root, optimal paths, the start), then a legend and a colour bar.
+from the map's local frame (a raster's pixel frame) to image pixels: the base (free space,
+cells, walls, cutlines), then the plan overlays (an exact distance heatmap with iso-distance
+lines, encoding-set pieces on the cutlines coloured by root, optimal paths, the start or
+sources), then a legend and a colour bar.
 """
 
 from __future__ import annotations
@@ -519,6 +520,15 @@ def _point_text(xy: Sequence[float]) -> str:
     return f"({xy[0]:.4g}, {xy[1]:.4g})"
 
 
+def _start_text(init: Init) -> str:
+    """The legend's start entry: the start, or the sources of a several-start init."""
+    starts = init.starts
+    if len(starts) == 1:
+        return f"start {_point_text(init.start)}"
+    shown = ", ".join(_point_text(p) for p in starts[:3].tolist())
+    return f"{len(starts)} sources {shown}{', ...' if len(starts) > 3 else ''}"
+
+
 def render_plan(
     init: Init,
     *,
@@ -557,7 +567,7 @@ def render_plan(
         image = canvas.image
         return image if bar is None else add_colour_bar(image, *bar, frame_units(init.map.frame))
     entries += [
-        (f"start {_point_text(init.start)}", START),
+        (_start_text(init), START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
     ]
     for r in goals[:6]:
@@ -589,8 +599,9 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
     field = canvas_field(canvas, init)
     bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
-    draw_start(canvas, init.arrays["start"])
-    entries = [(f"start {_point_text(init.start)}", START), ("obstacle", OBSTACLE)]
+    for start in init._local_starts():
+        draw_start(canvas, start)
+    entries = [(_start_text(init), START), ("obstacle", OBSTACLE)]
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))
     image = add_legend(canvas.image, entries)
