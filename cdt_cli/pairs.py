@@ -178,6 +178,7 @@ def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
     from concurrent.futures import ProcessPoolExecutor
 
     first = answer_groups(m, groups[:1])
+    jobs = min(jobs, len(groups) - 1)
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     with ProcessPoolExecutor(
         max_workers=jobs,
