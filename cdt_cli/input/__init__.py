@@ -81,8 +81,15 @@ def read_source(
         from cdt_cli.input.array import read_array
 
         check_close(close)
-        source = read_array(path, unknown=unknown, frame=frame, max_pixels=max_pixels,
-                            occupied_thresh=occupied_thresh, free_thresh=free_thresh, negate=negate)
+        source = read_array(
+            path,
+            unknown=unknown,
+            frame=frame,
+            max_pixels=max_pixels,
+            occupied_thresh=occupied_thresh,
+            free_thresh=free_thresh,
+            negate=negate,
+        )
         return _closed(source, close) if close else source
     p = Path(path)
     try:
