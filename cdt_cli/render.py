@@ -3,8 +3,8 @@
 Layers are separate functions on a :class:`MapCanvas`, which owns the image and the transform
 from the map's local frame (a raster's pixel frame) to image pixels: the base (free space,
 cells, walls, cutlines), then the plan overlays (an exact distance heatmap with iso-distance
-lines, encoding-set pieces on the cutlines coloured by root, optimal paths, the start), then a
-legend and a colour bar.
+lines, encoding-set pieces on the cutlines coloured by root, optimal paths, the start or
+sources), then a legend and a colour bar.
 """
 
 from __future__ import annotations
@@ -321,7 +321,7 @@ def draw_pieces(canvas: MapCanvas, t: Topology, init: Init, *, thickness: int | 
     """Encoding-set pieces on the cutlines, coloured by root, and each root as a small dot of
     the same colour; returns the number of distinct roots."""
     segs, roots = piece_segments(t, init)
-    xy = np.vstack([t.corners, init.arrays["start"][None]])
+    xy = np.vstack([t.corners, init._local_starts()])
     for r in np.unique(roots).tolist():
         colour = root_colour(r)
         canvas.segments(segs[roots == r], colour, thickness=thickness or canvas.line)
@@ -422,29 +422,52 @@ def topology_legend(t: Topology, *, tinted: bool = True) -> list[tuple[str, Colo
     ]
 
 
+STYLES = ("full", "plain")  # plain: the map and the paths only (no cells, pieces, legend)
+
+
+def free_space_box(t: Topology, margin: float = 0.02) -> tuple[float, float, float, float]:
+    """The free space's bounding box (x0, y0, x1, y1), grown by ``margin`` of its long side so
+    that walls at its edge stay visible: ``render --crop`` on a large SLAM map."""
+    lo, hi = t.corners.min(axis=0), t.corners.max(axis=0)
+    pad = margin * float(max(hi - lo))
+    return float(lo[0] - pad), float(lo[1] - pad), float(hi[0] + pad), float(hi[1] + pad)
+
+
 def topology_canvas(
     topology: Topology,
     *,
     occupied: np.ndarray | None = None,
     raster_shape: tuple[int, int] | None = None,
     max_size: int = 2000,
+    window: Sequence[float] | None = None,
+    style: str = "full",
 ) -> MapCanvas:
     """The base picture without legend: background, cells, walls and cutlines.
 
     The topology is in its local frame: a raster's pixel frame, so ``occupied`` (that raster)
     or ``raster_shape`` set the picture's area; without either the bounds are fitted to it.
+    ``window`` (x0, y0, x1, y1, local frame) shows that box only (drawn from the polygons, not
+    the raster); ``style="plain"`` leaves out the cells and cutlines.
     """
+    if window is not None and occupied is not None:
+        raise ValueError("a window is drawn from the polygons, not from a raster")
     shape = np.shape(occupied)[:2] if occupied is not None else raster_shape
+    if window is not None:
+        shape = None
     canvas = MapCanvas.fit(
-        topology.bounds, raster_shape=tuple(shape) if shape else None, max_size=max_size
+        topology.bounds if window is None else window,
+        raster_shape=tuple(shape) if shape else None,
+        max_size=max_size,
     )
     if occupied is None:
         draw_free_space(canvas, topology)
     else:
         draw_occupancy(canvas, occupied)
-    draw_cells(canvas, topology)
+    if style != "plain":
+        draw_cells(canvas, topology)
     draw_walls(canvas, topology)
-    draw_cutlines(canvas, topology)
+    if style != "plain":
+        draw_cutlines(canvas, topology)
     return canvas
 
 
@@ -454,22 +477,39 @@ def render_topology(
     occupied: np.ndarray | None = None,
     raster_shape: tuple[int, int] | None = None,
     max_size: int = 2000,
+    window: Sequence[float] | None = None,
+    style: str = "full",
 ) -> np.ndarray:
-    """BGR uint8 picture of the topology with a legend strip below the map area."""
+    """BGR uint8 picture of the topology with a legend strip below the map area (none when
+    ``style="plain"``)."""
     canvas = topology_canvas(
-        topology, occupied=occupied, raster_shape=raster_shape, max_size=max_size
+        topology,
+        occupied=occupied,
+        raster_shape=raster_shape,
+        max_size=max_size,
+        window=window,
+        style=style,
     )
+    if style == "plain":
+        return canvas.image
     return add_legend(canvas.image, topology_legend(topology))
 
 
-def plan_canvas(init: Init, *, size: int | None = None, max_size: int = 2000) -> MapCanvas:
-    """A blank canvas over the init's map (in its local frame): its raster when it was built
-    from one, else its bounds; ``size`` fixes the long side (e.g. the raster times a scale)."""
+def plan_canvas(
+    init: Init,
+    *,
+    size: int | None = None,
+    max_size: int = 2000,
+    window: Sequence[float] | None = None,
+) -> MapCanvas:
+    """A blank canvas over the init's map (in its local frame): ``window`` (x0, y0, x1, y1)
+    when given, else its raster when it was built from one, else its bounds; ``size`` fixes
+    the long side (e.g. the raster times a scale)."""
     m = init.map
-    shape = m.meta.get("raster_shape")
+    shape = m.meta.get("raster_shape") if window is None else None
     low = min(600, max_size) if size is None else size
     return MapCanvas.fit(
-        m.topology.bounds,
+        m.topology.bounds if window is None else window,
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size if size is None else size,
         min_size=low,
@@ -480,18 +520,32 @@ def _point_text(xy: Sequence[float]) -> str:
     return f"({xy[0]:.4g}, {xy[1]:.4g})"
 
 
+def _start_text(init: Init) -> str:
+    """The legend's start entry: the start, or the sources of a several-start init."""
+    starts = init.starts
+    if len(starts) == 1:
+        return f"start {_point_text(init.start)}"
+    shown = ", ".join(_point_text(p) for p in starts[:3].tolist())
+    return f"{len(starts)} sources {shown}{', ...' if len(starts) > 3 else ''}"
+
+
 def render_plan(
     init: Init,
     *,
     goals: Sequence[GoalResult] = (),
     distance: bool = False,
     max_size: int = 2000,
+    window: Sequence[float] | None = None,
+    style: str = "full",
 ) -> np.ndarray:
     """The map's dissection with a start's plan: encoding-set pieces coloured by root, the
     optimal paths to ``goals``, optionally the exact distance heatmap under the dissection,
-    a legend and (with the heatmap) a colour bar below."""
+    a legend and (with the heatmap) a colour bar below. ``window``: show that box only (see
+    ``plan_canvas``); ``style="plain"``: the map, the heatmap if asked, the start and the
+    paths, without cells, cutlines, pieces or legend."""
     t = init.map.topology
-    canvas = plan_canvas(init, max_size=max_size)
+    plain = style == "plain"
+    canvas = plan_canvas(init, max_size=max_size, window=window)
     draw_free_space(canvas, t)
     bar, unreached = None, False
     entries = topology_legend(t, tinted=not distance)
@@ -499,16 +553,21 @@ def render_plan(
         field = canvas_field(canvas, init)
         bar = draw_distance(canvas, field)
         unreached = unreached_free(canvas, init, field)
-    else:
+    elif not plain:
         draw_cells(canvas, t)
     draw_walls(canvas, t)
-    draw_cutlines(canvas, t)
-    # thin pieces over a heatmap, so that the colours underneath stay readable
-    n_roots = draw_pieces(canvas, t, init, thickness=1 if distance else None)
+    if not plain:
+        draw_cutlines(canvas, t)
+        # thin pieces over a heatmap, so that the colours underneath stay readable
+        n_roots = draw_pieces(canvas, t, init, thickness=1 if distance else None)
     draw_paths(canvas, goals, init.map.to_local)
-    draw_start(canvas, init.arrays["start"])
+    for start in init._local_starts():
+        draw_start(canvas, start)
+    if plain:
+        image = canvas.image
+        return image if bar is None else add_colour_bar(image, *bar, frame_units(init.map.frame))
     entries += [
-        (f"start {_point_text(init.start)}", START),
+        (_start_text(init), START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
     ]
     for r in goals[:6]:
@@ -540,8 +599,9 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
     field = canvas_field(canvas, init)
     bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
-    draw_start(canvas, init.arrays["start"])
-    entries = [(f"start {_point_text(init.start)}", START), ("obstacle", OBSTACLE)]
+    for start in init._local_starts():
+        draw_start(canvas, start)
+    entries = [(_start_text(init), START), ("obstacle", OBSTACLE)]
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))
     image = add_legend(canvas.image, entries)

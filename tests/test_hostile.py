@@ -402,7 +402,7 @@ def test_devices_are_refused_promptly_in_bounded_memory(built, args):
 def test_endless_stdin_goals_are_refused_at_the_first_long_line(built):
     with open("/dev/zero", "rb") as zero:
         r = run_limited(["get-goal", built / "m.cdtinit", "--goals", "-"], stdin=zero, timeout=30)
-    assert "stdin:1: line longer than" in one_error(r.returncode, r.stderr)
+    assert "-:1: line longer than" in one_error(r.returncode, r.stderr)
 
 
 def test_a_10_mb_goal_line_is_not_echoed(built):

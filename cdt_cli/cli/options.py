@@ -144,7 +144,7 @@ def goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
         if sys.stdin is None:
             raise CdtError("--goals -: standard input is closed")
         stream = getattr(sys.stdin, "buffer", sys.stdin)
-        yield from _lines(stream, "stdin")
+        yield from _lines(stream, "-")
         return
     try:
         stream = open(source, "rb")  # noqa: SIM115 - closed below
