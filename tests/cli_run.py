@@ -22,3 +22,14 @@ def run_cli(*args: str, stdin: str = "") -> tuple[int, str, str]:
     finally:
         sys.argv, sys.stdin, sys.stdout, sys.stderr = old
     return code, out.getvalue(), err.getvalue()
+
+
+def error_line(code: int, err: str) -> str:
+    """The ``cdt: error:`` line of a refused run: exit 2, no traceback, one error line, after
+    the command's usage line for a usage error (as click prints it)."""
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert "Traceback" not in err and "\u2500" not in err and "\u256d" not in err, err
+    assert lines and lines[-1].startswith("cdt: error:"), err
+    assert len(lines) == 1 or (len(lines) == 2 and lines[0].startswith("Usage: cdt ")), err
+    return lines[-1]

@@ -196,7 +196,7 @@ def test_exit_codes_as_get_goal(rooms):
     code, out, err = _plan(rooms, "--start", "5", "17", "--goal", "50", "20", "--format", "jsonl")
     assert code == 3 and _jsonl(out)[0]["reachable"] is False
     code, out, err = _plan(rooms, "--start", "5", "17", "--goal", "18", "15")
-    assert code == 2 and "inside an obstacle" in err
+    assert code == 4 and "inside an obstacle" in err
 
 
 @pytest.mark.parametrize(

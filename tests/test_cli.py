@@ -120,7 +120,9 @@ def test_unreachable_goal_exits_3_and_others_are_answered(two_rooms):
         (("nan", "3"), "finite"),
     ],
 )
-def test_goal_not_free_exits_2_with_a_message(two_rooms, goal, why):
+def test_goal_not_free_exits_4_with_a_message(two_rooms, goal, why):
+    """A goal outside free space: exit 4, the other goals answered; a goal that is not a
+    number is bad input: exit 2."""
     code, out, err = run_cli(
         "get-goal",
         two_rooms / "rooms.cdtinit",
@@ -132,7 +134,7 @@ def test_goal_not_free_exits_2_with_a_message(two_rooms, goal, why):
         "--format",
         "jsonl",
     )
-    assert code == 2
+    assert code == (2 if why == "finite" else 4)
     assert why in err and "Traceback" not in err
     if why != "finite":
         bad, ok = _jsonl(out)

@@ -183,7 +183,7 @@ def options_of(command: str) -> frozenset[str]:
 @cache
 def every_option() -> frozenset[str]:
     scripts = [p for d in ("bench", "examples") for p in (REPO / d).glob("*.py")]
-    found = set().union(*(options_of(f"cdt {s}") for s in subcommands()))
+    found = set().union(options_of("cdt"), *(options_of(f"cdt {s}") for s in subcommands()))
     for p in scripts:
         found |= options_of(f"python {p.relative_to(REPO)}")
     return frozenset(found)

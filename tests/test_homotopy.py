@@ -11,7 +11,7 @@ import math
 import cv2
 import numpy as np
 import pytest
-from cli_run import run_cli
+from cli_run import error_line, run_cli
 from raster_check import path_crosses_blocked
 
 import cdt_cli
@@ -177,7 +177,7 @@ def test_cli_in_class_and_alternatives(tmp_path):
         (("--in-class", "1,x"), "list of cell ids"),
         (("--in-class", "99999"), "not a cell of this map"),
         (("--alternatives", "0"), "at least 1"),
-        (("--alternatives", "2", "--in-class", "1"), "not allowed with"),
+        (("--alternatives", "2", "--in-class", "1"), "exclude each other"),
     ],
 )
 def test_bad_class_options(tmp_path, args, message):
@@ -187,7 +187,7 @@ def test_bad_class_options(tmp_path, args, message):
     code, _, err = run_cli(
         "get-goal", tmp_path / "s.cdtinit", "--goal", repr(g[0]), repr(g[1]), *args
     )
-    assert code == 2 and message in err and err.count("\n") == 1
+    assert message in error_line(code, err)
 
 
 def test_unreachable_goal_has_no_class(tmp_path):
@@ -210,7 +210,7 @@ def test_cli_goals_outside_free_space_or_unreachable_still_answer_the_others(tmp
     base = ("get-goal", tmp_path / "s.cdtinit", "--alternatives", "2", "--format", "jsonl")
     code, out, err = run_cli(*base, "--goal", "10", "15", "--goal", "6", "7")
     rows = [json.loads(x) for x in out.splitlines()]
-    assert code == 2 and "inside an obstacle" in err
+    assert code == 4 and "inside an obstacle" in err
     assert [r["rank"] for r in rows[:2]] == [0, 1] and rows[2]["error"]
     code, out, _ = run_cli(*base, "--goal", "10", "15", "--goal", "25", "5")
     rows = [json.loads(x) for x in out.splitlines()]

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from cli_run import run_cli
+from cli_run import error_line, run_cli
 
 from cdt_cli import api
 from cdt_cli.cache import DEFAULT_MAX_BYTES, EVICT_GRACE_SECONDS, parse_size
@@ -30,12 +30,9 @@ START, GOAL = ("--start", "5", "17"), ("--goal", "35", "35")
 
 
 def one_error(code: int, err: str) -> str:
-    """The single ``cdt: error:`` line of a refused run (exit 2, no traceback)."""
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1 and lines[0].startswith("cdt: error:"), err
-    assert "Traceback" not in err
-    return lines[0]
+    """The single ``cdt: error:`` line of a refused run (exit 2, no traceback; a usage error
+    has the usage line before it)."""
+    return error_line(code, err)
 
 
 def run_limited(args: list, *, mem_mb: int = 1500, stdin=None, timeout: float = 60, **kw):
@@ -637,7 +634,7 @@ def test_bad_input_is_one_line_and_exit_2(built, case):
 
 def test_a_huge_goal_is_outside_the_map_without_warnings(built):
     r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e99", "1", "--goal", "35", "35"])
-    assert r.returncode == 2 and "outside the map" in r.stderr
+    assert r.returncode == 4 and "outside the map" in r.stderr
     assert "Warning" not in r.stderr and "Traceback" not in r.stderr
     assert "length" in r.stdout  # the good goal is still answered
     r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e308", "1"])
@@ -656,7 +653,7 @@ def test_a_huge_goal_is_outside_the_map_without_warnings(built):
 def test_negative_numbers_in_every_spelling_are_values(built):
     for y in ("-5e6", "-5E+6", "-.5", "-5."):
         code, out, err = run_cli("get-goal", built / "m.cdtinit", "--goal", "35", y)
-        assert code == 2 and "outside the map" in err, err
+        assert code == 4 and "outside the map" in err, err
 
 
 def test_stdout_on_a_full_disk_or_closed(built):

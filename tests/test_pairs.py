@@ -140,7 +140,7 @@ def test_random_pairs_in_input_order(grid):
         if want.reachable:
             assert row["length"] == pytest.approx(want.length, rel=1e-12)
     py = m.pairs(starts, goals, jobs=1)
-    assert [r.to_json() for r in py] == rows
+    assert [{**r.to_json(), "turns": r.turns if r.reachable else None} for r in py] == rows
 
 
 def test_dask_cluster_equals_jobs_1(grid):
@@ -189,6 +189,6 @@ def test_a_start_in_an_obstacle_fails_only_its_rows(grid):
     text = f"{blocked_pt[0]},{blocked_pt[1]},{g[0]},{g[1]}\n{s[0]},{s[1]},{g[0]},{g[1]}\n"
     code, out, err = run_cli("pairs", d / "g.cdtmap", "--pairs", "-", "--jobs", "1", stdin=text)
     rows = _rows(out)
-    assert code == 2 and "inside an obstacle" in err
+    assert code == 4 and "inside an obstacle" in err
     assert rows[0]["reachable"] is False and "inside an obstacle" in rows[0]["error"]
     assert rows[1]["reachable"] is True

@@ -6,7 +6,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from cli_run import run_cli
+from cli_run import error_line, run_cli
 
 import cdt_cli
 from cdt_cli.render import CUTLINE, OBSTACLE, PATH
@@ -74,10 +74,10 @@ def test_window_and_plain_style(room):
     [
         (("--window", "1", "2", "1", "5"), "has no area"),
         (("--window", "1", "2", "x", "5"), "--window must be two numbers"),
-        (("--crop", "--window", "0", "0", "5", "5"), "not allowed with"),
-        (("--style", "fancy"), "invalid choice"),
+        (("--crop", "--window", "0", "0", "5", "5"), "exclude each other"),
+        (("--style", "fancy"), "is not one of"),
     ],
 )
 def test_bad_views_are_one_line_errors(room, args, message):
     code, _, err = run_cli("render", room / "room.cdtmap", "-o", room / "bad.png", *args)
-    assert code == 2 and message in err and err.count("\n") == 1
+    assert message in error_line(code, err)

@@ -1,8 +1,8 @@
 """The ``cdt`` command: one module per subcommand, each a thin call into the library.
 
-``set-init``, ``get-goal``, ``pairs``, ``plan`` and ``render`` parse their own arguments
-(``--start X Y`` and ``--goal X Y`` repeat);
-the query command goes straight to its module, so answering a goal never imports typer.
+Every subcommand is a typer command on one click group (cdt_cli.cli.params holds the options
+typer cannot declare and the shared option groups). Only the subcommand being run is imported,
+so answering a goal loads no OpenCV, shapely or numba.
 """
 
 from __future__ import annotations
@@ -15,72 +15,79 @@ import sys
 
 from cdt_cli.errors import CdtError, shown
 
-# argparse-parsed commands: name -> (module, usage line for the command list)
-ARGPARSE_COMMANDS = {
-    "set-init": ("set_init", "MAP --start X Y [--start X Y]... -o X.cdtinit [--json]"),
-    "get-goal": ("get_goal", "INIT [--goal X Y]... [--goals FILE|-] [--format ...]"),
-    "render": ("render", "MAP -o X.png [--init INIT] [--goal X Y]... [--distance]"),
-    "plan": ("plan", "INPUT --start X Y [--goal X Y]... [build-map options]"),
-    "pairs": ("pairs", "MAP (--pairs FILE|- | --scen FILE.scen) [--jobs N] [--format ...]"),
+#: subcommand -> (module in cdt_cli.cli, function), in the order ``cdt --help`` lists them
+COMMANDS = {
+    "build-map": ("build_map", "build_map"),
+    "set-init": ("set_init", "set_init"),
+    "info": ("info", "info"),
+    "get-goal": ("get_goal", "get_goal"),
+    "pairs": ("pairs", "pairs"),
+    "export": ("export", "export"),
+    "render": ("render", "render"),
+    "distance-field": ("distance_field", "distance_field"),
+    "plan": ("plan", "plan"),
 }
+GROUPS = {"cache": ("cache", "app")}
+
+HELP = """Globally optimal 2D paths from one start to every point (CDT-Dijkstra).
+
+build-map once per map, set-init once per start, then get-goal for any number of goals."""
 
 
-def _module(name: str):
-    return importlib.import_module(f"cdt_cli.cli.{ARGPARSE_COMMANDS[name][0]}")
-
-
-def build_app():
-    """The typer app of every subcommand (built only when a typer command runs)."""
+def build_app(only: str | None = None):
+    """The click group of the subcommands; with ``only``, that subcommand alone is imported
+    (so that answering a goal loads nothing the other commands need), and help and errors
+    still name it ``cdt ONLY``."""
     import typer
 
-    from cdt_cli.cli.build_map import build_map
-    from cdt_cli.cli.cache import cache_clear, cache_list
-    from cdt_cli.cli.distance_field import distance_field
-    from cdt_cli.cli.export import export
-    from cdt_cli.cli.info import info
+    from cdt_cli.cli.params import CdtCommand
 
     app = typer.Typer(
         name="cdt",
-        help="Globally optimal 2D paths from one start to every point (CDT-Dijkstra).\n\n"
-        "build-map once per map, set-init once per start, then get-goal for any number of "
-        "goals.",
+        help=HELP,
         no_args_is_help=True,
         add_completion=False,
         pretty_exceptions_enable=False,
+        rich_markup_mode=None,
         context_settings={"help_option_names": ["-h", "--help"]},
     )
 
-    def listed(name: str) -> None:
-        """List an argparse command in the app's help; it runs through its own parser."""
-        module = _module(name)
+    def show_version(value: bool) -> None:
+        if value:
+            from cdt_cli import __version__
 
-        def entry(ctx) -> None:
-            module.main(ctx.args)
+            print(f"cdt {__version__}")
+            raise typer.Exit()
 
-        entry.__annotations__ = {"ctx": typer.Context, "return": None}
+    @app.callback()
+    def top(
+        version: bool = typer.Option(
+            False,
+            "--version",
+            callback=show_version,
+            is_eager=True,
+            show_default=False,
+            help="Print the version and exit.",
+        ),
+        debug: bool = typer.Option(
+            False,
+            "--debug",
+            show_default=False,
+            help="Show the traceback of an internal error (also CDT_DEBUG=1; anywhere on the "
+            "line).",
+        ),
+    ) -> None:
+        del version, debug  # --version acts in its callback; main() reads --debug itself
 
-        app.command(
-            name,
-            help=f"{module.HELP}\n\nUsage: cdt {name} {ARGPARSE_COMMANDS[name][1]} "
-            f"(see cdt {name} --help)",
-            context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
-            add_help_option=False,
-        )(entry)
-
-    app.command("build-map")(build_map)
-    listed("set-init")
-    app.command("info")(info)
-    listed("get-goal")
-    listed("pairs")
-    app.command("export")(export)
-    listed("render")
-    app.command("distance-field")(distance_field)
-    listed("plan")
-    cache_app = typer.Typer(help="The cache of built maps and SetInits used by cdt plan.")
-    cache_app.command("list")(cache_list)
-    cache_app.command("clear")(cache_clear)
-    app.add_typer(cache_app, name="cache")
-    return app
+    for name, (module, func) in COMMANDS.items():
+        if only is None or only == name:
+            command = getattr(importlib.import_module(f"cdt_cli.cli.{module}"), func)
+            app.command(name, cls=CdtCommand)(command)
+    for name, (module, attr) in GROUPS.items():
+        if only is None or only == name:
+            group = getattr(importlib.import_module(f"cdt_cli.cli.{module}"), attr)()
+            app.add_typer(group, name=name)
+    return typer.main.get_command(app)
 
 
 def main() -> None:
@@ -100,10 +107,7 @@ def main() -> None:
     try:
         if sys.stdout is None:
             raise CdtError("standard output is closed")
-        if args[:1] and args[0] in ARGPARSE_COMMANDS:
-            _module(args[0]).main(args[1:])
-        else:
-            build_app()(args=args, prog_name="cdt")
+        _run(args)
         sys.stdout.flush()  # a full disk or closed pipe shows here, not at interpreter exit
     except CdtError as e:
         _fail(f"cdt: error: {e}", 2)
@@ -128,6 +132,30 @@ def main() -> None:
             "for details)",
             1,
         )
+
+
+def _run(args: list[str]) -> None:
+    """Parse and run; a usage error prints the usage line, then one ``cdt: error:`` line, and
+    exits 2, like every other bad input."""
+    from cdt_cli.cli.params import ClickException, UsageError
+
+    known = args[0] if args and (args[0] in COMMANDS or args[0] in GROUPS) else None
+    group = build_app(known)
+    try:
+        code = group.main(args=args, prog_name="cdt", standalone_mode=False)
+    except UsageError as e:
+        if e.ctx is not None:
+            print(e.ctx.get_usage(), file=sys.stderr)
+        help_hint = f" (see {e.ctx.command_path} --help)" if e.ctx is not None else ""
+        _fail(f"cdt: error: {_one_line(e.format_message())}{help_hint}", 2)
+    except ClickException as e:
+        _fail(f"cdt: error: {_one_line(e.format_message())}", 2)
+    if isinstance(code, int) and code:
+        sys.exit(code)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
 
 
 def _os_error_text(e: OSError) -> str:

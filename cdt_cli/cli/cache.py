@@ -8,10 +8,14 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import JSON, print_json
+from cdt_cli.cli.options import print_json
+from cdt_cli.cli.params import JSON, CdtCommand
 
 CACHE_DIR = typer.Option(
-    None, "--cache-dir", help="Cache folder (default $XDG_CACHE_HOME/cdt or ~/.cache/cdt)."
+    None,
+    "--cache-dir",
+    metavar="DIR",
+    help="Cache folder (default $XDG_CACHE_HOME/cdt or ~/.cache/cdt).",
 )
 
 
@@ -76,3 +80,15 @@ def cache_clear(cache_dir: Path | None = CACHE_DIR) -> None:
     root = _root(cache_dir)
     removed, freed = clear(root)
     print(f"{root}: removed {_maps(removed)}, freed {human_size(freed)}")
+
+
+def app() -> typer.Typer:
+    """``cdt cache``: its subcommands."""
+    group = typer.Typer(
+        help="The cache of built maps and SetInits used by cdt plan.",
+        no_args_is_help=True,
+        rich_markup_mode=None,
+    )
+    group.command("list", cls=CdtCommand)(cache_list)
+    group.command("clear", cls=CdtCommand)(cache_clear)
+    return group

@@ -11,6 +11,7 @@ from pathlib import Path
 import typer
 
 from cdt_cli.cli.options import output_path
+from cdt_cli.cli.params import MAP_FILE, output_option
 from cdt_cli.errors import CdtError
 
 FORMATS = {".npy": "NumPy array", ".tiff": "TIFF", ".tif": "TIFF", ".png": "heatmap picture"}
@@ -18,15 +19,11 @@ FORMATS = {".npy": "NumPy array", ".tiff": "TIFF", ".tif": "TIFF", ".png": "heat
 
 def distance_field(
     init_file: Path = typer.Argument(..., metavar="INIT", help="A .cdtinit file from set-init."),
-    output: Path = typer.Option(
-        ..., "--output", "-o", help="The file to write: .npy, .tiff/.tif (float32) or .png."
-    ),
+    output: Path = output_option("The file to write: .npy, .tiff/.tif (float32) or .png."),
     scale: float = typer.Option(
-        1.0, help="Grid pixels per raster pixel (2: twice as fine, 0.5: half as fine)."
+        1.0, metavar="S", help="Grid pixels per raster pixel (2: twice as fine, 0.5: half as fine)."
     ),
-    map_file: Path | None = typer.Option(
-        None, "--map", help="The .cdtmap, if it has moved since set-init."
-    ),
+    map_file: Path | None = MAP_FILE,
 ) -> None:
     """Write the exact distance from the start at every pixel centre of the map's raster.
 

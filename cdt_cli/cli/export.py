@@ -8,11 +8,12 @@ from pathlib import Path
 import typer
 
 from cdt_cli.cli.options import output_path
+from cdt_cli.cli.params import output_option
 
 
 def export(
     file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap file."),
-    output: Path = typer.Option(..., "--output", "-o", help="The .geojson file to write."),
+    output: Path = output_option("The .geojson file to write."),
 ) -> None:
     """Write the free space (role "free"), cells ("cell") and cutlines ("cutline") as GeoJSON."""
     from cdt_cli.api import load_map

@@ -1,42 +1,33 @@
 """cdt get-goal: optimal paths to goals, answered from a .cdtinit file (GetGoal).
 
 Goals stream from --goal options, a file or stdin in chunks, so any number can be answered in
-bounded memory. Exit code 0: all reachable; 3: some unreachable; 2: some goal not free.
+bounded memory; from a pipe or a terminal each line is answered as soon as it is read. The
+streaming contract: answers come out in input order, and a bad goal line stops the run (exit 2)
+after the answers of every line before it have been written.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
+import os
+import stat
 import sys
 from collections.abc import Iterator
-from enum import Enum
 from pathlib import Path
 
-from cdt_cli.cli.options import (
-    ArgParser,
-    add_goal_option,
-    check_goals_source,
-    goal_lines,
-    parse_goal_line,
-    parse_point,
-)
+import typer
+
+from cdt_cli.cli.options import goal_lines, parse_goal_line
+from cdt_cli.cli.params import EXIT_CODES, GOAL_OPTIONS, MAP_FILE, Format, usage_error, with_options
 from cdt_cli.errors import CdtError
+
+__all__ = ["Format", "Outcome", "answer", "check_goals", "get_goal"]
 
 CHUNK = 65536
 
 
-class Format(str, Enum):
-    text = "text"
-    json = "json"
-    jsonl = "jsonl"
-    csv = "csv"
-    geojson = "geojson"
-
-
-def _goals(goal: list[list[str]], goals_file: str | None) -> Iterator[tuple[float, float]]:
-    for g in goal:
-        yield parse_point(g, "--goal")
+def _goals(goal: list, goals_file: str | None) -> Iterator[tuple[float, float]]:
+    yield from goal
     if goals_file is not None:
         for where, n, text in goal_lines(goals_file):
             yield parse_goal_line(where, n, text)
@@ -59,6 +50,18 @@ def _chunks(it: Iterator, size: int) -> Iterator[list]:
         yield chunk
 
 
+def is_live(goals_file: str | None) -> bool:
+    """Whether goals come from a pipe or a terminal (answered line by line), not a file."""
+    if goals_file is None:
+        return False
+    try:
+        fd = sys.stdin.fileno() if goals_file == "-" else None
+        mode = os.fstat(fd).st_mode if fd is not None else os.stat(goals_file).st_mode
+    except (OSError, AttributeError, ValueError):
+        return goals_file == "-"  # an in-memory stdin (tests): treat it as a pipe
+    return not stat.S_ISREG(mode)
+
+
 def _fmt(v: float) -> str:
     return f"{v:.10g}"
 
@@ -66,22 +69,31 @@ def _fmt(v: float) -> str:
 class _Writer:
     """Writes results in one format, streaming (json and geojson wrap them in one document)."""
 
-    def __init__(self, fmt: Format, lead: tuple[str, ...] = ()) -> None:
-        """``lead``: fields written before the goal: "start" (a point), "source" (an index)."""
+    def __init__(
+        self, fmt: Format, lead: tuple[str, ...] = (), *, encoding: bool = False, live=False
+    ) -> None:
+        """``lead``: fields written before the goal: "start" (a point), "source" (an index),
+        "rank"; ``encoding``: a CSV column for the cells of each path; ``live``: flush each
+        answer (goals read from a pipe or a terminal)."""
         out = sys.stdout
         self.fmt, self.out, self.n, self.lead = fmt, out, 0, lead
+        self.encoding, self.live = encoding, live
         if fmt is Format.csv:
             head = "".join("start_x,start_y," if k == "start" else f"{k}," for k in lead)
-            out.write(head + "goal_x,goal_y,reachable,length,turns,path\n")
+            tail = ",encoding" if encoding else ""
+            out.write(head + f"goal_x,goal_y,reachable,length,turns,path{tail},error\n")
         elif fmt is Format.json:
             out.write("[")
         elif fmt is Format.geojson:
             out.write('{"type": "FeatureCollection", "features": [')
 
     def write(self, d: dict, turns: int) -> None:
+        """One answer; ``turns`` is added to the JSON formats' objects (null if no path)."""
         f, out = self.fmt, self.out
         sep = ",\n" if self.n else "\n"
         self.n += 1
+        if f is not Format.text and f is not Format.csv:
+            d = {**d, "turns": turns if d["path"] is not None else None}
         if f is Format.jsonl:
             out.write(json.dumps(d) + "\n")
         elif f is Format.json:
@@ -94,9 +106,10 @@ class _Writer:
             path = ";".join(f"{_fmt(x)} {_fmt(y)}" for x, y in d["path"] or [])
             length = "" if d["length"] is None else _fmt(d["length"])
             gx, gy = d["goal"]
+            cells = (" ".join(map(str, d.get("encoding", ()))) + ",") if self.encoding else ""
             out.write(
                 f"{self._lead_csv(d)}{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
-                f"{turns if d['reachable'] else ''},{path}\n"
+                f"{turns if d['reachable'] else ''},{path},{cells}{_csv_text(_reason(d))}\n"
             )
         else:
             gx, gy = d["goal"]
@@ -116,6 +129,8 @@ class _Writer:
                 out.write(f"  (snapped from ({_fmt(sx)}, {_fmt(sy)}))\n")
             if "encoding" in d:
                 out.write(f"  cells: {' '.join(map(str, d['encoding']))}\n")
+        if self.live:
+            out.flush()
 
     def _lead_csv(self, d: dict) -> str:
         cells = []
@@ -147,137 +162,136 @@ class _Writer:
         self.out.flush()
 
 
-class Outcome:
-    """Tallies answers for the exit code: 2 if some goal was not answered (its error is
-    printed), else 3 if some goal is unreachable, else 0."""
+def _reason(d: dict) -> str:
+    """Why a goal has no path: its error (not in free space), or that it is unreachable."""
+    if "error" in d:
+        return d["error"]
+    return "" if d["reachable"] else "unreachable"
 
-    def __init__(self) -> None:
+
+def _csv_text(text: str) -> str:
+    return f'"{text.replace(chr(34), chr(34) * 2)}"' if any(c in text for c in ',"\n') else text
+
+
+class Outcome:
+    """Tallies answers for the exit code (EXIT_CODES) and, unless quiet, says on stderr why a
+    goal was not answered."""
+
+    def __init__(self, quiet: bool = False) -> None:
         self.bad = self.unreachable = 0
+        self.quiet = quiet
 
     def note(self, r) -> None:
         if r.error:
             self.bad += 1
-            print(f"cdt: {r.error}", file=sys.stderr)
+            if not self.quiet:
+                print(f"cdt: {r.error}", file=sys.stderr)
         elif not r.reachable:
             self.unreachable += 1
 
     def exit(self) -> None:
         if self.bad:
-            sys.exit(2)
+            sys.exit(NOT_FREE)
         if self.unreachable:
-            sys.exit(3)
+            sys.exit(UNREACHABLE)
 
 
-HELP = """Answer the globally optimal path to each goal (GetGoal).
+UNREACHABLE, NOT_FREE = 3, 4
 
-Exit code 0: every goal reachable; 3: some goal unreachable (the others are answered);
-2: bad input, e.g. a goal outside the map or inside an obstacle."""
+HELP = f"""Answer the globally optimal path to each goal (GetGoal).
 
+Each answer says why a goal has no path: the 'error' of a goal outside free space (in CSV the
+error column, which says 'unreachable' for a goal in another component).
 
-def add_goal_arguments(p) -> None:
-    """The goal and output options, shared with ``cdt plan``."""
-    add_goal_option(p, "A goal point, in the map's frame (repeatable).")
-    p.add_argument(
-        "--goals",
-        dest="goals_file",
-        metavar="FILE|-",
-        help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin.",
-    )
-    p.add_argument(
-        "--format",
-        dest="fmt",
-        choices=[f.value for f in Format],
-        default="text",
-        help="Output format (default: text).",
-    )
-    p.add_argument(
-        "--encoding",
-        action="store_true",
-        help="Add each path's CDT encoding (its sequence of cells).",
-    )
-    p.add_argument(
-        "--snap",
-        action="store_true",
-        help="Move goals outside free space to the nearest free point (and say so).",
-    )
+{EXIT_CODES}"""
 
 
-def parser() -> argparse.ArgumentParser:
-    p = ArgParser("cdt get-goal", HELP)
-    p.add_argument("init_file", metavar="INIT", type=Path, help="A .cdtinit file from set-init.")
-    add_goal_arguments(p)
-    p.add_argument(
-        "--map", dest="map_file", type=Path, help="The .cdtmap, if it has moved since set-init."
-    )
-    cls = p.add_mutually_exclusive_group()
-    cls.add_argument(
+def get_goal(
+    init_file: Path = typer.Argument(
+        ..., metavar="INIT", help="A .cdtinit file from set-init.", show_default=False
+    ),
+    map_file: Path | None = MAP_FILE,
+    in_class: str | None = typer.Option(
+        None,
         "--in-class",
         metavar="ENC",
         help="The shortest path homotopic to this encoding (cells joined by commas, as "
         "--encoding prints them).",
-    )
-    cls.add_argument(
+    ),
+    alternatives: int | None = typer.Option(
+        None,
         "--alternatives",
-        type=int,
         metavar="K",
         help="Up to K pairwise non-homotopic shortest paths per goal, shortest first.",
-    )
-    return p
-
-
-def main(argv: list[str]) -> None:
-    """Run ``cdt get-goal`` with its arguments (parsed here: --goal X Y repeats)."""
-    a = parser().parse_args(argv)
-    if a.in_class is not None or a.alternatives is not None:
-        classes(a)
+    ),
+    *,
+    goals: dict,
+) -> None:
+    if in_class is not None and alternatives is not None:
+        raise usage_error("--in-class and --alternatives exclude each other")
+    if in_class is not None or alternatives is not None:
+        classes(init_file, map_file, in_class, alternatives, goals)
         return
-    get_goal(a.init_file, a.goal, a.goals_file, a.fmt, a.encoding, a.map_file, a.snap)
+    answer(init_file, map_file, goals)
 
 
-def classes(a: argparse.Namespace) -> None:
+get_goal.__doc__ = HELP
+get_goal = with_options(GOAL_OPTIONS, "goals")(get_goal)
+
+
+def check_goals(goals: dict) -> None:
+    from cdt_cli.cli.options import check_goals_source
+
+    if not goals["goal"] and goals["goals_file"] is None:
+        raise CdtError("no goals: give --goal X Y or --goals FILE")
+    if goals["goals_file"] is not None:
+        check_goals_source(goals["goals_file"])
+
+
+def classes(
+    init_file: Path,
+    map_file: Path | None,
+    in_class: str | None,
+    alternatives: int | None,
+    goals: dict,
+) -> None:
     """``--in-class`` / ``--alternatives``: rows per homotopy class (cli/homotopy.py)."""
     from cdt_cli.api import load_init
     from cdt_cli.cli.homotopy import write_classes
 
-    if a.alternatives is not None and a.alternatives < 1:
-        raise CdtError(f"--alternatives must be at least 1, got {a.alternatives}")
-    goals = list(_goals(a.goal, a.goals_file))
-    if not goals:
-        raise CdtError("no goals: give --goal X Y or --goals FILE")
-    init = load_init(a.init_file, map_path=a.map_file)
-    writer = _Writer(Format(a.fmt), lead=("rank",) if a.alternatives else ())
-    outcome = Outcome()
+    if alternatives is not None and alternatives < 1:
+        raise CdtError(f"--alternatives must be at least 1, got {alternatives}")
+    check_goals(goals)
+    points = list(_goals(goals["goal"], goals["goals_file"]))
+    init = load_init(init_file, map_path=map_file)
+    writer = _Writer(
+        Format(goals["fmt"]), lead=("rank",) if alternatives else (), encoding=goals["encoding"]
+    )
+    outcome = Outcome(goals["quiet"])
     try:
-        write_classes(init, goals, a.in_class, a.alternatives, writer, outcome)
+        write_classes(init, points, in_class, alternatives, writer, outcome)
     finally:
         writer.close()
     outcome.exit()
 
 
-def get_goal(
-    init_file: Path,
-    goal: list[list[str]],
-    goals_file: str | None,
-    fmt: str,
-    encoding: bool,
-    map_file: Path | None,
-    snap: bool,
-) -> None:
-    """GetGoal for every goal given, streamed to stdout in the chosen format."""
+def answer(init_file: Path, map_file: Path | None, goals: dict) -> None:
+    """GetGoal for every goal given (GOAL_OPTIONS' values), streamed to stdout."""
     from cdt_cli.api import load_init
 
-    if not goal and goals_file is None:
-        raise CdtError("no goals: give --goal X Y or --goals FILE")
-    if goals_file is not None:
-        check_goals_source(goals_file)
+    check_goals(goals)
+    goals_file, encoding = goals["goals_file"], goals["encoding"]
     init = load_init(init_file, map_path=map_file)
     several = len(init.starts) > 1  # answers name their nearest start
-    writer = _Writer(Format(fmt), lead=("source",) if several else ())
-    outcome = Outcome()
+    live = is_live(goals_file)
+    writer = _Writer(
+        Format(goals["fmt"]), lead=("source",) if several else (), encoding=encoding, live=live
+    )
+    outcome = Outcome(goals["quiet"])
     complete = False
     try:
-        for chunk in _chunks(_goals(goal, goals_file), CHUNK):
-            for r in init.get_goals(chunk, snap=snap):
+        for chunk in _chunks(_goals(goals["goal"], goals_file), 1 if live else CHUNK):
+            for r in init.get_goals(chunk, snap=goals["snap"]):
                 d = r.to_json()
                 if several:
                     d["source"] = init.source_of(r)

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import JSON, print_json, print_table
+from cdt_cli.cli.options import print_json, print_table
+from cdt_cli.cli.params import JSON
 from cdt_cli.formats.cdtmap import VERSION
 from cdt_cli.frame import Frame
 

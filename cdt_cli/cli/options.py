@@ -1,60 +1,18 @@
-"""Options and helpers shared by the subcommands: points, output paths, progress, printing."""
+"""Helpers shared by the subcommands: points, goal lines, output paths, progress, printing.
+
+The command-line parameters themselves are declared in cdt_cli.cli.params."""
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import re
 import stat
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
-
-
-def __getattr__(name: str):
-    """``QUIET`` and ``JSON``: typer options for the typer commands. Made on first use so that
-    the argparse commands (the query path above all) never import typer."""
-    if name not in ("QUIET", "JSON"):
-        raise AttributeError(name)
-    import typer
-
-    if name == "QUIET":
-        return typer.Option(False, "--quiet", "-q", help="No progress messages on stderr.")
-    return typer.Option(False, "--json", help="Print the summary as one JSON object.")
-
-
-_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
-
-
-class ArgParser(argparse.ArgumentParser):
-    """argparse for the commands that take repeated ``--goal X Y`` (typer cannot), with cdt's
-    error style: one line on stderr, exit code 2."""
-
-    def __init__(self, prog: str, description: str) -> None:
-        super().__init__(
-            prog=prog,
-            description=description,
-            allow_abbrev=False,
-            formatter_class=argparse.RawDescriptionHelpFormatter,
-        )
-        # "--goal 5 -5e6": a negative number in any float spelling is a value, not an option
-        self._negative_number_matcher = _NEGATIVE_NUMBER
-        # read by cdt_cli.cli.main before any parser runs; declared here for --help
-        self.add_argument(
-            "--debug", action="store_true", help="Show the traceback of an internal error."
-        )
-
-    def error(self, message: str) -> None:
-        raise CdtError(f"{self.prog.removeprefix('cdt ')}: {message} (see {self.prog} --help)")
-
-
-def add_goal_option(p, help: str) -> None:
-    """``--goal X Y``, repeatable (values are parsed later with ``parse_point``)."""
-    p.add_argument("--goal", nargs=2, action="append", default=[], metavar=("X", "Y"), help=help)
 
 
 def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, float]:

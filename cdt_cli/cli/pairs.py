@@ -2,26 +2,25 @@
 
 Pairs come from a file of ``sx,sy,gx,gy`` lines (or stdin) or from a MovingAI scenario
 (``.scen``, whose coordinates are cell corners of the pixel frame). Rows come out in input
-order, each with its start; exit codes as get-goal (3: some unreachable, 2: some not free).
+order, each with its start; exit codes as get-goal (3: some unreachable, 4: some not free).
 """
 
 from __future__ import annotations
 
-import argparse
+from enum import Enum
 from pathlib import Path
 
 import numpy as np
+import typer
 
 from cdt_cli.cli.get_goal import Format, Outcome, _Writer
-from cdt_cli.cli.options import ArgParser, goal_lines, parse_point
+from cdt_cli.cli.options import goal_lines, parse_point
+from cdt_cli.cli.params import EXIT_CODES, QUIET, usage_error
 from cdt_cli.errors import CdtError
 
-HELP = """Answer many (start, goal) pairs: one SetInit per distinct start, in parallel.
+HELP = f"""Answer many (start, goal) pairs: one SetInit per distinct start, in parallel.
 
-Exit code 0: every pair reachable; 3: some pair unreachable (the others are answered);
-2: bad input, e.g. a start or goal outside the map or inside an obstacle."""
-
-FORMATS = ("jsonl", "csv", "json", "geojson", "text")
+{EXIT_CODES.replace("goal", "pair")}"""
 
 
 def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
@@ -63,46 +62,55 @@ def _arrays(starts: list, goals: list) -> tuple[np.ndarray, np.ndarray]:
     return np.array(starts, dtype=np.float64), np.array(goals, dtype=np.float64)
 
 
-def parser() -> argparse.ArgumentParser:
-    p = ArgParser("cdt pairs", HELP)
-    p.add_argument("map_file", metavar="MAP", type=Path, help="A .cdtmap file from build-map.")
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument(
+class PairsFormat(str, Enum):
+    jsonl = "jsonl"
+    csv = "csv"
+    json = "json"
+    geojson = "geojson"
+    text = "text"
+
+
+def pairs(
+    map_file: Path = typer.Argument(
+        ..., metavar="MAP", help="A .cdtmap file from build-map.", show_default=False
+    ),
+    pairs_file: str | None = typer.Option(
+        None,
         "--pairs",
-        dest="pairs_file",
         metavar="FILE|-",
         help="Pairs, one 'sx,sy,gx,gy' per line in the map's frame ('#' comments), - for stdin.",
-    )
-    src.add_argument(
+    ),
+    scen_file: str | None = typer.Option(
+        None,
         "--scen",
-        dest="scen_file",
         metavar="FILE.scen",
         help="A MovingAI scenario; its x y are corners of the map's pixel frame.",
-    )
-    p.add_argument(
-        "--format", dest="fmt", choices=FORMATS, default="jsonl", help="Output (default: jsonl)."
-    )
-    p.add_argument(
+    ),
+    fmt: PairsFormat = typer.Option(
+        PairsFormat.jsonl, "--format", help="Output format (default jsonl).", show_default=False
+    ),
+    jobs: int | None = typer.Option(
+        None,
         "--jobs",
-        type=int,
-        default=None,
         metavar="N",
         help="Worker processes (default: every core; 1: this process only).",
-    )
-    p.add_argument(
+    ),
+    scheduler: str | None = typer.Option(
+        None,
         "--scheduler",
         metavar="ADDRESS",
         help="Run the SetInits on a Dask cluster (e.g. tcp://host:8786); needs cdt-cli[dask].",
-    )
-    return p
+    ),
+    quiet: bool = QUIET,
+) -> None:
+    if (pairs_file is None) == (scen_file is None):
+        raise usage_error("give one of --pairs FILE or --scen FILE.scen")
+    if jobs is not None and jobs < 1:
+        raise CdtError(f"--jobs must be at least 1, got {jobs}")
+    run_pairs(map_file, pairs_file, scen_file, fmt.value, jobs, scheduler, quiet)
 
 
-def main(argv: list[str]) -> None:
-    """Run ``cdt pairs`` with its arguments."""
-    a = parser().parse_args(argv)
-    if a.jobs is not None and a.jobs < 1:
-        raise CdtError(f"--jobs must be at least 1, got {a.jobs}")
-    run_pairs(a.map_file, a.pairs_file, a.scen_file, a.fmt, a.jobs, a.scheduler)
+pairs.__doc__ = HELP
 
 
 def run_pairs(
@@ -112,6 +120,7 @@ def run_pairs(
     fmt: str,
     jobs: int | None,
     scheduler: str | None,
+    quiet: bool = False,
 ) -> None:
     """Read the pairs, answer them all, write the rows in input order."""
     from cdt_cli.api import load_map
@@ -124,7 +133,7 @@ def run_pairs(
         starts, goals = read_pairs(pairs_file)
     results = m.pairs(starts, goals, jobs=jobs, scheduler=scheduler)
     writer = _Writer(Format(fmt), lead=("start",))
-    outcome = Outcome()
+    outcome = Outcome(quiet)
     try:
         for r in results:
             outcome.note(r)

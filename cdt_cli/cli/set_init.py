@@ -1,65 +1,43 @@
 """cdt set-init: SetInit for one start (or several) -> a .cdtinit file of exact encoding sets.
 
-Parsed with argparse because ``--start X Y`` repeats: several starts give one init whose
-answers are the distance to the nearest of them, each naming its source.
+``--start X Y`` repeats: several starts give one init whose answers are the distance to the
+nearest of them, each naming its source.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
 
-from cdt_cli.cli.options import ArgParser, output_path, parse_point, print_json, print_table
-from cdt_cli.errors import CdtError
+import typer
 
-HELP = """Compute the optimal encoding set of every cutline for a start (SetInit).
-
-Give --start more than once for one init from several sources: each answer is the distance to
-the nearest start, and get-goal names it ("source": k, k counting from 0)."""
-
-
-def parser() -> argparse.ArgumentParser:
-    p = ArgParser("cdt set-init", HELP)
-    p.add_argument("map_file", metavar="MAP", type=Path, help="A .cdtmap file from build-map.")
-    p.add_argument(
-        "--start",
-        nargs=2,
-        action="append",
-        default=[],
-        metavar=("X", "Y"),
-        help="Start point, in the map's frame (repeat for several sources).",
-    )
-    p.add_argument("--output", "-o", type=Path, required=True, help="The .cdtinit file to write.")
-    p.add_argument(
-        "--snap",
-        action=argparse.BooleanOptionalAction,
-        default=False,
-        help="Move a start outside free space to the nearest free point (and say so).",
-    )
-    p.add_argument(
-        "--json", dest="json_out", action="store_true", help="Print the summary as JSON."
-    )
-    return p
-
-
-def main(argv: list[str]) -> None:
-    """Run ``cdt set-init`` with its arguments."""
-    a = parser().parse_args(argv)
-    if not a.start:
-        raise CdtError("set-init: give --start X Y (see cdt set-init --help)")
-    set_init(a.map_file, a.start, a.output, a.snap, a.json_out)
+from cdt_cli.cli.options import output_path, print_json, print_table
+from cdt_cli.cli.params import JSON, flag, output_option, point_option
 
 
 def set_init(
-    map_file: Path, start: list[list[str]], output: Path, snap: bool, json_out: bool
+    map_file: Path = typer.Argument(
+        ..., metavar="MAP", help="A .cdtmap file from build-map.", show_default=False
+    ),
+    start: list[str] = point_option(
+        ..., "--start", help="Start point, in the map's frame (repeat for several sources)."
+    ),
+    output: Path = output_option("The .cdtinit file to write."),
+    snap: bool = flag(
+        "--snap", help="Move a start outside free space to the nearest free point (and say so)."
+    ),
+    json_out: bool = JSON,
 ) -> None:
-    """SetInit from the start(s), written to ``output``; a summary on stdout."""
+    """Compute the optimal encoding set of every cutline for a start (SetInit).
+
+    Give --start more than once for one init from several sources: each answer is the distance
+    to the nearest start, and get-goal names it ("source": k, k counting from 0).
+    """
     from cdt_cli.api import load_map
 
     output_path(output, ".cdtinit", inputs=(map_file,))
-    points = [parse_point(s, "--start") for s in start]
+    points = list(start)
     t0 = time.perf_counter()
     m = load_map(map_file)
     t_load = time.perf_counter() - t0

@@ -1,0 +1,301 @@
+"""Command-line parameters declared once and shared by the subcommands (typer on click).
+
+typer cannot declare a repeated option of several values (``--goal X Y`` again and again). Such
+an option is declared here with ``point_option``: a ``list[str]`` typer option whose metavar
+names its values ("X Y", "X0 Y0 X1 Y1"); ``CdtCommand`` turns it into a click option taking that
+many values each time (click reads them whatever they look like, so ``--goal 5 -5e6`` works),
+checked as finite numbers. Every subcommand uses ``CdtCommand``, so help and usage errors look
+the same everywhere.
+
+Option groups used by several commands (the build options of build-map and plan; the goal and
+output options of get-goal and plan) are declared once and added to a command's signature by a
+decorator, as rasterio's ``rio/options.py`` does for click.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+from collections.abc import Callable
+from enum import Enum
+
+import typer
+from typer.core import TyperCommand, TyperOption
+
+from cdt_cli.errors import CdtError
+
+try:  # typer >= 0.17 carries its own copy of click
+    from typer._click.exceptions import ClickException, MissingParameter, UsageError
+    from typer._click.globals import get_current_context
+except ImportError:  # pragma: no cover - older typer on click
+    from click import get_current_context
+    from click.exceptions import ClickException, MissingParameter, UsageError
+
+__all__ = ["ClickException", "UsageError"]
+
+
+def usage_error(message: str) -> UsageError:
+    """A usage error of the command being run (shown after its usage line, exit 2)."""
+    return UsageError(message, ctx=get_current_context(silent=True))
+
+
+#: metavar of a point option -> how many numbers it takes each time
+POINT_METAVARS = {"X Y": 2, "X0 Y0 X1 Y1": 4}
+
+
+class PointOption(TyperOption):
+    """An option taking several numbers each time it is given: a tuple of floats, or with
+    ``multiple`` a list of them. A value that is not a finite number is a usage error naming
+    the option (so ``--start 1 -o x`` says what is wrong with ``--start``)."""
+
+    def process_value(self, ctx, value):
+        from cdt_cli.cli.options import parse_point
+
+        given = list(value or ()) if self.multiple else ([] if value is None else [value])
+        if self.required and not given:
+            raise MissingParameter(ctx=ctx, param=self)
+        name = self.opts[0]
+        points = []
+        for v in given:
+            flags = [t for t in v if t.startswith("-") and not _is_number(t)]
+            if flags:
+                raise UsageError(
+                    f"{name} takes {self.nargs} numbers {self.metavar}, got "
+                    f"'{' '.join(v)}' ({flags[0]} is an option, not a number)",
+                    ctx=ctx,
+                )
+            try:
+                points.append(
+                    sum((parse_point(v[i : i + 2], name) for i in range(0, len(v), 2)), ())
+                )
+            except CdtError as e:
+                raise UsageError(str(e), ctx=ctx) from None
+        if self.multiple:
+            return points
+        return points[0] if points else None
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+class CdtCommand(TyperCommand):
+    """typer's command with the point options (``POINT_METAVARS``) taking several values."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for p in self.params:
+            if isinstance(p, TyperOption) and p.metavar in POINT_METAVARS:
+                p.nargs = POINT_METAVARS[p.metavar]
+                p.__class__ = PointOption
+
+
+def point_option(default, *names: str, metavar: str = "X Y", help: str) -> typer.Option:
+    """A point option: ``list[str]`` in the signature (a list of tuples at run time, or one
+    tuple when the signature says ``str``)."""
+    return typer.Option(default, *names, metavar=metavar, help=help, show_default=False)
+
+
+def flag(*names: str, help: str) -> typer.Option:
+    """An on/off option given by its name alone (help shows no value and no default)."""
+    return typer.Option(False, *names, help=help, show_default=False)
+
+
+QUIET = flag("--quiet", "-q", help="No progress messages on stderr.")
+JSON = flag("--json", help="Print the summary as one JSON object.")
+MAP_FILE = typer.Option(
+    None, "--map", metavar="MAP", help="The .cdtmap, if it has moved since set-init."
+)
+
+
+def output_option(help: str) -> typer.Option:
+    return typer.Option(..., "--output", "-o", metavar="FILE", help=help, show_default=False)
+
+
+def with_options(group: dict[str, tuple[type, object]], into: str):
+    """Add a group of options (name -> (type, typer.Option)) to a command's signature and pass
+    their values to it as one dict argument ``into``: the group is declared once, and every
+    command using it shows the same help."""
+
+    def decorate(func: Callable) -> Callable:
+        sig = inspect.signature(func, eval_str=True)
+        own = [p for p in sig.parameters.values() if p.name != into]
+        added = [
+            inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=opt, annotation=t)
+            for n, (t, opt) in group.items()
+        ]
+
+        @functools.wraps(func)
+        def command(**kwargs):
+            values = {n: kwargs.pop(n) for n in group}
+            return func(**kwargs, **{into: values})
+
+        command.__signature__ = sig.replace(parameters=[*own, *added])
+        command.__annotations__ = {p.name: p.annotation for p in [*own, *added]}
+        del command.__wrapped__  # typer reads the signature above, not func's
+        return command
+
+    return decorate
+
+
+class Unknown(str, Enum):
+    obstacle = "obstacle"
+    free = "free"
+
+
+class FrameName(str, Enum):
+    pixel = "pixel"
+    world = "world"
+
+
+class Method(str, Enum):
+    hm = "hm"
+    authors = "authors"
+
+
+def _default_max_pixels() -> int:
+    from cdt_cli.input import DEFAULT_MAX_PIXELS
+
+    return DEFAULT_MAX_PIXELS
+
+
+#: build-map's options, shared with plan (values as build_map's keyword arguments)
+BUILD_OPTIONS: dict[str, tuple[type, object]] = {
+    "occupied_thresh": (
+        float | None,
+        typer.Option(
+            None, metavar="T", help="Occupied if occupancy > T (default 0.65, or the YAML's)."
+        ),
+    ),
+    "free_thresh": (
+        float | None,
+        typer.Option(
+            None, metavar="T", help="Free if occupancy < T (default 0.25, or the YAML's)."
+        ),
+    ),
+    "negate": (
+        bool | None,
+        typer.Option(
+            None,
+            "--negate/--no-negate",
+            help="White is occupied (default: the YAML's, else no).",
+            show_default=False,
+        ),
+    ),
+    "unknown": (
+        Unknown,
+        typer.Option(
+            Unknown.obstacle, help="How unknown cells count (default obstacle).", show_default=False
+        ),
+    ),
+    "inflate": (
+        float,
+        typer.Option(
+            0.0,
+            metavar="R",
+            help="Robot radius R: grow obstacles by a disc of radius R, in the map's units.",
+        ),
+    ),
+    "simplify": (
+        float | None,
+        typer.Option(
+            None,
+            metavar="EPS",
+            help="Simplification tolerance EPS in pixels (default 1 for images, 0 for "
+            "GeoJSON); 0 = pixel-exact.",
+        ),
+    ),
+    "frame": (
+        FrameName | None,
+        typer.Option(None, help="Coordinates of a ROS map: world (default) or pixel."),
+    ),
+    "method": (
+        Method | None,
+        typer.Option(
+            None, help="Convex dissection method (default: the faster, see docs/dissection.md)."
+        ),
+    ),
+    "close": (
+        int,
+        typer.Option(
+            0,
+            metavar="PX",
+            help="Merge SLAM speckle: close the obstacles with a disc of PX pixels (only adds "
+            "obstacle; also fills gaps narrower than about 2*PX). See docs/robustness.md.",
+        ),
+    ),
+    "max_pixels": (
+        int,
+        typer.Option(
+            _default_max_pixels(),
+            metavar="N",
+            help="Refuse images with more pixels than N, before decoding them (about 3.5 "
+            "bytes of memory a pixel).",
+        ),
+    ),
+}
+
+
+def build_kwargs(build: dict) -> dict:
+    """BUILD_OPTIONS' values as ``build_map``'s keyword arguments (enums as their names)."""
+    return {k: (v.value if isinstance(v, Enum) else v) for k, v in build.items()}
+
+
+class Format(str, Enum):
+    text = "text"
+    json = "json"
+    jsonl = "jsonl"
+    csv = "csv"
+    geojson = "geojson"
+
+
+#: the goal and output options of get-goal, shared with plan
+GOAL_OPTIONS: dict[str, tuple[type, object]] = {
+    "goal": (
+        list[str],
+        point_option([], "--goal", help="A goal point, in the map's frame (repeatable)."),
+    ),
+    "goals_file": (
+        str | None,
+        typer.Option(
+            None,
+            "--goals",
+            metavar="FILE|-",
+            help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin "
+            "(answered line by line when stdin is a pipe or terminal).",
+        ),
+    ),
+    "fmt": (
+        Format,
+        typer.Option(
+            Format.text, "--format", help="Output format (default text).", show_default=False
+        ),
+    ),
+    "encoding": (
+        bool,
+        flag("--encoding", help="Add each path's CDT encoding (its sequence of cells)."),
+    ),
+    "snap": (
+        bool,
+        flag(
+            "--snap", help="Move goals outside free space to the nearest free point (and say so)."
+        ),
+    ),
+    "quiet": (
+        bool,
+        flag(
+            "--quiet",
+            "-q",
+            help="No progress or per-goal messages on stderr (each answer still says why a "
+            "goal has no path).",
+        ),
+    ),
+}
+
+EXIT_CODES = """Exit code: 0 every goal answered and reachable; 3 some goal unreachable; 4 some goal
+not in free space (outside the map, in an obstacle or unknown), also when some are unreachable;
+2 bad input or usage. The other goals are still answered."""
