@@ -40,10 +40,11 @@ def build_app(only: str | None = None):
     still name it ``cdt ONLY``."""
     import typer
 
-    from cdt_cli.cli.params import CdtCommand
+    from cdt_cli.cli.params import CdtCommand, CdtGroup
 
     app = typer.Typer(
         name="cdt",
+        cls=CdtGroup,
         help=HELP,
         no_args_is_help=True,
         add_completion=False,

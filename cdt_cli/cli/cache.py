@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from cdt_cli.cli.options import print_json
-from cdt_cli.cli.params import JSON, CdtCommand
+from cdt_cli.cli.params import JSON, CdtCommand, CdtGroup
 
 CACHE_DIR = typer.Option(
     None,
@@ -85,6 +85,7 @@ def cache_clear(cache_dir: Path | None = CACHE_DIR) -> None:
 def app() -> typer.Typer:
     """``cdt cache``: its subcommands."""
     group = typer.Typer(
+        cls=CdtGroup,
         help="The cache of built maps and SetInits used by cdt plan.",
         no_args_is_help=True,
         rich_markup_mode=None,

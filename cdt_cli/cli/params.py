@@ -18,9 +18,10 @@ import functools
 import inspect
 from collections.abc import Callable
 from enum import Enum
+from pathlib import Path
 
 import typer
-from typer.core import TyperCommand, TyperOption
+from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 
 from cdt_cli.errors import CdtError
 
@@ -83,15 +84,82 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def _plain_value(param, ctx, value):
+    """A value of one of PLAIN_TYPES, converted without typer's run-time coercion (which
+    imports pydantic: more time than numpy itself, on every query); errors as click's."""
+    kind = param.type_descriptor.annotation
+    if value is not None and not isinstance(value, kind):
+        try:
+            value = kind(value)
+        except ValueError:
+            if issubclass(kind, Enum):
+                choices = ", ".join(repr(m.value) for m in kind)
+                message = f"{value!r} is not one of {choices}."
+            else:
+                message = f"{value!r} is not a valid {kind.__name__}."
+            raise typer.BadParameter(message, ctx=ctx, param=param) from None
+    if param.required and value is None:
+        raise MissingParameter(ctx=ctx, param=param)
+    if param.callback is not None:
+        value = param.callback(ctx, param, value)
+    return value
+
+
+class PlainOption(TyperOption):
+    process_value = _plain_value
+
+
+class PlainArgument(TyperArgument):
+    process_value = _plain_value
+
+
+def _is_plain(param) -> bool:
+    kind = param.type_descriptor.annotation
+    return (
+        not param.multiple
+        and param.nargs == 1
+        and (
+            kind in (bool, int, float, str, Path)
+            or (isinstance(kind, type) and issubclass(kind, Enum))
+        )
+    )
+
+
 class CdtCommand(TyperCommand):
-    """typer's command with the point options (``POINT_METAVARS``) taking several values."""
+    """typer's command with the point options (``POINT_METAVARS``) taking several values, and
+    plain values (numbers, text, paths, choices, flags) converted without pydantic."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        for p in self.params:
-            if isinstance(p, TyperOption) and p.metavar in POINT_METAVARS:
-                p.nargs = POINT_METAVARS[p.metavar]
-                p.__class__ = PointOption
+        _convert(self.params)
+
+    def get_help_option(self, ctx):
+        return _convert_one(super().get_help_option(ctx))
+
+
+class CdtGroup(TyperGroup):
+    """typer's group, its own options (--version, --help) converted as CdtCommand's."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        _convert(self.params)
+
+    def get_help_option(self, ctx):
+        return _convert_one(super().get_help_option(ctx))
+
+
+def _convert(params: list) -> None:
+    for p in params:
+        _convert_one(p)
+
+
+def _convert_one(p):
+    if isinstance(p, TyperOption) and p.metavar in POINT_METAVARS:
+        p.nargs = POINT_METAVARS[p.metavar]
+        p.__class__ = PointOption
+    elif isinstance(p, TyperOption | TyperArgument) and _is_plain(p):
+        p.__class__ = PlainOption if isinstance(p, TyperOption) else PlainArgument
+    return p
 
 
 def point_option(default, *names: str, metavar: str = "X Y", help: str) -> typer.Option:
