@@ -27,12 +27,14 @@ import numpy as np
 
 from .errors import CdtError
 from .getgoal import AX, AY, BX, BY, RX, RY, G
+from .predicates import orient_signs
 
 # Elements per broadcast block (terms x rows x columns): a few MB of float64 per array.
 BLOCK = 1 << 18
 # Pixels of one cell handled at once (a huge open room is done in bands of rows).
 CHUNK = 1 << 20
-# Pixel centres this close to a cell (in pixels, relative to the grid size) count as inside it.
+# Pixel centres this close to a cell (in pixels, relative to the grid size) are candidates,
+# then decided exactly (``_exact_runs``).
 REL_EPS = 1e-9
 
 
@@ -105,11 +107,14 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
     scale, shift = _grid_affine(grid)
     cone_grid = _grid_cones(cones, scale, shift)
     cx, cy, cg = (np.ascontiguousarray(cones[:, k]) for k in range(3))
+    edges = m.locator.edge_xy
     for cell, r0, lo, hi in _cell_rows(t, t.corners * scale + shift, grid.shape):
         p0, p1 = pts[0][cell], pts[0][cell + 1]
         k0, k1 = c_ptr[cell], c_ptr[cell + 1]
         if p0 == p1 and k0 == k1:
             continue  # a cell the start does not reach
+        cell_edges = edges[t.cell_ptr[cell] : t.cell_ptr[cell + 1]]
+        lo, hi = _exact_runs(cell_edges, xs, ys, r0, lo, hi)
         n = np.maximum(hi - lo + 1, 0)
         first = np.cumsum(n) - n  # index of each row's first pixel among the cell's pixels
         row = np.repeat(np.arange(r0, r0 + len(lo)), n)
@@ -200,6 +205,34 @@ def _cell_rows(t, corners: np.ndarray, shape: tuple[int, int]):
         lo_c, hi_c = lo[a:b], hi[a:b]
         if (hi_c >= lo_c).any():
             yield int(cell[a]), int(row[a]), lo_c, hi_c
+
+
+def _exact_runs(edges: np.ndarray, xs, ys, r0: int, lo: np.ndarray, hi: np.ndarray):
+    """The runs of ``_cell_rows`` (found within a hair) cut to the pixel centres the cell
+    holds exactly (the point location's predicate): a centre a hair outside is left to the
+    cells that hold it. Only the ends of each run, and the whole first and last rows, can lie
+    outside a convex cell, so only they are tested."""
+    lo, hi = lo.copy(), hi.copy()
+    live = np.flatnonzero(hi >= lo)
+    if not len(live):
+        return lo, hi
+    first, last = int(live[0]), int(live[-1])
+    mid = live[(live != first) & (live != last)]
+    whole = [np.arange(lo[r], hi[r] + 1) for r in sorted({first, last})]
+    rows = np.concatenate(
+        [mid, mid, *[np.full(len(w), r) for r, w in zip(sorted({first, last}), whole, strict=True)]]
+    )
+    cols = np.concatenate([lo[mid], hi[mid], *whole])
+    e = edges[None]
+    px, py = xs[cols][:, None], ys[r0 + rows][:, None]
+    inside = (orient_signs(e[..., 0], e[..., 1], e[..., 2], e[..., 3], px, py) >= 0).all(axis=1)
+    m = len(mid)
+    lo[mid[~inside[:m]]] += 1
+    hi[mid[~inside[m : 2 * m]]] -= 1
+    for r in {first, last}:  # a whole first or last row may be outside: keep its held columns
+        held = cols[2 * m :][(rows[2 * m :] == r) & inside[2 * m :]]
+        lo[r], hi[r] = (held.min(), held.max()) if len(held) else (1, 0)
+    return lo, hi
 
 
 def _cell_terms(cand, n_cells: int):

@@ -47,3 +47,23 @@ def orient_sign(ax: float, ay: float, bx: float, by: float, px: float, py: float
         # above was exact
         return (det > 0) - (det < 0)
     return orient_exact(ax, ay, bx, by, px, py)
+
+
+def orient_signs(ax, ay, bx, by, px, py):
+    """``orient_sign`` over numpy arrays (int8): the float filter vectorised, ``orient_sign``
+    itself where it cannot decide."""
+    import numpy as np
+
+    left = (ax - px) * (by - py)
+    right = (ay - py) * (bx - px)
+    det = left - right
+    bound = ERRBOUND * (np.abs(left) + np.abs(right))
+    out = np.where(det > bound, 1, np.where(det < -bound, -1, 0)).astype(np.int8)
+    unsure = np.flatnonzero(np.abs(det) <= bound)
+    if len(unsure):
+        cols = [
+            np.broadcast_to(np.asarray(v, np.float64), det.shape).ravel()[unsure].tolist()
+            for v in (ax, ay, bx, by, px, py)
+        ]
+        out.ravel()[unsure] = [orient_sign(*v) for v in zip(*cols, strict=True)]
+    return out

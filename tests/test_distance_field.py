@@ -297,3 +297,37 @@ def test_map_option_finds_a_moved_map(tmp_path: Path) -> None:
 
     expected = distance_field(load_init(init_file, map_path=moved))
     assert np.array_equal(np.load(tmp_path / "f.npy"), expected)
+
+
+def test_pixel_centres_a_hair_inside_an_obstacle_are_inf(tmp_path: Path) -> None:
+    """An obstacle edge 1e-9 past a pixel centre puts that centre in the obstacle (inf), one
+    1e-9 short of it leaves the centre free: decided exactly, as GetGoal decides it."""
+
+    def ring(x0, y0, x1, y1):
+        return [[[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]]
+
+    def feat(role, coords):
+        props = {"role": role}
+        return {
+            "type": "Feature",
+            "properties": props,
+            "geometry": {"type": "Polygon", "coordinates": coords},
+        }
+
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            feat("boundary", ring(0, 0, 600, 600)),
+            feat("obstacle", ring(300, 100, 400.5 + 1e-9, 200)),  # holds the centre (400.5, 150.5)
+            feat("obstacle", ring(100.5 + 1e-9, 100, 200, 200)),  # misses the centre (100.5, 150.5)
+        ],
+    }
+    path = tmp_path / "hair.geojson"
+    path.write_text(json.dumps(doc))
+    m = build_map(path)
+    init = m.set_init((50.0, 50.0))
+    field = distance_field(init, dtype=np.float64)
+    assert np.isinf(field[150, 400])  # row 150, column 400: the centre (400.5, 150.5)
+    assert not init.get_goal((400.5, 150.5)).reachable
+    assert np.isfinite(field[150, 100])
+    assert field[150, 100] == pytest.approx(init.get_goal((100.5, 150.5)).length, rel=1e-12)
