@@ -56,7 +56,16 @@ def locate_batch(loc: Locator, pts: np.ndarray) -> np.ndarray:
 def _grid(loc: Locator) -> tuple:
     """The locator's arrays in the order the kernels take them."""
     nx, ny = loc.shape
-    return (loc.origin, loc.size, nx, ny, loc.bucket_ptr, loc.bucket_cells, loc.cell_ptr, loc.edge_xy)
+    return (
+        loc.origin,
+        loc.size,
+        nx,
+        ny,
+        loc.bucket_ptr,
+        loc.bucket_cells,
+        loc.cell_ptr,
+        loc.edge_xy,
+    )
 
 
 @njit(cache=True)
@@ -164,7 +173,11 @@ def _answer(
                 wx = xa + kk * dy[k] - rax
                 wy = ya - kk * dx[k] - ray
                 den = dx[k] * wy - dy[k] * wx
-                t = (rax * wy - ray * wx) / den if den != 0.0 else (xa * dx[k] + ya * dy[k]) * inv[k]
+                t = (
+                    (rax * wy - ray * wx) / den
+                    if den != 0.0
+                    else (xa * dx[k] + ya * dy[k]) * inv[k]
+                )
                 if t <= 0.0:
                     qx, qy = ax[k], ay[k]
                 elif t >= 1.0:

@@ -20,7 +20,6 @@ from .predicates import ERRBOUND, orient_sign
 from .topology import Topology
 
 
-
 @dataclass(eq=False)
 class Locator:
     """Bucket grid over the cells, plus every cell's edges (flat, in the topology's order)."""

@@ -10,7 +10,6 @@ a point a hair off a wall or a pinch is never rounded onto it.
 
 from __future__ import annotations
 
-
 # Shewchuk's ccwerrboundA = (3 + 16 eps) eps with eps = 2^-53.
 ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
 _LATTICE_PRODUCT = 2.0**52

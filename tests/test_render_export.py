@@ -25,7 +25,6 @@ from cdt_cli.render import (
     render_topology,
     write_png,
 )
-from cdt_cli.topology import Topology
 
 SAMPLES = {
     "two-triangles": two_triangles,
