@@ -7,6 +7,7 @@ from __future__ import annotations
 import heapq
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -192,3 +193,30 @@ def test_a_start_in_an_obstacle_fails_only_its_rows(grid):
     assert code == 2 and "inside an obstacle" in err
     assert rows[0]["reachable"] is False and "inside an obstacle" in rows[0]["error"]
     assert rows[1]["reachable"] is True
+
+
+def test_movingai_scenario_against_polyanya_and_octile(tmp_path):
+    """A real scenario (tests/data, see its SOURCES.md): every row equals one SetInit for its
+    line, Polyanya's Euclidean optimum, and is never above the scenario's octile optimum."""
+    from movingai_scen import load_cases
+
+    data = Path(__file__).parent / "data" / "movingai-polyanya" / "dao"
+    m = cdt_cli.build_map(data / "den403d.map", simplify=0)
+    m.save(tmp_path / "den.cdtmap")
+    scen = data / "den403d.map.scen"
+    code, out, err = run_cli("pairs", tmp_path / "den.cdtmap", "--scen", scen, "--jobs", "2")
+    rows = _rows(out)
+    _, cases = load_cases(data / "den403d.map")
+    octile = [float(line.split("\t")[8]) for line in scen.read_text().splitlines()[1:] if line]
+    assert code in (0, 3), err
+    assert len(rows) == len(cases) == len(octile) > 200
+    inits = {}
+    for row, (s, g, polyanya), opt in zip(rows, cases, octile, strict=True):
+        assert row["start"] == list(s) and row["goal"] == list(g)
+        if not math.isfinite(polyanya):
+            assert row["reachable"] is False
+            continue
+        assert row["length"] == pytest.approx(polyanya, rel=1e-7, abs=1e-7)
+        assert row["length"] <= opt + 1e-5  # the .scen rounds its optimum to 5 decimals
+        init = inits.setdefault(tuple(s), m.set_init(s))
+        assert row["length"] == pytest.approx(init.get_goal(g).length, rel=1e-12)
