@@ -187,9 +187,14 @@ class Map:
         return "inside an obstacle"
 
     def set_init(self, start, *, snap: bool = False) -> Init:
-        """SetInit: exact encoding sets of every cutline for ``start``."""
+        """SetInit: exact encoding sets of every cutline for ``start``.
+
+        ``start`` may be a list of points: one init from all of them (see ``set_init_sources``).
+        """
         from .setinit import CellGraph, set_init
 
+        if np.ndim(start) == 2:
+            return self.set_init_sources(start, snap=snap)
         start = _point(start, "start")
         moved = None
         why = self.describe_point(start)
@@ -223,6 +228,63 @@ class Map:
         }
         return Init(map=self, arrays=arrays, stats=stats)
 
+    def set_init_sources(self, starts, *, snap: bool = False) -> Init:
+        """One SetInit from several starts (a Dijkstra seeded with all of them): every answer
+        is the distance to the nearest start, and ``Init.source_of`` names that start."""
+        from .setinit import CellGraph, set_init_sources
+
+        given = [_point(p, f"start {k}") for k, p in enumerate(np.asarray(starts, float))]
+        if not given:
+            raise CdtError("no start given")
+        points, moved = [], {}
+        for k, p in enumerate(given):
+            why = self.describe_point(p)
+            if why is not None and (not snap or why == "not a finite point"):
+                raise CdtError(f"start {k} ({p[0]:g}, {p[1]:g}) is {why}")
+            points.append(p if why is None else self.snap(p))
+            if why is not None:
+                moved[k] = list(p)
+        if self._graph is None:
+            self._graph = CellGraph.build(self.topology)
+        t0 = time.perf_counter()
+        local = self.to_local(points)
+        enc = set_init_sources(self.topology, self._graph, self.locator, local)
+        cells = enc.cells_of_starts if len(points) > 1 else enc.start_cells
+        cand = build_candidates(
+            self.topology, enc.starts, cells, enc.g, enc.piece_ptr, enc.piece_t, enc.piece_root
+        )
+        stats = {**enc.stats, "seconds": time.perf_counter() - t0, "sources": len(points)}
+        if moved:
+            stats["snapped_from"] = {str(k): v for k, v in moved.items()}
+        arrays = {
+            "start": local[0],
+            "sources": local,
+            "start_cells": np.asarray(enc.start_cells, dtype=np.int32),
+            "g": enc.g,
+            "parent": enc.parent,
+            "piece_ptr": enc.piece_ptr,
+            "piece_t": enc.piece_t,
+            "piece_root": enc.piece_root,
+            "cand_ptr": cand.ptr,
+            "cand_table": cand.table,
+            "cand_root": cand.root,
+        }
+        return Init(map=self, arrays=arrays, stats=stats)
+
+    def shortest_in_class(self, start, goal, encoding):
+        """The shortest path from start to goal homotopic to a path with this CDT encoding
+        (cells in order, as ``get-goal --encoding`` prints them): a ``homotopy.ClassPath``."""
+        from .homotopy import map_shortest_in_class
+
+        return map_shortest_in_class(self, _point(start, "start"), _point(goal, "goal"), encoding)
+
+    def pairs(self, starts, goals, *, jobs: int | None = None, scheduler: str | None = None):
+        """Answer (starts[i], goals[i]) for every i: one SetInit per distinct start, in
+        parallel over ``jobs`` processes (default: every core) or a Dask ``scheduler``."""
+        from .pairs import pairs
+
+        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler)
+
 
 @dataclass(eq=False)
 class Init:
@@ -251,10 +313,52 @@ class Init:
         """Root coordinates and parents as plain lists, and the set of corner coordinates, for
         tracing paths."""
         if self._root_xy is None:
-            xy = np.vstack([self.map.topology.corners, self.arrays["start"][None]])
+            xy = np.vstack([self.map.topology.corners, self._local_starts()])
             corners = set(map(tuple, self.map.topology.corners.tolist()))
             self._root_xy = (xy.tolist(), self.arrays["parent"].tolist(), corners)
         return self._root_xy
+
+    def _local_starts(self) -> np.ndarray:
+        """(K, 2) every start in the topology's frame (root V + k is start k)."""
+        return np.asarray(self.arrays.get("sources", self.arrays["start"])).reshape(-1, 2)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """(K, 2) every start of this init, in the map's frame (one row for a single start)."""
+        return self.map.to_user(self._local_starts())
+
+    def source_of(self, result: GoalResult) -> int | None:
+        """Index of the start an answered goal's path comes from (None: not reachable)."""
+        if result.path is None:
+            return None
+        d = np.hypot(*(self.starts - np.asarray(result.path[0], dtype=np.float64)).T)
+        return int(np.argmin(d))
+
+    def alternatives(self, goal, k: int) -> list:
+        """Up to ``k`` pairwise non-homotopic shortest paths to ``goal``, shortest first (the
+        first is ``get_goal``'s), each a ``homotopy.ClassPath`` with its ``encoding``."""
+        from .homotopy import map_alternatives
+
+        if len(self.starts) > 1:
+            raise CdtError("alternatives need an init from one start")
+        return map_alternatives(self.map, self.start, _point(goal, "goal"), k)
+
+    def distance_field(
+        self, *, shape: tuple[int, int] | None = None, scale: float = 1.0, dtype=np.float32
+    ) -> np.ndarray:
+        """The exact distance at every pixel centre of the map's raster (rows x cols; inf where
+        blocked or unreachable); ``scale`` times finer; ``field_grid`` says where pixels are."""
+        from .distance import distance_field
+
+        return distance_field(self, shape=shape, scale=scale, dtype=dtype)
+
+    def field_grid(self, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> dict:
+        """Where ``distance_field``'s pixels lie in the map's frame: ``origin`` (the outer
+        corner of pixel [0, 0]), ``step`` (signed map units per column and per row), ``shape``
+        and the map's ``frame``; pixel [r, c] is the point origin + (c + 0.5, r + 0.5) * step."""
+        from .distance import field_georef, map_grid
+
+        return field_georef(self.map, map_grid(self.map, shape=shape, scale=scale))
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the .cdtinit file atomically; it refers to the map file by path and id."""
@@ -449,7 +553,7 @@ def build_map(
         "method": method,
     }
     meta = {
-        "source": {"path": str(source), "kind": src.kind, "sha256": src.sha256},
+        "source": {"path": src.path, "kind": src.kind, "sha256": src.sha256},
         "params": params,
         "summary": summary(topo),
         "seconds": times,

@@ -85,6 +85,22 @@ def distance_field(
     return distance_on_grid(init, map_grid(init.map, shape=shape, scale=scale), dtype=dtype)
 
 
+def field_georef(m, grid: Grid) -> dict:
+    """Where a grid's pixels lie in the map's frame (for sidecars and GeoTIFF tags).
+
+    ``origin``: the map-frame point of pixel [0, 0]'s outer corner; ``step``: signed map units
+    per column (x) and per row (y; negative in a world frame, whose y points up).
+    """
+    o = np.asarray(grid.origin, np.float64)
+    corner, right, down = m.to_user(np.array([o, o + (grid.step, 0.0), o + (0.0, grid.step)]))
+    return {
+        "origin": corner.tolist(),
+        "step": [float(right[0] - corner[0]), float(down[1] - corner[1])],
+        "shape": list(grid.shape),
+        "frame": m.frame.to_dict(),
+    }
+
+
 def grid_centres(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     """Local-frame x of every grid column and y of every grid row."""
     rows, cols = grid.shape

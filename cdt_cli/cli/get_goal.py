@@ -66,11 +66,13 @@ def _fmt(v: float) -> str:
 class _Writer:
     """Writes results in one format, streaming (json and geojson wrap them in one document)."""
 
-    def __init__(self, fmt: Format) -> None:
+    def __init__(self, fmt: Format, lead: tuple[str, ...] = ()) -> None:
+        """``lead``: fields written before the goal: "start" (a point), "source" (an index)."""
         out = sys.stdout
-        self.fmt, self.out, self.n = fmt, out, 0
+        self.fmt, self.out, self.n, self.lead = fmt, out, 0, lead
         if fmt is Format.csv:
-            out.write("goal_x,goal_y,reachable,length,turns,path\n")
+            head = "".join("start_x,start_y," if k == "start" else f"{k}," for k in lead)
+            out.write(head + "goal_x,goal_y,reachable,length,turns,path\n")
         elif fmt is Format.json:
             out.write("[")
         elif fmt is Format.geojson:
@@ -93,12 +95,12 @@ class _Writer:
             length = "" if d["length"] is None else _fmt(d["length"])
             gx, gy = d["goal"]
             out.write(
-                f"{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
+                f"{self._lead_csv(d)}{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
                 f"{turns if d['reachable'] else ''},{path}\n"
             )
         else:
             gx, gy = d["goal"]
-            head = f"goal ({_fmt(gx)}, {_fmt(gy)})"
+            head = f"{self._lead_text(d)}goal ({_fmt(gx)}, {_fmt(gy)})"
             if "error" in d:
                 out.write(f"{head}: not answered: {d['error']}\n")
             elif not d["reachable"]:
@@ -115,6 +117,23 @@ class _Writer:
             if "encoding" in d:
                 out.write(f"  cells: {' '.join(map(str, d['encoding']))}\n")
 
+    def _lead_csv(self, d: dict) -> str:
+        cells = []
+        for k in self.lead:
+            v = d.get(k)
+            if k == "start":
+                cells.append(f"{_fmt(v[0])},{_fmt(v[1])}")
+            else:
+                cells.append("" if v is None else str(v))
+        return "".join(c + "," for c in cells)
+
+    def _lead_text(self, d: dict) -> str:
+        s = d.get("start")
+        text = f"start ({_fmt(s[0])}, {_fmt(s[1])}) " if "start" in self.lead and s else ""
+        if "source" in self.lead and d.get("source") is not None:
+            text += f"[source {d['source']}] "
+        return text
+
     def close(self, complete: bool = True) -> None:
         """End the document; after an error it stays open, so that no parser takes what was
         answered before the error for the whole answer."""
@@ -126,6 +145,27 @@ class _Writer:
         elif self.fmt is Format.geojson:
             self.out.write("\n]}\n")
         self.out.flush()
+
+
+class Outcome:
+    """Tallies answers for the exit code: 2 if some goal was not answered (its error is
+    printed), else 3 if some goal is unreachable, else 0."""
+
+    def __init__(self) -> None:
+        self.bad = self.unreachable = 0
+
+    def note(self, r) -> None:
+        if r.error:
+            self.bad += 1
+            print(f"cdt: {r.error}", file=sys.stderr)
+        elif not r.reachable:
+            self.unreachable += 1
+
+    def exit(self) -> None:
+        if self.bad:
+            sys.exit(2)
+        if self.unreachable:
+            sys.exit(3)
 
 
 HELP = """Answer the globally optimal path to each goal (GetGoal).
@@ -169,13 +209,51 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--map", dest="map_file", type=Path, help="The .cdtmap, if it has moved since set-init."
     )
+    cls = p.add_mutually_exclusive_group()
+    cls.add_argument(
+        "--in-class",
+        metavar="ENC",
+        help="The shortest path homotopic to this encoding (cells joined by commas, as "
+        "--encoding prints them).",
+    )
+    cls.add_argument(
+        "--alternatives",
+        type=int,
+        metavar="K",
+        help="Up to K pairwise non-homotopic shortest paths per goal, shortest first.",
+    )
     return p
 
 
 def main(argv: list[str]) -> None:
     """Run ``cdt get-goal`` with its arguments (parsed here: --goal X Y repeats)."""
     a = parser().parse_args(argv)
+    if a.in_class is not None or a.alternatives is not None:
+        classes(a)
+        return
     get_goal(a.init_file, a.goal, a.goals_file, a.fmt, a.encoding, a.map_file, a.snap)
+
+
+def classes(a: argparse.Namespace) -> None:
+    """``--in-class`` / ``--alternatives``: rows per homotopy class (cli/homotopy.py)."""
+    from cdt_cli.api import load_init
+    from cdt_cli.cli.homotopy import write_classes
+
+    if a.alternatives is not None and a.alternatives < 1:
+        raise CdtError(f"--alternatives must be at least 1, got {a.alternatives}")
+    goals = list(_goals(a.goal, a.goals_file))
+    if not goals:
+        raise CdtError("no goals: give --goal X Y or --goals FILE")
+    init = load_init(a.init_file, map_path=a.map_file)
+    writer = _Writer(Format(a.fmt), lead=("rank",) if a.alternatives else ())
+    outcome = Outcome()
+    complete = False
+    try:
+        write_classes(init, goals, a.in_class, a.alternatives, writer, outcome)
+        complete = True
+    finally:
+        writer.close(complete)
+    outcome.exit()
 
 
 def get_goal(
@@ -195,25 +273,21 @@ def get_goal(
     if goals_file is not None:
         check_goals_source(goals_file)
     init = load_init(init_file, map_path=map_file)
-    writer = _Writer(Format(fmt))
-    bad = unreachable = 0
+    several = len(init.starts) > 1  # answers name their nearest start
+    writer = _Writer(Format(fmt), lead=("source",) if several else ())
+    outcome = Outcome()
     complete = False
     try:
         for chunk in _chunks(_goals(goal, goals_file), CHUNK):
             for r in init.get_goals(chunk, snap=snap):
                 d = r.to_json()
+                if several:
+                    d["source"] = init.source_of(r)
                 if encoding and r.path is not None:
                     d["encoding"] = init.encoding(r)
-                if r.error:
-                    bad += 1
-                    print(f"cdt: {r.error}", file=sys.stderr)
-                elif not r.reachable:
-                    unreachable += 1
+                outcome.note(r)
                 writer.write(d, r.turns)
         complete = True
     finally:
         writer.close(complete)
-    if bad:
-        sys.exit(2)
-    if unreachable:
-        sys.exit(3)
+    outcome.exit()
