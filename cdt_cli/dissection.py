@@ -20,6 +20,7 @@ import bisect
 from dataclasses import dataclass
 
 import numpy as np
+import pythoncdt
 import shapely
 from numba import njit
 
@@ -375,52 +376,28 @@ def _assemble(
 # --- Hertel-Mehlhorn -------------------------------------------------------------------------
 
 
-def _cdt_shapely(b: _Boundary) -> np.ndarray:
-    """(T, 3, 2) triangles of GEOS's constrained Delaunay triangulation."""
-    closed = np.r_[b.noded_rid[1:] != b.noded_rid[:-1], True]
-    starts = np.flatnonzero(np.r_[True, closed[:-1]])
-    xy = np.insert(b.noded_xy, np.flatnonzero(closed) + 1, b.noded_xy[starts], axis=0)
-    rid = np.insert(b.noded_rid, np.flatnonzero(closed) + 1, b.noded_rid[starts])
-    used = np.unique(rid)
-    rings = shapely.linearrings(xy, indices=np.searchsorted(used, rid))
-    polys = shapely.polygons(rings, indices=b.noded_ring_poly[used])
-    # GEOS's ear clipper sometimes fails ("unable to find a convex corner") depending on where
-    # rings start; its normal form starts them elsewhere.
-    try:
-        tris = shapely.constrained_delaunay_triangles(polys)
-    except shapely.errors.GEOSException:
-        tris = shapely.constrained_delaunay_triangles(shapely.normalize(polys))
-    return shapely.get_coordinates(shapely.get_parts(tris)).reshape(-1, 4, 2)[:, :3]
+def _triangulate(b: _Boundary) -> np.ndarray:
+    """(T, 3) corner ids of the constrained Delaunay triangulation of the free space, each
+    triangle CCW.
 
-
-def _cdt_triangle(b: _Boundary) -> np.ndarray | None:
-    """(T, 3, 2) triangles of Shewchuk's Triangle (much faster with many holes), or None.
-
-    Triangles are kept where a seed inside a component reaches them without crossing a wall.
+    CDT (``pythoncdt``: exact predicates, no Steiner points with intersections refused) on the
+    noded rings, deduplicated by exact coordinates; triangles are kept by the even-odd depth
+    of the walls around them, which keeps islands inside holes and counts a wall shared by two
+    rings twice.
     """
-    try:
-        import triangle
-    except ImportError:
-        return None
     vid, uniq = _coord_ids(b.noded_xy)
     nxt, _ = _links(b.noded_rid)
-    seeds = shapely.get_coordinates(shapely.point_on_surface(b.polygons))
-    regions = np.column_stack([seeds, np.arange(1, len(seeds) + 1), np.zeros(len(seeds))])
-    out = triangle.triangulate(
-        {"vertices": uniq, "segments": np.stack([vid, vid[nxt]], axis=1), "regions": regions},
-        "pAQ",
-    )
-    if len(out["vertices"]) != len(uniq):
-        return None  # it had to add points: leave it to GEOS
-    tri = out["triangles"][out["triangle_attributes"][:, 0] > 0.5]
-    return uniq[tri]
-
-
-def _triangulate(b: _Boundary) -> np.ndarray:
-    """(T, 3) corner ids of a constrained Delaunay triangulation, each triangle CCW."""
-    xy = _cdt_triangle(b)
-    if xy is None:
-        xy = _cdt_shapely(b)
+    tri = pythoncdt.Triangulation(pythoncdt.VertexInsertionOrder.AUTO,
+                                  pythoncdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
+    tri.insert_vertices(uniq)
+    try:
+        tri.insert_edges(np.stack([vid, vid[nxt]], axis=1).astype(np.uintc))
+    except RuntimeError as exc:  # valid, noded polygons have no crossing walls
+        raise RuntimeError(f"free-space walls cross: {exc}") from None
+    tri.erase_outer_triangles_and_holes()
+    if tri.vertices_count() != len(uniq):
+        raise RuntimeError("triangulation added vertices to the free-space boundary")
+    xy = uniq[tri.triangles_array()["vertices"].astype(np.int64)]
     ccw = _cross(xy[:, 0], xy[:, 1], xy[:, 2]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
     inward = xy.mean(axis=1, keepdims=True) - xy  # from each vertex into its triangle

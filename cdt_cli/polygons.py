@@ -16,10 +16,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from fractions import Fraction
 
+import cv2
 import numpy as np
 import shapely
 from numba import njit
+from scipy.ndimage import distance_transform_edt
 from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError, finite_nonnegative
@@ -35,6 +38,15 @@ INFLATE_FACTOR = 1.0 / math.cos(math.pi / (2 * QUAD_SEGS))
 # rasters are simplified at EPS + 0.5 px: at the default EPS = 1 every straight obstacle edge
 # collapses to a few vertices, and no boundary moves more than EPS + 0.5 px into free space.
 STAIRCASE_SLACK = 0.5
+#: Raster inflation works on cells of 1/INFLATE_SUBDIVIDE pixel (a power of two, so that the
+#: traced coordinates stay exact): it gives up at most sqrt(2)/INFLATE_SUBDIVIDE px more than
+#: the exact disc erosion.
+INFLATE_SUBDIVIDE = 2
+#: A radius at or below this (pixels; for geometry, times its extent) is no inflation: it is
+#: below the precision of the map's coordinates, and GEOS offsets such radii to nothing.
+NEGLIGIBLE_RADIUS = 1e-9
+#: Squared cell distances up to this are exact from cv2's float32 distance transform.
+_CV2_EXACT = 2**21
 #: Masks with more pixels than this report progress stages.
 PROGRESS_PIXELS = 4_000_000
 
@@ -192,8 +204,9 @@ def _emit(stack, lo, hi, out, n_out, offsets, n_loops, loop_label, loop_area2, l
     return n_out, n_loops
 
 
-def _exact_polygons(free: np.ndarray) -> np.ndarray:
-    """Pixel-exact polygons (array of shapely Polygons), one per 4-connected free component."""
+def _exact_polygons(free: np.ndarray, cell: float = 1.0) -> np.ndarray:
+    """Exact polygons (array of shapely Polygons) of the free cells, one per 4-connected
+    component; each cell is a ``cell`` x ``cell`` square (1: pixels)."""
     h, w = free.shape
     pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
     pad[1:-1, 1:-1] = free
@@ -214,7 +227,7 @@ def _exact_polygons(free: np.ndarray) -> np.ndarray:
     poly_off = np.append(shells, len(order)).astype(np.int64)
     return shapely.from_ragged_array(
         shapely.GeometryType.POLYGON,
-        coords[gather].astype(np.float64),
+        coords[gather].astype(np.float64) * cell,
         offsets=(ring_off, poly_off),
     )
 
@@ -224,25 +237,75 @@ def _check_params(simplify: float, inflate: float) -> tuple[float, float]:
     return finite_nonnegative(simplify, "simplify"), finite_nonnegative(inflate, "inflate")
 
 
-def _shrink(polys: np.ndarray, tol: float, inflate: float,
-            report: Callable[[str], None]) -> list[shapely.Polygon]:
-    """Simplify (one-sided: only free space is given up, at most ``tol`` deep), then erode by
-    the inflation disc.
+class NoRoomError(CdtError):
+    """The robot radius leaves no free space; ``largest`` is the largest radius that fits (px)."""
 
-    Nothing is eroded by simplification, so one-pixel corridors stay open. Simplifying
-    first keeps the inflation buffer cheap (few reflex corners to round); the simplified
-    boundary is inside the exact free space, so eroding it by the circumscribed disc stays
-    conservative.
+    def __init__(self, radius: float, largest: float):
+        self.radius = radius
+        self.largest = largest
+        super().__init__(
+            f"no free space left after inflation by the robot radius {radius:g} px "
+            f"(largest radius that fits: {largest:g} px)"
+        )
+
+
+def _corner_clearance2(free: np.ndarray, sub: int, need2: int) -> np.ndarray:
+    """Squared distance, in cells of 1/``sub`` pixel, from each cell to the blocked pixels.
+
+    Cells and blocked pixel squares are unions of lattice-aligned closed squares, so the
+    distance between two of them is the distance between two of their corners: a Euclidean
+    distance transform of the blocked lattice points (every corner of a blocked pixel square,
+    and the image border), minimised over each cell's four corners. The values are exact
+    integers wherever they are below ``need2``, or compared with it.
     """
-    geoms = polys
-    if tol > 0:
-        report("simplifying boundaries")
-        geoms = np.asarray(simplify_polygons(list(geoms), tol), dtype=object)
-    if inflate > 0:
-        report("inflating obstacles")
-        radius = inflate * INFLATE_FACTOR
-        geoms = _parts(_erode(geoms, radius, join_style="round"))
-    return list(shapely.orient_polygons(geoms))
+    cells = ~free
+    if sub > 1:
+        cells = np.repeat(np.repeat(cells, sub, axis=0), sub, axis=1)
+    pad = np.pad(cells, 1, constant_values=True)
+    open_corner = ~(pad[:-1, :-1] | pad[:-1, 1:] | pad[1:, :-1] | pad[1:, 1:])
+    del pad, cells
+    if need2 <= _CV2_EXACT:
+        # cv2's exact transform in float32: fl32(sqrt(n)) squared rounds back to n below
+        # 2**21, and anything larger is larger than need2 either way.
+        dist = cv2.distanceTransform(open_corner.view(np.uint8), cv2.DIST_L2,
+                                     cv2.DIST_MASK_PRECISE)
+    else:
+        dist = distance_transform_edt(open_corner)  # float64: exact below 2**50
+    del open_corner
+    clear = np.minimum(np.minimum(dist[:-1, :-1], dist[:-1, 1:]),
+                       np.minimum(dist[1:, :-1], dist[1:, 1:]))
+    del dist
+    return np.rint(np.square(clear, dtype=np.float64))
+
+
+def _inflated_cells(free: np.ndarray, radius: float, sub: int) -> np.ndarray:
+    """Cells (pixels split ``sub`` x ``sub``) whose closed square keeps at least ``radius``
+    pixels from every blocked pixel square; NoRoomError if none does."""
+    scaled = Fraction(radius) * sub
+    need2 = max(1, math.ceil(scaled * scaled))  # exact: no rounding can admit a closer cell
+    clear2 = _corner_clearance2(free, sub, need2)
+    best = float(clear2.max())
+    if best < need2:
+        largest = math.floor(math.sqrt(best) / sub * 1e4) / 1e4
+        raise NoRoomError(radius, largest)
+    return clear2 >= need2
+
+
+def _inflated_polygons(free: np.ndarray, radius: float) -> np.ndarray:
+    """Exact polygons of the free space eroded by a disc of ``radius`` pixels, on a lattice of
+    1/``INFLATE_SUBDIVIDE`` pixel: every kept cell is at least ``radius`` from every blocked
+    pixel, and every point at least ``radius + sqrt(2)/INFLATE_SUBDIVIDE`` from them is kept.
+    """
+    return _exact_polygons(_inflated_cells(free, radius, INFLATE_SUBDIVIDE),
+                           1.0 / INFLATE_SUBDIVIDE)
+
+
+def _simplified(polys: np.ndarray, tol: float, report: Callable[[str], None]) -> np.ndarray:
+    """One-sided simplification (only free space is given up, at most ``tol`` deep)."""
+    if tol <= 0 or len(polys) == 0:
+        return polys
+    report("simplifying boundaries")
+    return np.asarray(simplify_polygons(list(polys), tol), dtype=object)
 
 
 def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
@@ -295,6 +358,9 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
     One valid Polygon per connected component (free pixels connect through edges only),
     exterior counter-clockwise, holes clockwise. ``simplify`` and ``inflate`` are in pixels;
     ``simplify=0`` and ``inflate=0`` give exactly the union of the free pixel squares.
+    Inflation erodes the free pixels on the raster (see ``_inflated_polygons``), then the
+    result is traced and simplified like any mask; a radius at or below
+    ``NEGLIGIBLE_RADIUS`` is no inflation, one that leaves nothing raises NoRoomError.
     """
     simplify, inflate = _check_params(simplify, inflate)
     occ = np.asarray(occupied)
@@ -308,9 +374,15 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
         if big:
             progress(msg)
 
-    report("tracing free-space boundaries")
-    polys = _exact_polygons(~occ.astype(bool, copy=False))
-    return _shrink(polys, simplify + STAIRCASE_SLACK if simplify > 0 else 0.0, inflate, report)
+    free = ~occ.astype(bool, copy=False)
+    if inflate > NEGLIGIBLE_RADIUS and free.any():
+        report("inflating obstacles")
+        polys = _inflated_polygons(free, inflate)
+    else:
+        report("tracing free-space boundaries")
+        polys = _exact_polygons(free)
+    tol = simplify + STAIRCASE_SLACK if simplify > 0 else 0.0
+    return list(shapely.orient_polygons(_simplified(polys, tol, report)))
 
 
 def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
@@ -318,7 +390,9 @@ def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
     """Conservative free-space polygons of given free-space geometry (in its own units).
 
     ``simplify=0`` and ``inflate=0`` return the polygons exactly as given (oriented: exterior
-    counter-clockwise). Points where the geometry touches itself stay closed.
+    counter-clockwise). Points where the geometry touches itself stay closed. Inflation is a
+    GEOS offset (holes grown, shells shrunk by the circumscribed disc); a radius at or below
+    ``NEGLIGIBLE_RADIUS`` times the geometry's extent is no inflation.
     """
     simplify, inflate = _check_params(simplify, inflate)
     if not isinstance(free, BaseGeometry):
@@ -331,4 +405,12 @@ def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
     parts = parts[~shapely.is_empty(parts)]
     if not np.all(np.isfinite(shapely.get_coordinates(parts))):
         raise CdtError("free-space geometry has non-finite coordinates")
-    return _shrink(parts, simplify, inflate, lambda _msg: None)
+    geoms = _simplified(parts, simplify, lambda _msg: None)
+    if len(geoms) and inflate > 0:
+        x0, y0, x1, y1 = shapely.total_bounds(geoms)
+        extent = max(x1 - x0, y1 - y0)
+        if inflate >= extent:
+            return []  # no point of a shape is farther than its extent from its outside
+        if inflate > NEGLIGIBLE_RADIUS * extent:
+            geoms = _parts(_erode(geoms, inflate * INFLATE_FACTOR, join_style="round"))
+    return list(shapely.orient_polygons(geoms))

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from unittest import mock
 
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdt_cli import dissection
 from cdt_cli.dissection import METHODS, dissect
 from cdt_cli.errors import CdtError
 from cdt_cli.polygons import free_space_from_mask
@@ -165,20 +163,6 @@ def test_pinch_grids(method, simplify, occ):
     if not polys:
         return
     t = dissect(polys, (0.0, 0.0, occ.shape[1], occ.shape[0]), method)
-    check_topology(t, polys)
-
-
-@SETTINGS
-@given(polys=obstacle_maps())
-def test_geos_triangulation_fallback(polys):
-    """Without the Triangle package the GEOS triangulation must give the same guarantees."""
-    if not polys:
-        return
-    with mock.patch.object(dissection, "_cdt_triangle", return_value=None):
-        try:
-            t = dissect(polys, (0.0, 0.0, 1.0, 1.0), "hm")
-        except shapely.errors.GEOSException:
-            assume(False)  # GEOS's ear clipper gives up on rare inputs (docs/dissection.md)
     check_topology(t, polys)
 
 

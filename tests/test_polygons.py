@@ -12,7 +12,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError
-from cdt_cli.polygons import INFLATE_FACTOR, free_space_from_geometry, free_space_from_mask
+from cdt_cli.polygons import (
+    INFLATE_FACTOR,
+    NoRoomError,
+    free_space_from_geometry,
+    free_space_from_mask,
+)
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 
@@ -89,6 +94,14 @@ def assert_inflated(mask: np.ndarray, polys: list[shapely.Polygon], radius: floa
         assert near.shape[1] == 0, f"{near.shape[1]} blocked pixels closer than {radius}"
 
 
+def inflated(mask: np.ndarray, eps: float, radius: float) -> list[shapely.Polygon]:
+    """The polygons of ``mask`` simplified and inflated; none when the radius leaves no room."""
+    try:
+        return free_space_from_mask(mask, simplify=eps, inflate=radius)
+    except NoRoomError:
+        return []
+
+
 # --- masks --------------------------------------------------------------------------------------
 
 
@@ -127,7 +140,7 @@ def test_exact_polygons_are_the_free_pixels(mask):
 @settings(max_examples=100, deadline=None)
 @given(masks(), st.sampled_from([0.5, 1.0, 2.5]), st.sampled_from([0.0, 0.7, 2.0]))
 def test_simplified_and_inflated_polygons_are_conservative(mask, eps, radius):
-    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
@@ -137,7 +150,7 @@ def test_simplified_and_inflated_polygons_are_conservative(mask, eps, radius):
 @settings(max_examples=40, deadline=None)
 @given(masks(), st.sampled_from([0.5, 3.0]))
 def test_inflation_without_simplification(mask, radius):
-    polys = free_space_from_mask(mask, simplify=0, inflate=radius)
+    polys = inflated(mask, 0, radius)
     assert_valid_oriented(polys)
     assert_inflated(mask, polys, radius)
     assert_keeps_far_pixels(mask, polys, radius * INFLATE_FACTOR)
@@ -290,7 +303,7 @@ def test_real_maps_exact(name):
 @pytest.mark.parametrize(("eps", "radius"), [(1.0, 0.0), (1.0, 2.0)])
 def test_real_maps_simplified(name, eps, radius):
     mask = real_mask(name)
-    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
@@ -320,7 +333,7 @@ def test_bundled_maps(name, eps, radius):
     from cdt_cli.input import read_source
 
     mask = read_source(BUNDLED / name, frame="pixel" if name.endswith(".yaml") else None).occupied
-    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
