@@ -22,7 +22,6 @@ import cv2
 import numpy as np
 import shapely
 from numba import njit
-from scipy.ndimage import distance_transform_edt
 from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError, finite_nonnegative
@@ -38,15 +37,14 @@ INFLATE_FACTOR = 1.0 / math.cos(math.pi / (2 * QUAD_SEGS))
 # rasters are simplified at EPS + 0.5 px: at the default EPS = 1 every straight obstacle edge
 # collapses to a few vertices, and no boundary moves more than EPS + 0.5 px into free space.
 STAIRCASE_SLACK = 0.5
-#: Raster inflation works on cells of 1/INFLATE_SUBDIVIDE pixel (a power of two, so that the
-#: traced coordinates stay exact): it gives up at most sqrt(2)/INFLATE_SUBDIVIDE px more than
-#: the exact disc erosion.
-INFLATE_SUBDIVIDE = 2
+#: Raster inflation dilates the blocked pixels while ceil(radius**2) is at most this (radius
+#: up to 12 px, a 25 x 25 kernel); beyond, a distance transform is cheaper.
+DILATE_MAX_SQUARED = 144
 #: A radius at or below this (pixels; for geometry, times its extent) is no inflation: it is
 #: below the precision of the map's coordinates, and GEOS offsets such radii to nothing.
 NEGLIGIBLE_RADIUS = 1e-9
-#: Squared cell distances up to this are exact from cv2's float32 distance transform.
-_CV2_EXACT = 2**21
+#: Below this, squared lattice distances are told apart exactly by cv2's float32 distances.
+_EXACT_SQUARES = 2**22
 #: Masks with more pixels than this report progress stages.
 PROGRESS_PIXELS = 4_000_000
 
@@ -204,9 +202,8 @@ def _emit(stack, lo, hi, out, n_out, offsets, n_loops, loop_label, loop_area2, l
     return n_out, n_loops
 
 
-def _exact_polygons(free: np.ndarray, cell: float = 1.0) -> np.ndarray:
-    """Exact polygons (array of shapely Polygons) of the free cells, one per 4-connected
-    component; each cell is a ``cell`` x ``cell`` square (1: pixels)."""
+def _exact_polygons(free: np.ndarray) -> np.ndarray:
+    """Pixel-exact polygons (array of shapely Polygons), one per 4-connected free component."""
     h, w = free.shape
     pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
     pad[1:-1, 1:-1] = free
@@ -227,7 +224,7 @@ def _exact_polygons(free: np.ndarray, cell: float = 1.0) -> np.ndarray:
     poly_off = np.append(shells, len(order)).astype(np.int64)
     return shapely.from_ragged_array(
         shapely.GeometryType.POLYGON,
-        coords[gather].astype(np.float64) * cell,
+        coords[gather].astype(np.float64),
         offsets=(ring_off, poly_off),
     )
 
@@ -249,55 +246,65 @@ class NoRoomError(CdtError):
         )
 
 
-def _corner_clearance2(free: np.ndarray, sub: int, need2: int) -> np.ndarray:
-    """Squared distance, in cells of 1/``sub`` pixel, from each cell to the blocked pixels.
+def _corner_distance(free: np.ndarray) -> np.ndarray:
+    """Distance from each pixel corner (lattice point) to the nearest blocked pixel square.
 
-    Cells and blocked pixel squares are unions of lattice-aligned closed squares, so the
-    distance between two of them is the distance between two of their corners: a Euclidean
-    distance transform of the blocked lattice points (every corner of a blocked pixel square,
-    and the image border), minimised over each cell's four corners. The values are exact
-    integers wherever they are below ``need2``, or compared with it.
+    That nearest point is a corner of the square (or of the image border, all blocked): a
+    Euclidean distance transform of the blocked corners. cv2's exact transform returns the
+    float32 ``fl(sqrt(n))`` of the integer squared distance ``n``.
     """
-    cells = ~free
-    if sub > 1:
-        cells = np.repeat(np.repeat(cells, sub, axis=0), sub, axis=1)
-    pad = np.pad(cells, 1, constant_values=True)
-    open_corner = ~(pad[:-1, :-1] | pad[:-1, 1:] | pad[1:, :-1] | pad[1:, 1:])
-    del pad, cells
-    if need2 <= _CV2_EXACT:
-        # cv2's exact transform in float32: fl32(sqrt(n)) squared rounds back to n below
-        # 2**21, and anything larger is larger than need2 either way.
-        dist = cv2.distanceTransform(open_corner.view(np.uint8), cv2.DIST_L2,
-                                     cv2.DIST_MASK_PRECISE)
+    open_corner = np.zeros((free.shape[0] + 1, free.shape[1] + 1), dtype=np.uint8)
+    open_corner[1:-1, 1:-1] = free[:-1, :-1] & free[:-1, 1:] & free[1:, :-1] & free[1:, 1:]
+    return cv2.distanceTransform(open_corner, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+
+
+def _all_corners(ok: np.ndarray) -> np.ndarray:
+    """Pixels whose four corners are all ``ok`` (a lattice of one more row and column)."""
+    return ok[:-1, :-1] & ok[:-1, 1:] & ok[1:, :-1] & ok[1:, 1:]
+
+
+def _largest_fit(free: np.ndarray) -> float:
+    """The largest radius (px, rounded down) at which ``_inflated_pixels`` keeps a pixel."""
+    dist = _corner_distance(free)
+    best = float(np.minimum(np.minimum(dist[:-1, :-1], dist[:-1, 1:]),
+                            np.minimum(dist[1:, :-1], dist[1:, 1:])).max())
+    n = round(best * best)
+    exact = math.sqrt(n) if n < _EXACT_SQUARES else best * (1 - 1e-6)
+    return math.floor(exact * 1e4) / 1e4
+
+
+def _clearance_kernel(need2: int) -> np.ndarray:
+    """Offsets (dx, dy) between pixels whose squares are closer than sqrt(need2):
+    max(|dx| - 1, 0)**2 + max(|dy| - 1, 0)**2 < need2, as a dilation kernel."""
+    r = 1 + math.isqrt(need2 - 1)
+    gap = np.maximum(np.abs(np.arange(-r, r + 1)) - 1, 0)
+    return (gap[:, None] ** 2 + gap[None, :] ** 2 < need2).astype(np.uint8)
+
+
+def _inflated_pixels(free: np.ndarray, radius: float) -> np.ndarray:
+    """Free pixels whose closed square keeps at least ``radius`` from every blocked pixel
+    square (and from the image border); NoRoomError if none does.
+
+    Exact: the squared distance between two pixel squares is an integer, compared with
+    ceil(radius**2) in integers. Small radii dilate the blocked pixels with the kernel of all
+    closer offsets (cheap for a few pixels); larger ones threshold the distance transform.
+    """
+    need2 = max(1, math.ceil(Fraction(radius) ** 2))
+    if need2 <= DILATE_MAX_SQUARED:
+        near = cv2.dilate((~free).view(np.uint8), _clearance_kernel(need2),
+                          borderType=cv2.BORDER_CONSTANT, borderValue=1)
+        kept = near == 0
     else:
-        dist = distance_transform_edt(open_corner)  # float64: exact below 2**50
-    del open_corner
-    clear = np.minimum(np.minimum(dist[:-1, :-1], dist[:-1, 1:]),
-                       np.minimum(dist[1:, :-1], dist[1:, 1:]))
-    del dist
-    return np.rint(np.square(clear, dtype=np.float64))
-
-
-def _inflated_cells(free: np.ndarray, radius: float, sub: int) -> np.ndarray:
-    """Cells (pixels split ``sub`` x ``sub``) whose closed square keeps at least ``radius``
-    pixels from every blocked pixel square; NoRoomError if none does."""
-    scaled = Fraction(radius) * sub
-    need2 = max(1, math.ceil(scaled * scaled))  # exact: no rounding can admit a closer cell
-    clear2 = _corner_clearance2(free, sub, need2)
-    best = float(clear2.max())
-    if best < need2:
-        largest = math.floor(math.sqrt(best) / sub * 1e4) / 1e4
-        raise NoRoomError(radius, largest)
-    return clear2 >= need2
-
-
-def _inflated_polygons(free: np.ndarray, radius: float) -> np.ndarray:
-    """Exact polygons of the free space eroded by a disc of ``radius`` pixels, on a lattice of
-    1/``INFLATE_SUBDIVIDE`` pixel: every kept cell is at least ``radius`` from every blocked
-    pixel, and every point at least ``radius + sqrt(2)/INFLATE_SUBDIVIDE`` from them is kept.
-    """
-    return _exact_polygons(_inflated_cells(free, radius, INFLATE_SUBDIVIDE),
-                           1.0 / INFLATE_SUBDIVIDE)
+        if need2 < _EXACT_SQUARES:
+            # fl32(sqrt(n)) is strictly increasing over the integers n < 2**22, and at least
+            # 2048 above them: comparing it with fl32(sqrt(need2)) decides n >= need2 exactly.
+            limit = np.sqrt(np.float32(need2))
+        else:  # rounded up: a pixel within a millionth of the radius may be given up
+            limit = np.float32(math.sqrt(min(need2, 2**200)) * (1 + 2**-20))
+        kept = _all_corners(_corner_distance(free) >= limit)
+    if not kept.any():
+        raise NoRoomError(radius, _largest_fit(free))
+    return kept
 
 
 def _simplified(polys: np.ndarray, tol: float, report: Callable[[str], None]) -> np.ndarray:
@@ -358,7 +365,7 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
     One valid Polygon per connected component (free pixels connect through edges only),
     exterior counter-clockwise, holes clockwise. ``simplify`` and ``inflate`` are in pixels;
     ``simplify=0`` and ``inflate=0`` give exactly the union of the free pixel squares.
-    Inflation erodes the free pixels on the raster (see ``_inflated_polygons``), then the
+    Inflation erodes the free pixels on the raster (see ``_inflated_pixels``), then the
     result is traced and simplified like any mask; a radius at or below
     ``NEGLIGIBLE_RADIUS`` is no inflation, one that leaves nothing raises NoRoomError.
     """
@@ -377,7 +384,7 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
     free = ~occ.astype(bool, copy=False)
     if inflate > NEGLIGIBLE_RADIUS and free.any():
         report("inflating obstacles")
-        polys = _inflated_polygons(free, inflate)
+        polys = _exact_polygons(_inflated_pixels(free, inflate))
     else:
         report("tracing free-space boundaries")
         polys = _exact_polygons(free)
