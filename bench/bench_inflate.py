@@ -29,7 +29,7 @@ import numpy as np
 import shapely
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "maps"
+SHARED = ROOT.parent / "shared" / "maps"  # set by --shared
 BUNDLED = [
     "cluttered.png", "trap.png", "maze.png", "museum.png",
     "real/turtlebot3_world/turtlebot3_world.yaml", "real/nav2_depot/depot.yaml",
@@ -49,6 +49,13 @@ REAL = [
 PIXEL_RADII = [0.5, 1.0, 2.0, 3.0, 5.0]
 YAML_RADII = [1.0, 2.0, 4.0]  # in resolutions
 SUFFIXES = {".yaml", ".pgm", ".png", ".map"}
+
+
+def label(path: Path) -> str:
+    for base in (ROOT / "maps", SHARED):
+        if path.is_relative_to(base):
+            return str(path.relative_to(base))
+    return str(path)
 
 
 def radii_px(path: Path) -> list[float]:
@@ -89,7 +96,7 @@ def sweep_one(path: Path, check: bool) -> None:
     """Build one map at every radius as build-map does; print one JSON line per build."""
     from cdt_cli.build import build_topology
     from cdt_cli.input import read_source
-    from cdt_cli.polygons import free_space_from_mask
+    from cdt_cli.polygons import NoRoomError, free_space_from_mask
 
     src = read_source(path)
     per_m = src.frame.length_to_pixels(1.0)
@@ -103,10 +110,12 @@ def sweep_one(path: Path, check: bool) -> None:
         try:
             topo, _ = build_topology(src, inflate=r / per_m)
             row.update(ok=True, cells=topo.n_cells)
+        except NoRoomError as e:  # a refusal that names the largest radius that fits
+            row.update(ok=True, no_room=e.largest)
         except Exception as e:  # noqa: BLE001 - recorded, not hidden
             row.update(ok=False, error=f"{type(e).__name__}: {e}")
         row["ms"] = round(1000 * (time.perf_counter() - t0), 1)
-        if check and row["ok"]:
+        if check and row["ok"] and "no_room" not in row:
             try:
                 assert_clear_of_blocked(pixel, free_space_from_mask(pixel, inflate=r), r)
                 row["clear"] = True
@@ -123,6 +132,7 @@ def sweep(check: bool, timeout: float) -> None:
                    for p in base.rglob("*") if p.suffix in SUFFIXES)
     failed = 0
     total = 0
+    refused = []
     for path in files:
         flags = [] if check else ["--no-check"]
         cmd = [sys.executable, __file__, "--sweep-one", str(path), *flags]
@@ -131,14 +141,19 @@ def sweep(check: bool, timeout: float) -> None:
         except subprocess.TimeoutExpired as e:
             out = (e.stdout or b"").decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
             out += json.dumps({"map": str(path), "ok": False, "error": f"timeout {timeout} s"})
+            out += "\n"
         for line in out.splitlines():
             row = json.loads(line)
             total += 1
+            if "no_room" in row:
+                refused.append(f"{label(Path(row['map']))} R={row['radius_px']:g} px "
+                               f"(fits: {row['no_room']:g} px)")
             if not row["ok"] or row.get("clear") is False:
                 failed += 1
-                print(f"FAIL {row['map']} R={row.get('radius_px')} px: {row.get('error')}",
-                      flush=True)
-    print(f"{total - failed} of {total} builds ok ({len(files)} maps)")
+                print(f"FAIL {label(Path(row['map']))} R={row.get('radius_px')} px: "
+                      f"{row.get('error')}", flush=True)
+    print(f"refused, no room: {len(refused)}: " + "; ".join(refused))
+    print(f"{total - failed} of {total} builds ok or refused for want of room ({len(files)} maps)")
 
 
 def offset_table(repeat: int) -> None:
@@ -151,9 +166,9 @@ def offset_table(repeat: int) -> None:
     sys.path.insert(0, str(ROOT / "tests"))
     from test_inflate import assert_clear_of_blocked
 
-    print("| map | R px | raster ms | raster vertices | raster area | GEOS ms | GEOS vertices "
-          "| GEOS area | GEOS outcome |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| map | R px | raster ms | raster vertices | raster area | raster outcome | GEOS ms "
+          "| GEOS vertices | GEOS area | GEOS outcome |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     names = [ROOT / "maps" / n for n in BUNDLED] + [SHARED / n for n in REAL]
     for path in names:
         if not path.exists():
@@ -187,8 +202,7 @@ def offset_table(repeat: int) -> None:
                     cols += [f"{ms:.0f}", str(verts), f"{area:.0f}", outcome]
                 except Exception as e:  # noqa: BLE001
                     cols += ["-", "-", "-", f"{type(e).__name__}: {str(e)[:60]}"]
-            print(f"| {path.relative_to(path.parents[2])} | {r:g} | "
-                  + " | ".join(cols[:3] + cols[4:]) + " |", flush=True)
+            print(f"| {label(path)} | {r:g} | " + " | ".join(cols) + " |", flush=True)
 
 
 def _geos_triangles(b) -> np.ndarray:
@@ -246,7 +260,7 @@ def triangulator_table(repeat: int) -> None:
     """Dissection time and cells after Hertel-Mehlhorn with each triangulator."""
     from cdt_cli import dissection
     from cdt_cli.input import read_source
-    from cdt_cli.polygons import free_space_from_mask
+    from cdt_cli.polygons import NoRoomError, free_space_from_mask
 
     makers = {"CDT": None, "GEOS": _geos_triangles, "Triangle": _triangle_triangles}
     try:
@@ -263,7 +277,10 @@ def triangulator_table(repeat: int) -> None:
         occ = read_source(path, frame="pixel").occupied
         h, w = occ.shape
         for r in (0.0, 2.0):
-            polys = free_space_from_mask(occ, inflate=r)
+            try:
+                polys = free_space_from_mask(occ, inflate=r)
+            except NoRoomError:
+                continue
             verts = int(shapely.get_num_coordinates(np.asarray(polys)).sum())
             cols = []
             for make in makers.values():
@@ -278,11 +295,12 @@ def triangulator_table(repeat: int) -> None:
                         cols.append(f"{median_ms(run, repeat):.0f} ({cells})")
                     except Exception as e:  # noqa: BLE001
                         cols.append(f"fails: {type(e).__name__}")
-            print(f"| {path.relative_to(path.parents[2])} | {r:g} | {verts} | "
+            print(f"| {label(path)} | {r:g} | {verts} | "
                   + " | ".join(cols) + " |", flush=True)
 
 
 def main() -> None:
+    global SHARED
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--sweep", action="store_true")
@@ -291,7 +309,9 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per map (sweep)")
     ap.add_argument("--offset", action="store_true")
     ap.add_argument("--triangulators", action="store_true")
+    ap.add_argument("--shared", type=Path, default=SHARED, help="the shared maps folder")
     a = ap.parse_args()
+    SHARED = a.shared
     if a.sweep_one:
         sweep_one(a.sweep_one, not a.no_check)
     elif a.sweep:

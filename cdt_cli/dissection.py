@@ -30,6 +30,8 @@ from cdt_cli.topology import Topology
 METHODS = ("hm", "authors")
 DEFAULT_METHOD = "hm"
 _COLLINEAR_RTOL = 1e-12
+#: What to try when free-space geometry is valid but too degenerate to dissect (docs/robustness.md).
+_ADVICE = "try a small --simplify (e.g. 0.01 map units), or --close 1 on a raster map"
 
 
 def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -252,8 +254,8 @@ def _prepare(polygons) -> _Boundary:
     hole = area2 < 0
     n_ext = np.bincount(traced_poly[~hole], minlength=len(polys))
     if np.any(n_ext != 1):
-        raise CdtError(f"free-space component {int(np.argmax(n_ext != 1))}: "
-                       "boundary does not trace to one exterior")
+        raise CdtError(f"free-space component {int(np.argmax(n_ext != 1))}: boundary does not "
+                       f"trace to one exterior (it touches itself where it should not); {_ADVICE}")
     rank = np.lexsort((hole, traced_poly))  # per component: the exterior, then its holes
     new_ring = np.argsort(rank)[np.repeat(np.arange(len(sizes)), sizes)]
     corners = pts[np.argsort(new_ring, kind="stable")]
@@ -392,8 +394,9 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     tri.insert_vertices(uniq)
     try:
         tri.insert_edges(np.stack([vid, vid[nxt]], axis=1).astype(np.uintc))
-    except RuntimeError as exc:  # valid, noded polygons have no crossing walls
-        raise RuntimeError(f"free-space walls cross: {exc}") from None
+    except RuntimeError:  # noded polygons cross only where a vertex is within rounding of a wall
+        raise CdtError(f"free-space walls cross after noding (a vertex within rounding of "
+                       f"another ring's edge); {_ADVICE}") from None
     tri.erase_outer_triangles_and_holes()
     if tri.vertices_count() != len(uniq):
         raise RuntimeError("triangulation added vertices to the free-space boundary")

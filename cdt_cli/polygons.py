@@ -3,13 +3,15 @@
 The planner needs free space as polygons whose interior never enters an obstacle. From a mask
 the boundary is traced exactly along pixel corners by a compiled tracer (one pass over the
 boundary edges, no geometry unions), which yields one polygon per 4-connected component of
-free pixels. Simplification and inflation then only ever shrink that exact geometry:
+free pixels. Inflation and simplification then only ever shrink that exact geometry:
 
-- ``simplify=EPS`` erodes by EPS/2, then runs a topology-preserving Douglas-Peucker at a
-  tolerance below EPS/2. The simplified boundary stays within that tolerance of the eroded one,
-  so it never reaches an obstacle, and nothing farther than EPS from an obstacle is lost.
-- ``inflate=R`` then erodes by a disc of radius R. Buffer arcs are chords of a circle; the
-  radius is scaled so that the chords circumscribe the true disc.
+- ``inflate=R`` keeps the free pixels whose square is at least R from every blocked pixel
+  square, decided exactly on the raster before tracing (docs/dissection.md), so inflated
+  obstacles may touch, merge or pinch in any way: the tracer handles every case.
+- ``simplify=EPS`` then replaces runs of boundary vertices by chords that only give free space
+  up, in notches at most EPS + 0.5 px deep (``cdt_cli.simplify``); nothing is eroded.
+
+Free-space geometry (GeoJSON) is simplified the same way, then inflated by a GEOS offset.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from cli_run import run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_dissection import check_topology
-from test_polygons import assert_conservative, assert_keeps_far_pixels, assert_valid_oriented, masks
+from test_polygons import assert_keeps_far_pixels, assert_valid_oriented, masks
 
 from cdt_cli.build import build_topology
 from cdt_cli.dissection import dissect
@@ -57,7 +57,6 @@ def assert_clear_of_blocked(mask: np.ndarray, polys: list[shapely.Polygon], radi
     from the image's outside, in exact integer arithmetic (GEOS only preselects pairs)."""
     if not polys:
         return
-    assert_conservative(mask, polys)  # nothing blocked inside, everything on free pixels
     h, w = mask.shape
     arr = np.array(polys, dtype=object)
     x0, y0, x1, y1 = shapely.total_bounds(arr)
@@ -83,16 +82,18 @@ def assert_clear_of_blocked(mask: np.ndarray, polys: list[shapely.Polygon], radi
     hi = lo + d
     r2 = (r * d) ** 2
     p, q = r2.numerator, r2.denominator
-    ok = np.ones(len(seg_i), dtype=bool)
-    # The segment meets the closed square iff their boxes overlap and the square's corners
-    # are not all strictly on one side of the segment's line.
+    # Separating axes (x, y, the segment's normal) decide whether the segment meets the
+    # closed square (strictly separated on none) or its open interior (weakly on none).
     u = b - a
     corners = [np.stack([cx[:, 0], cy[:, 1]], axis=1) for cx in (lo, hi) for cy in (lo, hi)]
     side = np.stack([np.sign(u[:, 0] * (k[:, 1] - a[:, 1]) - u[:, 1] * (k[:, 0] - a[:, 0]))
                      for k in corners])
-    overlap = np.all((np.minimum(a, b) <= hi) & (np.maximum(a, b) >= lo), axis=1)
-    if p > 0:  # touching is fine at radius 0 (interiors are checked above)
-        ok &= ~(overlap & ~(np.all(side > 0, axis=0) | np.all(side < 0, axis=0)))
+    lo_ab, hi_ab = np.minimum(a, b), np.maximum(a, b)
+    apart = np.any((hi_ab < lo) | (lo_ab > hi), axis=1) | np.all(side > 0, axis=0) | np.all(
+        side < 0, axis=0)
+    weakly_apart = np.any((hi_ab <= lo) | (lo_ab >= hi), axis=1) | np.all(
+        side >= 0, axis=0) | np.all(side <= 0, axis=0)
+    ok = weakly_apart & (apart | (p == 0))  # at radius 0 free space may touch a blocked pixel
     one = np.ones(len(seg_i), dtype=np.int64)
     for end in (a, b):  # endpoint to square
         gap = np.maximum(np.maximum(lo - end, end - hi), 0)
@@ -109,6 +110,14 @@ def assert_clear_of_blocked(mask: np.ndarray, polys: list[shapely.Polygon], radi
         num[inner] = cross[inner].astype(object) ** 2
         den = np.where(inner, len2, 1)
         ok &= _at_least(num, den, p, q)
+    # A square no edge enters is inside or outside the free space as a whole: its centre says.
+    poly_i, box_j = shapely.STRtree(boxes).query(arr, predicate="intersects")
+    shapely.prepare(arr)
+    centre_in = shapely.contains_xy(arr[poly_i], cols[box_j] + 0.5, rows[box_j] + 0.5)
+    assert not centre_in.any(), f"{centre_in.sum()} blocked pixels inside the free space"
+    pts = shapely.get_coordinates(shapely.point_on_surface(arr))  # not deep inside an obstacle
+    on_blocked = mask[np.floor(pts[:, 1]).astype(int), np.floor(pts[:, 0]).astype(int)]
+    assert not on_blocked.any(), f"{on_blocked.sum()} polygons inside blocked pixels"
     bad = np.flatnonzero(~ok)
     assert len(bad) == 0, (f"{len(bad)} free-space edges closer than {radius} to a blocked "
                            f"pixel, e.g. {a[bad[0]] / d}-{b[bad[0]] / d} and {lo[bad[0]] / d}")
@@ -129,6 +138,10 @@ def test_the_exact_check_finds_what_is_too_close():
     assert_clear_of_blocked(mask, [ring], 1.0)
     with pytest.raises(AssertionError):
         assert_clear_of_blocked(mask, [ring], 1.0 + 2**-40)
+    # Overlapping a blocked pixel, or holding one whole, is found at any radius.
+    for poly in (shapely.box(2.5, 2.5, 3.5, 3.5), shapely.box(2, 2, 5, 5)):
+        with pytest.raises(AssertionError, match="blocked pixels"):
+            assert_clear_of_blocked(mask, [poly], 0.0)
     # Only the middle of a diagonal edge comes near the blocked square: 0.25 / sqrt(2).
     tri = shapely.Polygon([(1.25, 1.25), (4.5, 1.25), (1.25, 4.5)])
     assert_clear_of_blocked(mask, [tri], 0.125)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import cv2
@@ -94,6 +95,12 @@ def assert_inflated(mask: np.ndarray, polys: list[shapely.Polygon], radius: floa
         assert near.shape[1] == 0, f"{near.shape[1]} blocked pixels closer than {radius}"
 
 
+def raster_inflation_loss(radius: float) -> float:
+    """How far from the obstacles free space may be lost to raster inflation: a point is kept
+    when its pixel square (sqrt(2) across) keeps the radius."""
+    return radius + math.sqrt(2) if radius else 0.0
+
+
 def inflated(mask: np.ndarray, eps: float, radius: float) -> list[shapely.Polygon]:
     """The polygons of ``mask`` simplified and inflated; none when the radius leaves no room."""
     try:
@@ -144,7 +151,7 @@ def test_simplified_and_inflated_polygons_are_conservative(mask, eps, radius):
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+    assert_keeps_far_pixels(mask, polys, eps + 1 + raster_inflation_loss(radius))
 
 
 @settings(max_examples=40, deadline=None)
@@ -153,7 +160,7 @@ def test_inflation_without_simplification(mask, radius):
     polys = inflated(mask, 0, radius)
     assert_valid_oriented(polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, radius * INFLATE_FACTOR)
+    assert_keeps_far_pixels(mask, polys, radius + math.sqrt(0.5) if radius else 0.0)
 
 
 def test_diagonal_touch_never_connects():
@@ -307,7 +314,7 @@ def test_real_maps_simplified(name, eps, radius):
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+    assert_keeps_far_pixels(mask, polys, eps + 1 + raster_inflation_loss(radius))
 
 
 BUNDLED = Path(__file__).resolve().parents[1] / "maps"
@@ -340,4 +347,4 @@ def test_bundled_maps(name, eps, radius):
     if eps == 0 and radius == 0:
         assert_exact(mask, polys)
     else:
-        assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+        assert_keeps_far_pixels(mask, polys, eps + 1 + raster_inflation_loss(radius))
