@@ -283,20 +283,22 @@ def _clearance_kernel(need2: int) -> np.ndarray:
     return (gap[:, None] ** 2 + gap[None, :] ** 2 < need2).astype(np.uint8)
 
 
-def _inflated_pixels(free: np.ndarray, radius: float) -> np.ndarray:
-    """Free pixels whose closed square keeps at least ``radius`` from every blocked pixel
-    square (and from the image border); NoRoomError if none does.
+def _inflated_pixels(blocked: np.ndarray, radius: float) -> np.ndarray:
+    """Free pixels (not ``blocked``) whose closed square keeps at least ``radius`` from every
+    blocked pixel square (and from the image border); NoRoomError if none does.
 
     Exact: the squared distance between two pixel squares is an integer, compared with
     ceil(radius**2) in integers. Small radii dilate the blocked pixels with the kernel of all
     closer offsets (cheap for a few pixels); larger ones threshold the distance transform.
     """
     need2 = max(1, math.ceil(Fraction(radius) ** 2))
+    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     if need2 <= DILATE_MAX_SQUARED:
-        near = cv2.dilate((~free).view(np.uint8), _clearance_kernel(need2),
+        near = cv2.dilate(blocked.view(np.uint8), _clearance_kernel(need2),
                           borderType=cv2.BORDER_CONSTANT, borderValue=1)
         kept = near == 0
     else:
+        free = ~blocked
         if need2 < _EXACT_SQUARES:
             # fl32(sqrt(n)) is strictly increasing over the integers n < 2**22, and at least
             # 2048 above them: comparing it with fl32(sqrt(need2)) decides n >= need2 exactly.
@@ -305,7 +307,7 @@ def _inflated_pixels(free: np.ndarray, radius: float) -> np.ndarray:
             limit = np.float32(math.sqrt(min(need2, 2**200)) * (1 + 2**-20))
         kept = _all_corners(_corner_distance(free) >= limit)
     if not kept.any():
-        raise NoRoomError(radius, _largest_fit(free))
+        raise NoRoomError(radius, _largest_fit(~blocked))
     return kept
 
 
@@ -383,13 +385,13 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
         if big:
             progress(msg)
 
-    free = ~occ.astype(bool, copy=False)
-    if inflate > NEGLIGIBLE_RADIUS and free.any():
+    occ = occ.astype(bool, copy=False)
+    if inflate > NEGLIGIBLE_RADIUS and not occ.all():
         report("inflating obstacles")
-        polys = _exact_polygons(_inflated_pixels(free, inflate))
+        polys = _exact_polygons(_inflated_pixels(occ, inflate))
     else:
         report("tracing free-space boundaries")
-        polys = _exact_polygons(free)
+        polys = _exact_polygons(~occ)
     tol = simplify + STAIRCASE_SLACK if simplify > 0 else 0.0
     return list(shapely.orient_polygons(_simplified(polys, tol, report)))
 

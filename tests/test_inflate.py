@@ -211,11 +211,11 @@ def test_dilation_and_distance_transform_agree():
         for radius in (0.5, 2.0, 4.5, 7.0, 11.99, 12.0):
             if not clear_pixels(mask, radius).any():
                 continue
-            dilated = polygons._inflated_pixels(~mask, radius)
+            dilated = polygons._inflated_pixels(mask, radius)
             old = polygons.DILATE_MAX_SQUARED
             polygons.DILATE_MAX_SQUARED = 0
             try:
-                transformed = polygons._inflated_pixels(~mask, radius)
+                transformed = polygons._inflated_pixels(mask, radius)
             finally:
                 polygons.DILATE_MAX_SQUARED = old
             np.testing.assert_array_equal(dilated, transformed)
