@@ -45,6 +45,8 @@ DILATE_MAX_SQUARED = 144
 #: A radius at or below this (pixels; for geometry, times its extent) is no inflation: it is
 #: below the precision of the map's coordinates, and GEOS offsets such radii to nothing.
 NEGLIGIBLE_RADIUS = 1e-9
+#: GeoJSON offsets are snapped to a grid of 2**-SNAP_BITS of the map's extent.
+SNAP_BITS = 30
 #: Below this, squared lattice distances are told apart exactly by cv2's float32 distances.
 _EXACT_SQUARES = 2**22
 #: Masks with more pixels than this report progress stages.
@@ -423,5 +425,12 @@ def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
         if inflate >= extent:
             return []  # no point of a shape is farther than its extent from its outside
         if inflate > NEGLIGIBLE_RADIUS * extent:
-            geoms = _parts(_erode(geoms, inflate * INFLATE_FACTOR, join_style="round"))
+            # An offset leaves vertices within rounding of other edges (spikes whose two
+            # sides end 1e-14 apart), which the dissection would node into pinches. Snap
+            # rounding on a power-of-two grid 2**-30 of the extent keeps every vertex at
+            # least half a grid step from edges it is not on; the offset grows by one step so
+            # that the snapped boundary still keeps the radius.
+            grid = 2.0 ** (math.floor(math.log2(extent)) - SNAP_BITS)
+            eroded = _erode(geoms, inflate * INFLATE_FACTOR + grid, join_style="round")
+            geoms = _parts(shapely.set_precision(eroded, grid))
     return list(shapely.orient_polygons(geoms))

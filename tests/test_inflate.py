@@ -310,3 +310,18 @@ def test_bundled_maps_build_inflated_and_stay_clear(name):
         for eps in (0.0, 1.0):
             polys = free_space_from_mask(pixel, simplify=eps, inflate=radius)
             assert_clear_of_blocked(pixel, polys, radius)
+
+
+@pytest.mark.parametrize("name", ["cluttered.png", "real/nav2_depot/depot.yaml",
+                                  "real/aws_small_house/map.yaml"])
+def test_geometry_inflation_dissects_and_stays_clear(name):
+    """Free-space geometry (as a GeoJSON map gives it) is offset by GEOS, snap-rounded: it
+    must still dissect and keep the radius from every blocked pixel it came from."""
+    occ = read_source(MAPS / name, frame="pixel").occupied
+    free = shapely.MultiPolygon(free_space_from_mask(occ))
+    h, w = occ.shape
+    for radius in (0.7, 2.0, 5.0):
+        polys = free_space_from_geometry(free, inflate=radius)
+        assert_valid_oriented(polys)
+        assert_clear_of_blocked(occ, polys, radius)
+        check_topology(dissect(polys, (0.0, 0.0, float(w), float(h))), polys)
