@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import subprocess
 import sys
 import time
@@ -27,6 +26,7 @@ from unittest import mock
 
 import numpy as np
 import shapely
+from bench_dissection import median_time
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "maps"  # set by --shared
@@ -51,6 +51,15 @@ YAML_RADII = [1.0, 2.0, 4.0]  # in resolutions
 SUFFIXES = {".yaml", ".pgm", ".png", ".map"}
 
 
+def pixel_maps():
+    """(path, blocked mask in the pixel frame) of the bundled maps and the real ones present."""
+    from cdt_cli.input import read_source
+
+    for path in [ROOT / "maps" / n for n in BUNDLED] + [SHARED / n for n in REAL]:
+        if path.exists():
+            yield path, read_source(path, frame="pixel").occupied
+
+
 def label(path: Path) -> str:
     for base in (ROOT / "maps", SHARED):
         if path.is_relative_to(base):
@@ -63,13 +72,7 @@ def radii_px(path: Path) -> list[float]:
 
 
 def median_ms(fn, repeat: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1000 * statistics.median(times)
+    return 1000 * median_time(fn, repeat)
 
 
 def build_table(repeat: int) -> None:
@@ -160,7 +163,6 @@ def offset_table(repeat: int) -> None:
     """Raster inflation (free_space_from_mask) against a GEOS offset of the simplified
     polygons (the former method): time, vertices, failures, free area, clearance."""
     from cdt_cli.dissection import dissect
-    from cdt_cli.input import read_source
     from cdt_cli.polygons import free_space_from_geometry, free_space_from_mask
 
     sys.path.insert(0, str(ROOT / "tests"))
@@ -169,11 +171,7 @@ def offset_table(repeat: int) -> None:
     print("| map | R px | raster ms | raster vertices | raster area | raster outcome | GEOS ms "
           "| GEOS vertices | GEOS area | GEOS outcome |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    names = [ROOT / "maps" / n for n in BUNDLED] + [SHARED / n for n in REAL]
-    for path in names:
-        if not path.exists():
-            continue
-        occ = read_source(path, frame="pixel").occupied
+    for path, occ in pixel_maps():
         h, w = occ.shape
         simplified = shapely.MultiPolygon(free_space_from_mask(occ))
         for r in (1.0, 2.0, 5.0):
@@ -259,7 +257,6 @@ def _with_triangles(make):
 def triangulator_table(repeat: int) -> None:
     """Dissection time and cells after Hertel-Mehlhorn with each triangulator."""
     from cdt_cli import dissection
-    from cdt_cli.input import read_source
     from cdt_cli.polygons import NoRoomError, free_space_from_mask
 
     makers = {"CDT": None, "GEOS": _geos_triangles, "Triangle": _triangle_triangles}
@@ -270,11 +267,7 @@ def triangulator_table(repeat: int) -> None:
     print("| map | radius px | vertices | " + " | ".join(f"{k} ms (cells)" for k in makers)
           + " |")
     print("|---|---|---|" + "---|" * len(makers))
-    names = [ROOT / "maps" / n for n in BUNDLED] + [SHARED / n for n in REAL]
-    for path in names:
-        if not path.exists():
-            continue
-        occ = read_source(path, frame="pixel").occupied
+    for path, occ in pixel_maps():
         h, w = occ.shape
         for r in (0.0, 2.0):
             try:

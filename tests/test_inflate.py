@@ -16,7 +16,8 @@ from cli_run import run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_dissection import check_topology
-from test_polygons import assert_keeps_far_pixels, assert_valid_oriented, masks
+from test_polygons import BUNDLED_MAPS, assert_keeps_far_pixels, assert_valid_oriented, masks
+from test_simplify import _maze
 
 from cdt_cli.build import build_topology
 from cdt_cli.dissection import dissect
@@ -25,17 +26,6 @@ from cdt_cli.input import read_source
 from cdt_cli.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
-BUNDLED = [
-    "cluttered.png",
-    "trap.png",
-    "maze.png",
-    "museum.png",
-    "real/turtlebot3_world/turtlebot3_world.yaml",
-    "real/nav2_depot/depot.yaml",
-    "real/aws_small_house/map.yaml",
-    "real/authors_thpp/MESS.png",
-    "real/authors_thpp/TRAP.png",
-]
 RADII = [0.5, 1.0, 2.0, 3.0, 5.0]
 
 
@@ -253,33 +243,9 @@ def test_radius_without_room_names_the_largest_that_fits():
     assert free_space_from_geometry(shapely.box(0, 0, 10, 10), inflate=1e308) == []
 
 
-def maze(size: int, seed: int) -> np.ndarray:
-    """A perfect maze with one-pixel corridors and walls (blocked = True)."""
-    rng = np.random.default_rng(seed)
-    n = size // 2
-    occ = np.ones((2 * n + 1, 2 * n + 1), dtype=bool)
-    seen = np.zeros((n, n), dtype=bool)
-    stack = [(0, 0)]
-    seen[0, 0] = True
-    occ[1, 1] = False
-    while stack:
-        y, x = stack[-1]
-        options = [(y + dy, x + dx) for dy, dx in ((0, 1), (1, 0), (0, -1), (-1, 0))
-                   if 0 <= y + dy < n and 0 <= x + dx < n and not seen[y + dy, x + dx]]
-        if not options:
-            stack.pop()
-            continue
-        ny, nx = options[rng.integers(len(options))]
-        seen[ny, nx] = True
-        occ[2 * ny + 1, 2 * nx + 1] = False
-        occ[y + ny + 1, x + nx + 1] = False
-        stack.append((ny, nx))
-    return occ[:size, :size]
-
-
 @pytest.mark.parametrize("radius", ["0.5", "10", "1e308"])
 def test_no_room_on_a_512_maze_is_refused_in_well_under_a_second(tmp_path, radius):
-    occ = maze(512, 1)
+    occ = _maze(256, 1)[:512, :512]  # 1-pixel corridors and walls
     path = tmp_path / "maze.png"
     cv2.imwrite(str(path), np.where(occ, 0, 255).astype(np.uint8))
     src = read_source(path)
@@ -295,7 +261,7 @@ def test_no_room_on_a_512_maze_is_refused_in_well_under_a_second(tmp_path, radiu
 # --- every bundled map at every radius ------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", BUNDLED)
+@pytest.mark.parametrize("name", BUNDLED_MAPS)
 def test_bundled_maps_build_inflated_and_stay_clear(name):
     """As build-map runs it (YAML radii in metres: 1, 2, 4 resolutions), then checked exactly
     in the pixel frame."""

@@ -318,22 +318,20 @@ def test_real_maps_simplified(name, eps, radius):
 
 
 BUNDLED = Path(__file__).resolve().parents[1] / "maps"
+BUNDLED_MAPS = [
+    "cluttered.png",
+    "trap.png",
+    "maze.png",
+    "museum.png",
+    "real/turtlebot3_world/turtlebot3_world.yaml",
+    "real/nav2_depot/depot.yaml",
+    "real/aws_small_house/map.yaml",
+    "real/authors_thpp/MESS.png",
+    "real/authors_thpp/TRAP.png",
+]
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        "cluttered.png",
-        "trap.png",
-        "maze.png",
-        "museum.png",
-        "real/turtlebot3_world/turtlebot3_world.yaml",
-        "real/nav2_depot/depot.yaml",
-        "real/aws_small_house/map.yaml",
-        "real/authors_thpp/MESS.png",
-        "real/authors_thpp/TRAP.png",
-    ],
-)
+@pytest.mark.parametrize("name", BUNDLED_MAPS)
 @pytest.mark.parametrize(("eps", "radius"), [(0.0, 0.0), (1.0, 0.0), (1.0, 2.0)])
 def test_bundled_maps(name, eps, radius):
     """Every bundled map, as build-map reads it (thresholds, unknown as obstacle)."""
