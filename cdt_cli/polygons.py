@@ -3,20 +3,24 @@
 The planner needs free space as polygons whose interior never enters an obstacle. From a mask
 the boundary is traced exactly along pixel corners by a compiled tracer (one pass over the
 boundary edges, no geometry unions), which yields one polygon per 4-connected component of
-free pixels. Simplification and inflation then only ever shrink that exact geometry:
+free pixels. Inflation and simplification then only ever shrink that exact geometry:
 
-- ``simplify=EPS`` erodes by EPS/2, then runs a topology-preserving Douglas-Peucker at a
-  tolerance below EPS/2. The simplified boundary stays within that tolerance of the eroded one,
-  so it never reaches an obstacle, and nothing farther than EPS from an obstacle is lost.
-- ``inflate=R`` then erodes by a disc of radius R. Buffer arcs are chords of a circle; the
-  radius is scaled so that the chords circumscribe the true disc.
+- ``inflate=R`` keeps the free pixels whose square is at least R from every blocked pixel
+  square, decided exactly on the raster before tracing (docs/dissection.md), so inflated
+  obstacles may touch, merge or pinch in any way: the tracer handles every case.
+- ``simplify=EPS`` then replaces runs of boundary vertices by chords that only give free space
+  up, in notches at most EPS + 0.5 px deep (``cdt_cli.simplify``); nothing is eroded.
+
+Free-space geometry (GeoJSON) is simplified the same way, then inflated by a GEOS offset.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from fractions import Fraction
 
+import cv2
 import numpy as np
 import shapely
 from numba import njit
@@ -35,6 +39,16 @@ INFLATE_FACTOR = 1.0 / math.cos(math.pi / (2 * QUAD_SEGS))
 # rasters are simplified at EPS + 0.5 px: at the default EPS = 1 every straight obstacle edge
 # collapses to a few vertices, and no boundary moves more than EPS + 0.5 px into free space.
 STAIRCASE_SLACK = 0.5
+#: Raster inflation dilates the blocked pixels while ceil(radius**2) is at most this (radius
+#: up to 12 px, a 25 x 25 kernel); beyond, a distance transform is cheaper.
+DILATE_MAX_SQUARED = 144
+#: A radius at or below this (pixels; for geometry, times its extent) is no inflation: it is
+#: below the precision of the map's coordinates, and GEOS offsets such radii to nothing.
+NEGLIGIBLE_RADIUS = 1e-9
+#: GeoJSON offsets are snapped to a grid of 2**-SNAP_BITS of the map's extent.
+SNAP_BITS = 30
+#: Below this, squared lattice distances are told apart exactly by cv2's float32 distances.
+_EXACT_SQUARES = 2**22
 #: Masks with more pixels than this report progress stages.
 PROGRESS_PIXELS = 4_000_000
 
@@ -224,25 +238,87 @@ def _check_params(simplify: float, inflate: float) -> tuple[float, float]:
     return finite_nonnegative(simplify, "simplify"), finite_nonnegative(inflate, "inflate")
 
 
-def _shrink(polys: np.ndarray, tol: float, inflate: float,
-            report: Callable[[str], None]) -> list[shapely.Polygon]:
-    """Simplify (one-sided: only free space is given up, at most ``tol`` deep), then erode by
-    the inflation disc.
+class NoRoomError(CdtError):
+    """The robot radius leaves no free space; ``largest`` is the largest radius that fits (px)."""
 
-    Nothing is eroded by simplification, so one-pixel corridors stay open. Simplifying
-    first keeps the inflation buffer cheap (few reflex corners to round); the simplified
-    boundary is inside the exact free space, so eroding it by the circumscribed disc stays
-    conservative.
+    def __init__(self, radius: float, largest: float):
+        self.radius = radius
+        self.largest = largest
+        super().__init__(
+            f"no free space left after inflation by the robot radius {radius:g} px "
+            f"(largest radius that fits: {largest:g} px)"
+        )
+
+
+def _corner_distance(free: np.ndarray) -> np.ndarray:
+    """Distance from each pixel corner (lattice point) to the nearest blocked pixel square.
+
+    That nearest point is a corner of the square (or of the image border, all blocked): a
+    Euclidean distance transform of the blocked corners. cv2's exact transform returns the
+    float32 ``fl(sqrt(n))`` of the integer squared distance ``n``.
     """
-    geoms = polys
-    if tol > 0:
-        report("simplifying boundaries")
-        geoms = np.asarray(simplify_polygons(list(geoms), tol), dtype=object)
-    if inflate > 0:
-        report("inflating obstacles")
-        radius = inflate * INFLATE_FACTOR
-        geoms = _parts(_erode(geoms, radius, join_style="round"))
-    return list(shapely.orient_polygons(geoms))
+    open_corner = np.zeros((free.shape[0] + 1, free.shape[1] + 1), dtype=np.uint8)
+    open_corner[1:-1, 1:-1] = free[:-1, :-1] & free[:-1, 1:] & free[1:, :-1] & free[1:, 1:]
+    return cv2.distanceTransform(open_corner, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+
+
+def _all_corners(ok: np.ndarray) -> np.ndarray:
+    """Pixels whose four corners are all ``ok`` (a lattice of one more row and column)."""
+    return ok[:-1, :-1] & ok[:-1, 1:] & ok[1:, :-1] & ok[1:, 1:]
+
+
+def _largest_fit(free: np.ndarray) -> float:
+    """The largest radius (px, rounded down) at which ``_inflated_pixels`` keeps a pixel."""
+    dist = _corner_distance(free)
+    best = float(np.minimum(np.minimum(dist[:-1, :-1], dist[:-1, 1:]),
+                            np.minimum(dist[1:, :-1], dist[1:, 1:])).max())
+    n = round(best * best)
+    exact = math.sqrt(n) if n < _EXACT_SQUARES else best * (1 - 1e-6)
+    return math.floor(exact * 1e4) / 1e4
+
+
+def _clearance_kernel(need2: int) -> np.ndarray:
+    """Offsets (dx, dy) between pixels whose squares are closer than sqrt(need2):
+    max(|dx| - 1, 0)**2 + max(|dy| - 1, 0)**2 < need2, as a dilation kernel."""
+    r = 1 + math.isqrt(need2 - 1)
+    gap = np.maximum(np.abs(np.arange(-r, r + 1)) - 1, 0)
+    return (gap[:, None] ** 2 + gap[None, :] ** 2 < need2).astype(np.uint8)
+
+
+def _inflated_pixels(blocked: np.ndarray, radius: float) -> np.ndarray:
+    """Free pixels (not ``blocked``) whose closed square keeps at least ``radius`` from every
+    blocked pixel square (and from the image border); NoRoomError if none does.
+
+    Exact: the squared distance between two pixel squares is an integer, compared with
+    ceil(radius**2) in integers. Small radii dilate the blocked pixels with the kernel of all
+    closer offsets (cheap for a few pixels); larger ones threshold the distance transform.
+    """
+    need2 = max(1, math.ceil(Fraction(radius) ** 2))
+    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
+    if need2 <= DILATE_MAX_SQUARED:
+        near = cv2.dilate(blocked.view(np.uint8), _clearance_kernel(need2),
+                          borderType=cv2.BORDER_CONSTANT, borderValue=1)
+        kept = near == 0
+    else:
+        free = ~blocked
+        if need2 < _EXACT_SQUARES:
+            # fl32(sqrt(n)) is strictly increasing over the integers n < 2**22, and at least
+            # 2048 above them: comparing it with fl32(sqrt(need2)) decides n >= need2 exactly.
+            limit = np.sqrt(np.float32(need2))
+        else:  # rounded up: a pixel within a millionth of the radius may be given up
+            limit = np.float32(math.sqrt(min(need2, 2**200)) * (1 + 2**-20))
+        kept = _all_corners(_corner_distance(free) >= limit)
+    if not kept.any():
+        raise NoRoomError(radius, _largest_fit(~blocked))
+    return kept
+
+
+def _simplified(polys: np.ndarray, tol: float, report: Callable[[str], None]) -> np.ndarray:
+    """One-sided simplification (only free space is given up, at most ``tol`` deep)."""
+    if tol <= 0 or len(polys) == 0:
+        return polys
+    report("simplifying boundaries")
+    return np.asarray(simplify_polygons(list(polys), tol), dtype=object)
 
 
 def _erode(polys: np.ndarray, radius: float, join_style: str) -> np.ndarray:
@@ -295,6 +371,9 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
     One valid Polygon per connected component (free pixels connect through edges only),
     exterior counter-clockwise, holes clockwise. ``simplify`` and ``inflate`` are in pixels;
     ``simplify=0`` and ``inflate=0`` give exactly the union of the free pixel squares.
+    Inflation erodes the free pixels on the raster (see ``_inflated_pixels``), then the
+    result is traced and simplified like any mask; a radius at or below
+    ``NEGLIGIBLE_RADIUS`` is no inflation, one that leaves nothing raises NoRoomError.
     """
     simplify, inflate = _check_params(simplify, inflate)
     occ = np.asarray(occupied)
@@ -308,9 +387,15 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
         if big:
             progress(msg)
 
-    report("tracing free-space boundaries")
-    polys = _exact_polygons(~occ.astype(bool, copy=False))
-    return _shrink(polys, simplify + STAIRCASE_SLACK if simplify > 0 else 0.0, inflate, report)
+    occ = occ.astype(bool, copy=False)
+    if inflate > NEGLIGIBLE_RADIUS and not occ.all():
+        report("inflating obstacles")
+        polys = _exact_polygons(_inflated_pixels(occ, inflate))
+    else:
+        report("tracing free-space boundaries")
+        polys = _exact_polygons(~occ)
+    tol = simplify + STAIRCASE_SLACK if simplify > 0 else 0.0
+    return list(shapely.orient_polygons(_simplified(polys, tol, report)))
 
 
 def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
@@ -318,7 +403,9 @@ def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
     """Conservative free-space polygons of given free-space geometry (in its own units).
 
     ``simplify=0`` and ``inflate=0`` return the polygons exactly as given (oriented: exterior
-    counter-clockwise). Points where the geometry touches itself stay closed.
+    counter-clockwise). Points where the geometry touches itself stay closed. Inflation is a
+    GEOS offset (holes grown, shells shrunk by the circumscribed disc); a radius at or below
+    ``NEGLIGIBLE_RADIUS`` times the geometry's extent is no inflation.
     """
     simplify, inflate = _check_params(simplify, inflate)
     if not isinstance(free, BaseGeometry):
@@ -331,4 +418,19 @@ def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
     parts = parts[~shapely.is_empty(parts)]
     if not np.all(np.isfinite(shapely.get_coordinates(parts))):
         raise CdtError("free-space geometry has non-finite coordinates")
-    return _shrink(parts, simplify, inflate, lambda _msg: None)
+    geoms = _simplified(parts, simplify, lambda _msg: None)
+    if len(geoms) and inflate > 0:
+        x0, y0, x1, y1 = shapely.total_bounds(geoms)
+        extent = max(x1 - x0, y1 - y0)
+        if inflate >= extent:
+            return []  # no point of a shape is farther than its extent from its outside
+        if inflate > NEGLIGIBLE_RADIUS * extent:
+            # An offset leaves vertices within rounding of other edges (spikes whose two
+            # sides end 1e-14 apart), which the dissection would node into pinches. Snap
+            # rounding on a power-of-two grid 2**-30 of the extent keeps every vertex at
+            # least half a grid step from edges it is not on; the offset grows by one step so
+            # that the snapped boundary still keeps the radius.
+            grid = 2.0 ** (math.floor(math.log2(extent)) - SNAP_BITS)
+            eroded = _erode(geoms, inflate * INFLATE_FACTOR + grid, join_style="round")
+            geoms = _parts(shapely.set_precision(eroded, grid))
+    return list(shapely.orient_polygons(geoms))
