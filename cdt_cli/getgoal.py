@@ -171,6 +171,14 @@ def _cell_centroids(topo: Topology) -> np.ndarray:
     return s / counts[:, None]
 
 
+# A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
+# this much longer (relative), so that among candidates tied to rounding the one whose
+# straight segment crosses its J wins: a bend at an interval's end that only rounding
+# separates from a straight path (a ray grazing an occluding corner, two pieces meeting where
+# the ray crosses) would put the returned path a rounding error off the true one.
+CLAMP_PENALTY = 1.0 + 1e-12
+
+
 def best_over(
     cand: Candidates, cells: list[int], x: float, y: float
 ) -> tuple[float, int, float, float]:
@@ -181,11 +189,11 @@ def best_over(
     beat the best so far is skipped. ``getgoal_compiled`` runs the very same operations in the
     same order (cells in ``Locator.locate_one`` order), so batch lengths equal these bit for bit.
     """
-    best, row, vx, vy = math.inf, -1, math.nan, math.nan
+    best, key, row, vx, vy = math.inf, math.inf, -1, math.nan, math.nan
     for cell in cells:
         for k, rx, ry, g, ax, ay, bx, by, dx, dy, inv, side in cand.rows_of(cell):
             ux, uy = x - rx, y - ry
-            if g + math.sqrt(ux * ux + uy * uy) >= best:
+            if g + math.sqrt(ux * ux + uy * uy) >= key:
                 continue
             xa, ya = x - ax, y - ay
             sx = dx * ya - dy * xa
@@ -195,16 +203,17 @@ def best_over(
             wy = ya - kk * dx - ray
             den = dx * wy - dy * wx
             t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
+            penalty = CLAMP_PENALTY
             if t <= 0.0:
                 qx, qy = ax, ay
             elif t >= 1.0:
                 qx, qy = bx, by
             else:
-                qx, qy = ax + t * dx, ay + t * dy
+                qx, qy, penalty = ax + t * dx, ay + t * dy, 1.0
             ex, ey, fx, fy = qx - rx, qy - ry, x - qx, y - qy
             v = g + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
-            if v < best:
-                best, row, vx, vy = v, k, qx, qy
+            if v * penalty < key:
+                best, key, row, vx, vy = v, v * penalty, k, qx, qy
     return best, row, vx, vy
 
 

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .getgoal import Candidates, best_over
+from .getgoal import CLAMP_PENALTY, Candidates, best_over
 from .locate import Locator
 from .predicates import ERRBOUND
 
@@ -33,8 +33,9 @@ def answer_batch(loc: Locator, cand: Candidates, goals: np.ndarray):
     row = np.full(n, -1, dtype=np.int64)
     via = np.full((n, 2), np.nan)
     unsure = np.zeros(n, dtype=np.bool_)
+    key = np.full(n, np.inf)  # the ranking value of each goal's best candidate so far
     names = ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
-    _answer(goals, *_grid(loc), cand.ptr, *[c[k] for k in names], length, row, via, unsure)
+    _answer(goals, *_grid(loc), cand.ptr, *[c[k] for k in names], length, key, row, via, unsure)
     for i in np.flatnonzero(unsure).tolist():
         x, y = goals[i].tolist()
         length[i], row[i], via[i, 0], via[i, 1] = best_over(cand, loc.locate_one(x, y), x, y)
@@ -144,6 +145,7 @@ def _answer(
     inv,
     side,
     length,
+    key,
     row,
     via,
     unsure,
@@ -161,10 +163,9 @@ def _answer(
                 break
             if h == _OUT:
                 continue
-            best = length[i]
             for k in range(cand_ptr[cell], cand_ptr[cell + 1]):
                 ux, uy = x - rx[k], y - ry[k]
-                if g[k] + math.sqrt(ux * ux + uy * uy) >= best:
+                if g[k] + math.sqrt(ux * ux + uy * uy) >= key[i]:
                     continue
                 xa, ya = x - ax[k], y - ay[k]
                 sx = dx[k] * ya - dy[k] * xa
@@ -178,16 +179,17 @@ def _answer(
                     if den != 0.0
                     else (xa * dx[k] + ya * dy[k]) * inv[k]
                 )
+                penalty = CLAMP_PENALTY
                 if t <= 0.0:
                     qx, qy = ax[k], ay[k]
                 elif t >= 1.0:
                     qx, qy = bx[k], by[k]
                 else:
-                    qx, qy = ax[k] + t * dx[k], ay[k] + t * dy[k]
+                    qx, qy, penalty = ax[k] + t * dx[k], ay[k] + t * dy[k], 1.0
                 ex, ey, fx, fy = qx - rx[k], qy - ry[k], x - qx, y - qy
                 v = g[k] + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
-                if v < best:
-                    best = v
+                if v * penalty < key[i]:
+                    key[i] = v * penalty
                     length[i] = v
                     row[i] = k
                     via[i, 0], via[i, 1] = qx, qy

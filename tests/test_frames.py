@@ -250,3 +250,29 @@ def test_needle_obstacle_at_utm_builds_and_answers(tmp_path):
     r = init.get_goal((UTM[0] + 50, UTM[1] + 60))
     want = oracle.shortest_lengths(polys, (50, 40), [(50, 60)])[0]
     assert r.length == pytest.approx(want, rel=1e-9)
+
+
+def test_a_ray_grazing_a_corner_at_utm_turns_at_the_corner(tmp_path):
+    """At UTM coordinates the start is only known to 4e-9 px, so the straight segment to the
+    goal grazes the blocked pixel at the corner (11, 2) by a rounding error: the path must turn
+    at that corner, not at the end of the start's visible interval a rounding error beside it
+    (found by the property test above)."""
+    occ = np.array(
+        [
+            [1, 0, 1, 0, 1, 0, 1, 0, 0, 1, 0, 0],
+            [0, 1, 0, 1, 0, 1, 0, 1, 0, 0, 0, 0],
+            [1, 0, 1, 0, 1, 0, 1, 0, 0, 0, 0, 1],
+            [0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0],
+        ],
+        bool,
+    )
+    cv2.imwrite(str(tmp_path / "m.png"), np.where(occ, 0, 255).astype(np.uint8))
+    (tmp_path / "m.yaml").write_text(
+        f"image: m.png\nresolution: 0.05\norigin: [{UTM[0]}, {UTM[1]}, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.25\n"
+    )
+    m = cdt_cli.build_map(tmp_path / "m.yaml", simplify=0)
+    init = m.set_init(tuple(m.to_user([11.5, 1.5]).tolist()))
+    r = init.get_goal(tuple(m.to_user([9.25, 3.75]).tolist()))
+    assert r.reachable and not path_crosses_blocked(occ, r.local_path)
+    assert r.length == pytest.approx(0.05 * math.hypot(2.25, 2.25), rel=1e-8)
