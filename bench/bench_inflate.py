@@ -111,7 +111,7 @@ def sweep_one(path: Path, check: bool) -> None:
         row = {"map": str(path), "radius_px": r}
         t0 = time.perf_counter()
         try:
-            topo, _ = build_topology(src, inflate=r / per_m)
+            topo, _, _ = build_topology(src, inflate=r / per_m)
             row.update(ok=True, cells=topo.n_cells)
         except NoRoomError as e:  # a refusal that names the largest radius that fits
             row.update(ok=True, no_room=e.largest)

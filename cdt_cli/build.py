@@ -14,7 +14,7 @@ from .dissection import DEFAULT_METHOD, dissect
 from .errors import CdtError, finite_nonnegative
 from .frame import Frame
 from .input import Source
-from .polygons import free_space_from_geometry, free_space_from_mask
+from .polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
 from .topology import Topology
 
 
@@ -43,12 +43,21 @@ def build_topology(
     frame = local_frame(source)
     unit = abs(frame.scale[0])
     if source.occupied is not None:
-        polys = free_space_from_mask(
-            source.occupied,
-            simplify=1.0 if simplify is None else simplify,
-            inflate=inflate / unit,
-            progress=progress,
-        )
+        try:
+            polys = free_space_from_mask(
+                source.occupied,
+                simplify=1.0 if simplify is None else simplify,
+                inflate=inflate / unit,
+                progress=progress,
+            )
+        except NoRoomError as e:
+            if unit == 1.0:
+                raise
+            units = "m" if frame.name == "world" else "map units"
+            raise CdtError(
+                f"no free space left after inflation by the robot radius {inflate:g} {units} "
+                f"(largest radius that fits: {e.largest * unit:g} {units})"
+            ) from None
         h, w = source.occupied.shape
         bounds = (0.0, 0.0, float(w), float(h))
     else:

@@ -271,7 +271,7 @@ def test_bundled_maps_build_inflated_and_stay_clear(name):
     res = src.frame.length_to_pixels(1.0) if name.endswith(".yaml") else 1.0
     radii = [1.0, 2.0, 4.0] if name.endswith(".yaml") else RADII
     for radius in radii:
-        topo, _ = build_topology(src, inflate=radius / res)
+        topo, _, _ = build_topology(src, inflate=radius / res)
         assert topo.n_cells > 0
         for eps in (0.0, 1.0):
             polys = free_space_from_mask(pixel, simplify=eps, inflate=radius)

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cdt_cli.cli.get_goal import Format, Outcome, _goal_lines, _Writer
-from cdt_cli.cli.options import ArgParser, parse_point
+from cdt_cli.cli.get_goal import Format, Outcome, _Writer
+from cdt_cli.cli.options import ArgParser, goal_lines, parse_point
 from cdt_cli.errors import CdtError
 
 HELP = """Answer many (start, goal) pairs: one SetInit per distinct start, in parallel.
@@ -27,7 +27,7 @@ FORMATS = ("jsonl", "csv", "json", "geojson", "text")
 def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
     """(starts, goals) from ``sx,sy,gx,gy`` lines (commas or spaces; '#' comments)."""
     starts, goals = [], []
-    for where, n, text in _goal_lines(source):
+    for where, n, text in goal_lines(source):
         parts = text.replace(",", " ").split()
         if len(parts) != 4:
             raise CdtError(f"{where}:{n}: expected 'sx,sy,gx,gy', got {text!r}")
@@ -43,7 +43,7 @@ def read_scen(path: str) -> tuple[np.ndarray, np.ndarray]:
     ``version`` line heads the file.
     """
     starts, goals = [], []
-    for where, n, text in _goal_lines(path):
+    for where, n, text in goal_lines(path):
         if n == 1 and text.split()[0].lower() == "version":
             continue
         fields = text.split("\t") if "\t" in text else text.split()
