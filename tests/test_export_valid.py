@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 import shapely
 import shapely.geometry as sg
+from cli_run import run_cli
 
 import cdt_cli
 from cdt_cli.formats.geojson_export import topology_to_geojson
-from cli_run import run_cli
 
 REPO = Path(__file__).resolve().parents[1]
 ROS = REPO / "tests" / "data" / "ros"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import cv2
@@ -13,7 +14,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError
-from cdt_cli.polygons import INFLATE_FACTOR, free_space_from_geometry, free_space_from_mask
+from cdt_cli.polygons import (
+    INFLATE_FACTOR,
+    NoRoomError,
+    free_space_from_geometry,
+    free_space_from_mask,
+)
 
 # --- checks -----------------------------------------------------------------------------------
 
@@ -87,6 +93,20 @@ def assert_inflated(mask: np.ndarray, polys: list[shapely.Polygon], radius: floa
         assert near.shape[1] == 0, f"{near.shape[1]} blocked pixels closer than {radius}"
 
 
+def raster_inflation_loss(radius: float) -> float:
+    """How far from the obstacles free space may be lost to raster inflation: a point is kept
+    when its pixel square (sqrt(2) across) keeps the radius."""
+    return radius + math.sqrt(2) if radius else 0.0
+
+
+def inflated(mask: np.ndarray, eps: float, radius: float) -> list[shapely.Polygon]:
+    """The polygons of ``mask`` simplified and inflated; none when the radius leaves no room."""
+    try:
+        return free_space_from_mask(mask, simplify=eps, inflate=radius)
+    except NoRoomError:
+        return []
+
+
 # --- masks --------------------------------------------------------------------------------------
 
 
@@ -125,20 +145,20 @@ def test_exact_polygons_are_the_free_pixels(mask):
 @settings(max_examples=100, deadline=None)
 @given(masks(), st.sampled_from([0.5, 1.0, 2.5]), st.sampled_from([0.0, 0.7, 2.0]))
 def test_simplified_and_inflated_polygons_are_conservative(mask, eps, radius):
-    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+    assert_keeps_far_pixels(mask, polys, eps + 1 + raster_inflation_loss(radius))
 
 
 @settings(max_examples=40, deadline=None)
 @given(masks(), st.sampled_from([0.5, 3.0]))
 def test_inflation_without_simplification(mask, radius):
-    polys = free_space_from_mask(mask, simplify=0, inflate=radius)
+    polys = inflated(mask, 0, radius)
     assert_valid_oriented(polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, radius * INFLATE_FACTOR)
+    assert_keeps_far_pixels(mask, polys, radius + math.sqrt(0.5) if radius else 0.0)
 
 
 def test_diagonal_touch_never_connects():
@@ -282,41 +302,39 @@ def test_real_maps_exact(path):
 @pytest.mark.parametrize(("eps", "radius"), [(1.0, 0.0), (1.0, 2.0)])
 def test_real_maps_simplified(path, eps, radius):
     mask = read_mask(path)
-    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
-    assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+    assert_keeps_far_pixels(mask, polys, eps + 1 + raster_inflation_loss(radius))
 
 
 BUNDLED = MAPS
+BUNDLED_MAPS = [
+    "cluttered.png",
+    "trap.png",
+    "maze.png",
+    "museum.png",
+    "real/turtlebot3_world/turtlebot3_world.yaml",
+    "real/nav2_depot/depot.yaml",
+    "real/aws_small_house/map.yaml",
+    "real/authors_thpp/MESS.png",
+    "real/authors_thpp/TRAP.png",
+]
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        "cluttered.png",
-        "trap.png",
-        "maze.png",
-        "museum.png",
-        "real/turtlebot3_world/turtlebot3_world.yaml",
-        "real/nav2_depot/depot.yaml",
-        "real/aws_small_house/map.yaml",
-        "real/authors_thpp/MESS.png",
-        "real/authors_thpp/TRAP.png",
-    ],
-)
+@pytest.mark.parametrize("name", BUNDLED_MAPS)
 @pytest.mark.parametrize(("eps", "radius"), [(0.0, 0.0), (1.0, 0.0), (1.0, 2.0)])
 def test_bundled_maps(name, eps, radius):
     """Every bundled map, as build-map reads it (thresholds, unknown as obstacle)."""
     from cdt_cli.input import read_source
 
     mask = read_source(BUNDLED / name, frame="pixel" if name.endswith(".yaml") else None).occupied
-    polys = free_space_from_mask(mask, simplify=eps, inflate=radius)
+    polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
     assert_inflated(mask, polys, radius)
     if eps == 0 and radius == 0:
         assert_exact(mask, polys)
     else:
-        assert_keeps_far_pixels(mask, polys, eps + 1 + radius * INFLATE_FACTOR)
+        assert_keeps_far_pixels(mask, polys, eps + 1 + raster_inflation_loss(radius))

@@ -268,10 +268,12 @@ def classes(
         Format(goals["fmt"]), lead=("rank",) if alternatives else (), encoding=goals["encoding"]
     )
     outcome = Outcome(goals["quiet"])
+    complete = False
     try:
         write_classes(init, points, in_class, alternatives, writer, outcome)
+        complete = True
     finally:
-        writer.close()
+        writer.close(complete)
     outcome.exit()
 
 
