@@ -257,12 +257,16 @@ def test_hostile_command_lines(pool, data):
         assert r.returncode in ALLOWED_EXITS, shown
         assert "Traceback" not in err and "internal error" not in err, shown
         assert "Warning" not in err, shown
-        if "Usage:" not in err:  # typer's boxed usage errors belong to another issue
-            lines = err.strip().splitlines()
-            assert all(line.startswith(("cdt: ", "  ")) for line in lines), shown
-            assert all(len(line) < 1000 for line in lines), shown
-            if r.returncode == 2:  # bad input, or a goal not in free space (get-goal's code)
-                assert any(x.startswith(("cdt: error:", "cdt: goal")) for x in lines), shown
+        lines = err.strip().splitlines()
+        if lines and lines[0].startswith("Usage: cdt "):  # a usage error: usage, then the error
+            assert r.returncode == 2 and len(lines) == 2, shown
+            lines = lines[1:]
+        assert all(line.startswith(("cdt: ", "  ")) for line in lines), shown
+        assert all(len(line) < 1000 for line in lines), shown
+        if r.returncode == 2:  # bad input or usage
+            assert any(x.startswith("cdt: error:") for x in lines), shown
+        if r.returncode == 4:  # a goal not in free space, said unless -q
+            assert "-q" in args or any(x.startswith("cdt: ") for x in lines), shown
         assert _snapshot(pool_dir) == before, f"an input was touched: {shown}"
         assert not list(pool_dir.glob(".*.tmp")), shown
     finally:

@@ -142,7 +142,7 @@ def parse_goal_line(where: str, n: int, text: str) -> tuple[float, float]:
     parts = text.replace(",", " ").split()
     if len(parts) != 2:
         raise CdtError(f"{where}:{n}: expected 'x,y' or 'x y', got {shown(repr(text), 80)}")
-    return parse_point(parts, f"{where}:{n}")
+    return parse_point(parts, f"{where}:{n}: goal")
 
 
 def progress_printer(quiet: bool):

@@ -30,8 +30,8 @@ def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
         parts = text.replace(",", " ").split()
         if len(parts) != 4:
             raise CdtError(f"{where}:{n}: expected 'sx,sy,gx,gy', got {text!r}")
-        starts.append(parse_point(parts[:2], f"{where}:{n}"))
-        goals.append(parse_point(parts[2:], f"{where}:{n}"))
+        starts.append(parse_point(parts[:2], f"{where}:{n}: start"))
+        goals.append(parse_point(parts[2:], f"{where}:{n}: goal"))
     return _arrays(starts, goals)
 
 
@@ -51,8 +51,8 @@ def read_scen(path: str) -> tuple[np.ndarray, np.ndarray]:
                 f"{where}:{n}: a scenario line has 9 fields "
                 f"(bucket map width height sx sy gx gy optimal), got {len(fields)}"
             )
-        starts.append(parse_point(fields[4:6], f"{where}:{n}"))
-        goals.append(parse_point(fields[6:8], f"{where}:{n}"))
+        starts.append(parse_point(fields[4:6], f"{where}:{n}: start"))
+        goals.append(parse_point(fields[6:8], f"{where}:{n}: goal"))
     return _arrays(starts, goals)
 
 
