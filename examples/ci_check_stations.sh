@@ -26,13 +26,13 @@ mkdir -p "$out"
 "${cdt[@]}" set-init "$out/map.cdtmap" --start "$base_x" "$base_y" -o "$out/base.cdtinit" \
     >"$out/set-init.log"
 
-# get-goal exits 3 when a station is unreachable and 2 when one is not in free space; both are
-# reported below, so only other codes stop the check here.
+# get-goal exits 3 when a station is unreachable and 4 when one is not in free space; both are
+# reported below, so only other codes (2: bad input) stop the check here.
 status=0
 awk -F, 'NR > 1 && NF >= 3 { print $2, $3 }' "$stations" |
     "${cdt[@]}" get-goal "$out/base.cdtinit" --goals - --format jsonl >"$out/answers.jsonl" ||
     status=$?
-if [[ $status -ne 0 && $status -ne 2 && $status -ne 3 ]]; then
+if [[ $status -ne 0 && $status -ne 3 && $status -ne 4 ]]; then
     echo "get-goal failed with exit code $status" >&2
     exit "$status"
 fi
