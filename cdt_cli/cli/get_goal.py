@@ -1,7 +1,8 @@
 """cdt get-goal: optimal paths to goals, answered from a .cdtinit file (GetGoal).
 
 Goals stream from --goal options, a file or stdin in chunks, so any number can be answered in
-bounded memory; from a pipe or a terminal each line is answered as soon as it is read. The
+bounded memory; from a pipe or a terminal what has been read is answered (and flushed)
+whenever no further line has arrived yet, so each line of a query pipe is answered at once. The
 streaming contract: answers come out in input order, and a bad goal line stops the run (exit 2)
 after the answers of every line before it have been written.
 """
@@ -9,15 +10,13 @@ after the answers of every line before it have been written.
 from __future__ import annotations
 
 import json
-import os
-import stat
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import goal_lines, parse_goal_line
+from cdt_cli.cli.options import GoalLines, parse_goal_line
 from cdt_cli.cli.params import EXIT_CODES, GOAL_OPTIONS, MAP_FILE, Format, usage_error, with_options
 from cdt_cli.errors import CdtError
 
@@ -26,20 +25,21 @@ __all__ = ["Format", "Outcome", "answer", "check_goals", "get_goal"]
 CHUNK = 65536
 
 
-def _goals(goal: list, goals_file: str | None) -> Iterator[tuple[float, float]]:
+def _goals(goal: list, lines: GoalLines | None) -> Iterator[tuple[float, float]]:
     yield from goal
-    if goals_file is not None:
-        for where, n, text in goal_lines(goals_file):
+    if lines is not None:
+        for where, n, text in lines:
             yield parse_goal_line(where, n, text)
 
 
-def _chunks(it: Iterator, size: int) -> Iterator[list]:
-    """Lists of up to ``size`` items; on a bad goal, the goals before it come first."""
+def _chunks(it: Iterator, size: int, waiting: Callable[[], bool] | None = None) -> Iterator[list]:
+    """Lists of up to ``size`` items, cut early when ``waiting()`` says no further item has
+    arrived yet; on a bad goal, the goals before it come first."""
     chunk = []
     try:
         for item in it:
             chunk.append(item)
-            if len(chunk) == size:
+            if len(chunk) == size or (waiting is not None and waiting()):
                 yield chunk
                 chunk = []
     except CdtError:
@@ -50,18 +50,6 @@ def _chunks(it: Iterator, size: int) -> Iterator[list]:
         yield chunk
 
 
-def is_live(goals_file: str | None) -> bool:
-    """Whether goals come from a pipe or a terminal (answered line by line), not a file."""
-    if goals_file is None:
-        return False
-    try:
-        fd = sys.stdin.fileno() if goals_file == "-" else None
-        mode = os.fstat(fd).st_mode if fd is not None else os.stat(goals_file).st_mode
-    except (OSError, AttributeError, ValueError):
-        return goals_file == "-"  # an in-memory stdin (tests): treat it as a pipe
-    return not stat.S_ISREG(mode)
-
-
 def _fmt(v: float) -> str:
     return f"{v:.10g}"
 
@@ -69,15 +57,12 @@ def _fmt(v: float) -> str:
 class _Writer:
     """Writes results in one format, streaming (json and geojson wrap them in one document)."""
 
-    def __init__(
-        self, fmt: Format, lead: tuple[str, ...] = (), *, encoding: bool = False, live=False
-    ) -> None:
+    def __init__(self, fmt: Format, lead: tuple[str, ...] = (), *, encoding: bool = False) -> None:
         """``lead``: fields written before the goal: "start" (a point), "source" (an index),
-        "rank"; ``encoding``: a CSV column for the cells of each path; ``live``: flush each
-        answer (goals read from a pipe or a terminal)."""
+        "rank"; ``encoding``: a CSV column for the cells of each path."""
         out = sys.stdout
         self.fmt, self.out, self.n, self.lead = fmt, out, 0, lead
-        self.encoding, self.live = encoding, live
+        self.encoding = encoding
         if fmt is Format.csv:
             head = "".join("start_x,start_y," if k == "start" else f"{k}," for k in lead)
             tail = ",encoding" if encoding else ""
@@ -129,8 +114,6 @@ class _Writer:
                 out.write(f"  (snapped from ({_fmt(sx)}, {_fmt(sy)}))\n")
             if "encoding" in d:
                 out.write(f"  cells: {' '.join(map(str, d['encoding']))}\n")
-        if self.live:
-            out.flush()
 
     def _lead_csv(self, d: dict) -> str:
         cells = []
@@ -262,7 +245,8 @@ def classes(
     if alternatives is not None and alternatives < 1:
         raise CdtError(f"--alternatives must be at least 1, got {alternatives}")
     check_goals(goals)
-    points = list(_goals(goals["goal"], goals["goals_file"]))
+    lines = GoalLines(goals["goals_file"]) if goals["goals_file"] is not None else None
+    points = list(_goals(goals["goal"], lines))
     init = load_init(init_file, map_path=map_file)
     writer = _Writer(
         Format(goals["fmt"]), lead=("rank",) if alternatives else (), encoding=goals["encoding"]
@@ -285,14 +269,13 @@ def answer(init_file: Path, map_file: Path | None, goals: dict) -> None:
     goals_file, encoding = goals["goals_file"], goals["encoding"]
     init = load_init(init_file, map_path=map_file)
     several = len(init.starts) > 1  # answers name their nearest start
-    live = is_live(goals_file)
-    writer = _Writer(
-        Format(goals["fmt"]), lead=("source",) if several else (), encoding=encoding, live=live
-    )
+    writer = _Writer(Format(goals["fmt"]), lead=("source",) if several else (), encoding=encoding)
+    lines = GoalLines(goals_file) if goals_file is not None else None
     outcome = Outcome(goals["quiet"])
     complete = False
     try:
-        for chunk in _chunks(_goals(goals["goal"], goals_file), 1 if live else CHUNK):
+        chunks = _chunks(_goals(goals["goal"], lines), CHUNK, lines and lines.waiting)
+        for chunk in chunks:
             for r in init.get_goals(chunk, snap=goals["snap"]):
                 d = r.to_json()
                 if several:
@@ -301,6 +284,8 @@ def answer(init_file: Path, map_file: Path | None, goals: dict) -> None:
                     d["encoding"] = init.encoding(r)
                 outcome.note(r)
                 writer.write(d, r.turns)
+            if lines is not None and lines.pipe is not None:
+                sys.stdout.flush()  # a query pipe: the answers so far, before waiting for more
         complete = True
     finally:
         writer.close(complete)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import select
 import stat
 import sys
 from collections.abc import Iterator
@@ -97,19 +98,85 @@ def check_goals_source(source: str) -> None:
 def goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
     """(source, line number, text) of every goal line of a file or of stdin ("-"), comments
     and blank lines skipped; a line longer than MAX_GOAL_LINE or not UTF-8 is an error."""
-    check_goals_source(source)
-    if source == "-":
-        if sys.stdin is None:
-            raise CdtError("--goals -: standard input is closed")
-        stream = getattr(sys.stdin, "buffer", sys.stdin)
-        yield from _lines(stream, "-")
-        return
+    return iter(GoalLines(source))
+
+
+class GoalLines:
+    """The goal lines of a file or of stdin ("-"), as ``goal_lines`` gives them.
+
+    From a pipe or a terminal the lines are read straight from the descriptor, so that
+    ``waiting()`` can tell, without blocking, that no further line has arrived yet: the caller
+    then answers what it has (a query pipe gets each answer at once; a fast producer still gets
+    answers in batches). From a regular file ``waiting()`` is always False.
+    """
+
+    def __init__(self, source: str) -> None:
+        check_goals_source(source)
+        self.source = source
+        self.pipe: _PipeReader | None = None
+
+    def waiting(self) -> bool:
+        return self.pipe is not None and not self.pipe.ready()
+
+    def __iter__(self) -> Iterator[tuple[str, int, str]]:
+        if self.source == "-":
+            if sys.stdin is None:
+                raise CdtError("--goals -: standard input is closed")
+            fd = _fileno(sys.stdin)
+            if fd is not None and not stat.S_ISREG(os.fstat(fd).st_mode):
+                self.pipe = _PipeReader(fd)
+                yield from _lines(self.pipe, "-")
+                return
+            yield from _lines(getattr(sys.stdin, "buffer", sys.stdin), "-")
+            return
+        try:
+            fd = os.open(self.source, os.O_RDONLY)
+        except OSError as e:
+            raise CdtError(f"goals file {shown(self.source)}: {e.strerror or e}") from None
+        if stat.S_ISREG(os.fstat(fd).st_mode):
+            with open(fd, "rb") as stream:
+                yield from _lines(stream, shown(self.source))
+            return
+        try:
+            self.pipe = _PipeReader(fd)
+            yield from _lines(self.pipe, shown(self.source))
+        finally:
+            os.close(fd)
+
+
+def _fileno(stream) -> int | None:
     try:
-        stream = open(source, "rb")  # noqa: SIM115 - closed below
-    except OSError as e:
-        raise CdtError(f"goals file {shown(source)}: {e.strerror or e}") from None
-    with stream:
-        yield from _lines(stream, shown(source))
+        return stream.fileno()
+    except (AttributeError, OSError, ValueError):  # an in-memory stream
+        return None
+
+
+class _PipeReader:
+    """readline() on a descriptor with its own buffer, and ready(): is a line at hand now."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd, self.buf, self.pos, self.eof = fd, b"", 0, False
+
+    def _fill(self) -> None:
+        data = os.read(self.fd, 1 << 16)
+        self.buf = self.buf[self.pos :] + data
+        self.pos = 0
+        self.eof = not data
+
+    def readline(self, limit: int) -> bytes:
+        while (
+            not self.eof and self.buf.find(b"\n", self.pos) < 0 and len(self.buf) - self.pos < limit
+        ):
+            self._fill()
+        end = self.buf.find(b"\n", self.pos, self.pos + limit)
+        end = end + 1 if end >= 0 else min(len(self.buf), self.pos + limit)
+        line, self.pos = self.buf[self.pos : end], end
+        return line
+
+    def ready(self) -> bool:
+        if self.eof or self.buf.find(b"\n", self.pos) >= 0:
+            return True
+        return bool(select.select([self.fd], [], [], 0)[0])
 
 
 def _lines(stream, where: str) -> Iterator[tuple[str, int, str]]:

@@ -334,7 +334,7 @@ GOAL_OPTIONS: dict[str, tuple[type, object]] = {
             "--goals",
             metavar="FILE|-",
             help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin "
-            "(answered line by line when stdin is a pipe or terminal).",
+            "(from a pipe, each line is answered as soon as it is read).",
         ),
     ),
     "fmt": (
