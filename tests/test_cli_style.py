@@ -69,6 +69,9 @@ def test_top_level_help_version_and_unknown_command():
     code, out, _ = run_cli("--help")
     assert code == 0 and all(name in out for name in COMMANDS) and not BOX & set(out)
     assert "No such command" in error_line(*run_cli("no-such-command")[::2])
+    for group in ((), ("cache",)):  # a group given no command shows its help
+        code, out, err = run_cli(*group)
+        assert code == 0 and out.startswith(f"Usage: cdt {' '.join(group)}".rstrip()) and not err
 
 
 def test_a_point_option_cut_short_says_so(rooms):

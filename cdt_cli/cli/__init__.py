@@ -138,12 +138,15 @@ def main() -> None:
 def _run(args: list[str]) -> None:
     """Parse and run; a usage error prints the usage line, then one ``cdt: error:`` line, and
     exits 2, like every other bad input."""
-    from cdt_cli.cli.params import ClickException, UsageError
+    from cdt_cli.cli.params import ClickException, NoArgsIsHelpError, UsageError
 
     known = args[0] if args and (args[0] in COMMANDS or args[0] in GROUPS) else None
     group = build_app(known)
     try:
         code = group.main(args=args, prog_name="cdt", standalone_mode=False)
+    except NoArgsIsHelpError as e:  # "cdt" or "cdt cache" alone: the help
+        print(e.ctx.get_help() if e.ctx is not None else e.format_message())
+        return
     except UsageError as e:
         if e.ctx is not None:
             print(e.ctx.get_usage(), file=sys.stderr)

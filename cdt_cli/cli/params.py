@@ -26,13 +26,18 @@ from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 from cdt_cli.errors import CdtError
 
 try:  # typer >= 0.17 carries its own copy of click
-    from typer._click.exceptions import ClickException, MissingParameter, UsageError
+    from typer._click.exceptions import (
+        ClickException,
+        MissingParameter,
+        NoArgsIsHelpError,
+        UsageError,
+    )
     from typer._click.globals import get_current_context
 except ImportError:  # pragma: no cover - older typer on click
     from click import get_current_context
-    from click.exceptions import ClickException, MissingParameter, UsageError
+    from click.exceptions import ClickException, MissingParameter, NoArgsIsHelpError, UsageError
 
-__all__ = ["ClickException", "UsageError"]
+__all__ = ["ClickException", "NoArgsIsHelpError", "UsageError"]
 
 
 def usage_error(message: str) -> UsageError:
