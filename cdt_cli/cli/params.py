@@ -90,8 +90,8 @@ def _is_number(text: str) -> bool:
 
 
 def _plain_value(param, ctx, value):
-    """A value of one of PLAIN_TYPES, converted without typer's run-time coercion (which
-    imports pydantic: more time than numpy itself, on every query); errors as click's."""
+    """A plain value (``_is_plain``) converted without typer's run-time coercion, which
+    imports pydantic: about 50 ms on every query, more than half of numpy's import."""
     kind = param.type_descriptor.annotation
     if value is not None and not isinstance(value, kind):
         try:
@@ -119,7 +119,10 @@ class PlainArgument(TyperArgument):
 
 
 def _is_plain(param) -> bool:
-    kind = param.type_descriptor.annotation
+    """A bool, number, text, path or choice given once (typer without run-time coercion, on
+    click's types, has no type_descriptor and needs nothing here)."""
+    descriptor = getattr(param, "type_descriptor", None)
+    kind = descriptor.annotation if descriptor is not None else None
     return (
         not param.multiple
         and param.nargs == 1
@@ -186,6 +189,7 @@ MAP_FILE = typer.Option(
 
 
 def output_option(help: str) -> typer.Option:
+    """``-o/--output FILE``, required."""
     return typer.Option(..., "--output", "-o", metavar="FILE", help=help, show_default=False)
 
 
