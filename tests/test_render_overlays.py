@@ -7,7 +7,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from cli_run import run_cli
+from cli_run import error_line, run_cli
 
 from cdt_cli.api import build_map
 from cdt_cli.render import (
@@ -160,7 +160,7 @@ def test_cli_overlays_write_pictures(files) -> None:
     [
         (["--goal", "110", "70"], "--init"),
         (["--distance"], "--init"),
-        (["--init", "{init}", "--goal", "110"], "expected 2 arguments"),
+        (["--init", "{init}", "--goal", "110"], "requires 2 arguments"),
         (["--init", "{init}", "--goal", "60", "40"], "obstacle"),
         (["--init", "{init}", "--goal", "500", "40"], "outside"),
         (["--init", "{init}", "--goal", "x", "40"], "--goal"),
@@ -172,8 +172,7 @@ def test_cli_bad_overlay_input_is_one_line_exit_2(files, extra, word) -> None:
     extra = [e.format(init=init_file, tmp=tmp) for e in extra]
     out = tmp / "bad.png"
     code, _, err = run_cli("render", map_file, "-o", out, *extra)
-    assert code == 2, err
-    assert len(err.strip().splitlines()) == 1 and word in err
+    assert word in error_line(code, err)
     assert not out.exists()
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import oracle
 import pytest
 import shapely
-from cli_run import run_cli
+from cli_run import error_line, run_cli
 from data_paths import data_file
 from raster_check import path_crosses_blocked
 
@@ -37,10 +37,8 @@ MAZE = REPO / "maps" / "maze.png"
 
 
 def _one_line_error(code: int, err: str) -> str:
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
+    """The error line (after the usage line for a usage error), exit 2, no traceback."""
+    return error_line(code, err)
 
 
 def _speckle(n: int, seed: int, density: float = 0.02) -> np.ndarray:
