@@ -25,6 +25,7 @@ import shapely
 from numba import njit
 
 from cdt_cli.errors import CdtError
+from cdt_cli.predicates import orient_signs
 from cdt_cli.topology import Topology
 
 METHODS = ("hm", "authors")
@@ -42,16 +43,11 @@ def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _turn(prev: np.ndarray, cur: np.ndarray, nxt: np.ndarray) -> np.ndarray:
-    """Sign of the turn prev -> cur -> nxt: +1 left, -1 right, 0 collinear (relative tolerance).
-
-    The tolerance absorbs the rounding of world coordinates such as -10.05 + k * 0.05; pixel
-    coordinates are exact anyway.
-    """
-    a = cur - prev
-    b = nxt - cur
-    z = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    tol = _COLLINEAR_RTOL * np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])
-    return np.where(z > tol, 1, np.where(z < -tol, -1, 0))
+    """Sign of the turn prev -> cur -> nxt: +1 left, -1 right, 0 collinear, decided exactly on
+    the coordinates (the dissection runs in the map's local frame, where rounding in a map's
+    own coordinates is gone; a tolerance here dropped or noded vertices 1e-12 from a line and
+    broke the tracing of valid maps)."""
+    return orient_signs(prev[:, 0], prev[:, 1], cur[:, 0], cur[:, 1], nxt[:, 0], nxt[:, 1])
 
 
 def _ring_layout(rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -132,6 +128,11 @@ def _node(xy: np.ndarray, rid: np.ndarray):
     nxt, _ = _links(rid)
     by_x, by_y = np.argsort(xy[:, 0], kind="stable"), np.argsort(xy[:, 1], kind="stable")
     seg_i, pt_i = _touching(xy, nxt, by_x, xy[by_x, 0], by_y, xy[by_y, 1], _COLLINEAR_RTOL)
+    # the scan's tolerance only finds candidates: a vertex touches an edge iff it is exactly on
+    # its line (it is within the edge's box already)
+    a, b, p = xy[seg_i], xy[nxt[seg_i]], xy[pt_i]
+    on = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[:, 0], p[:, 1]) == 0
+    seg_i, pt_i = seg_i[on], pt_i[on]
     if len(seg_i) == 0:
         return xy, rid
     p, a, b = xy[pt_i], xy[seg_i], xy[nxt[seg_i]]

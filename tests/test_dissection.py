@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 import shapely
@@ -38,6 +40,21 @@ def _wedge_holds(t: Topology, nxt: np.ndarray, prv: np.ndarray, c: int, d: np.nd
     return bool((s1 or s2) if t.corner_reflex[c] else (s1 and s2))
 
 
+def _exact_turns(xy: np.ndarray) -> np.ndarray:
+    """Sign of the turn at each vertex of a closed ring, exactly on the floats (rationals)."""
+    prv, nxt = np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0)
+    out = []
+    for (ax, ay), (bx, by), (cx, cy) in zip(prv.tolist(), xy.tolist(), nxt.tolist(), strict=True):
+        a, b, c = (
+            (Fraction(ax), Fraction(ay)),
+            (Fraction(bx), Fraction(by)),
+            (Fraction(cx), Fraction(cy)),
+        )
+        z = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+        out.append((z > 0) - (z < 0))
+    return np.array(out)
+
+
 def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
     """Every property the planner relies on."""
     free = shapely.union_all(polygons)
@@ -49,9 +66,9 @@ def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
         ring = t.ring(j)
         nxt[ring], prv[ring] = np.roll(ring, -1), np.roll(ring, 1)
         assert (_area(t.corners[ring]) < 0) == bool(t.ring_is_hole[j])
-        turns = _turns(t.corners[ring])
+        turns = _exact_turns(t.corners[ring])
         # A flat wedge is only left where free space touches itself (see docs/dissection.md).
-        flat = ring[np.abs(turns) <= 1e-12]
+        flat = ring[turns == 0]
         assert all(np.sum(np.all(t.corners == t.corners[c], axis=1)) > 1 for c in flat)
         np.testing.assert_array_equal(t.corner_reflex[ring], turns < 0)
     assert np.array_equal(np.sort(t.ring_corners), np.arange(n_corners))
