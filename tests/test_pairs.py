@@ -167,7 +167,7 @@ def test_dask_cluster_equals_jobs_1(grid):
 def test_bad_pairs_are_one_line_errors(grid):
     d, m, _ = grid
     code, out, err = run_cli("pairs", d / "g.cdtmap", "--pairs", "-", stdin="1,2,3\n")
-    assert code == 2 and err.startswith("cdt: error: -:1: expected") and "\n" not in err.strip()
+    assert code == 2 and err.startswith("cdt: error: stdin:1: expected") and "\n" not in err.strip()
     code, _, err = run_cli("pairs", d / "g.cdtmap", "--pairs", "-", "--jobs", "0", stdin="")
     assert code == 2 and "--jobs" in err
     code, _, err = run_cli("pairs", d / "g.cdtmap", "--scen", d / "missing.scen")
