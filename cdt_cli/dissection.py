@@ -402,7 +402,10 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     if tri.vertices_count() != len(uniq):
         raise RuntimeError("triangulation added vertices to the free-space boundary")
     xy = uniq[tri.triangles_array()["vertices"].astype(np.int64)]
-    ccw = _cross(xy[:, 0], xy[:, 1], xy[:, 2]) > 0
+    # a sliver between a vertex and a wall a rounding error away has an area float arithmetic
+    # gets the sign of wrong: orient exactly
+    p, q, r = xy[:, 0], xy[:, 1], xy[:, 2]
+    ccw = orient_signs(p[:, 0], p[:, 1], q[:, 0], q[:, 1], r[:, 0], r[:, 1]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
     inward = xy.mean(axis=1, keepdims=True) - xy  # from each vertex into its triangle
     ids = _locate_corners(b, xy.reshape(-1, 2), inward.reshape(-1, 2))

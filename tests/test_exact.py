@@ -50,6 +50,33 @@ def check_against_oracle(polys, bounds, start, goals) -> None:
             assert oracle.path_is_valid(polys, [tuple(p) for p in r.path]), (g, d, w)
 
 
+# Valid maps the random polygon maps below found to break the dissection: a hole vertex a
+# rounding error from the shell's edge, vertices 1e-16 off the line through their neighbours
+# and repeated to the last bit (now decided exactly: turns, touches, triangle orientation).
+ROUNDING_MAPS = [
+    (
+        "POLYGON ((0 0, 0 16, 16 16, 16 0, 4.166666666666667 0, 5.785714285714286 "
+        "0.5714285714285714, 3.1203703703703702 0.0555555555555556, 3.083333333333333 0, "
+        "0 0), (5 1, 3.9565217391304346 0.2173913043478261, 8 1, 5 1))"
+    ),
+    (
+        "POLYGON ((0 0, 0 16, 16 16, 16 0, 4.222222222222221 0, 4.31578947368421 "
+        "0.0526315789473682, 5.785714285714286 0.5714285714285714, 4.950819672131147 "
+        "0.4098360655737704, 4.950819672131147 0.4098360655737705, 3.2683802032642353 "
+        "0.0842026199866262, 3.1203703703703702 0.0555555555555556, 3.1203703703703702 "
+        "0.0555555555555555, 3.081730769230769 0.0480769230769231, 3.0416666666666665 0, "
+        "0 0))"
+    ),
+]
+
+
+@pytest.mark.parametrize("wkt", ROUNDING_MAPS)
+def test_maps_with_vertices_a_rounding_error_apart_match_the_oracle(wkt):
+    poly = shapely.from_wkt(wkt)
+    assert poly.is_valid
+    check_against_oracle([poly], (0.0, 0.0, 16.0, 16.0), (0.0, 0.0), [(8.0, 8.0), (5.0, 0.9)])
+
+
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_random_polygon_maps_match_the_oracle(data):
