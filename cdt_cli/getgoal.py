@@ -203,13 +203,12 @@ def best_over(
             wy = ya - kk * dx - ray
             den = dx * wy - dy * wx
             t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
-            penalty = CLAMP_PENALTY
-            if t <= 0.0:
-                qx, qy = ax, ay
-            elif t >= 1.0:
-                qx, qy = bx, by
-            else:
+            if 0.0 < t < 1.0:
                 qx, qy, penalty = ax + t * dx, ay + t * dy, 1.0
+            elif t <= 0.0:
+                qx, qy, penalty = ax, ay, CLAMP_PENALTY
+            else:
+                qx, qy, penalty = bx, by, CLAMP_PENALTY
             ex, ey, fx, fy = qx - rx, qy - ry, x - qx, y - qy
             v = g + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
             if v * penalty < key:

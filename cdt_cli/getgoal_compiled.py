@@ -179,13 +179,12 @@ def _answer(
                     if den != 0.0
                     else (xa * dx[k] + ya * dy[k]) * inv[k]
                 )
-                penalty = CLAMP_PENALTY
-                if t <= 0.0:
-                    qx, qy = ax[k], ay[k]
-                elif t >= 1.0:
-                    qx, qy = bx[k], by[k]
-                else:
+                if 0.0 < t < 1.0:
                     qx, qy, penalty = ax[k] + t * dx[k], ay[k] + t * dy[k], 1.0
+                elif t <= 0.0:
+                    qx, qy, penalty = ax[k], ay[k], CLAMP_PENALTY
+                else:
+                    qx, qy, penalty = bx[k], by[k], CLAMP_PENALTY
                 ex, ey, fx, fy = qx - rx[k], qy - ry[k], x - qx, y - qy
                 v = g[k] + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
                 if v * penalty < key[i]:

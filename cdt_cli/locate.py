@@ -16,8 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .predicates import ERRBOUND, orient_sign
+from .predicates import orient_sign
 from .topology import Topology
+
+
+# Relative bound of every rounding error in a float half-plane test (the plane's unit normal
+# and offset computed from the edge, then a x + b y - c): 16 ulps of |x| + |y| + 2 |corner|,
+# several times the worst case, so a point beyond it is on that side exactly.
+PLANE_ERROR = 16 * 2.0**-52
 
 
 @dataclass(eq=False)
@@ -35,6 +41,9 @@ class Locator:
 
     def __post_init__(self) -> None:
         self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
+        self.edge_plane = _planes(self.edge_xy)
+        reach = float(np.abs(self.edge_xy).max()) if len(self.edge_xy) else 0.0
+        self._margin0 = 2 * PLANE_ERROR * reach
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The grid as arrays, for the map file (``from_arrays`` reads them back)."""
@@ -113,11 +122,11 @@ class Locator:
     def locate_one(self, x: float, y: float) -> list[int]:
         """Every cell holding one point, in bucket order, in plain Python: a few microseconds.
 
-        Each edge is tested with the float filter of ``predicates.orient_sign`` written out
-        here (a call per edge would double the time; the sign cases first, as in Shewchuk's
-        orient2d), and with ``orient_sign`` itself where the filter cannot decide. The compiled
-        batch kernels run the same filter and leave to this function every point they cannot
-        decide."""
+        Each edge is first tested against its float half-plane (a x + b y <= c, unit normal)
+        with a margin that bounds every rounding error of the plane and of its evaluation, and
+        only a point within that margin of the edge's line is decided by ``orient_sign``: so
+        the answer is the exact one, at the cost of one multiply-add per edge. The compiled
+        batch kernels filter differently but decide exactly too, so they agree with this."""
         x, y = float(x), float(y)
         if not (math.isfinite(x) and math.isfinite(y)):
             return []
@@ -128,28 +137,18 @@ class Locator:
         i = min(max(math.floor((x - self._ox) / self.size), 0), nx - 1)
         j = min(max(math.floor((y - self._oy) / self.size), 0), ny - 1)
         b = j * nx + i
+        margin = PLANE_ERROR * (abs(x) + abs(y)) + self._margin0
         found = []
         for c in bucket_cells[ptr[b] : ptr[b + 1]]:
             rows = edges.get(c)
             if rows is None:
-                rows = edges[c] = self.edge_xy[self.cell_ptr[c] : self.cell_ptr[c + 1]].tolist()
-            for ax, ay, bx, by in rows:
-                left = (ax - x) * (by - y)
-                right = (ay - y) * (bx - x)
-                if left > 0.0:
-                    if right <= 0.0:
-                        continue
-                    bound = ERRBOUND * (left + right)
-                elif left < 0.0:
-                    if right >= 0.0:
-                        break
-                    bound = -ERRBOUND * (left + right)
-                else:
-                    bound = math.inf  # let orient_sign decide (zero factor or underflow)
-                det = left - right
-                if det > bound:
+                lo, hi = self.cell_ptr[c], self.cell_ptr[c + 1]
+                rows = edges[c] = np.hstack([self.edge_plane[lo:hi], self.edge_xy[lo:hi]]).tolist()
+            for pa, pb, pc, ax, ay, bx, by in rows:
+                s = pa * x + pb * y - pc
+                if s < -margin:
                     continue
-                if det < -bound or orient_sign(ax, ay, bx, by, x, y) < 0:
+                if s > margin or orient_sign(ax, ay, bx, by, x, y) < 0:
                     break
             else:
                 found.append(c)
@@ -158,6 +157,15 @@ class Locator:
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
         return sorted(self.locate_one(float(pt[0]), float(pt[1])))
+
+
+def _planes(edges: np.ndarray) -> np.ndarray:
+    """Each edge's half-plane a x + b y <= c (outward unit normal) as floats, for the filter."""
+    ex, ey = edges[:, 2] - edges[:, 0], edges[:, 3] - edges[:, 1]
+    length = np.hypot(ex, ey)
+    length[length == 0] = 1.0
+    a, b = ey / length, -ex / length
+    return np.column_stack([a, b, a * edges[:, 0] + b * edges[:, 1]])
 
 
 def cell_edges(topo: Topology) -> np.ndarray:
