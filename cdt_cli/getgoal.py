@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .predicates import orient_sign
+from .predicates import orient_sign, orient_signs
 from .topology import Topology
 
 # candidate columns
@@ -113,12 +113,14 @@ def build_candidates(
     d = b - a
     pa, pb = _on_cutline(a, b, piece_t[:, :1]), _on_cutline(a, b, piece_t[:, 1:2])
     rxy = root_xy[piece_root]
-    side_r = d[:, 0] * (rxy[:, 1] - a[:, 1]) - d[:, 1] * (rxy[:, 0] - a[:, 0])
+    # which side of its cutline a root is on, exactly: a root a hair off the cutline's line
+    # (a start 1e-20 from a corner) is still strictly on one side
+    side_r = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], rxy[:, 0], rxy[:, 1])
     cell_mid = _cell_centroids(topo)
     for k in (0, 1):
         cell = topo.cutline_cells[cut_of, k]
         m = cell_mid[cell]
-        side_c = d[:, 0] * (m[:, 1] - a[:, 1]) - d[:, 1] * (m[:, 0] - a[:, 0])
+        side_c = np.sign(d[:, 0] * (m[:, 1] - a[:, 1]) - d[:, 1] * (m[:, 0] - a[:, 0]))
         far = side_r * side_c < 0
         rows_cell.append(cell[far])
         rows.append(np.column_stack([rxy[far], g[piece_root[far]], pa[far], pb[far]]))

@@ -19,7 +19,6 @@ import numpy as np
 from .predicates import orient_sign
 from .topology import Topology
 
-
 # Relative bound of every rounding error in a float half-plane test (the plane's unit normal
 # and offset computed from the edge, then a x + b y - c): 16 ulps of |x| + |y| + 2 |corner|,
 # several times the worst case, so a point beyond it is on that side exactly.

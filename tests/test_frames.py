@@ -276,3 +276,21 @@ def test_a_ray_grazing_a_corner_at_utm_turns_at_the_corner(tmp_path):
     r = init.get_goal(tuple(m.to_user([9.25, 3.75]).tolist()))
     assert r.reachable and not path_crosses_blocked(occ, r.local_path)
     assert r.length == pytest.approx(0.05 * math.hypot(2.25, 2.25), rel=1e-8)
+
+
+@pytest.mark.parametrize("offset", [1e-144, 1e-20, 1e-10])
+def test_a_start_a_hair_from_a_corner_sees_past_it(offset):
+    """A start this close to a cell's corner lies in one cell only (exactly), and its root is
+    still found strictly on one side of the next cell's cutline (found by the random maps of
+    test_exact): the goal straight above is reached in a straight line."""
+    from cdt_cli.api import Map
+    from cdt_cli.dissection import dissect
+    from cdt_cli.frame import Frame
+
+    poly = shapely.Polygon(
+        [(0, 0), (0, 8), (8, 8), (8, 0)], [[(3, 1.5), (1, 1.5), (1, 0.5), (3, 0.5)]]
+    )
+    m = Map(topology=dissect([poly], (0, 0, 8, 8)), frame=Frame.identity("geojson"))
+    r = m.set_init((offset, 0.0)).get_goal((0.0, 1.0))
+    want = oracle.shortest_lengths([poly], (offset, 0.0), [(0.0, 1.0)])[0]
+    assert r.length == pytest.approx(want, rel=1e-12)
