@@ -15,7 +15,7 @@ import typer
 
 from cdt_cli.cli.get_goal import Format, Outcome, _Writer
 from cdt_cli.cli.options import goal_lines, parse_point
-from cdt_cli.cli.params import EXIT_CODES, QUIET, usage_error
+from cdt_cli.cli.params import EXIT_CODES, QUIET_GOALS, usage_error
 from cdt_cli.errors import CdtError
 
 HELP = f"""Answer many (start, goal) pairs: one SetInit per distinct start, in parallel.
@@ -101,7 +101,7 @@ def pairs(
         metavar="ADDRESS",
         help="Run the SetInits on a Dask cluster (e.g. tcp://host:8786); needs cdt-cli[dask].",
     ),
-    quiet: bool = QUIET,
+    quiet: bool = QUIET_GOALS,
 ) -> None:
     if (pairs_file is None) == (scen_file is None):
         raise usage_error("give one of --pairs FILE or --scen FILE.scen")

@@ -182,6 +182,12 @@ def flag(*names: str, help: str) -> typer.Option:
 
 
 QUIET = flag("--quiet", "-q", help="No progress messages on stderr.")
+QUIET_GOALS = flag(
+    "--quiet",
+    "-q",
+    help="No progress or per-goal messages on stderr (each answer still says why a goal has "
+    "no path).",
+)
 JSON = flag("--json", help="Print the summary as one JSON object.")
 MAP_FILE = typer.Option(
     None, "--map", metavar="MAP", help="The .cdtmap, if it has moved since set-init."
@@ -362,15 +368,7 @@ GOAL_OPTIONS: dict[str, tuple[type, object]] = {
             "--snap", help="Move goals outside free space to the nearest free point (and say so)."
         ),
     ),
-    "quiet": (
-        bool,
-        flag(
-            "--quiet",
-            "-q",
-            help="No progress or per-goal messages on stderr (each answer still says why a "
-            "goal has no path).",
-        ),
-    ),
+    "quiet": (bool, QUIET_GOALS),
 }
 
 EXIT_CODES = """Exit code: 0 every goal answered and reachable; 3 some goal unreachable; 4 some goal
