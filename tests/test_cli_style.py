@@ -226,3 +226,21 @@ def test_the_query_path_loads_no_build_libraries(rooms):
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     assert r.stderr.strip().splitlines()[-1] == "[]", r.stderr
+
+
+def test_a_closed_output_pipe_ends_quietly_with_exit_0(rooms):
+    """``cdt get-goal ... | head -1``: the reader leaves early; no error, no traceback."""
+    goals = rooms / "many.txt"
+    goals.write_text("5 5\n" * 200_000)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(rooms / "m.cdtinit")]
+    p = subprocess.Popen(
+        [*cmd, "--goals", str(goals), "--format", "csv"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    assert p.stdout.readline().startswith(b"goal_x,")
+    p.stdout.close()
+    assert p.wait(120) == 0
+    assert p.stderr.read() == b""

@@ -138,12 +138,18 @@ def main() -> None:
 def _run(args: list[str]) -> None:
     """Parse and run; a usage error prints the usage line, then one ``cdt: error:`` line, and
     exits 2, like every other bad input."""
+    import typer
+
     from cdt_cli.cli.params import ClickException, NoArgsIsHelpError, UsageError
 
     known = args[0] if args and (args[0] in COMMANDS or args[0] in GROUPS) else None
     group = build_app(known)
-    try:
-        code = group.main(args=args, prog_name="cdt", standalone_mode=False)
+    code = 0
+    try:  # click's own main() would turn a broken pipe into exit 1: main() handles it
+        with group.make_context("cdt", list(args)) as ctx:
+            group.invoke(ctx)
+    except typer.Exit as e:  # --help, --version
+        code = e.exit_code
     except NoArgsIsHelpError as e:  # "cdt" or "cdt cache" alone: the help
         print(e.ctx.get_help() if e.ctx is not None else e.format_message())
         return
