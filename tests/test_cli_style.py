@@ -244,3 +244,15 @@ def test_a_closed_output_pipe_ends_quietly_with_exit_0(rooms):
     p.stdout.close()
     assert p.wait(120) == 0
     assert p.stderr.read() == b""
+
+
+def test_the_csv_encoding_is_what_in_class_takes(rooms):
+    base = ("get-goal", rooms / "m.cdtinit", "--goal", "30", "5", "--format", "csv")
+    code, out, _ = run_cli(*base, "--encoding")
+    (row,) = csv.DictReader(io.StringIO(out))
+    assert code == 0 and "," in row["encoding"]
+    code, out, err = run_cli(*base, "--in-class", row["encoding"])
+    (again,) = csv.DictReader(io.StringIO(out))
+    assert code == 0, err
+    assert float(again["length"]) == pytest.approx(float(row["length"]), rel=1e-12)
+    assert again["encoding"] == row["encoding"]

@@ -91,7 +91,10 @@ class _Writer:
             path = ";".join(f"{_fmt(x)} {_fmt(y)}" for x, y in d["path"] or [])
             length = "" if d["length"] is None else _fmt(d["length"])
             gx, gy = d["goal"]
-            cells = (" ".join(map(str, d.get("encoding", ()))) + ",") if self.encoding else ""
+            # cells joined by commas (quoted), as --in-class takes them
+            cells = (
+                _csv_text(",".join(map(str, d.get("encoding", ())))) + "," if self.encoding else ""
+            )
             out.write(
                 f"{self._lead_csv(d)}{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
                 f"{turns if d['reachable'] else ''},{path},{cells}{_csv_text(_reason(d))}\n"
@@ -248,9 +251,8 @@ def classes(
     lines = GoalLines(goals["goals_file"]) if goals["goals_file"] is not None else None
     points = list(_goals(goals["goal"], lines))
     init = load_init(init_file, map_path=map_file)
-    writer = _Writer(
-        Format(goals["fmt"]), lead=("rank",) if alternatives else (), encoding=goals["encoding"]
-    )
+    # the class of each row is the point here: CSV always has the encoding column
+    writer = _Writer(Format(goals["fmt"]), lead=("rank",) if alternatives else (), encoding=True)
     outcome = Outcome(goals["quiet"])
     complete = False
     try:
