@@ -93,7 +93,7 @@ def cases(quick: bool) -> list[tuple[str, Path, tuple, list]]:
 
 
 def free_points(m: cdt_cli.Map, n: int, seed: int = 0) -> np.ndarray:
-    b = m.topology.bounds
+    b = np.asarray(m.user_bounds)
     rng = np.random.default_rng(seed)
     pts = rng.uniform(b[:2], b[2:], (n * 50, 2))
     return pts[m.locate(pts) >= 0][:n]
