@@ -245,8 +245,7 @@ def trace_path(
         chain.append(root_xy[r])
         r = parent[r]
     pts = chain[::-1]
-    (lx, ly), (gx, gy), (vx, vy) = pts[-1], goal, via
-    if _is_turn(row, (lx, ly), (gx, gy), (vx, vy), corners):
+    if _is_turn(row, tuple(pts[-1]), tuple(goal), tuple(via), corners):
         pts.append(via)
     if tuple(goal) != tuple(pts[-1]) or len(pts) == 1:
         pts.append(goal)
