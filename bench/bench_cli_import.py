@@ -2,7 +2,9 @@
 
 The floor is ``python -c "import numpy, msgpack"`` (what reading a .cdtinit needs at least).
 Runs are interleaved (floor, query, floor, query, ...) so that load on a shared machine hits
-both alike; prints the medians and their ratio (target <= 1.3x, docs/benchmarks.md).
+both alike; prints the medians and their ratio, and the minima (the least disturbed runs);
+target <= 1.3x (docs/benchmarks.md). Bytecode is cached (in a temporary PYTHONPYCACHEPREFIX, even when PYTHONDONTWRITEBYTECODE is set), as
+in an installed cdt: numpy and msgpack are never recompiled either.
 
     python bench/bench_cli_import.py [--runs 5] [--map maps/maze.png]
 """
@@ -10,6 +12,7 @@ both alike; prints the medians and their ratio (target <= 1.3x, docs/benchmarks.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -20,9 +23,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 
 
-def _seconds(cmd: list[str]) -> float:
+def _seconds(cmd: list[str], env: dict) -> float:
     t = time.perf_counter()
-    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     return time.perf_counter() - t
 
 
@@ -41,13 +44,19 @@ def main() -> None:
         goal = _free(m, other=True)
         floor = [sys.executable, "-c", "import numpy, msgpack"]
         query = [sys.executable, "-m", "cdt_cli", "get-goal", str(path), "--goal", *map(str, goal)]
-        _seconds(query)  # warm the file cache and compiled-kernel caches
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        _seconds(query, env)  # warm the file cache, write the bytecode
         floors, queries = [], []
         for _ in range(a.runs):
-            floors.append(_seconds(floor))
-            queries.append(_seconds(query))
+            floors.append(_seconds(floor, env))
+            queries.append(_seconds(query, env))
     f, q = statistics.median(floors), statistics.median(queries)
-    print(f"import floor {f * 1e3:.1f} ms, one-goal get-goal {q * 1e3:.1f} ms: {q / f:.2f}x")
+    fm, qm = min(floors), min(queries)
+    print(
+        f"median: import floor {f * 1e3:.1f} ms, one-goal get-goal {q * 1e3:.1f} ms: {q / f:.2f}x"
+        f"; min: {fm * 1e3:.1f} ms, {qm * 1e3:.1f} ms: {qm / fm:.2f}x"
+    )
 
 
 def _free(m, other: bool = False) -> tuple[float, float]:
