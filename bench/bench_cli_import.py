@@ -3,8 +3,9 @@
 The floor is ``python -c "import numpy, msgpack"`` (what reading a .cdtinit needs at least).
 Runs are interleaved (floor, query, floor, query, ...) so that load on a shared machine hits
 both alike; prints the medians and their ratio, and the minima (the least disturbed runs);
-target <= 1.3x (docs/benchmarks.md). Bytecode is cached (in a temporary PYTHONPYCACHEPREFIX, even when PYTHONDONTWRITEBYTECODE is set), as
-in an installed cdt: numpy and msgpack are never recompiled either.
+target <= 1.3x (docs/benchmarks.md). Bytecode is cached (in a temporary PYTHONPYCACHEPREFIX,
+even when PYTHONDONTWRITEBYTECODE is set), as in an installed cdt: numpy and msgpack are never
+recompiled either.
 
     python bench/bench_cli_import.py [--runs 5] [--map maps/maze.png]
 """
