@@ -109,8 +109,9 @@ def bench_map(name: str, path: Path, start, goals, reps: int, batch: int) -> dic
     with tempfile.TemporaryDirectory() as d:
         mp, ip = Path(d) / "m.cdtmap", Path(d) / "m.cdtinit"
         m.save(mp)
-        t_build_proc = process_time(["cdt", "build-map", str(path), "-o", str(mp), "-q"],
-                                    max(1, reps // 2))
+        t_build_proc = process_time(
+            ["cdt", "build-map", str(path), "-o", str(mp), "-q"], max(1, reps // 2)
+        )
         m = cdt_cli.load_map(mp)
         start = m.snap(start)
         t_init, init = median_time(lambda: m.set_init(start), reps)
@@ -147,9 +148,11 @@ def bench_map(name: str, path: Path, start, goals, reps: int, batch: int) -> dic
 
 
 def table(rows: list[dict]) -> str:
-    head = ("| map | cells | cutlines | holes | build ms (process) | set-init ms | pieces | "
-            "get-goal us | batch us/goal | get-goal process ms (import baseline) | paper "
-            "build / set-init ms |")
+    head = (
+        "| map | cells | cutlines | holes | build ms (process) | set-init ms | pieces | "
+        "get-goal us | batch us/goal | get-goal process ms (import baseline) | paper "
+        "build / set-init ms |"
+    )
     lines = [head, "|" + "---|" * 11]
     for r in rows:
         paper = PAPER.get(r["map"])

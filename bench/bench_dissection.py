@@ -42,8 +42,9 @@ def random_boxes(size: int, n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     occ = np.zeros((size, size), dtype=bool)
     occ[[0, -1], :] = occ[:, [0, -1]] = True
-    for x, y, w, h in zip(*rng.integers(0, size, (2, n)), *rng.integers(2, size // 20, (2, n)),
-                          strict=True):
+    for x, y, w, h in zip(
+        *rng.integers(0, size, (2, n)), *rng.integers(2, size // 20, (2, n)), strict=True
+    ):
         occ[y : y + h, x : x + w] = True
     return occ
 
@@ -59,8 +60,10 @@ def building(size: int, room: int, seed: int) -> np.ndarray:
     for k in range(0, size, room):
         for j in range(0, size, room):
             for dx, dy in ((room // 3, 0), (0, room // 3)):
-                occ[k + dy : k + dy + wall + (30 if dy else 0),
-                    j + dx : j + dx + wall + (30 if dx else 0)] = False
+                occ[
+                    k + dy : k + dy + wall + (30 if dy else 0),
+                    j + dx : j + dx + wall + (30 if dx else 0),
+                ] = False
             for _ in range(3):
                 x, y = rng.integers(j + 20, j + room - 40), rng.integers(k + 20, k + room - 40)
                 occ[y : y + rng.integers(5, 30), x : x + rng.integers(5, 30)] = True
@@ -94,15 +97,23 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--big", action="store_true")
-    ap.add_argument("--only", default="",
-                    help="run only maps whose name contains one of these (comma-separated)")
+    ap.add_argument(
+        "--only",
+        default="",
+        help="run only maps whose name contains one of these (comma-separated)",
+    )
     ap.add_argument("--methods", default=",".join(METHODS))
-    ap.add_argument("--authors-max-vertices", type=int, default=6000,
-                    help="skip the (quadratic) authors' method above this many vertices")
+    ap.add_argument(
+        "--authors-max-vertices",
+        type=int,
+        default=6000,
+        help="skip the (quadratic) authors' method above this many vertices",
+    )
     args = ap.parse_args()
     methods = args.methods.split(",")
     head = "| map | W x H | vertices | reflex |" + "".join(
-        f" {m} cells | {m} cutlines | {m} ms |" for m in methods)
+        f" {m} cells | {m} cutlines | {m} ms |" for m in methods
+    )
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     for name, occ in cases(args.big):

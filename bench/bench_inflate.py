@@ -31,9 +31,15 @@ from bench_dissection import median_time
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "maps"  # set by --shared
 BUNDLED = [
-    "cluttered.png", "trap.png", "maze.png", "museum.png",
-    "real/turtlebot3_world/turtlebot3_world.yaml", "real/nav2_depot/depot.yaml",
-    "real/aws_small_house/map.yaml", "real/authors_thpp/MESS.png", "real/authors_thpp/TRAP.png",
+    "cluttered.png",
+    "trap.png",
+    "maze.png",
+    "museum.png",
+    "real/turtlebot3_world/turtlebot3_world.yaml",
+    "real/nav2_depot/depot.yaml",
+    "real/aws_small_house/map.yaml",
+    "real/authors_thpp/MESS.png",
+    "real/authors_thpp/TRAP.png",
 ]
 REAL = [
     "real/ros/willow_garage/willow-2010-02-18-0.10.yaml",
@@ -131,8 +137,13 @@ def sweep_one(path: Path, check: bool) -> None:
 def sweep(check: bool, timeout: float) -> None:
     """Every map file in maps/ and ../shared/maps, each in its own process (a hung or
     exploding build is reported, not waited for)."""
-    files = sorted(p for base in (ROOT / "maps", SHARED) if base.exists()
-                   for p in base.rglob("*") if p.suffix in SUFFIXES)
+    files = sorted(
+        p
+        for base in (ROOT / "maps", SHARED)
+        if base.exists()
+        for p in base.rglob("*")
+        if p.suffix in SUFFIXES
+    )
     failed = 0
     total = 0
     refused = []
@@ -149,12 +160,17 @@ def sweep(check: bool, timeout: float) -> None:
             row = json.loads(line)
             total += 1
             if "no_room" in row:
-                refused.append(f"{label(Path(row['map']))} R={row['radius_px']:g} px "
-                               f"(fits: {row['no_room']:g} px)")
+                refused.append(
+                    f"{label(Path(row['map']))} R={row['radius_px']:g} px "
+                    f"(fits: {row['no_room']:g} px)"
+                )
             if not row["ok"] or row.get("clear") is False:
                 failed += 1
-                print(f"FAIL {label(Path(row['map']))} R={row.get('radius_px')} px: "
-                      f"{row.get('error')}", flush=True)
+                print(
+                    f"FAIL {label(Path(row['map']))} R={row.get('radius_px')} px: "
+                    f"{row.get('error')}",
+                    flush=True,
+                )
     print(f"refused, no room: {len(refused)}: " + "; ".join(refused))
     print(f"{total - failed} of {total} builds ok or refused for want of room ({len(files)} maps)")
 
@@ -168,13 +184,16 @@ def offset_table(repeat: int) -> None:
     sys.path.insert(0, str(ROOT / "tests"))
     from test_inflate import assert_clear_of_blocked
 
-    print("| map | R px | raster ms | raster vertices | raster area | raster outcome | GEOS ms "
-          "| GEOS vertices | GEOS area | GEOS outcome |")
+    print(
+        "| map | R px | raster ms | raster vertices | raster area | raster outcome | GEOS ms "
+        "| GEOS vertices | GEOS area | GEOS outcome |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for path, occ in pixel_maps():
         h, w = occ.shape
         simplified = shapely.MultiPolygon(free_space_from_mask(occ))
         for r in (1.0, 2.0, 5.0):
+
             def raster(r=r, occ=occ):
                 return free_space_from_mask(occ, inflate=r)
 
@@ -249,7 +268,8 @@ def _with_triangles(make):
         xy[~ccw] = xy[~ccw][:, ::-1]
         inward = xy.mean(axis=1, keepdims=True) - xy
         return dissection._locate_corners(b, xy.reshape(-1, 2), inward.reshape(-1, 2)).reshape(
-            -1, 3)
+            -1, 3
+        )
 
     return triangulate
 
@@ -264,8 +284,7 @@ def triangulator_table(repeat: int) -> None:
         import triangle  # noqa: F401
     except ImportError:
         del makers["Triangle"]
-    print("| map | radius px | vertices | " + " | ".join(f"{k} ms (cells)" for k in makers)
-          + " |")
+    print("| map | radius px | vertices | " + " | ".join(f"{k} ms (cells)" for k in makers) + " |")
     print("|---|---|---|" + "---|" * len(makers))
     for path, occ in pixel_maps():
         h, w = occ.shape
@@ -277,19 +296,22 @@ def triangulator_table(repeat: int) -> None:
             verts = int(shapely.get_num_coordinates(np.asarray(polys)).sum())
             cols = []
             for make in makers.values():
-                patch = (mock.patch.object(dissection, "_triangulate", _with_triangles(make))
-                         if make else mock.patch.object(dissection, "_triangulate",
-                                                        dissection._triangulate))
+                patch = (
+                    mock.patch.object(dissection, "_triangulate", _with_triangles(make))
+                    if make
+                    else mock.patch.object(dissection, "_triangulate", dissection._triangulate)
+                )
                 with patch:
+
                     def run(polys=polys, box=(0.0, 0.0, float(w), float(h))):
                         return dissection.dissect(polys, box)
+
                     try:
                         cells = run().n_cells
                         cols.append(f"{median_ms(run, repeat):.0f} ({cells})")
                     except Exception as e:  # noqa: BLE001
                         cols.append(f"fails: {type(e).__name__}")
-            print(f"| {label(path)} | {r:g} | {verts} | "
-                  + " | ".join(cols) + " |", flush=True)
+            print(f"| {label(path)} | {r:g} | {verts} | " + " | ".join(cols) + " |", flush=True)
 
 
 def main() -> None:

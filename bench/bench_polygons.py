@@ -85,16 +85,20 @@ def main() -> None:
     parser.add_argument("--big", action="store_true", help="include a ~9700 x 9700 map")
     args = parser.parse_args()
     free_space_from_mask(np.zeros((4, 4), bool))  # compile once
-    print(f"{'map':55s} {'size':>11s} {'ms s=0':>8s} {'verts':>8s} {'ms s=1':>8s} {'verts':>8s}"
-          f" {'lost px':>8s}")
+    print(
+        f"{'map':55s} {'size':>11s} {'ms s=0':>8s} {'verts':>8s} {'ms s=1':>8s} {'verts':>8s}"
+        f" {'lost px':>8s}"
+    )
     for name, mask in maps(args.big):
         repeat = 5 if mask.size < 20_000_000 else 3
         t0, _, v0 = measure(mask, 0.0, repeat)
         t1, _, v1 = measure(mask, 1.0, repeat)
         lost = int(np.count_nonzero(~mask)) - sum(p.area for p in free_space_from_mask(mask))
         size = f"{mask.shape[1]}x{mask.shape[0]}"
-        print(f"{name[:55]:55s} {size:>11s} {t0 * 1e3:8.1f} {v0:8d} {t1 * 1e3:8.1f} {v1:8d}"
-              f" {lost:8.0f}")
+        print(
+            f"{name[:55]:55s} {size:>11s} {t0 * 1e3:8.1f} {v0:8d} {t1 * 1e3:8.1f} {v1:8d}"
+            f" {lost:8.0f}"
+        )
 
 
 if __name__ == "__main__":

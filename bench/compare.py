@@ -110,14 +110,38 @@ def cases(quick: bool, only: list[str] | None) -> list[dict]:
     found = []
     tasks = json.loads((ROOT / "maps" / "tasks.json").read_text())
     for name, t in tasks.items():
-        found.append({"name": name, "path": ROOT / "maps" / t["image"], "start": t["start"],
-                      "goals": t["goals"], "kind": "paper", "big": name == "museum"})
+        found.append(
+            {
+                "name": name,
+                "path": ROOT / "maps" / t["image"],
+                "start": t["start"],
+                "goals": t["goals"],
+                "kind": "paper",
+                "big": name == "museum",
+            }
+        )
     for rel, (s, g) in AUTHORS.items():
-        found.append({"name": f"authors {rel}", "path": SHARED / "authors" / f"{rel}.png",
-                      "start": s, "goals": g, "kind": "authors", "big": True})
+        found.append(
+            {
+                "name": f"authors {rel}",
+                "path": SHARED / "authors" / f"{rel}.png",
+                "start": s,
+                "goals": g,
+                "kind": "authors",
+                "big": True,
+            }
+        )
     for name, path in REAL.items():
-        found.append({"name": name, "path": path, "start": None, "goals": None,
-                      "kind": "real", "big": name == "willow_garage"})
+        found.append(
+            {
+                "name": name,
+                "path": path,
+                "start": None,
+                "goals": None,
+                "kind": "real",
+                "big": name == "willow_garage",
+            }
+        )
     found = [c for c in found if c["path"].is_file()]
     if only:
         found = [c for c in found if c["name"] in only or c["name"].split()[-1] in only]
@@ -135,7 +159,7 @@ def draw_task(m, free: np.ndarray, n: int, seed: int = 0):
     pts, comp = pts[cells >= 0], m.topology.cell_component[cells[cells >= 0]]
     main = np.bincount(comp).argmax()
     pts = pts[comp == main]
-    return tuple(pts[0]), [tuple(p) for p in pts[1:n + 1]]
+    return tuple(pts[0]), [tuple(p) for p in pts[1 : n + 1]]
 
 
 _FREE: dict[str, np.ndarray] = {}
@@ -164,14 +188,24 @@ def bench_map(case: dict, cfg: dict) -> tuple[dict, object]:
         ts, _ = timed(lambda g=g: init.get_goal(g), 20)
         queries += ts
     lengths = np.array([init.get_goal(g).length for g in goals])
-    row = {"map": case["name"], "kind": case["kind"], "size": centre.shape[::-1],
-           "summary": m.meta["summary"], "stats": dict(init.stats), "start": start,
-           "goals": goals, "lengths": lengths, "build": median_min_max(builds),
-           "set_init": median_min_max(inits), "get_goal": median_min_max(queries),
-           "all_init": median_min_max([b + i for b, i in zip(builds, inits, strict=True)])}
+    row = {
+        "map": case["name"],
+        "kind": case["kind"],
+        "size": centre.shape[::-1],
+        "summary": m.meta["summary"],
+        "stats": dict(init.stats),
+        "start": start,
+        "goals": goals,
+        "lengths": lengths,
+        "build": median_min_max(builds),
+        "set_init": median_min_max(inits),
+        "get_goal": median_min_max(queries),
+        "all_init": median_min_max([b + i for b, i in zip(builds, inits, strict=True)]),
+    }
     comp = int(tp.cell_component[m.locate([start])[0]])
-    n_ring = sum(len(tp.ring(j)) for j in range(len(tp.ring_ptr) - 1)
-                 if tp.ring_component[j] == comp)
+    n_ring = sum(
+        len(tp.ring(j)) for j in range(len(tp.ring_ptr) - 1) if tp.ring_component[j] == comp
+    )
     if n_ring <= cfg["vg_max_vertices"]:
         vg = visgraph.run(tp, comp, start, goals)
         vg["max_rel"] = float(np.nanmax(np.abs(vg["lengths"] - lengths) / lengths))
@@ -196,8 +230,12 @@ def bench_map(case: dict, cfg: dict) -> tuple[dict, object]:
 
 def run_ompl(jobs: list, cfg: dict) -> dict:
     """Every (map, planner, seed) in a fresh forked process (OMPL seeds once per process)."""
-    work = [(name, k, s, g, p, opt, seed, cfg["cap"]) for name, k, s, g, opt in jobs
-            for p in ompl_planners.PLANNERS for seed in range(1, cfg["seeds"] + 1)]
+    work = [
+        (name, k, s, g, p, opt, seed, cfg["cap"])
+        for name, k, s, g, opt in jobs
+        for p in ompl_planners.PLANNERS
+        for seed in range(1, cfg["seeds"] + 1)
+    ]
     out: dict = {}
     ctx = multiprocessing.get_context("fork")
     with ctx.Pool(cfg["workers"], maxtasksperchild=1) as pool:
@@ -232,9 +270,19 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    libs = ", ".join(f"{p} {metadata.version(p)}" for p in (
-        "numpy", "shapely", "numba", "ompl", "extremitypathfinder", "scikit-fmm",
-        "opencv-python-headless", "matplotlib"))
+    libs = ", ".join(
+        f"{p} {metadata.version(p)}"
+        for p in (
+            "numpy",
+            "shapely",
+            "numba",
+            "ompl",
+            "extremitypathfinder",
+            "scikit-fmm",
+            "opencv-python-headless",
+            "matplotlib",
+        )
+    )
     try:
         import psutil
 
@@ -242,54 +290,74 @@ def machine() -> str:
         cores += f", {psutil.virtual_memory().total / 2**30:.0f} GiB RAM"
     except ImportError:
         cores = f"{os.cpu_count()} cores"
-    return (f"{cpu}, {cores}, Python {platform.python_version()}, "
-            f"{platform.system()} {platform.release()}; {libs}")
+    return (
+        f"{cpu}, {cores}, Python {platform.python_version()}, "
+        f"{platform.system()} {platform.release()}; {libs}"
+    )
 
 
 def cdt_table(rows: list[dict]) -> str:
-    out = ["| map | size | cells | holes | build ms | set-init ms | get-goal µs | AllInit ms |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = [
+        "| map | size | cells | holes | build ms | set-init ms | get-goal µs | AllInit ms |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         s = r["summary"]
-        out.append(f"| {r['map']} | {r['size'][0]}×{r['size'][1]} | {s['cells']} | "
-                   f"{s['holes']} | {mmm(r['build'])} | {mmm(r['set_init'])} | "
-                   f"{mmm(r['get_goal'], 'us')} | {mmm(r['all_init'])} |")
+        out.append(
+            f"| {r['map']} | {r['size'][0]}×{r['size'][1]} | {s['cells']} | "
+            f"{s['holes']} | {mmm(r['build'])} | {mmm(r['set_init'])} | "
+            f"{mmm(r['get_goal'], 'us')} | {mmm(r['all_init'])} |"
+        )
     return "\n".join(out)
 
 
 def events_table(rows: list[dict]) -> str:
-    out = ["| map | holes (paper) | envelope updates | pieces | encodings | windows | "
-           "roots settled | paper's rewiring triggers |", "|---|---|---|---|---|---|---|---|"]
+    out = [
+        "| map | holes (paper) | envelope updates | pieces | encodings | windows | "
+        "roots settled | paper's rewiring triggers |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         st, s = r["stats"], r["summary"]
         trig, holes = PAPER_III.get(r["map"], ("–", "–"))
-        out.append(f"| {r['map']} | {s['holes']} ({holes}) | {st.get('envelope_updates')} | "
-                   f"{st.get('pieces')} | {st.get('encodings')} | {st.get('windows')} | "
-                   f"{st.get('roots_settled')} | {trig} |")
+        out.append(
+            f"| {r['map']} | {s['holes']} ({holes}) | {st.get('envelope_updates')} | "
+            f"{st.get('pieces')} | {st.get('encodings')} | {st.get('windows')} | "
+            f"{st.get('roots_settled')} | {trig} |"
+        )
     return "\n".join(out)
 
 
 def peer_table(rows: list[dict]) -> str:
-    out = ["| map | visgraph prepare ms | visgraph query ms | cdt/visgraph AllInit | "
-           "cdt/visgraph query | visgraph max rel. diff | visgraph shorter than cdt | "
-           "visgraph paths leaving free space | "
-           "FMM s | cdt AllInit / FMM | FMM rel. error median (max) |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = [
+        "| map | visgraph prepare ms | visgraph query ms | cdt/visgraph AllInit | "
+        "cdt/visgraph query | visgraph max rel. diff | visgraph shorter than cdt | "
+        "visgraph paths leaving free space | "
+        "FMM s | cdt AllInit / FMM | FMM rel. error median (max) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         vg, f = r["visgraph"], r["fmm"]
         if "skipped" in vg:
             vcols = [f"skipped: {vg['skipped']}"] + ["–"] * 6
         else:
-            vcols = [fmt(vg["t_prep"]),
-                     f"{fmt(vg['t_query'])} ({fmt(vg['t_query_min'])}–{fmt(vg['t_query_max'])})",
-                     ratio(r["all_init"][0], vg["t_prep"]), ratio(r["get_goal"][0], vg["t_query"]),
-                     f"{vg['max_rel']:.2e}", f"{vg['shorter']}/{len(vg['lengths'])}",
-                     f"{vg['invalid']}/{len(vg['lengths'])}"]
+            vcols = [
+                fmt(vg["t_prep"]),
+                f"{fmt(vg['t_query'])} ({fmt(vg['t_query_min'])}–{fmt(vg['t_query_max'])})",
+                ratio(r["all_init"][0], vg["t_prep"]),
+                ratio(r["get_goal"][0], vg["t_query"]),
+                f"{vg['max_rel']:.2e}",
+                f"{vg['shorter']}/{len(vg['lengths'])}",
+                f"{vg['invalid']}/{len(vg['lengths'])}",
+            ]
         if "skipped" in f:
             fcols = [f"skipped: {f['skipped']}", "–", "–"]
         else:
-            fcols = [fmt(f["t"], "s"), ratio(r["all_init"][0], f["t"]),
-                     f"{f['median_rel']:.2e} ({f['max_rel']:.2e})"]
+            fcols = [
+                fmt(f["t"], "s"),
+                ratio(r["all_init"][0], f["t"]),
+                f"{f['median_rel']:.2e} ({f['max_rel']:.2e})",
+            ]
         out.append(f"| {r['map']} | " + " | ".join(vcols + fcols) + " |")
     return "\n".join(out)
 
@@ -298,22 +366,31 @@ def ompl_summary(runs: list[dict]) -> dict:
     ti = median_min_max([r["t_init"] for r in runs])
     t1 = median_min_max([r["t_1pct"] for r in runs])
     hit = sum(r["t_1pct"] is not None for r in runs)
-    return {"t_init": ti, "t_1pct": t1, "hit": hit, "n": len(runs),
-            "ratio": median_min_max([r["ratio"] for r in runs])}
+    return {
+        "t_init": ti,
+        "t_1pct": t1,
+        "hit": hit,
+        "n": len(runs),
+        "ratio": median_min_max([r["ratio"] for r in runs]),
+    }
 
 
 def ompl_table(rows: list[dict], ompl: dict, cap: float) -> str:
-    out = ["| map | planner | t_init ms | t_1% ms (runs that reached it) | reached 1% | "
-           f"cost / optimum after ≤ {cap:g} s | cdt AllInit / t_init | cdt AllInit / t_1% |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = [
+        "| map | planner | t_init ms | t_1% ms (runs that reached it) | reached 1% | "
+        f"cost / optimum after ≤ {cap:g} s | cdt AllInit / t_init | cdt AllInit / t_1% |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         for p, runs in ompl.get(r["map"], {}).items():
             s = ompl_summary(runs)
             rt = s["ratio"]
-            out.append(f"| {r['map']} | {p} | {mmm(s['t_init'])} | {mmm(s['t_1pct'])} | "
-                       f"{s['hit']}/{s['n']} | {rt[0]:.4f} ({rt[1]:.4f}–{rt[2]:.4f}) | "
-                       f"{ratio(r['all_init'][0], s['t_init'][0])} | "
-                       f"{ratio(r['all_init'][0], s['t_1pct'][0])} |")
+            out.append(
+                f"| {r['map']} | {p} | {mmm(s['t_init'])} | {mmm(s['t_1pct'])} | "
+                f"{s['hit']}/{s['n']} | {rt[0]:.4f} ({rt[1]:.4f}–{rt[2]:.4f}) | "
+                f"{ratio(r['all_init'][0], s['t_init'][0])} | "
+                f"{ratio(r['all_init'][0], s['t_1pct'][0])} |"
+            )
     return "\n".join(out)
 
 
@@ -328,7 +405,8 @@ def map_notes(rows: list[dict], ompl: dict) -> str:
             f"cdt: {s['cells']} cells, {s['holes']} independent obstacle(s), "
             f"{st.get('envelope_updates')} envelope updates, {st.get('pieces')} pieces, "
             f"{st.get('encodings')} encodings; AllInit {fmt(r['all_init'][0])} ms, one goal "
-            f"{fmt(r['get_goal'][0], 'us')} µs.")
+            f"{fmt(r['get_goal'][0], 'us')} µs."
+        )
         if r["map"] in PAPER_III:
             trig, holes = PAPER_III[r["map"]]
             text.append(f"The paper counts {trig} rewiring triggers and {holes} obstacle(s).")
@@ -336,23 +414,31 @@ def map_notes(rows: list[dict], ompl: dict) -> str:
             parts = []
             for p, runs in ompl[r["map"]].items():
                 sm = ompl_summary(runs)
-                parts.append(f"{p} reached 1% in {sm['hit']}/{sm['n']} runs "
-                             f"(median t_init {fmt(sm['t_init'][0])} ms)")
+                parts.append(
+                    f"{p} reached 1% in {sm['hit']}/{sm['n']} runs "
+                    f"(median t_init {fmt(sm['t_init'][0])} ms)"
+                )
             text.append("OMPL: " + "; ".join(parts) + ".")
         vg, f = r["visgraph"], r["fmm"]
         if "skipped" not in vg:
-            text.append(f"extremitypathfinder prepares in {fmt(vg['t_prep'])} ms and answers in "
-                        f"{fmt(vg['t_query'])} ms (cdt's AllInit is "
-                        f"{ratio(r['all_init'][0], vg['t_prep'])}×, its query "
-                        f"{ratio(r['get_goal'][0], vg['t_query'])}× of that).")
+            text.append(
+                f"extremitypathfinder prepares in {fmt(vg['t_prep'])} ms and answers in "
+                f"{fmt(vg['t_query'])} ms (cdt's AllInit is "
+                f"{ratio(r['all_init'][0], vg['t_prep'])}×, its query "
+                f"{ratio(r['get_goal'][0], vg['t_query'])}× of that)."
+            )
         if "skipped" not in f:
-            text.append(f"FMM takes {fmt(f['t'], 's')} s for the field, median error "
-                        f"{f['median_rel']:.1e}, max {f['max_rel']:.1e}.")
+            text.append(
+                f"FMM takes {fmt(f['t'], 's')} s for the field, median error "
+                f"{f['median_rel']:.1e}, max {f['max_rel']:.1e}."
+            )
         if "skipped" not in vg and vg["max_rel"] > 1e-6:
-            text.append(f"extremitypathfinder's lengths differ by up to {vg['max_rel']:.1%}; "
-                        f"{vg['shorter']} of its paths are shorter than cdt's optimum and "
-                        f"{vg['invalid']} of {len(vg['lengths'])} leave the free space "
-                        "(a segment not covered by the polygons).")
+            text.append(
+                f"extremitypathfinder's lengths differ by up to {vg['max_rel']:.1%}; "
+                f"{vg['shorter']} of its paths are shorter than cdt's optimum and "
+                f"{vg['invalid']} of {len(vg['lengths'])} leave the free space "
+                "(a segment not covered by the polygons)."
+            )
         out.append(text[0] + "\n\n" + " ".join(text[2:]))
     return "\n\n".join(out)
 
@@ -395,8 +481,9 @@ def plots(rows: list[dict], ompl: dict, images: Path) -> list[str]:
         for i, p in enumerate(planners):
             s = [ompl_summary(ompl[r["map"]].get(p, [])) for r in omaps]
             ax.bar(x + (2 * i + 1) * w, [v["t_init"][0] for v in s], w, label=f"{p} t_init")
-            ax.bar(x + (2 * i + 2) * w, [v["t_1pct"][0] for v in s], w, label=f"{p} t_1%",
-                   hatch="//")
+            ax.bar(
+                x + (2 * i + 2) * w, [v["t_1pct"][0] for v in s], w, label=f"{p} t_1%", hatch="//"
+            )
         ax.set_yscale("log")
         ax.set_ylabel("seconds (median; missing bar: 1% never reached)")
         ax.set_xticks(x + 0.4, [r["map"] for r in omaps])
@@ -417,15 +504,15 @@ Made by `{command}` on {started:%Y-%m-%d %H:%M} UTC in {seconds / 60:.1f} min.
 Machine: {machine()}.
 Times are medians with (min–max); ratios are cdt / peer (below 1: cdt is faster), from the
 same run. cdt runs in-process (after one warm-up build) with its defaults (`--simplify` 1 px,
-no inflation); repeats: build and set-init {cfg['reps']}× (1× on the museum, the authors' and
+no inflation); repeats: build and set-init {cfg["reps"]}× (1× on the museum, the authors' and
 Willow Garage maps), get-goal 20× per goal.
 
 ### How the peers see cdt's free space
 
 Every peer works on cdt's conservative polygons (the convex cells of the built map), not on
 the image, so all answer the same question.
-- **OMPL** ({cfg['seeds']} seeds, {cfg['cap']:g} s cap, first goal of the task; on
-  {', '.join(sorted(cfg['ompl_maps']))} only, to keep the whole run under 20 minutes): a 2D
+- **OMPL** ({cfg["seeds"]} seeds, {cfg["cap"]:g} s cap, first goal of the task; on
+  {", ".join(sorted(cfg["ompl_maps"]))} only, to keep the whole run under 20 minutes): a 2D
   `RealVectorStateSpace` over the map's bounds, path-length objective. The cells are filled
   into a boolean grid with 4 sub-cells per pixel (1 on maps over 2500 px), then eroded by one
   sub-cell, so every free sub-cell lies inside cdt's free space. A state is valid when its
@@ -436,12 +523,12 @@ the image, so all answer the same question.
   PRM* has no cost accessor in the Python bindings: it runs twice, once until its first
   solution and once with the objective's cost threshold at 1.01 × optimum (it returns as soon
   as the threshold is met). Each run is a fresh process (OMPL's seed is set once per
-  process); {cfg['workers']} in parallel. The validity checks go through Python, so OMPL is
+  process); {cfg["workers"]} in parallel. The validity checks go through Python, so OMPL is
   slower here than in C++; the erosion costs OMPL up to a quarter pixel of clearance (a
   pixel on the museum), so its paths can be that much longer at each corner they round.
 - **extremitypathfinder** (a Python library): the exterior and hole rings of the start's
   component from `m.topology` (`store` with `validate=False`, which also prepares), then
-  `find_shortest_path` per goal. Maps with more than {cfg['vg_max_vertices']} ring vertices
+  `find_shortest_path` per goal. Maps with more than {cfg["vg_max_vertices"]} ring vertices
   are skipped (its preparation is quadratic and takes minutes there). Its answers are
   checked: a path that leaves the polygons (shapely `covers`, 1e-7 tolerance) is counted.
   Such paths are a known weakness of the library where a path runs along hole edges and
@@ -450,7 +537,7 @@ the image, so all answer the same question.
 - **scikit-fmm**: the cells sampled at pixel centres (free pixels), `skfmm.distance` (2nd order)
   from a 1.5 px circle around the start; relative error against cdt's exact
   `init.distances` at 5000 random free pixel centres more than 10 px from the start. Maps over
-  {cfg['fmm_max_pixels'] / 1e6:.0f} M pixels are skipped.
+  {cfg["fmm_max_pixels"] / 1e6:.0f} M pixels are skipped.
 
 ### cdt
 
@@ -466,7 +553,7 @@ pieces (the kept parts). The paper's counts are given for scale, not as equal qu
 
 ### OMPL
 
-{ompl_table(rows, ompl, cfg['cap']) if ompl else 'Not run.'}
+{ompl_table(rows, ompl, cfg["cap"]) if ompl else "Not run."}
 
 ### extremitypathfinder and scikit-fmm
 
@@ -483,8 +570,9 @@ pieces (the kept parts). The paper's counts are given for scale, not as equal qu
 def write(out: Path, section: str) -> None:
     text = out.read_text() if out.is_file() else "# Benchmarks\n"
     if BEGIN in text and END in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: section, text,
-                      flags=re.S)
+        text = re.sub(
+            re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: section, text, flags=re.S
+        )
     else:
         text = text.rstrip() + "\n\n" + section + "\n"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -497,16 +585,22 @@ def main(argv=None) -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "benchmarks.md")
     ap.add_argument("--maps", nargs="+", help="only these maps (names as in the tables)")
     a = ap.parse_args(argv)
-    cfg = {"reps": 1 if a.quick else 3, "seeds": 2 if a.quick else 10,
-           "cap": 1.0 if a.quick else 10.0, "workers": 2,
-           "vg_max_vertices": 600 if a.quick else 2500,
-           "fmm_max_pixels": 30e6 if a.quick else 100e6,
-           "ompl_maps": {"trap", "maze", "den501d"} if a.quick
-           else {"cluttered", "trap", "maze", "museum"}}
+    cfg = {
+        "reps": 1 if a.quick else 3,
+        "seeds": 2 if a.quick else 10,
+        "cap": 1.0 if a.quick else 10.0,
+        "workers": 2,
+        "vg_max_vertices": 600 if a.quick else 2500,
+        "fmm_max_pixels": 30e6 if a.quick else 100e6,
+        "ompl_maps": {"trap", "maze", "den501d"}
+        if a.quick
+        else {"cluttered", "trap", "maze", "museum"},
+    }
     if a.maps:  # a restricted run exercises OMPL on every map it names
         cfg["ompl_maps"] = {c["name"] for c in cases(a.quick, a.maps)}
     command = "python bench/compare.py" + "".join(
-        f" {x}" for x in (sys.argv[1:] if argv is None else argv))
+        f" {x}" for x in (sys.argv[1:] if argv is None else argv)
+    )
     started, t0 = datetime.datetime.now(datetime.timezone.utc), time.perf_counter()
     rows, jobs = [], []
     todo = cases(a.quick, a.maps)

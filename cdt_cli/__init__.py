@@ -1,9 +1,9 @@
 """cdt: globally optimal 2D paths from one start to every point (CDT-Dijkstra).
 
-    import cdt_cli
-    m = cdt_cli.build_map("maps/cluttered.png")
-    init = m.set_init((100, 100))
-    init.get_goal((900, 900)).path
+import cdt_cli
+m = cdt_cli.build_map("maps/cluttered.png")
+init = m.set_init((100, 100))
+init.get_goal((900, 900)).path
 """
 
 __version__ = "0.1.0"

@@ -478,9 +478,7 @@ class Init:
                 lg = (float(local[i, 0]), float(local[i, 1]))
                 local_path = self.local_path(lg, (float(via[i, 0]), float(via[i, 1])), int(row[i]))
                 path = self._user_path(goal, local_path)
-                out.append(
-                    GoalResult(goal, True, float(length[i]), path, None, moved, local_path)
-                )
+                out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
         return out
 
 

@@ -159,7 +159,7 @@ def _turn_into(pts, nxt, vid, by_vid, vptr, arriving):
         best, best_cw = -1, 10.0
         for k in range(vptr[v], vptr[v + 1]):
             o = by_vid[k]
-            cw = (back - np.arctan2(pts[nxt[o], 1] - pts[o, 1], pts[nxt[o], 0] - pts[o, 0]))
+            cw = back - np.arctan2(pts[nxt[o], 1] - pts[o, 1], pts[nxt[o], 0] - pts[o, 0])
             cw = cw % (2 * np.pi)
             if cw <= 0:
                 cw += 2 * np.pi
@@ -255,8 +255,10 @@ def _prepare(polygons) -> _Boundary:
     hole = area2 < 0
     n_ext = np.bincount(traced_poly[~hole], minlength=len(polys))
     if np.any(n_ext != 1):
-        raise CdtError(f"free-space component {int(np.argmax(n_ext != 1))}: boundary does not "
-                       f"trace to one exterior (it touches itself where it should not); {_ADVICE}")
+        raise CdtError(
+            f"free-space component {int(np.argmax(n_ext != 1))}: boundary does not "
+            f"trace to one exterior (it touches itself where it should not); {_ADVICE}"
+        )
     rank = np.lexsort((hole, traced_poly))  # per component: the exterior, then its holes
     new_ring = np.argsort(rank)[np.repeat(np.arange(len(sizes)), sizes)]
     corners = pts[np.argsort(new_ring, kind="stable")]
@@ -276,8 +278,9 @@ def _prepare(polygons) -> _Boundary:
         ring_ptr=ring_ptr,
         ring_component=ring_component,
         ring_is_hole=ring_is_hole,
-        component_holes=np.bincount(ring_component[ring_is_hole],
-                                    minlength=len(polys)).astype(np.int32),
+        component_holes=np.bincount(ring_component[ring_is_hole], minlength=len(polys)).astype(
+            np.int32
+        ),
         noded_xy=xy,
         noded_rid=rid,
         noded_ring_poly=ring_poly,
@@ -348,7 +351,11 @@ def _cycles(succ, alive):
 
 
 def _assemble(
-    b: _Boundary, bounds, origin: np.ndarray, nxt: np.ndarray, twin: np.ndarray,
+    b: _Boundary,
+    bounds,
+    origin: np.ndarray,
+    nxt: np.ndarray,
+    twin: np.ndarray,
     alive: np.ndarray,
 ) -> Topology:
     """Topology from counter-clockwise half-edge faces (twin -1 marks a wall)."""
@@ -390,14 +397,17 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     """
     vid, uniq = _coord_ids(b.noded_xy)
     nxt, _ = _links(b.noded_rid)
-    tri = pythoncdt.Triangulation(pythoncdt.VertexInsertionOrder.AUTO,
-                                  pythoncdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
+    tri = pythoncdt.Triangulation(
+        pythoncdt.VertexInsertionOrder.AUTO, pythoncdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0
+    )
     tri.insert_vertices(uniq)
     try:
         tri.insert_edges(np.stack([vid, vid[nxt]], axis=1).astype(np.uintc))
     except RuntimeError:  # noded polygons cross only where a vertex is within rounding of a wall
-        raise CdtError(f"free-space walls cross after noding (a vertex within rounding of "
-                       f"another ring's edge); {_ADVICE}") from None
+        raise CdtError(
+            f"free-space walls cross after noding (a vertex within rounding of "
+            f"another ring's edge); {_ADVICE}"
+        ) from None
     tri.erase_outer_triangles_and_holes()
     if tri.vertices_count() != len(uniq):
         raise RuntimeError("triangulation added vertices to the free-space boundary")
@@ -501,8 +511,10 @@ def _visible(xy, p, q, seg_a, seg_b, n_seg):
         r = xy[i]
         if r[0] < lo_x or r[0] > hi_x or r[1] < lo_y or r[1] > hi_y:
             continue
-        if _orient(p, q, r) == 0 and not (r[0] == p[0] and r[1] == p[1]) and not (
-            r[0] == q[0] and r[1] == q[1]
+        if (
+            _orient(p, q, r) == 0
+            and not (r[0] == p[0] and r[1] == p[1])
+            and not (r[0] == q[0] and r[1] == q[1])
         ):
             return False
     for i in range(n_seg):
@@ -584,8 +596,19 @@ def _dissect_authors(b: _Boundary, bounds) -> Topology:
             wide = int(np.argmax(gaps))
             if gaps[wide] <= np.pi + 1e-12:
                 break
-            u = _nearest_visible(xy, b.nxt, b.prv, b.reflex, b.corner_component, c,
-                                 stops[wide], stops[wide + 1], seg_a, seg_b, n_seg)
+            u = _nearest_visible(
+                xy,
+                b.nxt,
+                b.prv,
+                b.reflex,
+                b.corner_component,
+                c,
+                stops[wide],
+                stops[wide + 1],
+                seg_a,
+                seg_b,
+                n_seg,
+            )
             if u < 0:
                 raise RuntimeError(f"no visible vertex inside the reflex angle at {xy[c]}")
             if n_seg == cap:

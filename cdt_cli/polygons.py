@@ -166,8 +166,18 @@ def _trace(pad: np.ndarray, dx: np.ndarray, dy: np.ndarray):
                         else:
                             seen[key] = (np.int64(serial) << 32) | top
                     if cut >= 0:
-                        n_out, n_loops = _emit(stack, cut, top, out, n_out, offsets, n_loops,
-                                               loop_label, loop_area2, lab)
+                        n_out, n_loops = _emit(
+                            stack,
+                            cut,
+                            top,
+                            out,
+                            n_out,
+                            offsets,
+                            n_loops,
+                            loop_label,
+                            loop_area2,
+                            lab,
+                        )
                         top = cut + 1
                     else:
                         stack[top, 0] = x
@@ -180,10 +190,10 @@ def _trace(pad: np.ndarray, dx: np.ndarray, dy: np.ndarray):
                     owner[_edge_index(ptr, cols, y, x)] = lab
                 elif d == 2:
                     owner[_edge_index(ptr, cols, y, x - 1)] = lab
-            n_out, n_loops = _emit(stack, 0, top, out, n_out, offsets, n_loops,
-                                   loop_label, loop_area2, lab)
-    return (out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops],
-            n_comp)
+            n_out, n_loops = _emit(
+                stack, 0, top, out, n_out, offsets, n_loops, loop_label, loop_area2, lab
+            )
+    return (out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops], n_comp)
 
 
 @njit(cache=True)
@@ -270,8 +280,11 @@ def _all_corners(ok: np.ndarray) -> np.ndarray:
 def _largest_fit(free: np.ndarray) -> float:
     """The largest radius (px, rounded down) at which ``_inflated_pixels`` keeps a pixel."""
     dist = _corner_distance(free)
-    best = float(np.minimum(np.minimum(dist[:-1, :-1], dist[:-1, 1:]),
-                            np.minimum(dist[1:, :-1], dist[1:, 1:])).max())
+    best = float(
+        np.minimum(
+            np.minimum(dist[:-1, :-1], dist[:-1, 1:]), np.minimum(dist[1:, :-1], dist[1:, 1:])
+        ).max()
+    )
     n = round(best * best)
     exact = math.sqrt(n) if n < _EXACT_SQUARES else best * (1 - 1e-6)
     return math.floor(exact * 1e4) / 1e4
@@ -296,8 +309,12 @@ def _inflated_pixels(blocked: np.ndarray, radius: float) -> np.ndarray:
     need2 = max(1, math.ceil(Fraction(radius) ** 2))
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     if need2 <= DILATE_MAX_SQUARED:
-        near = cv2.dilate(blocked.view(np.uint8), _clearance_kernel(need2),
-                          borderType=cv2.BORDER_CONSTANT, borderValue=1)
+        near = cv2.dilate(
+            blocked.view(np.uint8),
+            _clearance_kernel(need2),
+            borderType=cv2.BORDER_CONSTANT,
+            borderValue=1,
+        )
         kept = near == 0
     else:
         free = ~blocked
@@ -364,8 +381,13 @@ def _parts(geoms: np.ndarray) -> np.ndarray:
     return parts[keep]
 
 
-def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate: float = 0.0,
-                         progress: Callable[[str], None] | None = None) -> list[shapely.Polygon]:
+def free_space_from_mask(
+    occupied: np.ndarray,
+    *,
+    simplify: float = 1.0,
+    inflate: float = 0.0,
+    progress: Callable[[str], None] | None = None,
+) -> list[shapely.Polygon]:
     """Conservative free-space polygons of an occupancy mask (True = blocked), pixel frame.
 
     One valid Polygon per connected component (free pixels connect through edges only),
@@ -398,8 +420,9 @@ def free_space_from_mask(occupied: np.ndarray, *, simplify: float = 1.0, inflate
     return list(shapely.orient_polygons(_simplified(polys, tol, report)))
 
 
-def free_space_from_geometry(free: BaseGeometry, *, simplify: float = 0.0,
-                             inflate: float = 0.0) -> list[shapely.Polygon]:
+def free_space_from_geometry(
+    free: BaseGeometry, *, simplify: float = 0.0, inflate: float = 0.0
+) -> list[shapely.Polygon]:
     """Conservative free-space polygons of given free-space geometry (in its own units).
 
     ``simplify=0`` and ``inflate=0`` return the polygons exactly as given (oriented: exterior

@@ -299,7 +299,7 @@ def _assemble(x, y, ring_off, keep, rings):
     """Closed coordinates and ring offsets of the kept vertices of the selected rings."""
     total = 0
     for r in rings:
-        total += keep[ring_off[r]:ring_off[r + 1]].sum() + 1
+        total += keep[ring_off[r] : ring_off[r + 1]].sum() + 1
     out = np.empty((total, 2), dtype=np.float64)
     off = np.zeros(len(rings) + 1, dtype=np.int64)
     m = 0
@@ -359,8 +359,17 @@ def _edge_grid(x: np.ndarray, y: np.ndarray, ring_off: np.ndarray, poly_of: np.n
     size = max(math.sqrt(max(w * h, w * w / n, h * h / n, 1e-300) / n), 1e-300)
     ncx, ncy = int(w / size) + 1, int(h / size) + 1
     start, edges = _bucket_edges(x, y, nxt, x0, y0, size, ncx, ncy)
-    return (x, y, nxt, ring_start, poly_of, start, edges,
-            np.array([x0, y0, size]), np.array([ncx, ncy], dtype=np.int64))
+    return (
+        x,
+        y,
+        nxt,
+        ring_start,
+        poly_of,
+        start,
+        edges,
+        np.array([x0, y0, size]),
+        np.array([ncx, ncy], dtype=np.int64),
+    )
 
 
 def _exact(x: np.ndarray, y: np.ndarray) -> bool:

@@ -14,8 +14,13 @@ pytest.importorskip("skfmm")
 pytest.importorskip("matplotlib")
 
 ROOT = Path(__file__).resolve().parents[1]
-HEADINGS = ("### cdt", "### Homotopy-relevant events", "### OMPL",
-            "### extremitypathfinder and scikit-fmm", "### Per map")
+HEADINGS = (
+    "### cdt",
+    "### Homotopy-relevant events",
+    "### OMPL",
+    "### extremitypathfinder and scikit-fmm",
+    "### Per map",
+)
 
 
 def table_rows(text: str, heading: str) -> list[str]:
@@ -23,7 +28,7 @@ def table_rows(text: str, heading: str) -> list[str]:
     lines = text.split(heading + "\n", 1)[1].splitlines()
     first = next(i for i, ln in enumerate(lines) if ln.startswith("|"))
     rows = []
-    for ln in lines[first + 2:]:
+    for ln in lines[first + 2 :]:
         if not ln.startswith("|"):
             break
         rows.append(ln)
@@ -32,11 +37,24 @@ def table_rows(text: str, heading: str) -> list[str]:
 
 def test_quick_one_map(tmp_path: Path) -> None:
     out = tmp_path / "bench.md"
-    out.write_text("# Benchmarks\n\nkept text\n\n<!-- compare:begin -->\nold\n"
-                   "<!-- compare:end -->\n")
-    run = subprocess.run([sys.executable, str(ROOT / "bench" / "compare.py"), "--quick",
-                          "--maps", "trap", "--out", str(out)],
-                         capture_output=True, text=True, timeout=300, cwd=ROOT)
+    out.write_text(
+        "# Benchmarks\n\nkept text\n\n<!-- compare:begin -->\nold\n<!-- compare:end -->\n"
+    )
+    run = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "bench" / "compare.py"),
+            "--quick",
+            "--maps",
+            "trap",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     text = out.read_text()
     assert "kept text" in text and "\nold\n" not in text

@@ -62,8 +62,9 @@ def assert_clear_of_blocked(mask: np.ndarray, polys: list[shapely.Polygon], radi
     coords, ring_of = shapely.get_coordinates(shapely.get_rings(arr), return_index=True)
     same = ring_of[1:] == ring_of[:-1]
     segs = shapely.linestrings(np.stack([coords[:-1][same], coords[1:][same]], axis=1))
-    seg_i, box_i = shapely.STRtree(boxes).query(segs, predicate="dwithin",
-                                                distance=radius * (1 + 1e-6) + 1e-9)
+    seg_i, box_i = shapely.STRtree(boxes).query(
+        segs, predicate="dwithin", distance=radius * (1 + 1e-6) + 1e-9
+    )
     # Scale to integers: segment a-b, square [c, c + d] x [r, r + d], radius**2 = p / q.
     d = _dyadic_scale(coords)
     a = (coords[:-1][same][seg_i] * d).astype(np.int64)
@@ -76,13 +77,20 @@ def assert_clear_of_blocked(mask: np.ndarray, polys: list[shapely.Polygon], radi
     # closed square (strictly separated on none) or its open interior (weakly on none).
     u = b - a
     corners = [np.stack([cx[:, 0], cy[:, 1]], axis=1) for cx in (lo, hi) for cy in (lo, hi)]
-    side = np.stack([np.sign(u[:, 0] * (k[:, 1] - a[:, 1]) - u[:, 1] * (k[:, 0] - a[:, 0]))
-                     for k in corners])
+    side = np.stack(
+        [np.sign(u[:, 0] * (k[:, 1] - a[:, 1]) - u[:, 1] * (k[:, 0] - a[:, 0])) for k in corners]
+    )
     lo_ab, hi_ab = np.minimum(a, b), np.maximum(a, b)
-    apart = np.any((hi_ab < lo) | (lo_ab > hi), axis=1) | np.all(side > 0, axis=0) | np.all(
-        side < 0, axis=0)
-    weakly_apart = np.any((hi_ab <= lo) | (lo_ab >= hi), axis=1) | np.all(
-        side >= 0, axis=0) | np.all(side <= 0, axis=0)
+    apart = (
+        np.any((hi_ab < lo) | (lo_ab > hi), axis=1)
+        | np.all(side > 0, axis=0)
+        | np.all(side < 0, axis=0)
+    )
+    weakly_apart = (
+        np.any((hi_ab <= lo) | (lo_ab >= hi), axis=1)
+        | np.all(side >= 0, axis=0)
+        | np.all(side <= 0, axis=0)
+    )
     ok = weakly_apart & (apart | (p == 0))  # at radius 0 free space may touch a blocked pixel
     one = np.ones(len(seg_i), dtype=np.int64)
     for end in (a, b):  # endpoint to square
@@ -109,8 +117,10 @@ def assert_clear_of_blocked(mask: np.ndarray, polys: list[shapely.Polygon], radi
     on_blocked = mask[np.floor(pts[:, 1]).astype(int), np.floor(pts[:, 0]).astype(int)]
     assert not on_blocked.any(), f"{on_blocked.sum()} polygons inside blocked pixels"
     bad = np.flatnonzero(~ok)
-    assert len(bad) == 0, (f"{len(bad)} free-space edges closer than {radius} to a blocked "
-                           f"pixel, e.g. {a[bad[0]] / d}-{b[bad[0]] / d} and {lo[bad[0]] / d}")
+    assert len(bad) == 0, (
+        f"{len(bad)} free-space edges closer than {radius} to a blocked "
+        f"pixel, e.g. {a[bad[0]] / d}-{b[bad[0]] / d} and {lo[bad[0]] / d}"
+    )
 
 
 def test_the_exact_check_finds_what_is_too_close():
@@ -253,8 +263,9 @@ def test_no_room_on_a_512_maze_is_refused_in_well_under_a_second(tmp_path, radiu
     with pytest.raises(NoRoomError):
         build_topology(src, inflate=float(radius))
     assert time.perf_counter() - t0 < 0.5
-    code, _, err = run_cli("build-map", str(path), "--inflate", radius, "-o",
-                           str(tmp_path / "m.cdtmap"))
+    code, _, err = run_cli(
+        "build-map", str(path), "--inflate", radius, "-o", str(tmp_path / "m.cdtmap")
+    )
     assert code == 2 and "largest radius that fits: 0 px" in err and err.count("\n") == 1
 
 
@@ -278,8 +289,9 @@ def test_bundled_maps_build_inflated_and_stay_clear(name):
             assert_clear_of_blocked(pixel, polys, radius)
 
 
-@pytest.mark.parametrize("name", ["cluttered.png", "real/nav2_depot/depot.yaml",
-                                  "real/aws_small_house/map.yaml"])
+@pytest.mark.parametrize(
+    "name", ["cluttered.png", "real/nav2_depot/depot.yaml", "real/aws_small_house/map.yaml"]
+)
 def test_geometry_inflation_dissects_and_stays_clear(name):
     """Free-space geometry (as a GeoJSON map gives it) is offset by GEOS, snap-rounded: it
     must still dissect and keep the radius from every blocked pixel it came from."""

@@ -27,8 +27,9 @@ def run(free: np.ndarray, start, order: int = 2) -> tuple[float, np.ma.MaskedArr
     return time.perf_counter() - t0, d + R0
 
 
-def errors(field: np.ma.MaskedArray, exact_at, start, n: int, seed: int = 0,
-           near: float = 10.0) -> dict:
+def errors(
+    field: np.ma.MaskedArray, exact_at, start, n: int, seed: int = 0, near: float = 10.0
+) -> dict:
     """Relative error of the field against exact lengths at ``n`` sampled free pixel centres.
 
     ``exact_at(points)`` gives cdt's lengths. Pixels within ``near`` of the start are left out:
@@ -44,5 +45,8 @@ def errors(field: np.ma.MaskedArray, exact_at, start, n: int, seed: int = 0,
     approx = np.asarray(field[ys[idx], xs[idx]])
     fin = np.isfinite(exact)
     rel = np.abs(approx[fin] - exact[fin]) / exact[fin]
-    return {"median_rel": float(np.median(rel)), "max_rel": float(rel.max()),
-            "samples": int(fin.sum())}
+    return {
+        "median_rel": float(np.median(rel)),
+        "max_rel": float(rel.max()),
+        "samples": int(fin.sum()),
+    }

@@ -74,8 +74,12 @@ def _problem(free: np.ndarray, k: int, start, goal):
 def _planner(name: str, si):
     from ompl import geometric as og
 
-    return {"RRT*": og.RRTstar, "PRM*": og.PRMstar, "Informed-RRT*": og.InformedRRTstar,
-            "BIT*": og.BITstar}[name](si)
+    return {
+        "RRT*": og.RRTstar,
+        "PRM*": og.PRMstar,
+        "Informed-RRT*": og.InformedRRTstar,
+        "BIT*": og.BITstar,
+    }[name](si)
 
 
 def _solve(free, k, start, goal, name, target, cap, threshold):
@@ -104,8 +108,9 @@ def _solve(free, k, start, goal, name, target, cap, threshold):
         return now > cap
 
     # PRM* evaluates its condition in a helper thread that the GIL would deadlock: C++ timer
-    planner.solve(ob.PlannerTerminationCondition(stop) if polled
-                  else ob.timedPlannerTerminationCondition(cap))
+    planner.solve(
+        ob.PlannerTerminationCondition(stop) if polled else ob.timedPlannerTerminationCondition(cap)
+    )
     elapsed = time.perf_counter() - t0
     cost = pdef.getSolutionPath().cost(obj).value() if pdef.hasExactSolution() else math.inf
     if not polled and math.isfinite(cost):
@@ -115,8 +120,9 @@ def _solve(free, k, start, goal, name, target, cap, threshold):
     return t_init, t_target, cost
 
 
-def run(free: np.ndarray, k: int, start, goal, name: str, optimum: float, seed: int,
-        cap: float) -> dict:
+def run(
+    free: np.ndarray, k: int, start, goal, name: str, optimum: float, seed: int, cap: float
+) -> dict:
     """Plan start -> goal with OMPL planner ``name``; times to first and to 1% solutions.
 
     Call in a fresh process per seed: OMPL's seed can be set only once per process.
@@ -131,5 +137,11 @@ def run(free: np.ndarray, k: int, start, goal, name: str, optimum: float, seed: 
         _, t_target, cost = _solve(free, k, start, goal, name, target, cap, target)
     else:
         t_init, t_target, cost = _solve(free, k, start, goal, name, target, cap, 0.0)
-    return {"planner": name, "seed": seed, "t_init": t_init, "t_1pct": t_target,
-            "cost": cost, "ratio": cost / optimum}
+    return {
+        "planner": name,
+        "seed": seed,
+        "t_init": t_init,
+        "t_1pct": t_target,
+        "cost": cost,
+        "ratio": cost / optimum,
+    }

@@ -39,8 +39,9 @@ def run(topology, component: int, start, goals) -> dict:
     exterior, holes = rings_of_component(topology, component)
     env = PolygonEnvironment()
     t0 = time.perf_counter()
-    env.store([tuple(p) for p in exterior], [[tuple(p) for p in h] for h in holes],
-              validate=False)  # store() also prepares the visibility graph
+    env.store(
+        [tuple(p) for p in exterior], [[tuple(p) for p in h] for h in holes], validate=False
+    )  # store() also prepares the visibility graph
     t_prep = time.perf_counter() - t0
     times, lengths, valid = [], [], []
     free = shapely.prepared.prep(shapely.Polygon(exterior, holes).buffer(TOLERANCE))
@@ -50,5 +51,11 @@ def run(topology, component: int, start, goals) -> dict:
         times.append(time.perf_counter() - t)
         lengths.append(np.nan if length is None else float(length))
         valid.append(length is not None and free.covers(shapely.LineString(path)))
-    return {"t_prep": t_prep, "t_query": statistics.median(times), "t_query_min": min(times),
-            "t_query_max": max(times), "lengths": np.array(lengths), "valid": np.array(valid)}
+    return {
+        "t_prep": t_prep,
+        "t_query": statistics.median(times),
+        "t_query_min": min(times),
+        "t_query_max": max(times),
+        "lengths": np.array(lengths),
+        "valid": np.array(valid),
+    }
