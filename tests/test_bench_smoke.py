@@ -6,12 +6,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-pytest.importorskip("ompl")
-pytest.importorskip("extremitypathfinder")
-pytest.importorskip("skfmm")
-pytest.importorskip("matplotlib")
+import extremitypathfinder  # noqa: F401 - the peers are in the test extra: fail, never skip
+import matplotlib  # noqa: F401
+import ompl  # noqa: F401
+import skfmm  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADINGS = (
