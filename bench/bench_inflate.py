@@ -30,17 +30,12 @@ from bench_dissection import median_time
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "maps"  # set by --shared
-BUNDLED = [
-    "cluttered.png",
-    "trap.png",
-    "maze.png",
-    "museum.png",
-    "real/turtlebot3_world/turtlebot3_world.yaml",
-    "real/nav2_depot/depot.yaml",
-    "real/aws_small_house/map.yaml",
-    "real/authors_thpp/MESS.png",
-    "real/authors_thpp/TRAP.png",
-]
+# every bundled map as build-map reads it: the images and ROS YAMLs under maps/
+BUNDLED = sorted(
+    str(p.relative_to(ROOT / "maps"))
+    for p in (ROOT / "maps").rglob("*")
+    if p.suffix in (".png", ".yaml")
+)
 REAL = [
     "real/ros/willow_garage/willow-2010-02-18-0.10.yaml",
     "real/ros/nav2_bringup/warehouse.pgm",

@@ -310,17 +310,10 @@ def test_real_maps_simplified(path, eps, radius):
 
 
 BUNDLED = MAPS
-BUNDLED_MAPS = [
-    "cluttered.png",
-    "trap.png",
-    "maze.png",
-    "museum.png",
-    "real/turtlebot3_world/turtlebot3_world.yaml",
-    "real/nav2_depot/depot.yaml",
-    "real/aws_small_house/map.yaml",
-    "real/authors_thpp/MESS.png",
-    "real/authors_thpp/TRAP.png",
-]
+# every bundled map as build-map reads it: the images and ROS YAMLs under maps/
+BUNDLED_MAPS = sorted(
+    str(p.relative_to(MAPS)) for p in MAPS.rglob("*") if p.suffix in (".png", ".yaml")
+)
 
 
 @pytest.mark.parametrize("name", BUNDLED_MAPS)
