@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
 
 from cdt_cli.errors import CdtError
+from cdt_cli.kernels.occupancy import apply_table
 
 MODES = ("trinary", "scale", "raw")
 UNKNOWN = ("obstacle", "free")
@@ -97,26 +97,6 @@ def _blocked_table(
     return occupied | (unknown & unknown_blocks)
 
 
-@njit(cache=True, parallel=True)
-def _apply_table(img, n_colour, weight, alpha_mode, maxval, table, alpha_blocked):
-    """One pass: channel sum -> table lookup. alpha_mode 0 none, 1 averaged in, 2 must be opaque."""
-    h, w = img.shape[0], img.shape[1]
-    out = np.empty((h, w), np.bool_)
-    for i in prange(h):
-        for j in range(w):
-            s = 0
-            for k in range(n_colour):
-                s += img[i, j, k]
-            s *= weight
-            if alpha_mode == 1:
-                s += img[i, j, n_colour]
-            elif alpha_mode == 2 and img[i, j, n_colour] != maxval:
-                out[i, j] = alpha_blocked
-                continue
-            out[i, j] = table[s]
-    return out
-
-
 def classify(
     image: np.ndarray,
     *,
@@ -145,7 +125,18 @@ def classify(
         mode=mode,
         unknown_blocks=unknown_blocks,
     )
-    return _apply_table(img, n_colour, 3 // n_colour, alpha_mode, maxval, table, unknown_blocks)
+    out = np.empty(img.shape[:2], dtype=np.bool_)
+    apply_table(
+        np.ascontiguousarray(img),
+        n_colour,
+        3 // n_colour,
+        alpha_mode,
+        maxval,
+        np.ascontiguousarray(table, dtype=np.uint8),
+        unknown_blocks,
+        out.view(np.uint8),
+    )
+    return out
 
 
 #: Largest --close radius: closing costs time in proportion to the disc's area, and a radius

@@ -1,0 +1,35 @@
+"""Builds cdt's compiled kernels (cdt_cli/kernels/*.pyx) ahead of time, at install.
+
+Everything else about the package is declared in pyproject.toml; this file only lists the
+Cython extensions, so that ``pip install .`` / ``pip install -e .`` compile them with the
+machine's C compiler and nothing is compiled when cdt runs.
+"""
+
+from pathlib import Path
+
+from Cython.Build import cythonize
+from setuptools import Extension, setup
+
+DIRECTIVES = {
+    "language_level": "3",
+    "boundscheck": False,
+    "wraparound": False,
+    "initializedcheck": False,
+    "nonecheck": False,
+    "cdivision": True,
+    "infer_types": True,
+    "embedsignature": True,
+}
+
+extensions = [
+    Extension(
+        f"cdt_cli.kernels.{path.stem}",
+        [str(path)],
+        # -ffp-contract=off: no fused multiply-adds, so every product is rounded as written and
+        # the error bounds of the exact predicates hold (and results match across machines).
+        extra_compile_args=["-O3", "-ffp-contract=off", "-fno-fast-math"],
+    )
+    for path in sorted(Path("cdt_cli/kernels").glob("*.pyx"))
+]
+
+setup(ext_modules=cythonize(extensions, compiler_directives=DIRECTIVES, quiet=True))
