@@ -1,0 +1,168 @@
+"""Point location and GetGoal's closed form: the one implementation, for one goal or millions.
+
+``Cells.holds`` decides whether a point is in a convex cell's closure with the exact
+orientation test on every edge (``predicates.pxd``), so a point on a wall, cutline or corner
+belongs to every cell it touches and a point a hair inside an obstacle to none.
+``Planner.best_in_cell`` is the closed form of ``cdt_cli.getgoal`` over one cell's candidates:
+every goal, single or batched, and every pixel of the distance field, goes through it.
+"""
+
+from libc.math cimport INFINITY, NAN, floor, isfinite, sqrt
+
+from cdt_cli.kernels.predicates cimport orient
+
+# A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
+# this much longer (relative): see cdt_cli/getgoal.py, CLAMP_PENALTY.
+cdef double CLAMP = 1.0 + 1e-12
+CLAMP_PENALTY = CLAMP
+
+
+cdef class Cells:
+    def __init__(
+        self,
+        const double[::1] origin,
+        double size,
+        Py_ssize_t nx,
+        Py_ssize_t ny,
+        const long long[::1] bucket_ptr,
+        const int[::1] bucket_cells,
+        const long long[::1] cell_ptr,
+        const double[:, ::1] edge_xy,
+    ):
+        self.ox, self.oy, self.size = origin[0], origin[1], size
+        self.nx, self.ny = nx, ny
+        self.bucket_ptr, self.bucket_cells = bucket_ptr, bucket_cells
+        self.cell_ptr, self.edge_xy = cell_ptr, edge_xy
+
+    cdef Py_ssize_t bucket(self, double x, double y) noexcept nogil:
+        cdef double fi = floor((x - self.ox) / self.size)
+        cdef double fj = floor((y - self.oy) / self.size)
+        fi = min(max(fi, 0.0), <double>(self.nx - 1))
+        fj = min(max(fj, 0.0), <double>(self.ny - 1))
+        return <Py_ssize_t>fj * self.nx + <Py_ssize_t>fi
+
+    cdef bint holds(self, Py_ssize_t cell, double x, double y) noexcept nogil:
+        cdef Py_ssize_t e
+        for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+            if orient(
+                self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2], self.edge_xy[e, 3],
+                x, y,
+            ) < 0:
+                return False
+        return True
+
+    def locate_one(self, double x, double y) -> list:
+        """Every cell holding the point, in bucket order ([] for none, or a non-finite point)."""
+        cdef list found = []
+        cdef Py_ssize_t b, k
+        if not (isfinite(x) and isfinite(y)):
+            return found
+        b = self.bucket(x, y)
+        for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
+            if self.holds(self.bucket_cells[k], x, y):
+                found.append(self.bucket_cells[k])
+        return found
+
+    def locate(self, const double[:, ::1] pts, long long[::1] out):
+        """``out[i]``: the first cell holding ``pts[i]`` (left as it is where none does)."""
+        cdef Py_ssize_t i, b, k
+        cdef double x, y
+        for i in range(pts.shape[0]):
+            x, y = pts[i, 0], pts[i, 1]
+            if not (isfinite(x) and isfinite(y)):
+                continue
+            b = self.bucket(x, y)
+            for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
+                if self.holds(self.bucket_cells[k], x, y):
+                    out[i] = self.bucket_cells[k]
+                    break
+
+
+cdef class Planner(Cells):
+    def __init__(self, cells_args: tuple, const long long[::1] cand_ptr, columns: dict):
+        Cells.__init__(self, *cells_args)
+        self.cand_ptr = cand_ptr
+        self.rx, self.ry, self.g = columns["rx"], columns["ry"], columns["g"]
+        self.ax, self.ay, self.bx, self.by = columns["ax"], columns["ay"], columns["bx"], columns["by"]
+        self.dx, self.dy = columns["dx"], columns["dy"]
+        self.inv, self.side = columns["inv_dd"], columns["side_r"]
+
+    cdef void best_in_cell(
+        self, Py_ssize_t cell, double x, double y,
+        double* key, double* length, long long* row, double* qx, double* qy,
+    ) noexcept nogil:
+        """Improve (key, length, row, q) with cell ``cell``'s candidates for goal (x, y).
+
+        A candidate whose lower bound g + |r - x| cannot beat ``key`` is skipped; one entering
+        at an end of J is ranked CLAMP behind (``key`` = length x penalty)."""
+        cdef Py_ssize_t k
+        cdef double ux, uy, xa, ya, sx, kk, rax, ray, wx, wy, den, t, px, py, pen
+        cdef double ex, ey, fx, fy, v
+        for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
+            ux = x - self.rx[k]
+            uy = y - self.ry[k]
+            if self.g[k] + sqrt(ux * ux + uy * uy) >= key[0]:
+                continue
+            xa = x - self.ax[k]
+            ya = y - self.ay[k]
+            sx = self.dx[k] * ya - self.dy[k] * xa
+            kk = 2.0 * sx * self.inv[k] if self.side[k] * sx > 0 else 0.0
+            rax = self.rx[k] - self.ax[k]
+            ray = self.ry[k] - self.ay[k]
+            wx = xa + kk * self.dy[k] - rax
+            wy = ya - kk * self.dx[k] - ray
+            den = self.dx[k] * wy - self.dy[k] * wx
+            if den != 0.0:
+                t = (rax * wy - ray * wx) / den
+            else:
+                t = (xa * self.dx[k] + ya * self.dy[k]) * self.inv[k]
+            if 0.0 < t < 1.0:
+                px = self.ax[k] + t * self.dx[k]
+                py = self.ay[k] + t * self.dy[k]
+                pen = 1.0
+            elif t <= 0.0:
+                px, py, pen = self.ax[k], self.ay[k], CLAMP
+            else:
+                px, py, pen = self.bx[k], self.by[k], CLAMP
+            ex = px - self.rx[k]
+            ey = py - self.ry[k]
+            fx = x - px
+            fy = y - py
+            v = self.g[k] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
+            if v * pen < key[0]:
+                key[0] = v * pen
+                length[0] = v
+                row[0] = k
+                qx[0] = px
+                qy[0] = py
+
+    cdef void best(
+        self, double x, double y, double* length, long long* row, double* qx, double* qy
+    ) noexcept nogil:
+        """The best candidate over every cell holding (x, y): length inf, row -1 for none."""
+        cdef double key = INFINITY
+        cdef Py_ssize_t b, kb, cell
+        length[0], row[0], qx[0], qy[0] = INFINITY, -1, NAN, NAN
+        if not (isfinite(x) and isfinite(y)):
+            return
+        b = self.bucket(x, y)
+        for kb in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
+            cell = self.bucket_cells[kb]
+            if self.holds(cell, x, y):
+                self.best_in_cell(cell, x, y, &key, length, row, qx, qy)
+
+    def answer_one(self, double x, double y) -> tuple:
+        """(length, row, via x, via y) for one local goal; row -1 when nothing reaches it."""
+        cdef double length, qx, qy
+        cdef long long row
+        self.best(x, y, &length, &row, &qx, &qy)
+        return length, row, qx, qy
+
+    def answer(
+        self, const double[:, ::1] goals, double[::1] length, long long[::1] row,
+        double[:, ::1] via,
+    ):
+        """``answer_one`` for every row of ``goals``, into the output arrays."""
+        cdef Py_ssize_t i
+        for i in range(goals.shape[0]):
+            self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
