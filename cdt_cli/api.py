@@ -27,14 +27,11 @@ from .formats.cdtmap import check_map_meta, load_locator_arrays
 from .formats.cdtmap import load_map as _load_map_file
 from .formats.cdtmap import save_map as _save_map_file
 from .frame import Frame
-from .getgoal import Candidates, best_over, build_candidates, trace_path
+from .getgoal import Candidates, build_candidates, trace_path
 from .input import DEFAULT_MAX_PIXELS
+from .kernels.getgoal import Planner
 from .locate import Locator
 from .topology import Topology
-
-# From this many goals on, batches use the compiled kernel (worth its load time).
-COMPILED_MIN = 4096
-
 
 @dataclass
 class GoalResult:
@@ -142,10 +139,6 @@ class Map:
     def locate_local(self, pts: np.ndarray) -> np.ndarray:
         """Cell of each local-frame point (-1: in an obstacle or outside the map)."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-        if len(pts) >= COMPILED_MIN:
-            from .getgoal_compiled import locate_batch
-
-            return locate_batch(self.locator, pts)
         return self.locator.locate(pts)
 
     def snap(self, point: tuple[float, float]) -> tuple[float, float]:
@@ -295,6 +288,7 @@ class Init:
     stats: dict = field(default_factory=dict)
     _root_xy: tuple[list, list, set] | None = None
     _cand: Candidates | None = None
+    _planner: Planner | None = None
 
     @property
     def start(self) -> tuple[float, float]:
@@ -308,6 +302,14 @@ class Init:
             a = self.arrays
             self._cand = Candidates(ptr=a["cand_ptr"], table=a["cand_table"], root=a["cand_root"])
         return self._cand
+
+    @property
+    def planner(self) -> Planner:
+        """The compiled GetGoal over this init's candidates and the map's cells."""
+        if self._planner is None:
+            c = self.candidates
+            self._planner = Planner(self.map.locator.kernel_args(), c.ptr, c.columns)
+        return self._planner
 
     def _chain(self) -> tuple[list, list, set]:
         """Root coordinates and parents as plain lists, and the set of corner coordinates, for
@@ -390,36 +392,23 @@ class Init:
 
     def _answer(self, goals: np.ndarray):
         """(length, row, via) of every local-frame goal (local lengths), the minimum over every
-        cell that holds it.
-
-        Big batches run compiled; a few goals run in plain Python, so that answering them
-        never loads the compiler.
-        """
-        if len(goals) >= COMPILED_MIN:
-            from .getgoal_compiled import answer_batch
-
-            return answer_batch(self.map.locator, self.candidates, goals)
+        cell that holds it."""
+        goals = np.ascontiguousarray(goals, dtype=np.float64).reshape(-1, 2)
         n = len(goals)
-        length = np.full(n, np.inf)
-        row = np.full(n, -1, dtype=np.int64)
-        via = np.full((n, 2), np.nan)
-        for i, (x, y) in enumerate(goals.tolist()):
-            if not (math.isfinite(x) and math.isfinite(y)):
-                continue
-            cells = self.map.locator.locate_one(x, y)
-            if cells:
-                length[i], row[i], via[i, 0], via[i, 1] = best_over(self.candidates, cells, x, y)
+        length = np.empty(n)
+        row = np.empty(n, dtype=np.int64)
+        via = np.empty((n, 2))
+        self.planner.answer(goals, length, row, via)
         return length, row, via
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
         goal = _point(goal, "goal")
         x, y = self.map.frame.point_to_pixel(*goal)
-        cells = self.map.locator.locate_one(x, y)
-        if not cells:
-            return self.get_goals([goal], snap=snap)[0]
-        length, row, qx, qy = best_over(self.candidates, cells, x, y)
+        length, row, qx, qy = self.planner.answer_one(x, y)
         if row < 0:
+            if not self.map.locator.locate_one(x, y):
+                return self.get_goals([goal], snap=snap)[0]
             return GoalResult(goal, False, math.inf, None)
         local = self.local_path((x, y), (qx, qy), row)
         path = self._user_path(goal, local)

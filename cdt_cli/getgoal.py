@@ -9,8 +9,9 @@ closed form: for goal x in cell C,
 where the candidates are the envelope pieces on C's cutlines whose root lies strictly on the far
 side (r sees all of J, and J sees all of convex C), every reflex corner of C (J = {r}), and the
 start when C holds it. The inner minimum is branch-free: reflect x across J's line when it is on
-r's side, intersect r -> x' with the line and clamp to J. A few goals are answered in plain
-Python (``best_over``); batches of thousands run compiled (``getgoal_compiled``).
+r's side, intersect r -> x' with the line and clamp to J. The closed form itself is compiled
+(``kernels.getgoal.Planner``), one implementation for one goal, a batch and the distance field;
+this module gathers the candidates and traces the paths.
 
 Only numpy here: the query command must start fast.
 """
@@ -37,23 +38,6 @@ class Candidates:
     table: np.ndarray  # (M, 7) float64
     root: np.ndarray  # (M,) int32 root id (V = the start)
     _cols: dict[str, np.ndarray] | None = None
-    _rows: dict[int, list[tuple]] | None = None
-
-    def rows_of(self, cell: int) -> list[tuple]:
-        """Cell ``cell``'s candidates as (row, rx, ry, g, ax, ay, bx, by, dx, dy, 1/dd, side)
-        tuples."""
-        if self._rows is None:
-            self._rows = {}
-        rows = self._rows.get(cell)
-        if rows is None:
-            c = self.columns
-            lo, hi = int(self.ptr[cell]), int(self.ptr[cell + 1])
-            cols = [
-                c[k][lo:hi].tolist()
-                for k in ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
-            ]
-            rows = self._rows[cell] = list(zip(range(lo, hi), *cols, strict=True))
-        return rows
 
     @property
     def columns(self) -> dict[str, np.ndarray]:
@@ -171,51 +155,6 @@ def _cell_centroids(topo: Topology) -> np.ndarray:
     s = np.zeros((topo.n_cells, 2))
     np.add.at(s, cell_of, topo.corners[topo.cell_corners])
     return s / counts[:, None]
-
-
-# A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
-# this much longer (relative), so that among candidates tied to rounding the one whose
-# straight segment crosses its J wins: a bend at an interval's end that only rounding
-# separates from a straight path (a ray grazing an occluding corner, two pieces meeting where
-# the ray crosses) would put the returned path a rounding error off the true one.
-CLAMP_PENALTY = 1.0 + 1e-12
-
-
-def best_over(
-    cand: Candidates, cells: list[int], x: float, y: float
-) -> tuple[float, int, float, float]:
-    """GetGoal's closed form for one goal over the cells that hold it, in plain Python:
-    (length, row, via x, via y), row -1 when no candidate reaches the goal.
-
-    A cell's rows become plain tuples on first use; a row whose lower bound g + |r - x| cannot
-    beat the best so far is skipped. ``getgoal_compiled`` runs the very same operations in the
-    same order (cells in ``Locator.locate_one`` order), so batch lengths equal these bit for bit.
-    """
-    best, key, row, vx, vy = math.inf, math.inf, -1, math.nan, math.nan
-    for cell in cells:
-        for k, rx, ry, g, ax, ay, bx, by, dx, dy, inv, side in cand.rows_of(cell):
-            ux, uy = x - rx, y - ry
-            if g + math.sqrt(ux * ux + uy * uy) >= key:
-                continue
-            xa, ya = x - ax, y - ay
-            sx = dx * ya - dy * xa
-            kk = 2.0 * sx * inv if side * sx > 0 else 0.0
-            rax, ray = rx - ax, ry - ay
-            wx = xa + kk * dy - rax
-            wy = ya - kk * dx - ray
-            den = dx * wy - dy * wx
-            t = (rax * wy - ray * wx) / den if den != 0 else (xa * dx + ya * dy) * inv
-            if 0.0 < t < 1.0:
-                qx, qy, penalty = ax + t * dx, ay + t * dy, 1.0
-            elif t <= 0.0:
-                qx, qy, penalty = ax, ay, CLAMP_PENALTY
-            else:
-                qx, qy, penalty = bx, by, CLAMP_PENALTY
-            ex, ey, fx, fy = qx - rx, qy - ry, x - qx, y - qy
-            v = g + math.sqrt(ex * ex + ey * ey) + math.sqrt(fx * fx + fy * fy)
-            if v * penalty < key:
-                best, key, row, vx, vy = v, v * penalty, k, qx, qy
-    return best, row, vx, vy
 
 
 def trace_path(

@@ -1,28 +1,23 @@
 """Point location: which convex cells hold a point, in O(1) per point, decided exactly.
 
 A uniform grid of buckets lists the cells whose bounding box meets each bucket; a point is then
-tested against those few cells with the orientation predicate of every cell edge
-(``predicates``): a point is in a cell's closure iff it is on no edge's outer side, so a point
-on a wall, cutline or corner belongs to every cell it touches, and a point off a boundary is
-decided by exact arithmetic on its floats. No tolerance: a point a hair inside an obstacle, or
-past a pinch point, is never put in a cell it is not in. Only numpy: the query command loads
-this without geometry libraries.
+tested against those few cells with the orientation predicate of every cell edge: a point is in
+a cell's closure iff it is on no edge's outer side, so a point on a wall, cutline or corner
+belongs to every cell it touches, and a point off a boundary is decided by exact arithmetic on
+its floats. No tolerance: a point a hair inside an obstacle, or past a pinch point, is never put
+in a cell it is not in. The test itself is compiled (``kernels.getgoal.Cells``), shared with
+GetGoal; this module holds the grid. Only numpy: the query command loads this without geometry
+libraries.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .predicates import orient_sign
+from .kernels.getgoal import Cells
 from .topology import Topology
-
-# Relative bound of every rounding error in a float half-plane test (the plane's unit normal
-# and offset computed from the edge, then a x + b y - c): 16 ulps of |x| + |y| + 2 |corner|,
-# several times the worst case, so a point beyond it is on that side exactly.
-PLANE_ERROR = 16 * 2.0**-52
 
 
 @dataclass(eq=False)
@@ -36,13 +31,23 @@ class Locator:
     bucket_cells: np.ndarray  # cell ids
     cell_ptr: np.ndarray  # (C + 1,) the topology's cell CSR
     edge_xy: np.ndarray  # (sum, 4) ax, ay, bx, by of every cell edge, counter-clockwise
-    _py: tuple | None = None  # plain-Python copies for locate_one, made on first use
 
     def __post_init__(self) -> None:
-        self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
-        self.edge_plane = _planes(self.edge_xy)
-        reach = float(np.abs(self.edge_xy).max()) if len(self.edge_xy) else 0.0
-        self._margin0 = 2 * PLANE_ERROR * reach
+        self.cells = Cells(*self.kernel_args())
+
+    def kernel_args(self) -> tuple:
+        """The grid in the types the compiled kernels take (``kernels.getgoal.Cells``)."""
+        nx, ny = self.shape
+        return (
+            np.ascontiguousarray(self.origin, dtype=np.float64),
+            float(self.size),
+            nx,
+            ny,
+            np.ascontiguousarray(self.bucket_ptr, dtype=np.int64),
+            np.ascontiguousarray(self.bucket_cells, dtype=np.int32),
+            np.ascontiguousarray(self.cell_ptr, dtype=np.int64),
+            np.ascontiguousarray(self.edge_xy, dtype=np.float64),
+        )
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The grid as arrays, for the map file (``from_arrays`` reads them back)."""
@@ -110,61 +115,18 @@ class Locator:
 
     def locate(self, pts: np.ndarray) -> np.ndarray:
         """Cell id of each (N, 2) point (the first that holds it), -1 where none does."""
-        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        pts = np.ascontiguousarray(np.asarray(pts, dtype=np.float64).reshape(-1, 2))
         out = np.full(len(pts), -1, dtype=np.int64)
-        for i, (x, y) in enumerate(pts.tolist()):
-            cells = self.locate_one(x, y)
-            if cells:
-                out[i] = cells[0]
+        self.cells.locate(pts, out)
         return out
 
     def locate_one(self, x: float, y: float) -> list[int]:
-        """Every cell holding one point, in bucket order, in plain Python: a few microseconds.
-
-        Each edge is first tested against its float half-plane (a x + b y <= c, unit normal)
-        with a margin that bounds every rounding error of the plane and of its evaluation, and
-        only a point within that margin of the edge's line is decided by ``orient_sign``: so
-        the answer is the exact one, at the cost of one multiply-add per edge. The compiled
-        batch kernels filter differently but decide exactly too, so they agree with this."""
-        x, y = float(x), float(y)
-        if not (math.isfinite(x) and math.isfinite(y)):
-            return []
-        if self._py is None:
-            self._py = (self.bucket_ptr.tolist(), self.bucket_cells.tolist(), {})
-        ptr, bucket_cells, edges = self._py
-        nx, ny = self.shape
-        i = min(max(math.floor((x - self._ox) / self.size), 0), nx - 1)
-        j = min(max(math.floor((y - self._oy) / self.size), 0), ny - 1)
-        b = j * nx + i
-        margin = PLANE_ERROR * (abs(x) + abs(y)) + self._margin0
-        found = []
-        for c in bucket_cells[ptr[b] : ptr[b + 1]]:
-            rows = edges.get(c)
-            if rows is None:
-                lo, hi = self.cell_ptr[c], self.cell_ptr[c + 1]
-                rows = edges[c] = np.hstack([self.edge_plane[lo:hi], self.edge_xy[lo:hi]]).tolist()
-            for pa, pb, pc, ax, ay, bx, by in rows:
-                s = pa * x + pb * y - pc
-                if s < -margin:
-                    continue
-                if s > margin or orient_sign(ax, ay, bx, by, x, y) < 0:
-                    break
-            else:
-                found.append(c)
-        return found
+        """Every cell holding one point, in bucket order ([] outside the free space)."""
+        return self.cells.locate_one(float(x), float(y))
 
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
         return sorted(self.locate_one(float(pt[0]), float(pt[1])))
-
-
-def _planes(edges: np.ndarray) -> np.ndarray:
-    """Each edge's half-plane a x + b y <= c (outward unit normal) as floats, for the filter."""
-    ex, ey = edges[:, 2] - edges[:, 0], edges[:, 3] - edges[:, 1]
-    length = np.hypot(ex, ey)
-    length[length == 0] = 1.0
-    a, b = ey / length, -ex / length
-    return np.column_stack([a, b, a * edges[:, 0] + b * edges[:, 1]])
 
 
 def cell_edges(topo: Topology) -> np.ndarray:

@@ -17,7 +17,7 @@ cdef class Cells:
 cdef class Planner(Cells):
     """Cells plus the per-cell candidate columns of one SetInit (see cdt_cli/getgoal.py)."""
     cdef const long long[::1] cand_ptr
-    cdef const double[::1] rx, ry, g, ax, ay, bx, by, dx, dy, inv, side
+    cdef const double[:, ::1] c  # (M, 11) candidate rows, columns as getgoal.pyx COLUMNS
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,

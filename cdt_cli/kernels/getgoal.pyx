@@ -14,7 +14,9 @@ from cdt_cli.kernels.predicates cimport orient
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
 # this much longer (relative): see cdt_cli/getgoal.py, CLAMP_PENALTY.
 cdef double CLAMP = 1.0 + 1e-12
-CLAMP_PENALTY = CLAMP
+
+# the candidate columns (cdt_cli.getgoal.Candidates.columns) a Planner reads, in this order
+COLUMNS = ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
 
 
 cdef class Cells:
@@ -80,12 +82,13 @@ cdef class Cells:
 
 cdef class Planner(Cells):
     def __init__(self, cells_args: tuple, const long long[::1] cand_ptr, columns: dict):
+        import numpy as np
+
         Cells.__init__(self, *cells_args)
         self.cand_ptr = cand_ptr
-        self.rx, self.ry, self.g = columns["rx"], columns["ry"], columns["g"]
-        self.ax, self.ay, self.bx, self.by = columns["ax"], columns["ay"], columns["bx"], columns["by"]
-        self.dx, self.dy = columns["dx"], columns["dy"]
-        self.inv, self.side = columns["inv_dd"], columns["side_r"]
+        # one row of COLUMNS per candidate: a candidate's values share one or two cache lines,
+        # which is what a batch of goals scattered over a large map reads at random
+        self.c = np.ascontiguousarray(np.column_stack([columns[k] for k in COLUMNS]))
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,
@@ -98,37 +101,38 @@ cdef class Planner(Cells):
         cdef Py_ssize_t k
         cdef double ux, uy, xa, ya, sx, kk, rax, ray, wx, wy, den, t, px, py, pen
         cdef double ex, ey, fx, fy, v
+        cdef const double[:, ::1] c = self.c
         for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
-            ux = x - self.rx[k]
-            uy = y - self.ry[k]
-            if self.g[k] + sqrt(ux * ux + uy * uy) >= key[0]:
+            ux = x - c[k, 0]
+            uy = y - c[k, 1]
+            if c[k, 2] + sqrt(ux * ux + uy * uy) >= key[0]:
                 continue
-            xa = x - self.ax[k]
-            ya = y - self.ay[k]
-            sx = self.dx[k] * ya - self.dy[k] * xa
-            kk = 2.0 * sx * self.inv[k] if self.side[k] * sx > 0 else 0.0
-            rax = self.rx[k] - self.ax[k]
-            ray = self.ry[k] - self.ay[k]
-            wx = xa + kk * self.dy[k] - rax
-            wy = ya - kk * self.dx[k] - ray
-            den = self.dx[k] * wy - self.dy[k] * wx
+            xa = x - c[k, 3]
+            ya = y - c[k, 4]
+            sx = c[k, 7] * ya - c[k, 8] * xa
+            kk = 2.0 * sx * c[k, 9] if c[k, 10] * sx > 0 else 0.0
+            rax = c[k, 0] - c[k, 3]
+            ray = c[k, 1] - c[k, 4]
+            wx = xa + kk * c[k, 8] - rax
+            wy = ya - kk * c[k, 7] - ray
+            den = c[k, 7] * wy - c[k, 8] * wx
             if den != 0.0:
                 t = (rax * wy - ray * wx) / den
             else:
-                t = (xa * self.dx[k] + ya * self.dy[k]) * self.inv[k]
+                t = (xa * c[k, 7] + ya * c[k, 8]) * c[k, 9]
             if 0.0 < t < 1.0:
-                px = self.ax[k] + t * self.dx[k]
-                py = self.ay[k] + t * self.dy[k]
+                px = c[k, 3] + t * c[k, 7]
+                py = c[k, 4] + t * c[k, 8]
                 pen = 1.0
             elif t <= 0.0:
-                px, py, pen = self.ax[k], self.ay[k], CLAMP
+                px, py, pen = c[k, 3], c[k, 4], CLAMP
             else:
-                px, py, pen = self.bx[k], self.by[k], CLAMP
-            ex = px - self.rx[k]
-            ey = py - self.ry[k]
+                px, py, pen = c[k, 5], c[k, 6], CLAMP
+            ex = px - c[k, 0]
+            ey = py - c[k, 1]
             fx = x - px
             fy = y - py
-            v = self.g[k] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
+            v = c[k, 2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
             if v * pen < key[0]:
                 key[0] = v * pen
                 length[0] = v
