@@ -33,6 +33,7 @@ from .kernels.getgoal import Planner
 from .locate import Locator
 from .topology import Topology
 
+
 @dataclass
 class GoalResult:
     """The answer for one goal (coordinates in the map's frame)."""
