@@ -287,7 +287,7 @@ class Init:
     map: Map
     arrays: dict[str, np.ndarray]
     stats: dict = field(default_factory=dict)
-    _root_xy: tuple[list, list, set] | None = None
+    _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
     _cand: Candidates | None = None
     _planner: Planner | None = None
 
@@ -312,13 +312,14 @@ class Init:
             self._planner = Planner(self.map.locator.kernel_args(), c.ptr, c.columns)
         return self._planner
 
-    def _chain(self) -> tuple[list, list, set]:
-        """Root coordinates and parents as plain lists, and the set of corner coordinates, for
-        tracing paths."""
+    def _chain(self) -> tuple[np.ndarray, np.ndarray, set]:
+        """Root coordinates, their parents and the set of corner coordinates, for tracing
+        paths."""
         if self._root_xy is None:
             xy = np.vstack([self.map.topology.corners, self._local_starts()])
             corners = set(map(tuple, self.map.topology.corners.tolist()))
-            self._root_xy = (xy.tolist(), self.arrays["parent"].tolist(), corners)
+            parent = np.ascontiguousarray(self.arrays["parent"], dtype=np.int32)
+            self._root_xy = (np.ascontiguousarray(xy), parent, corners)
         return self._root_xy
 
     def _local_starts(self) -> np.ndarray:
@@ -474,7 +475,8 @@ class Init:
 
 def _point(p, what: str) -> tuple[float, float]:
     try:
-        x, y = (float(v) for v in p)
+        x, y = p
+        x, y = float(x), float(y)
     except (TypeError, ValueError):
         raise CdtError(f"{what} must be two numbers x y, got {p!r}") from None
     if not (math.isfinite(x) and math.isfinite(y)):

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernels.getgoal import root_path
 from .predicates import orient_sign, orient_signs
 from .topology import Topology
 
@@ -162,8 +163,8 @@ def trace_path(
     via: tuple[float, float],
     root: int,
     row: np.ndarray,
-    root_xy: list,
-    parent: list,
+    root_xy: np.ndarray,
+    parent: np.ndarray,
     corners: set,
 ) -> np.ndarray:
     """Waypoints start -> ... -> root -> (via) -> goal of one answered goal.
@@ -175,20 +176,17 @@ def trace_path(
     At an end of J inside the cutline (a crossover of two envelope pieces, in the open free
     space) it is kept unless the turn there is below rounding (1e-12 rad), where the exact
     path is the straight one through the crossover and the computed crossover is a rounding
-    error beside it. ``root_xy`` and ``parent`` are plain lists (a root chain is short);
-    ``corners`` is the set of corner coordinates.
+    error beside it. ``root_xy`` is the (V + K, 2) array of roots, ``parent`` their int32
+    parents (-1 for a start); ``corners`` is the set of corner coordinates.
     """
-    chain = []
-    r = root
-    while r >= 0:
-        chain.append(root_xy[r])
-        r = parent[r]
-    pts = chain[::-1]
-    if _is_turn(row, tuple(pts[-1]), tuple(goal), tuple(via), corners):
-        pts.append(via)
-    if tuple(goal) != tuple(pts[-1]) or len(pts) == 1:
-        pts.append(goal)
-    return np.array(pts, dtype=np.float64)
+    tail = []
+    last = tuple(root_xy[root].tolist())
+    if _is_turn(row, last, tuple(goal), tuple(via), corners):
+        tail.append(via)
+        last = tuple(via)
+    if tuple(goal) != last or (parent[root] < 0 and not tail):
+        tail.append(goal)
+    return root_path(root_xy, parent, root, tail)
 
 
 def _is_turn(row, last, goal, via, corners: set) -> bool:

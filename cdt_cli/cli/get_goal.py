@@ -51,7 +51,13 @@ def _chunks(it: Iterator, size: int, waiting: Callable[[], bool] | None = None) 
 
 
 def _fmt(v: float) -> str:
+    """A number for people to read (text output): 10 significant digits."""
     return f"{v:.10g}"
+
+
+def _exact(v: float) -> str:
+    """A number for programs (CSV): the shortest text that reads back as the same float."""
+    return repr(float(v))
 
 
 class _Writer:
@@ -88,15 +94,15 @@ class _Writer:
             geom = {"type": "LineString", "coordinates": d["path"]} if d["path"] else None
             out.write(sep + json.dumps({"type": "Feature", "geometry": geom, "properties": props}))
         elif f is Format.csv:
-            path = ";".join(f"{_fmt(x)} {_fmt(y)}" for x, y in d["path"] or [])
-            length = "" if d["length"] is None else _fmt(d["length"])
+            path = ";".join(f"{_exact(x)} {_exact(y)}" for x, y in d["path"] or [])
+            length = "" if d["length"] is None else _exact(d["length"])
             gx, gy = d["goal"]
             # cells joined by commas (quoted), as --in-class takes them
             cells = (
                 _csv_text(",".join(map(str, d.get("encoding", ())))) + "," if self.encoding else ""
             )
             out.write(
-                f"{self._lead_csv(d)}{_fmt(gx)},{_fmt(gy)},{str(d['reachable']).lower()},{length},"
+                f"{self._lead_csv(d)}{_exact(gx)},{_exact(gy)},{str(d['reachable']).lower()},{length},"
                 f"{turns if d['reachable'] else ''},{path},{cells}{_csv_text(_reason(d))}\n"
             )
         else:
@@ -123,7 +129,7 @@ class _Writer:
         for k in self.lead:
             v = d.get(k)
             if k == "start":
-                cells.append(f"{_fmt(v[0])},{_fmt(v[1])}")
+                cells.append(f"{_exact(v[0])},{_exact(v[1])}")
             else:
                 cells.append("" if v is None else str(v))
         return "".join(c + "," for c in cells)

@@ -170,3 +170,23 @@ cdef class Planner(Cells):
         cdef Py_ssize_t i
         for i in range(goals.shape[0]):
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
+
+
+def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):
+    """The waypoints start -> ... -> ``root`` (following ``parent``), then the points of
+    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path)."""
+    import numpy as np
+
+    cdef Py_ssize_t n = 0, r = root, i
+    while r >= 0:
+        n += 1
+        r = parent[r]
+    out = np.empty((n + len(tail), 2))
+    cdef double[:, ::1] o = out
+    r = root
+    for i in range(n - 1, -1, -1):
+        o[i, 0], o[i, 1] = root_xy[r, 0], root_xy[r, 1]
+        r = parent[r]
+    for i in range(len(tail)):
+        o[n + i, 0], o[n + i, 1] = tail[i][0], tail[i][1]
+    return out
