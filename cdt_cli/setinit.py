@@ -3,8 +3,8 @@
 The paper (Algorithms 1-3) grows the encoding sets outward from the start's cutlines and
 rewires them until no set changes, sampling each cutline every 2 pixels. Here the sets are
 exact: the encoding set of cutline c is the lower envelope of pieces g(r) + |r - p| (see
-``envelope``), and the envelopes are filled by a Dijkstra over *roots* (the start, then reflex
-corners, in order of their optimal distance g):
+``kernels/envelope.pyx``), and the envelopes are filled by a Dijkstra over *roots* (the start,
+then reflex corners, in order of their optimal distance g), compiled in ``kernels/setinit.pyx``:
 
 - settling root r gives every reflex corner of r's cells (its *fan*) a candidate distance at
   once, since a convex cell is visible from its own points;
@@ -23,15 +23,13 @@ crossover can never lose a corner's only optimal candidate.
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
-from .envelope import improve, replace
 from .errors import CdtError
+from .kernels.setinit import propagate
 from .locate import Locator
 from .topology import Topology
 
@@ -44,7 +42,8 @@ MIN_WIDTH = 1e-14
 
 @dataclass
 class CellGraph:
-    """Per-cell adjacency of a topology as flat CSR arrays, for the compiled propagation."""
+    """Per-cell adjacency of a topology as flat CSR arrays, for the compiled propagation
+    (``kernels/setinit.pyx``)."""
 
     xy: np.ndarray  # (V + 1, 2) corner coordinates; the last row is the start's
     reflex_ptr: np.ndarray  # cell -> its reflex corners
@@ -136,7 +135,7 @@ def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts)
         cells.append(list(found))
     xy = np.vstack([graph.xy[:-1], pts])
     start_ptr = np.cumsum([0] + [len(c) for c in cells]).astype(np.int64)
-    g, parent, piece_ptr, piece_t, piece_root, counts = _propagate(
+    g, parent, piece_ptr, piece_t, piece_root, counts = propagate(
         xy,
         start_ptr,
         np.asarray([c for cs in cells for c in cs], dtype=np.int64),
@@ -170,182 +169,3 @@ def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts)
         pts,
         cells,
     )
-
-
-@njit(cache=True)
-def _relax(v, r, d, xy, g, parent, done, heap) -> None:
-    nd = d + math.hypot(xy[v, 0] - xy[r, 0], xy[v, 1] - xy[r, 1])
-    if nd < g[v] and not done[v]:
-        g[v] = nd
-        parent[v] = r
-        heapq.heappush(heap, (nd, v))
-
-
-@njit(cache=True)
-def _clip(line, rx, ry, e0x, e0y, e1x, e1y, sg, out) -> bool:
-    """Part [u0, u1] of cutline ``line`` inside the cone from (rx, ry) between rays e0, e1."""
-    u0, u1 = 0.0, 1.0
-    qx, qy = line[0] - rx, line[1] - ry
-    ex, ey = qx + line[2], qy + line[3]
-    # f(u) = sg * cross(e0, X(u) - R) >= 0 and sg * cross(X(u) - R, e1) >= 0, linear in u
-    for f0, f1 in (
-        (sg * (e0x * qy - e0y * qx), sg * (e0x * ey - e0y * ex)),
-        (sg * (qx * e1y - qy * e1x), sg * (ex * e1y - ey * e1x)),
-    ):
-        if f0 < 0.0 and f1 < 0.0:
-            return False
-        if f0 < 0.0:
-            u0 = max(u0, f0 / (f0 - f1))
-        elif f1 < 0.0:
-            u1 = min(u1, f0 / (f0 - f1))
-    if u1 <= u0:
-        return False
-    out[0], out[1] = u0, u1
-    return True
-
-
-@njit(cache=True)
-def _propagate(
-    xy,
-    start_ptr,
-    start_cells,
-    reflex_ptr,
-    reflex_ids,
-    edge_ptr,
-    edge_cut,
-    edge_other,
-    fan_ptr,
-    fan_cells,
-    lines,
-    margin,
-    min_width,
-):
-    """Dijkstra over roots; settling a root propagates its windows through the cells.
-
-    Roots n..n+K-1 are the K starts (start k lies in ``start_cells[start_ptr[k]:...]``).
-    """
-    n_starts = len(start_ptr) - 1
-    n = len(xy) - n_starts  # the first start's root id
-    n_cut = len(lines)
-    g = np.full(n + n_starts, np.inf)
-    parent = np.full(n + n_starts, -1, dtype=np.int64)
-    done = np.zeros(n + n_starts, dtype=np.bool_)
-    g[n:] = 0.0
-    # envelope pool
-    cap = 4 * n_cut + 16
-    pt = np.empty((cap, 2))
-    proot = np.empty(cap, dtype=np.int64)
-    start = np.zeros(n_cut, dtype=np.int64)
-    count = np.zeros(n_cut, dtype=np.int64)
-    used = 0
-    won = np.empty((16, 2))
-    # window stack: (cutline, cell entered) and (lo, hi, plo, phi)
-    st_i = np.empty((64, 2), dtype=np.int64)
-    st_f = np.empty((64, 4))
-    ab = np.empty(2)
-    pq = np.empty(2)
-    counts = np.zeros(3, dtype=np.int64)
-    heap = [(0.0, n + k) for k in range(n_starts)]
-    while len(heap) > 0:
-        d, r = heapq.heappop(heap)
-        if done[r] or d > g[r]:
-            continue
-        done[r] = True
-        counts[0] += 1
-        rx, ry = xy[r, 0], xy[r, 1]
-        if r >= n:
-            fan = start_cells[start_ptr[r - n] : start_ptr[r - n + 1]]
-        else:
-            fan = fan_cells[fan_ptr[r] : fan_ptr[r + 1]]
-        for cell in fan:
-            for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
-                v = reflex_ids[k]
-                if v != r:
-                    _relax(v, r, d, xy, g, parent, done, heap)
-        sp = 0
-        for cell in fan:
-            for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
-                other = edge_other[k]
-                inside = False
-                for f in fan:
-                    if f == other:
-                        inside = True
-                if inside:
-                    continue
-                if sp == len(st_i):
-                    st_i, st_f = _grow(st_i, st_f)
-                st_i[sp, 0], st_i[sp, 1] = edge_cut[k], other
-                st_f[sp, 0], st_f[sp, 1], st_f[sp, 2], st_f[sp, 3] = 0.0, 1.0, 0.0, 1.0
-                sp += 1
-        while sp > 0:
-            sp -= 1
-            c, cell = st_i[sp, 0], st_i[sp, 1]
-            lo, hi, plo, phi = st_f[sp, 0], st_f[sp, 1], st_f[sp, 2], st_f[sp, 3]
-            counts[1] += 1
-            line = lines[c]
-            if len(won) < 3 * count[c] + 4:
-                won = np.empty((3 * count[c] + 4, 2))
-            nwon = improve(pt, proot, start, count, c, line, lo, hi, r, xy, g, won)
-            if nwon == 0:
-                continue
-            counts[2] += 1
-            pt, proot, used = replace(pt, proot, start, count, used, c, r, won, nwon)
-            for w in range(nwon):
-                u0, u1 = won[w, 0], won[w, 1]
-                w0, w1 = max(plo, u0 - margin), min(phi, u1 + margin)
-                # exact and widened cone edges (points on the cutline, relative to the root)
-                ex0 = line[0] + u0 * line[2] - rx
-                ey0 = line[1] + u0 * line[3] - ry
-                ex1 = line[0] + u1 * line[2] - rx
-                ey1 = line[1] + u1 * line[3] - ry
-                px0 = line[0] + w0 * line[2] - rx
-                py0 = line[1] + w0 * line[3] - ry
-                px1 = line[0] + w1 * line[2] - rx
-                py1 = line[1] + w1 * line[3] - ry
-                width = px0 * py1 - py0 * px1
-                scale = math.hypot(px0, py0) * math.hypot(px1, py1)
-                if abs(width) <= min_width * scale:
-                    continue
-                sg = 1.0 if width > 0 else -1.0
-                tol = 1e-12 * scale
-                for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
-                    v = reflex_ids[k]
-                    vx, vy = xy[v, 0] - rx, xy[v, 1] - ry
-                    if sg * (px0 * vy - py0 * vx) >= -tol and sg * (vx * py1 - vy * px1) >= -tol:
-                        _relax(v, r, d, xy, g, parent, done, heap)
-                for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
-                    c2 = edge_cut[k]
-                    if c2 == c:
-                        continue
-                    l2 = lines[c2]
-                    if not _clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg, ab):
-                        continue
-                    if not _clip(l2, rx, ry, px0, py0, px1, py1, sg, pq):
-                        pq[0], pq[1] = ab[0], ab[1]
-                    if sp == len(st_i):
-                        st_i, st_f = _grow(st_i, st_f)
-                    st_i[sp, 0], st_i[sp, 1] = c2, edge_other[k]
-                    st_f[sp, 0], st_f[sp, 1], st_f[sp, 2], st_f[sp, 3] = ab[0], ab[1], pq[0], pq[1]
-                    sp += 1
-    total = count.sum()
-    piece_ptr = np.zeros(n_cut + 1, dtype=np.int64)
-    piece_t = np.empty((total, 2))
-    piece_root = np.empty(total, dtype=np.int64)
-    o = 0
-    for c in range(n_cut):
-        s = start[c]
-        for k in range(s, s + count[c]):
-            piece_t[o, 0], piece_t[o, 1], piece_root[o] = pt[k, 0], pt[k, 1], proot[k]
-            o += 1
-        piece_ptr[c + 1] = o
-    return g, parent, piece_ptr, piece_t, piece_root, counts
-
-
-@njit(cache=True)
-def _grow(st_i, st_f):
-    n = len(st_i)
-    i2 = np.empty((2 * n, 2), dtype=np.int64)
-    f2 = np.empty((2 * n, 4))
-    i2[:n] = st_i
-    f2[:n] = st_f
-    return i2, f2

@@ -1,0 +1,35 @@
+# The exact encoding sets' lower envelopes (see envelope.pyx), declared here so that SetInit's
+# propagation (setinit.pyx) calls them directly.
+
+# Python's (and numba's) max / min of two floats: the first argument unless the second is
+# strictly greater / smaller (so ties, signed zeros and NaNs resolve exactly as they always did).
+cdef inline double nb_max(double a, double b) noexcept nogil:
+    return b if b > a else a
+
+
+cdef inline double nb_min(double a, double b) noexcept nogil:
+    return b if b < a else a
+
+
+cdef double dist(const double* line, double t, double x, double y) noexcept nogil
+cdef int crossings(
+    const double* line, double rx, double ry, double gr, double qx, double qy, double gq,
+    double lo, double hi, double* out,
+) noexcept nogil
+
+
+cdef class Pool:
+    """Every cutline's envelope in one growable pool, and the won intervals of the last
+    ``improve``."""
+    cdef double[:, ::1] pt
+    cdef long long[::1] proot
+    cdef long long[::1] start, count
+    cdef Py_ssize_t used
+    cdef double[:, ::1] won
+
+    cdef Py_ssize_t improve(
+        self, Py_ssize_t c, const double* line, double lo, double hi, Py_ssize_t r,
+        const double[:, ::1] xy, const double[::1] g,
+    ) except -1 nogil
+    cdef int _grow(self, Py_ssize_t cap) except -1
+    cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil

@@ -1,0 +1,301 @@
+"""The exact encoding set of one cutline: a lower envelope of distance pieces.
+
+On a cutline p(t) = A + t (B - A), t in [0, 1], the optimal distance from the start is
+d(p) = min over pieces (t0, t1, r) with t in [t0, t1] of g(r) + |r - p(t)|. Each piece's root r
+(the start or a reflex corner) sees its whole interval, so a piece is both a distance and a real
+path: the root is the apex of the homotopy class's funnel (the paper's Algorithm 4, solved in
+closed form). ``Pool.improve`` answers "where does a new root strictly improve this envelope?"
+exactly, splitting at the crossovers of two pieces (at most two per pair).
+
+Envelopes live in one ``Pool`` of plain arrays: ``pt`` (rows (t0, t1)) and ``proot`` (each
+row's root); cutline c's pieces, sorted by t0, are rows ``start[c] : start[c] + count[c]``, and
+``Pool.replace`` writes an updated list at the end of the pool (``used`` rows so far), doubling
+it when full. A ``line`` is a cutline's row of five doubles: ax, ay, dx, dy, dx^2 + dy^2.
+"""
+
+import numpy as np
+
+from libc.math cimport copysign, fabs, hypot, isfinite, sqrt, INFINITY
+
+# A new root must beat the envelope by this relative margin to replace it: ties are pruned,
+# which is exact (a tied point is reached at least as well by the piece already there).
+cdef double REL_TOL = 1e-12
+
+
+cdef double dist(const double* line, double t, double x, double y) noexcept nogil:
+    return hypot(line[0] + t * line[2] - x, line[1] + t * line[3] - y)
+
+
+cdef double nearest(
+    const double* line, double s0, double s1, double x, double y
+) noexcept nogil:
+    """Distance from (x, y) to the part [s0, s1] of the line."""
+    cdef double t = ((x - line[0]) * line[2] + (y - line[1]) * line[3]) / line[4]
+    return dist(line, nb_min(nb_max(t, s0), s1), x, y)
+
+
+cdef double polish(
+    const double* line, double t, double rx, double ry, double gr,
+    double qx, double qy, double gq,
+) noexcept nogil:
+    """Newton steps on the unsquared difference g_r + |r - p| - g_q - |q - p|."""
+    cdef double ax = line[0], ay = line[1], dx = line[2], dy = line[3]
+    cdef double px, py, dr, dq, dh, step
+    cdef int i
+    for i in range(4):
+        px = ax + t * dx
+        py = ay + t * dy
+        dr = hypot(px - rx, py - ry)
+        dq = hypot(px - qx, py - qy)
+        if dr == 0.0 or dq == 0.0:
+            break
+        dh = (dx * (px - rx) + dy * (py - ry)) / dr - (dx * (px - qx) + dy * (py - qy)) / dq
+        if dh == 0.0:
+            break
+        step = (gr + dr - gq - dq) / dh
+        t -= step
+        if fabs(step) < 1e-16:
+            break
+    return t
+
+
+cdef int crossings(
+    const double* line, double rx, double ry, double gr, double qx, double qy, double gq,
+    double lo, double hi, double* out,
+) noexcept nogil:
+    """Write the parameters in (lo, hi) where g_r + |r - p| = g_q + |q - p| to ``out``.
+
+    Squaring twice gives a quadratic; its roots lose digits at map coordinates of 1e3-1e4, so
+    each is polished by Newton steps on the unsquared difference. A spurious root only adds a
+    split point, which the caller classifies by midpoints. Returns how many (0-2), sorted.
+    """
+    cdef double ax = line[0], ay = line[1], dx = line[2], dy = line[3], a = line[4]
+    # |X - p(t)|^2 = a t^2 + b t + c with b = -2 D.(X - A), c = |X - A|^2
+    cdef double br = -2.0 * (dx * (rx - ax) + dy * (ry - ay))
+    cdef double cr = (rx - ax) * (rx - ax) + (ry - ay) * (ry - ay)
+    cdef double bq = -2.0 * (dx * (qx - ax) + dy * (qy - ay))
+    cdef double cq = (qx - ax) * (qx - ax) + (qy - ay) * (qy - ay)
+    cdef double k = gq - gr
+    cdef double m = br - bq
+    cdef double n = cr - cq - k * k
+    cdef double cand[2]
+    cdef double k4, qa, qb, qc, disc, s, w, t, span, tmp
+    cdef int nc = 0, found = 0, i
+    if k == 0.0:
+        if m != 0.0:
+            cand[0] = -n / m
+            nc = 1
+    else:
+        k4 = 4.0 * k * k
+        qa = m * m - k4 * a
+        qb = 2.0 * m * n - k4 * bq
+        qc = n * n - k4 * cq
+        if fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc)):
+            if qb != 0.0:
+                cand[0] = -qc / qb
+                nc = 1
+        else:
+            disc = qb * qb - 4.0 * qa * qc
+            if disc >= 0.0:
+                s = sqrt(disc)
+                w = -0.5 * (qb + copysign(s, qb))
+                if w != 0.0:
+                    cand[0] = w / qa
+                    cand[1] = qc / w
+                    nc = 2
+                else:
+                    cand[0] = 0.0
+                    nc = 1
+            elif disc > -1e-12 * qb * qb:
+                cand[0] = -qb / (2.0 * qa)
+                nc = 1
+    span = hi - lo
+    for i in range(nc):
+        t = cand[i]
+        if not isfinite(t) or t < lo - span or t > hi + span:
+            continue
+        t = polish(line, t, rx, ry, gr, qx, qy, gq)
+        if lo < t < hi:
+            out[found] = t
+            found += 1
+    if found == 2 and out[1] < out[0]:
+        tmp = out[0]
+        out[0] = out[1]
+        out[1] = tmp
+    return found
+
+
+cdef inline Py_ssize_t add(double[:, ::1] won, Py_ssize_t nwon, double u0, double u1) noexcept nogil:
+    """Append [u0, u1] to the sorted won list, merging with the last interval."""
+    if u1 <= u0:
+        return nwon
+    if nwon > 0 and won[nwon - 1, 1] >= u0:
+        won[nwon - 1, 1] = nb_max(won[nwon - 1, 1], u1)
+        return nwon
+    won[nwon, 0] = u0
+    won[nwon, 1] = u1
+    return nwon + 1
+
+
+cdef inline Py_ssize_t emit_won(
+    double[:, ::1] pt, long long[::1] proot, Py_ssize_t out, const double[:, ::1] won,
+    Py_ssize_t* w, Py_ssize_t nwon, double upto, long long r,
+) noexcept nogil:
+    """Write the won intervals that start at or before ``upto`` (in order) for root ``r``."""
+    while w[0] < nwon and won[w[0], 0] <= upto:
+        pt[out, 0] = won[w[0], 0]
+        pt[out, 1] = won[w[0], 1]
+        proot[out] = r
+        out += 1
+        w[0] += 1
+    return out
+
+
+cdef class Pool:
+    def __init__(self, Py_ssize_t n_cut):
+        cdef Py_ssize_t cap = 4 * n_cut + 16
+        self.pt = np.empty((cap, 2))
+        self.proot = np.empty(cap, dtype=np.int64)
+        self.start = np.zeros(n_cut, dtype=np.int64)
+        self.count = np.zeros(n_cut, dtype=np.int64)
+        self.used = 0
+        self.won = np.empty((16, 2))
+
+    cdef Py_ssize_t improve(
+        self, Py_ssize_t c, const double* line, double lo, double hi, Py_ssize_t r,
+        const double[:, ::1] xy, const double[::1] g,
+    ) except -1 nogil:
+        """Where root ``r`` strictly improves cutline ``c``'s envelope on [lo, hi].
+
+        Writes the won intervals (sorted, merged) to ``won`` and returns how many. The envelope
+        is not changed here (see ``replace``). ``xy``/``g`` hold every root's position and
+        distance.
+        """
+        cdef double rx = xy[r, 0], ry = xy[r, 1], gr = g[r]
+        cdef Py_ssize_t nwon = 0, s = self.start[c], k, i, q
+        cdef int nc
+        cdef double cursor = lo, t0, t1, s0, s1, qx, qy, gq, new_hi, old_hi, u0, u1, tm, new, old
+        cdef double cuts[4]
+        cdef double tmp[2]
+        if self.won.shape[0] < 3 * self.count[c] + 4:
+            with gil:
+                self.won = np.empty((3 * self.count[c] + 4, 2))
+        cdef double[:, ::1] won = self.won
+        for k in range(s, s + self.count[c]):
+            t0 = self.pt[k, 0]
+            t1 = self.pt[k, 1]
+            q = self.proot[k]
+            if t1 <= lo:
+                continue
+            if t0 >= hi:
+                break
+            if t0 > cursor:
+                nwon = add(won, nwon, cursor, t0)
+            s0 = nb_max(t0, lo)
+            s1 = nb_min(t1, hi)
+            if s1 > s0:
+                qx = xy[q, 0]
+                qy = xy[q, 1]
+                gq = g[q]
+                # both distances are convex along the line: bound them before solving crossings
+                new_hi = gr + nb_max(dist(line, s0, rx, ry), dist(line, s1, rx, ry))
+                old_hi = gq + nb_max(dist(line, s0, qx, qy), dist(line, s1, qx, qy))
+                if gr + nearest(line, s0, s1, rx, ry) >= old_hi:
+                    cursor = nb_max(cursor, t1)
+                    continue
+                if new_hi < (gq + nearest(line, s0, s1, qx, qy)) * (1 - REL_TOL):
+                    nwon = add(won, nwon, s0, s1)
+                    cursor = nb_max(cursor, t1)
+                    continue
+                nc = crossings(line, rx, ry, gr, qx, qy, gq, s0, s1, tmp)
+                cuts[0] = s0
+                for i in range(nc):
+                    cuts[i + 1] = tmp[i]
+                cuts[nc + 1] = s1
+                for i in range(nc + 1):
+                    u0 = cuts[i]
+                    u1 = cuts[i + 1]
+                    tm = 0.5 * (u0 + u1)
+                    new = gr + dist(line, tm, rx, ry)
+                    old = gq + dist(line, tm, qx, qy)
+                    if new < old - REL_TOL * old:
+                        nwon = add(won, nwon, u0, u1)
+            cursor = nb_max(cursor, t1)
+        if cursor < hi:
+            nwon = add(won, nwon, cursor, hi)
+        return nwon
+
+    cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil:
+        """Cut the won intervals out of cutline c's envelope and insert them for root ``r``.
+
+        Writes the new list at the end of the pool, doubling the pool when full.
+        """
+        cdef Py_ssize_t s = self.start[c], n = self.count[c], out, w, k, i
+        cdef Py_ssize_t need = self.used + n + 2 * nwon + n * nwon + 1
+        cdef double t0, t1, cur, u0, u1
+        cdef long long q
+        if need > self.pt.shape[0]:
+            with gil:
+                self._grow(max(2 * self.pt.shape[0], need))
+        cdef double[:, ::1] pt = self.pt, won = self.won
+        cdef long long[::1] proot = self.proot
+        out = self.used
+        w = 0  # next won interval to emit (merged in by t0)
+        for k in range(s, s + n):
+            t0 = pt[k, 0]
+            t1 = pt[k, 1]
+            q = proot[k]
+            cur = t0
+            for i in range(nwon):
+                u0 = won[i, 0]
+                u1 = won[i, 1]
+                if u1 <= cur or u0 >= t1:
+                    continue
+                if u0 > cur:
+                    out = emit_won(pt, proot, out, won, &w, nwon, cur, r)
+                    pt[out, 0] = cur
+                    pt[out, 1] = u0
+                    proot[out] = q
+                    out += 1
+                cur = nb_max(cur, u1)
+            if cur < t1:
+                out = emit_won(pt, proot, out, won, &w, nwon, cur, r)
+                pt[out, 0] = cur
+                pt[out, 1] = t1
+                proot[out] = q
+                out += 1
+        out = emit_won(pt, proot, out, won, &w, nwon, INFINITY, r)
+        self.start[c] = self.used
+        self.count[c] = out - self.used
+        self.used = out
+        return 0
+
+    cdef int _grow(self, Py_ssize_t cap) except -1:
+        pt = np.empty((cap, 2))
+        proot = np.empty(cap, dtype=np.int64)
+        pt[: self.used] = self.pt[: self.used]
+        proot[: self.used] = self.proot[: self.used]
+        self.pt = pt
+        self.proot = proot
+        return 0
+
+    def pieces(self):
+        """(piece_ptr, piece_t, piece_root): every cutline's envelope, in cutline order."""
+        cdef Py_ssize_t n_cut = self.start.shape[0], c, k, o = 0
+        cdef long long total = 0
+        for c in range(n_cut):
+            total += self.count[c]
+        piece_ptr_a = np.zeros(n_cut + 1, dtype=np.int64)
+        piece_t_a = np.empty((total, 2))
+        piece_root_a = np.empty(total, dtype=np.int64)
+        cdef long long[::1] piece_ptr = piece_ptr_a, piece_root = piece_root_a
+        cdef double[:, ::1] piece_t = piece_t_a
+        with nogil:
+            for c in range(n_cut):
+                for k in range(self.start[c], self.start[c] + self.count[c]):
+                    piece_t[o, 0] = self.pt[k, 0]
+                    piece_t[o, 1] = self.pt[k, 1]
+                    piece_root[o] = self.proot[k]
+                    o += 1
+                piece_ptr[c + 1] = o
+        return piece_ptr_a, piece_t_a, piece_root_a
