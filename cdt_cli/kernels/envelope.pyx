@@ -125,7 +125,9 @@ cdef int crossings(
     return found
 
 
-cdef inline Py_ssize_t add(double[:, ::1] won, Py_ssize_t nwon, double u0, double u1) noexcept nogil:
+cdef inline Py_ssize_t add(
+    double[:, ::1] won, Py_ssize_t nwon, double u0, double u1
+) noexcept nogil:
     """Append [u0, u1] to the sorted won list, merging with the last interval."""
     if u1 <= u0:
         return nwon

@@ -38,11 +38,16 @@ cdef class Roots:
 
     cdef int push(self, double k, long long v) except -1 nogil:
         """heapq.heappush: append, then sift the new entry up."""
-        cdef Py_ssize_t pos = self.size, parentpos
-        if pos == self.key.shape[0]:
+        if self.size == self.key.shape[0]:
             with gil:
                 self._grow()
         self.size += 1
+        self.rise(self.size - 1, k, v)
+        return 0
+
+    cdef void rise(self, Py_ssize_t pos, double k, long long v) noexcept nogil:
+        """heapq's _siftdown: place entry (k, v), free slot ``pos``, on its way to the top."""
+        cdef Py_ssize_t parentpos
         while pos > 0:
             parentpos = (pos - 1) >> 1
             if before(k, v, self.key[parentpos], self.ids[parentpos]):
@@ -53,14 +58,13 @@ cdef class Roots:
             break
         self.key[pos] = k
         self.ids[pos] = v
-        return 0
 
     cdef void pop(self, double* k, long long* v) noexcept nogil:
         """heapq.heappop (the heap is not empty): the last entry replaces the top and sifts
         down to a leaf, then up."""
         cdef double lastk
         cdef long long lastv
-        cdef Py_ssize_t pos = 0, childpos, rightpos, endpos, parentpos
+        cdef Py_ssize_t pos = 0, childpos, rightpos, endpos
         self.size -= 1
         lastk = self.key[self.size]
         lastv = self.ids[self.size]
@@ -80,16 +84,7 @@ cdef class Roots:
             self.ids[pos] = self.ids[childpos]
             pos = childpos
             childpos = 2 * pos + 1
-        while pos > 0:
-            parentpos = (pos - 1) >> 1
-            if before(lastk, lastv, self.key[parentpos], self.ids[parentpos]):
-                self.key[pos] = self.key[parentpos]
-                self.ids[pos] = self.ids[parentpos]
-                pos = parentpos
-                continue
-            break
-        self.key[pos] = lastk
-        self.ids[pos] = lastv
+        self.rise(pos, lastk, lastv)
 
     cdef int _grow(self) except -1:
         n = self.key.shape[0]
