@@ -1,0 +1,87 @@
+"""SetInit's compiled kernels (kernels/setinit.pyx, kernels/envelope.pyx) on sparsely speckled
+grids, whose envelopes outgrow the pool's first buffer.
+
+Checked against the brute-force oracle: every envelope piece, at its ends and midpoint, is a
+real path (never shorter than the oracle's shortest length) and the answer there is the
+oracle's; pieces tile their cutline in order; a SetInit from several starts is the pointwise
+minimum of the single-start ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import oracle
+import pytest
+
+from cdt_cli.api import Map
+from cdt_cli.dissection import dissect
+from cdt_cli.frame import Frame
+from cdt_cli.polygons import free_space_from_mask
+
+REL = 1e-9
+
+
+def grid_map(seed: int, shape: tuple[int, int] = (80, 80)):
+    """A pixel-exact grid with 2% of its pixels blocked at random, and its polygons: many
+    small obstacles in the open, so many homotopy classes per cutline."""
+    grid = np.random.default_rng(seed).random(shape) < 0.02
+    polys = free_space_from_mask(grid, simplify=0)
+    h, w = shape
+    return Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity()), polys
+
+
+def free_corner_points(m: Map, n: int, seed: int) -> list[tuple[float, float]]:
+    """Random pixel centres in free space."""
+    b = np.asarray(m.user_bounds)
+    pts = np.floor(np.random.default_rng(seed).uniform(b[:2], b[2:], (50 * n, 2))) + 0.5
+    return [tuple(p) for p in pts[m.locate(pts) >= 0][:n]]
+
+
+def envelope_points(m: Map, init, every: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points of every ``every``-th piece (its ends and midpoint) and the envelope's value."""
+    topo, a = m.topology, init.arrays
+    ends = topo.corners[topo.cutlines]
+    ptr, t, root, g = a["piece_ptr"], a["piece_t"], a["piece_root"], a["g"]
+    xy = np.vstack([topo.corners, np.asarray(a["start"]).reshape(-1, 2)])
+    cut = np.repeat(np.arange(len(topo.cutlines)), np.diff(ptr))
+    pts, vals = [], []
+    for k in range(0, len(root), every):
+        for u in (t[k, 0], 0.5 * (t[k, 0] + t[k, 1]), t[k, 1]):
+            p = ends[cut[k], 0] + u * (ends[cut[k], 1] - ends[cut[k], 0])
+            pts.append(p)
+            vals.append(g[root[k]] + np.hypot(*(p - xy[root[k]])))
+    return np.asarray(pts), np.asarray(vals)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_envelope_pieces_are_real_paths_and_answers_are_the_oracles(seed):
+    m, polys = grid_map(seed)
+    start = free_corner_points(m, 1, seed)[0]
+    init = m.set_init(start)
+    a = init.arrays
+    n_cut = len(m.topology.cutlines)
+    # the pool starts with 4 rows per cutline (+ 16) and ends holding every final piece
+    assert len(a["piece_root"]) > 4 * n_cut + 16
+    ptr, t = a["piece_ptr"], a["piece_t"]
+    for c in range(n_cut):
+        tc = t[ptr[c] : ptr[c + 1]]
+        assert np.all(tc[:, 0] < tc[:, 1]) and np.all(tc[:, 0] >= 0) and np.all(tc[:, 1] <= 1)
+        assert np.all(tc[1:, 0] >= tc[:-1, 1]), f"cutline {c}: pieces overlap or are unsorted"
+    assert np.all(np.isfinite(a["g"][a["piece_root"]]))
+    pts, vals = envelope_points(m, init, every=7)
+    want = oracle.shortest_lengths(polys, start, pts)
+    assert np.all(np.isfinite(want))
+    assert np.all(vals >= want * (1 - REL) - 1e-9), "a piece shorter than the shortest path"
+    np.testing.assert_allclose(init.distances(pts), want, rtol=REL, atol=1e-9)
+
+
+def test_several_starts_give_the_minimum_of_single_starts():
+    m, _ = grid_map(2)
+    starts = free_corner_points(m, 3, seed=5)
+    goals = np.asarray(free_corner_points(m, 300, seed=6))
+    many = m.set_init_sources(starts)
+    singles = np.min([m.set_init(s).distances(goals) for s in starts], axis=0)
+    np.testing.assert_allclose(many.distances(goals), singles, rtol=1e-12)
+    # each start's root keeps g = 0 and no parent
+    n = len(m.topology.corners)
+    assert np.all(many.arrays["g"][n:] == 0) and np.all(many.arrays["parent"][n:] == -1)
