@@ -1,6 +1,13 @@
 # Point location and GetGoal's closed form, compiled: declared here so that other kernels (the
 # distance field) evaluate the very same formula.
 
+# Cells.holds: where a point is with respect to one cell
+cdef enum:
+    OUTSIDE = 0
+    ON_BOUNDARY = 1
+    INSIDE = 2
+
+
 cdef class Cells:
     """The locator's bucket grid and cell edges (see cdt_cli/locate.py)."""
     cdef double ox, oy, size
@@ -11,7 +18,7 @@ cdef class Cells:
     cdef const double[:, ::1] edge_xy
 
     cdef Py_ssize_t bucket(self, double x, double y) noexcept nogil
-    cdef bint holds(self, Py_ssize_t cell, double x, double y) noexcept nogil
+    cdef int holds(self, Py_ssize_t cell, double x, double y) noexcept nogil
 
 
 cdef class Planner(Cells):

@@ -43,26 +43,38 @@ cdef class Cells:
         fj = min(max(fj, 0.0), <double>(self.ny - 1))
         return <Py_ssize_t>fj * self.nx + <Py_ssize_t>fi
 
-    cdef bint holds(self, Py_ssize_t cell, double x, double y) noexcept nogil:
+    cdef int holds(self, Py_ssize_t cell, double x, double y) noexcept nogil:
+        """OUTSIDE, ON_BOUNDARY (in the closure, on an edge's line) or INSIDE (strictly).
+
+        A point strictly inside one cell is in no other cell's closure (cells only share
+        boundaries), so a caller can stop looking at INSIDE."""
         cdef Py_ssize_t e
+        cdef int s, where = INSIDE
         for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
-            if orient(
+            s = orient(
                 self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2], self.edge_xy[e, 3],
                 x, y,
-            ) < 0:
-                return False
-        return True
+            )
+            if s < 0:
+                return OUTSIDE
+            if s == 0:
+                where = ON_BOUNDARY
+        return where
 
     def locate_one(self, double x, double y) -> list:
         """Every cell holding the point, in bucket order ([] for none, or a non-finite point)."""
         cdef list found = []
         cdef Py_ssize_t b, k
+        cdef int where
         if not (isfinite(x) and isfinite(y)):
             return found
         b = self.bucket(x, y)
         for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
-            if self.holds(self.bucket_cells[k], x, y):
+            where = self.holds(self.bucket_cells[k], x, y)
+            if where != OUTSIDE:
                 found.append(self.bucket_cells[k])
+                if where == INSIDE:
+                    break
         return found
 
     def locate(self, const double[:, ::1] pts, long long[::1] out):
@@ -75,7 +87,7 @@ cdef class Cells:
                 continue
             b = self.bucket(x, y)
             for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
-                if self.holds(self.bucket_cells[k], x, y):
+                if self.holds(self.bucket_cells[k], x, y) != OUTSIDE:
                     out[i] = self.bucket_cells[k]
                     break
 
@@ -146,14 +158,18 @@ cdef class Planner(Cells):
         """The best candidate over every cell holding (x, y): length inf, row -1 for none."""
         cdef double key = INFINITY
         cdef Py_ssize_t b, kb, cell
+        cdef int where
         length[0], row[0], qx[0], qy[0] = INFINITY, -1, NAN, NAN
         if not (isfinite(x) and isfinite(y)):
             return
         b = self.bucket(x, y)
         for kb in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
             cell = self.bucket_cells[kb]
-            if self.holds(cell, x, y):
+            where = self.holds(cell, x, y)
+            if where != OUTSIDE:
                 self.best_in_cell(cell, x, y, &key, length, row, qx, qy)
+                if where == INSIDE:
+                    return
 
     def answer_one(self, double x, double y) -> tuple:
         """(length, row, via x, via y) for one local goal; row -1 when nothing reaches it."""
