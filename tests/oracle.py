@@ -10,7 +10,12 @@ searched with Dijkstra. It is slow on purpose and simple enough to trust:
   passing through it is forbidden (see design.md section 1).
 - Every *wedge* of free space at a pinch point is its own graph node, and a segment may end
   at that node only in a direction inside the (closed) wedge, so a path can bend at a pinch
-  point but never cross from one wedge into another.
+  point but never cross from one wedge into another. A start or goal exactly at a pinch
+  point belongs to every wedge there (it is free), so lengths do not obey the triangle
+  inequality through such a point: s -> pinch -> g may join two wedges, which no path can.
+- Starts and goals on vertices and edges need no special case: a segment may touch and run
+  along the boundary (only an obstacle piece's interior or a pinch blocks it), and the start
+  and goal ends carry no wedge or tangency condition.
 - Edges between reflex vertices are pruned by a *closed* tangency test (both ring neighbours
   of a vertex on the same side of the edge's line, or on it), which keeps paths that run
   straight through collinear reflex vertices; ``prune=False`` turns the pruning off so tests

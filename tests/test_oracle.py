@@ -5,7 +5,9 @@ Expected answers are derived here by geometry, or checked between independent me
 
 from __future__ import annotations
 
+import heapq
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -23,6 +25,7 @@ from oracle import (
     shortest_path,
 )
 from raster_check import path_crosses_blocked
+from shapely import Polygon
 from strategies import free_points, occupancy_grids, polygon_maps
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
@@ -112,8 +115,207 @@ def test_oracle_on_random_polygon_maps(data):
     assert back == pytest.approx(length, rel=1e-9)
     assert path_is_valid(polys, path)
     assert path_length(path) == pytest.approx(length, rel=1e-12)
-    via = shortest_length(polys, s, m) + shortest_length(polys, m, g)
-    assert length <= via * (1 + 1e-12)
+    # s -> m -> g is a path only where the two halves join in one wedge at m: a point exactly
+    # at a pinch point is reachable from every wedge there, so the triangle inequality through
+    # it does not hold (see test_no_triangle_inequality_through_a_pinch_point)
+    to_m, to_m_path = shortest_path(polys, s, m)
+    from_m, from_m_path = shortest_path(polys, m, g)
+    if math.isinf(to_m + from_m):
+        return
+    joined = [*to_m_path, *from_m_path[1:]]
+    if not path_is_valid(polys, joined):
+        assert any(_pinch_points(p).tolist().count(list(m)) for p in polys), (m, joined)
+        return
+    assert length <= (to_m + from_m) * (1 + 1e-12)
+
+
+def _vertices_and_edges(poly: Polygon) -> tuple[np.ndarray, np.ndarray]:
+    """Unique vertices of all rings, and every boundary edge as a segment."""
+    rings = [np.asarray(r.coords)[:, :2] for r in (poly.exterior, *poly.interiors)]
+    edges = [shapely.linestrings(np.stack([r[:-1], r[1:]], axis=1)) for r in rings]
+    return np.unique(np.concatenate(rings), axis=0), np.concatenate(edges)
+
+
+def _pinch_points(poly: Polygon) -> np.ndarray:
+    """Vertices on more than two boundary edges: where the boundary touches itself."""
+    verts, edges = _vertices_and_edges(poly)
+    on = np.array([shapely.intersects(edges, shapely.Point(v)).sum() for v in verts])
+    return verts[on > 2]
+
+
+def _wedges_at(poly: Polygon, p: np.ndarray) -> tuple[Callable[[np.ndarray], int | None], int]:
+    """The wedges of free space at a pinch point, as the pieces of the free space inside a thin
+    annulus around it (no ring orientation, no angles): a function telling which wedge a
+    direction leaving p enters (None: an obstacle), and the number of wedges."""
+    _, edges = _vertices_and_edges(poly)
+    here = shapely.Point(p)
+    r = 0.5 * float(shapely.distance(edges[~shapely.intersects(edges, here)], here).min())
+    annulus = here.buffer(r, quad_segs=64).difference(here.buffer(r / 2, quad_segs=64))
+    pieces = [q for q in shapely.get_parts(poly.intersection(annulus)) if q.area > 0]
+
+    def wedge(d: np.ndarray) -> int | None:
+        probe = shapely.Point(p + 0.75 * r * d / math.hypot(*d))
+        gap = [q.distance(probe) for q in pieces]
+        k = int(np.argmin(gap))
+        return k if gap[k] < 1e-9 * max(r, 1.0) else None
+
+    return wedge, len(pieces)
+
+
+def _brute_length(polys: list[Polygon], s: tuple, g: tuple) -> float:
+    """Shortest length by a second, independent brute force: Dijkstra over every ring vertex
+    (one node per wedge at a pinch point) plus s and g, a segment usable iff GEOS says the
+    closed polygon covers it, no pinch point lies inside it, and it leaves each pinch end
+    through that node's wedge. A point at a pinch point belongs to all its wedges."""
+    s, g = np.asarray(s, float), np.asarray(g, float)
+    best = math.inf
+    for poly in polys:
+        if not (poly.covers(shapely.Point(s)) and poly.covers(shapely.Point(g))):
+            continue
+        if (s == g).all():
+            return 0.0
+        verts, _ = _vertices_and_edges(poly)
+        pinches = _pinch_points(poly)
+        pts = np.unique(np.vstack([verts, s, g]), axis=0)
+        wedge_fn, nodes_of, count = {}, [], 0  # nodes_of[point]: {wedge or None: node}
+        for k, q in enumerate(pts):
+            keys: list[int | None] = [None]
+            if (pinches == q).all(axis=1).any():
+                wedge_fn[k], n = _wedges_at(poly, q)
+                keys = list(range(n))
+            nodes_of.append({w: count + t for t, w in enumerate(keys)})
+            count += len(keys)
+        i, j = np.triu_indices(len(pts), 1)
+        lines = shapely.linestrings(np.stack([pts[i], pts[j]], axis=1))
+        ok = shapely.covers(poly, lines)
+        for q in pinches:
+            at_end = (pts[i] == q).all(axis=1) | (pts[j] == q).all(axis=1)
+            ok &= at_end | ~shapely.intersects(lines, shapely.Point(q))
+        adj: dict[int, list[tuple[int, float]]] = {}
+        for a, b in zip(i[ok], j[ok], strict=True):
+            wa = wedge_fn[a](pts[b] - pts[a]) if a in wedge_fn else None
+            wb = wedge_fn[b](pts[a] - pts[b]) if b in wedge_fn else None
+            x, y = nodes_of[a].get(wa), nodes_of[b].get(wb)
+            if x is None or y is None:
+                continue
+            w = math.dist(pts[a], pts[b])
+            adj.setdefault(x, []).append((y, w))
+            adj.setdefault(y, []).append((x, w))
+        (si,), (gi,) = (np.flatnonzero((pts == q).all(axis=1)) for q in (s, g))
+        goal = set(nodes_of[gi].values())
+        dist = {n: 0.0 for n in nodes_of[si].values()}
+        heap = [(0.0, n) for n in dist]
+        while heap:
+            d, x = heapq.heappop(heap)
+            if x in goal:
+                best = min(best, d)
+                break
+            if d > dist[x]:
+                continue
+            for y, w in adj.get(x, []):
+                if d + w < dist.get(y, math.inf):
+                    dist[y] = d + w
+                    heapq.heappush(heap, (d + w, y))
+    return best
+
+
+@st.composite
+def _vertex_edge_or_free_point(draw: st.DrawFn, polys: list[Polygon]) -> tuple[float, float]:
+    """A ring vertex, an edge midpoint or any free point: the oracle must be exact on all."""
+    poly = draw(st.sampled_from(polys))
+    ring = np.asarray(draw(st.sampled_from([poly.exterior, *poly.interiors])).coords)[:, :2]
+    k = draw(st.integers(0, len(ring) - 2))
+    where = draw(st.sampled_from(["vertex", "midpoint", "free"]))
+    if where == "free":
+        return draw(free_points(polys))
+    q = ring[k] if where == "vertex" else (ring[k] + ring[k + 1]) / 2
+    return float(q[0]), float(q[1])
+
+
+@SETTINGS
+@given(
+    st.one_of(
+        polygon_maps().map(lambda m: m[0]),
+        occupancy_grids(max_side=7).map(pixel_polygons).filter(bool),
+    ),
+    st.data(),
+)
+def test_oracle_matches_a_second_brute_force(polys, data):
+    s, g = (data.draw(_vertex_edge_or_free_point(polys)) for _ in range(2))
+    want = _brute_length(polys, s, g)
+    got = shortest_length(polys, s, g)
+    assert got == pytest.approx(want, rel=1e-9) or (math.isinf(got) and math.isinf(want))
+
+
+# The map the triangle-inequality check above once failed on (the oracle was right, the check
+# was wrong): a notch [0, 2] x [0.5, 1.5] is bitten out of the left wall, hole 1 (a sliver)
+# touches the wall at the pinch (0, 2.25) and the square hole 2 at the pinch (2, 2), so the
+# only way from the bottom strip up past the holes is round hole 2's east side.
+NOTCH = shapely.from_wkt(
+    "POLYGON ((0 8, 8 8, 8 0, 0 0, 0 0.5, 2 0.5, 2 1.5, 0 1.5, 0 2.25, 0 8), "
+    "(2 2, 1.5 2.75, 1.25 2.5, 0 2.25, 2 2), (3 2, 3 3, 2 3, 2 2, 3 2))"
+)
+BOX = WORLD.difference(shapely.box(4, 2, 6, 8))
+_h = math.hypot
+
+# (map, start, goal, length by hand) with starts and goals on convex corners, reflex corners,
+# edge midpoints and pinch points. Each length is that of the polyline through the corners
+# named, which is taut and stays in the closed free space (many segments run along edges).
+ON_BOUNDARY = [
+    # convex corner to the wall above both pinches: round the notch corner (2, 0.5) and hole
+    # 2's corners (3, 2), (3, 3), then along y = 3 (hole 2's top edge, above hole 1)
+    (NOTCH, (0, 0), (0, 3), _h(2, 0.5) + _h(1, 1.5) + 1 + 3),
+    (NOTCH, (0, 0), (0, 0.5), 0.5),  # up the wall to the next corner
+    (NOTCH, (0, 0.5), (0, 1.5), 2 + 1 + 2),  # along the notch's three edges
+    (NOTCH, (0, 0), (0, 1.5), _h(2, 0.5) + 1 + 2),  # round (2, 0.5), then along notch edges
+    (NOTCH, (2, 0.5), (0, 3), _h(1, 1.5) + 1 + 3),  # from the reflex notch corner
+    (NOTCH, (2, 1), (0, 3), _h(1, 1) + 1 + 3),  # from the notch's east edge midpoint
+    (NOTCH, (1, 0.5), (0, 0.25), _h(1, 0.25)),  # edge midpoint to edge midpoint, in the strip
+    # pinch points, reached through the wedge on the start's side
+    (NOTCH, (0, 0), (0, 2.25), _h(2, 0.5) + 1 + _h(2, 0.75)),  # round (2, 1.5), under hole 1
+    (NOTCH, (0, 3), (0, 2.25), 0.75),  # down the wall
+    (NOTCH, (0, 0), (2, 2), _h(2, 0.5) + 1.5),  # round (2, 0.5), up the line x = 2
+    (NOTCH, (0, 3), (2, 2), _h(1.5, 0.25) + _h(0.5, 0.75)),  # over hole 1's corner (1.5, 2.75)
+    # convex corner to convex corner: tangent to (6, 2) or, just as long, to (4, 8)
+    (BOX, (0, 0), (10, 10), _h(6, 2) + _h(4, 8)),
+    (BOX, (4, 2), (6, 8), 2 + 6),  # reflex corner to the opposite one, along the box
+    (BOX, (4, 2), (6, 2), 2),  # along one edge
+    (BOX, (4, 5), (6, 5), 3 + 2 + 3),  # edge midpoints on opposite sides of the box
+    (BOX, (5, 0), (5, 10), 2 * _h(1, 2) + 6),  # border midpoints, round (4, 2) and (4, 8)
+    # round (5, 2) and (8, 5), off the pinch (5, 5) on the diagonal
+    (PINCHED, (0, 0), (10, 10), 2 * _h(5, 2) + _h(3, 3)),
+    # edge midpoints in opposite wedges of the pinch: round box 1 by (2, 5), (2, 2), (5, 2)
+    (PINCHED, (3.5, 5), (6.5, 5), 1.5 + 3 + 3 + _h(1.5, 3)),
+    (PINCHED, (4, 6), (5, 5), _h(1, 1)),  # into the pinch from either wedge
+    (PINCHED, (6, 4), (5, 5), _h(1, 1)),
+]
+
+
+@pytest.mark.parametrize("free, s, g, expected", ON_BOUNDARY)
+def test_starts_and_goals_on_the_boundary(free, s, g, expected):
+    for prune in (True, False):
+        got = shortest_lengths([free], s, [g], prune=prune)[0]
+        assert got == pytest.approx(expected, rel=1e-12)
+    assert shortest_length([free], g, s) == pytest.approx(expected, rel=1e-12)
+    length, path = shortest_path([free], s, g)
+    assert path_is_valid([free], path)
+    assert path_length(path) == pytest.approx(expected, rel=1e-12)
+    assert _brute_length([free], s, g) == pytest.approx(expected, rel=1e-12)
+
+
+def test_no_triangle_inequality_through_a_pinch_point():
+    """The falsifying example of the random check: the midpoint (2, 2) is the pinch between
+    NOTCH's holes, reached from below and left upwards, so s -> m -> g is no path."""
+    s, m, g = (0.0, 0.0), (2.0, 2.0), (0.0, 3.0)
+    direct = shortest_length([NOTCH], s, g)
+    assert direct == pytest.approx(_h(2, 0.5) + _h(1, 1.5) + 1 + 3, rel=1e-12)
+    _, to_m = shortest_path([NOTCH], s, m)
+    _, from_m = shortest_path([NOTCH], m, g)
+    assert path_length(to_m) + path_length(from_m) < direct
+    assert not path_is_valid([NOTCH], [*to_m, *from_m[1:]])
+    # nor is the cut from the notch corner (2, 1.5) straight to the goal: it crosses hole 1
+    assert not path_is_valid([NOTCH], [s, (2, 0.5), (2, 1.5), g])
+    assert (_pinch_points(NOTCH) == m).all(axis=1).any()
 
 
 @SETTINGS
