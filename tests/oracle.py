@@ -34,7 +34,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import shapely
-from numba import njit
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from shapely import Polygon
@@ -201,22 +200,28 @@ def _deep_raster(polys: list[Polygon]) -> tuple[np.ndarray, np.ndarray, float]:
     return deep, origin, cell
 
 
-@njit(cache=True)
-def _walk_blocked(deep, ax, ay, bx, by):  # pragma: no cover - compiled
-    """For each segment (in raster units), whether its cell walk meets a deep cell."""
-    n = ax.shape[0]
+def _walk_blocked(deep, ax, ay, bx, by, chunk: int = 1 << 22):
+    """For each segment (in raster units), whether its cell walk meets a deep cell: the
+    points a + (s / steps) (b - a), s = 0..steps, at two per cell, all segments at once
+    (in chunks of about ``chunk`` points)."""
     h, w = deep.shape
-    out = np.zeros(n, np.bool_)
-    for k in range(n):
-        dx, dy = bx[k] - ax[k], by[k] - ay[k]
-        steps = int(max(abs(dx), abs(dy)) * 2.0) + 1
-        for s in range(steps + 1):
-            t = s / steps
-            c = int(ax[k] + t * dx)
-            r = int(ay[k] + t * dy)
-            if 0 <= r < h and 0 <= c < w and deep[r, c]:
-                out[k] = True
-                break
+    dx, dy = bx - ax, by - ay
+    steps = (np.maximum(np.abs(dx), np.abs(dy)) * 2.0).astype(np.int64) + 1
+    out = np.zeros(len(ax), np.bool_)
+    ends = np.cumsum(steps + 1)
+    lo = 0
+    while lo < len(ax):
+        hi = max(int(np.searchsorted(ends, ends[lo] - (steps[lo] + 1) + chunk, "right")), lo + 1)
+        k = np.repeat(np.arange(lo, hi), steps[lo:hi] + 1)
+        first = np.repeat(ends[lo:hi] - (steps[lo:hi] + 1), steps[lo:hi] + 1)
+        t = (np.arange(len(k)) + (ends[lo] - (steps[lo] + 1)) - first) / steps[k]
+        c = (ax[k] + t * dx[k]).astype(np.int64)
+        r = (ay[k] + t * dy[k]).astype(np.int64)
+        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        hit = np.zeros(len(k), np.bool_)
+        hit[inside] = deep[r[inside], c[inside]]
+        out[k[hit]] = True
+        lo = hi
     return out
 
 

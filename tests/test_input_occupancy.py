@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -140,16 +140,21 @@ def test_bad_arrays(image):
 
 
 @pytest.mark.parametrize("channels", [(), (3,)])
-def test_huge_image_is_fast(channels):
-    """A 9706 x 9706 map (the Deutsches Museum size) classifies in well under a second."""
+def test_huge_image_makes_no_copy(channels):
+    """A 9706 x 9706 map (the Deutsches Museum size) is classified in one pass: the only
+    allocation is the mask itself (one byte a pixel), no float or channel copy of the image
+    (how long it takes is measured in bench/, not here)."""
     n = 9706
     row = np.where(np.arange(n) % 7 == 0, 0, 254).astype(np.uint8)
     img = np.ascontiguousarray(
         np.broadcast_to(row.reshape((1, n) + (1,) * len(channels)), (n, n) + channels)
     )
-    classify(img[:4, :4])  # compile (or load the cache) outside the measurement
-    t = time.perf_counter()
-    blocked = classify(img)
-    elapsed = time.perf_counter() - t
+    tracemalloc.start()
+    try:
+        blocked = classify(img)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     assert blocked[0].tolist() == (row == 0).tolist()
-    assert elapsed < 1.0, f"{elapsed:.2f} s"
+    assert blocked.all(axis=0).tolist() == (row == 0).tolist()
+    assert peak < 1.1 * n * n, f"{peak / (n * n):.2f} bytes a pixel"
