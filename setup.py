@@ -27,7 +27,7 @@ extensions = [
         [str(path)],
         # -ffp-contract=off: no fused multiply-adds, so every product is rounded as written and
         # the error bounds of the exact predicates hold (and results match across machines).
-        extra_compile_args=["-O3", "-ffp-contract=off", "-fno-fast-math"],
+        extra_compile_args=["-O3", "-g0", "-ffp-contract=off", "-fno-fast-math"],
     )
     for path in sorted(Path("cdt_cli/kernels").glob("*.pyx"))
 ]
