@@ -22,15 +22,14 @@ from dataclasses import dataclass
 import numpy as np
 import pythoncdt
 import shapely
-from numba import njit
 
 from cdt_cli.errors import CdtError
+from cdt_cli.kernels import dissection as _k
 from cdt_cli.predicates import orient_signs
 from cdt_cli.topology import Topology
 
 METHODS = ("hm", "authors")
 DEFAULT_METHOD = "hm"
-_COLLINEAR_RTOL = 1e-12
 #: What to try when free-space geometry is valid but too degenerate to dissect (docs/robustness.md).
 _ADVICE = "try a small --simplify (e.g. 0.01 map units), or --close 1 on a raster map"
 
@@ -87,37 +86,6 @@ def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.nda
     return out
 
 
-@njit(cache=True)
-def _touching(xy, nxt, by_x, xs, by_y, ys, rtol):
-    """(edge, vertex) pairs where a vertex lies inside an edge.
-
-    Each edge scans the vertices within its x range or its y range, whichever holds fewer,
-    so axis-parallel edges (most of a pixel map) see only vertices on their own line.
-    """
-    seg_out = []
-    pt_out = []
-    for e in range(len(xy)):
-        ax, ay = xy[e, 0], xy[e, 1]
-        bx, by = xy[nxt[e], 0], xy[nxt[e], 1]
-        x0, x1, y0, y1 = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-        lx, hx = np.searchsorted(xs, x0, "left"), np.searchsorted(xs, x1, "right")
-        ly, hy = np.searchsorted(ys, y0, "left"), np.searchsorted(ys, y1, "right")
-        cand = by_x[lx:hx] if hx - lx <= hy - ly else by_y[ly:hy]
-        dx, dy = bx - ax, by - ay
-        length = np.hypot(dx, dy)
-        for p in cand:
-            px, py = xy[p, 0], xy[p, 1]
-            if px < x0 or px > x1 or py < y0 or py > y1:
-                continue
-            if (px == ax and py == ay) or (px == bx and py == by):
-                continue
-            cr = dx * (py - ay) - dy * (px - ax)
-            if abs(cr) <= rtol * length * np.hypot(px - ax, py - ay):
-                seg_out.append(e)
-                pt_out.append(p)
-    return np.array(seg_out, np.int64), np.array(pt_out, np.int64)
-
-
 def _node(xy: np.ndarray, rid: np.ndarray):
     """Insert every vertex that touches the inside of an edge into that edge.
 
@@ -127,14 +95,12 @@ def _node(xy: np.ndarray, rid: np.ndarray):
     """
     nxt, _ = _links(rid)
     by_x, by_y = np.argsort(xy[:, 0], kind="stable"), np.argsort(xy[:, 1], kind="stable")
-    seg_i, pt_i = _touching(xy, nxt, by_x, xy[by_x, 0], by_y, xy[by_y, 1], _COLLINEAR_RTOL)
-    # the scan's tolerance only finds candidates: a vertex touches an edge iff it is exactly on
-    # its line (it is within the edge's box already)
-    a, b, p = xy[seg_i], xy[nxt[seg_i]], xy[pt_i]
-    on = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[:, 0], p[:, 1]) == 0
-    seg_i, pt_i = seg_i[on], pt_i[on]
-    if len(seg_i) == 0:
+    args = (np.ascontiguousarray(xy), nxt, by_x, xy[by_x, 0], by_y, xy[by_y, 1])
+    found = _k.touching(*args, np.empty(0, np.int64), np.empty(0, np.int64))
+    if found == 0:
         return xy, rid
+    seg_i, pt_i = np.empty(found, np.int64), np.empty(found, np.int64)
+    _k.touching(*args, seg_i, pt_i)
     p, a, b = xy[pt_i], xy[seg_i], xy[nxt[seg_i]]
     t = np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a)
     # Within a ring, vertex k sorts at 2k and a point inserted on edge k at 2k + t.
@@ -146,27 +112,6 @@ def _node(xy: np.ndarray, rid: np.ndarray):
     _, prv = _links(rid)
     keep = np.any(xy != xy[prv], axis=1)
     return xy[keep], rid[keep]
-
-
-@njit(cache=True)
-def _turn_into(pts, nxt, vid, by_vid, vptr, arriving):
-    """Successor edge of each edge: at a point with several outgoing edges, the first one
-    clockwise from the way back, which keeps free space on the left."""
-    succ = nxt.copy()
-    for e in arriving:
-        v = vid[nxt[e]]
-        back = np.arctan2(pts[e, 1] - pts[nxt[e], 1], pts[e, 0] - pts[nxt[e], 0])
-        best, best_cw = -1, 10.0
-        for k in range(vptr[v], vptr[v + 1]):
-            o = by_vid[k]
-            cw = back - np.arctan2(pts[nxt[o], 1] - pts[o, 1], pts[nxt[o], 0] - pts[o, 0])
-            cw = cw % (2 * np.pi)
-            if cw <= 0:
-                cw += 2 * np.pi
-            if cw < best_cw:
-                best, best_cw = o, cw
-        succ[e] = best
-    return succ
 
 
 def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -189,7 +134,9 @@ def _trace(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(arriving):
         by_vid = np.argsort(vid, kind="stable")
         vptr = np.concatenate([[0], np.cumsum(outdeg)])
-        nxt = _turn_into(xy, nxt, vid, by_vid, vptr, arriving)
+        succ = nxt.copy()
+        _k.turn_into(np.ascontiguousarray(xy), nxt, vid, by_vid, vptr, arriving, succ)
+        nxt = succ
     _, ptr, order = _cycles(nxt, np.ones(len(nxt), dtype=np.bool_))
     return order, ptr
 
@@ -328,26 +275,15 @@ def _locate_corners(b: _Boundary, pts: np.ndarray, inward: np.ndarray) -> np.nda
 # --- half-edge faces shared by both methods -------------------------------------------------
 
 
-@njit(cache=True)
-def _cycles(succ, alive):
+def _cycles(succ: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cycles of the permutation ``succ`` over the alive elements, in CSR form:
     (cycle of each element or -1, cycle ptr, elements in cycle order)."""
     n = len(succ)
     cycle = np.full(n, -1, np.int64)
+    ptr = np.empty(n + 1, np.int64)
     order = np.empty(n, np.int64)
-    ptr = [0]
-    k = 0
-    for s in range(n):
-        if not alive[s] or cycle[s] >= 0:
-            continue
-        e = s
-        while cycle[e] < 0:
-            cycle[e] = len(ptr) - 1
-            order[k] = e
-            k += 1
-            e = succ[e]
-        ptr.append(k)
-    return cycle, np.array(ptr, np.int64), order[:k]
+    count = _k.cycles(np.ascontiguousarray(succ, np.int64), alive.view(np.uint8), cycle, ptr, order)
+    return cycle, ptr[: count + 1].copy(), order[: ptr[count]].copy()
 
 
 def _assemble(
@@ -431,34 +367,6 @@ def _twins(origin: np.ndarray, dst: np.ndarray, n_corners: int) -> np.ndarray:
     return np.where(key[order][pos] == rev, order[pos], -1)
 
 
-@njit(cache=True)
-def _stays_convex(xy, origin, nxt, prv, e, f):
-    """Whether dropping diagonal e (twin f) leaves the merged face convex at origin(e)."""
-    a = xy[origin[prv[e]]]
-    v = xy[origin[e]]
-    c = xy[origin[nxt[nxt[f]]]]
-    return (v[0] - a[0]) * (c[1] - v[1]) - (v[1] - a[1]) * (c[0] - v[0]) >= 0
-
-
-@njit(cache=True)
-def _hm_merge(xy, origin, nxt, prv, twin, order):
-    """Drop each diagonal (in ``order``) whose removal keeps both of its ends convex.
-
-    Angles only grow as diagonals go, so one pass makes every remaining diagonal essential.
-    """
-    alive = np.ones(len(origin), np.bool_)
-    for h in order:
-        t = twin[h]
-        if _stays_convex(xy, origin, nxt, prv, h, t) and _stays_convex(xy, origin, nxt, prv, t, h):
-            nxt[prv[h]] = nxt[t]
-            prv[nxt[t]] = prv[h]
-            nxt[prv[t]] = nxt[h]
-            prv[nxt[h]] = prv[t]
-            alive[h] = False
-            alive[t] = False
-    return alive
-
-
 def _dissect_hm(b: _Boundary, bounds) -> Topology:
     tri = _triangulate(b)
     n = tri.size
@@ -477,9 +385,10 @@ def _dissect_hm(b: _Boundary, bounds) -> Topology:
     # No order wins everywhere (docs/dissection.md): merging is cheap next to triangulating,
     # so try longest first, shortest first and triangulation order, keep the fewest cells.
     best = None
-    for order in (by_length[::-1], by_length, diag):
+    for order in (by_length[::-1].copy(), by_length, diag):
         links = nxt.copy(), prv.copy()
-        alive = _hm_merge(b.corners, origin, *links, twin, order)
+        alive = np.ones(n, dtype=bool)
+        _k.hm_merge(b.corners, origin, *links, twin, order, alive.view(np.uint8))
         if best is None or alive.sum() < best[0].sum():
             best = alive, links[0]
     alive, nxt = best
@@ -497,95 +406,17 @@ def _wedge_angle(b: _Boundary, c: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.mod(np.arctan2(cr, dt), 2 * np.pi)
 
 
-@njit(cache=True)
-def _orient(a, b, c):
-    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-
-@njit(cache=True)
-def _visible(xy, p, q, seg_a, seg_b, n_seg):
-    """Whether segment p-q (two corners) meets no corner and no boundary or cut in between."""
-    lo_x, hi_x = min(p[0], q[0]), max(p[0], q[0])
-    lo_y, hi_y = min(p[1], q[1]), max(p[1], q[1])
-    for i in range(len(xy)):
-        r = xy[i]
-        if r[0] < lo_x or r[0] > hi_x or r[1] < lo_y or r[1] > hi_y:
-            continue
-        if (
-            _orient(p, q, r) == 0
-            and not (r[0] == p[0] and r[1] == p[1])
-            and not (r[0] == q[0] and r[1] == q[1])
-        ):
-            return False
-    for i in range(n_seg):
-        a = seg_a[i]
-        b = seg_b[i]
-        if max(a[0], b[0]) < lo_x or min(a[0], b[0]) > hi_x:
-            continue
-        if max(a[1], b[1]) < lo_y or min(a[1], b[1]) > hi_y:
-            continue
-        shares = False
-        for s in (a, b):
-            if (s[0] == p[0] and s[1] == p[1]) or (s[0] == q[0] and s[1] == q[1]):
-                shares = True
-        if shares:
-            continue  # overlap along it would put a corner on p-q, tested above
-        d1 = _orient(p, q, a)
-        d2 = _orient(p, q, b)
-        d3 = _orient(a, b, p)
-        d4 = _orient(a, b, q)
-        if d1 * d2 <= 0 and d3 * d4 <= 0:
-            return False
-    return True
-
-
-@njit(cache=True)
-def _nearest_visible(xy, nxt, prv, reflex, comp, c, lo, hi, seg_a, seg_b, n_seg):
-    """Nearest corner seen from c strictly inside its angle (lo, hi), entering the right wedge.
-
-    Angles are measured counter-clockwise from c's outgoing wall; -1 if there is none.
-    """
-    p = xy[c]
-    e1 = xy[nxt[c]] - p
-    eps = 1e-12
-    n = len(xy)
-    dist = np.full(n, np.inf)
-    for u in range(n):
-        if comp[u] != comp[c]:
-            continue
-        d = xy[u] - p
-        if d[0] == 0 and d[1] == 0:
-            continue
-        ang = np.arctan2(e1[0] * d[1] - e1[1] * d[0], e1[0] * d[0] + e1[1] * d[1])
-        if ang < 0:
-            ang += 2 * np.pi
-        if not (lo + eps < ang < hi - eps):
-            continue
-        # The cut must enter u's own wedge (at a pinch, only one copy qualifies).
-        q = xy[u]
-        f1 = xy[nxt[u]] - q
-        f2 = xy[prv[u]] - q
-        s1 = f1[0] * -d[1] - f1[1] * -d[0] > 0
-        s2 = -d[0] * f2[1] - -d[1] * f2[0] > 0
-        if (s1 or s2) if reflex[u] else (s1 and s2):
-            dist[u] = d[0] * d[0] + d[1] * d[1]
-    for u in np.argsort(dist):
-        if dist[u] == np.inf:
-            break
-        if _visible(xy, p, xy[u], seg_a, seg_b, n_seg):
-            return u
-    return -1
-
-
 def _dissect_authors(b: _Boundary, bounds) -> Topology:
     n = len(b.corners)
     xy = b.corners
     theta = _wedge_angle(b, np.arange(n), xy[b.prv] - xy)
     cap = n + 2 * int(b.reflex.sum()) + 8
-    seg_a = np.empty((cap, 2))
-    seg_b = np.empty((cap, 2))
-    seg_a[:n], seg_b[:n] = xy, xy[b.nxt]
+    seg = np.empty((cap, 4))  # walls, then cuts: ax, ay, bx, by
+    seg[:n, :2], seg[:n, 2:] = xy, xy[b.nxt]
     n_seg = n
+    reflex = b.reflex.view(np.uint8)
+    comp = b.corner_component.astype(np.int64)
+    dist = np.empty(n)
     cut_ends: list[tuple[int, int]] = []
     cut_angles: list[tuple[float, float]] = []
     angles: dict[int, list[float]] = {}
@@ -596,26 +427,18 @@ def _dissect_authors(b: _Boundary, bounds) -> Topology:
             wide = int(np.argmax(gaps))
             if gaps[wide] <= np.pi + 1e-12:
                 break
-            u = _nearest_visible(
-                xy,
-                b.nxt,
-                b.prv,
-                b.reflex,
-                b.corner_component,
-                c,
-                stops[wide],
-                stops[wide + 1],
-                seg_a,
-                seg_b,
-                n_seg,
+            # the nearest corner seen strictly inside the widest gap, entering its own wedge
+            # (ties by corner id)
+            _k.wedge_candidates(
+                xy, b.nxt, b.prv, reflex, comp, c, stops[wide], stops[wide + 1], dist
             )
+            u = _k.first_visible(xy, c, np.argsort(dist, kind="stable"), dist, seg, n_seg)
             if u < 0:
                 raise RuntimeError(f"no visible vertex inside the reflex angle at {xy[c]}")
             if n_seg == cap:
-                seg_a = np.concatenate([seg_a, np.empty_like(seg_a)])
-                seg_b = np.concatenate([seg_b, np.empty_like(seg_b)])
+                seg = np.concatenate([seg, np.empty_like(seg)])
                 cap *= 2
-            seg_a[n_seg], seg_b[n_seg] = xy[c], xy[u]
+            seg[n_seg, :2], seg[n_seg, 2:] = xy[c], xy[u]
             n_seg += 1
             at_c = float(_wedge_angle(b, c, xy[u] - xy[c]))
             at_u = float(_wedge_angle(b, u, xy[c] - xy[u]))
