@@ -75,7 +75,7 @@ def build_topology(
     if progress is not None and sum(len(p.exterior.coords) for p in polys) > 20000:
         progress("convex dissection")
     t1 = time.perf_counter()
-    topo = dissect(polys, bounds, method=method)
+    topo = dissect(polys, bounds, method=method, valid=True)  # free_space_from_* checked them
     times["dissection"] = time.perf_counter() - t1
     return topo, frame, times
 

@@ -86,6 +86,21 @@ def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.nda
     return out
 
 
+def _vertex_grid(xy: np.ndarray) -> tuple:
+    """Vertices bucketed in a grid of about one vertex a square, for the touch scan:
+    (x0, y0, side, nx, ny, bucket ptr, vertices by bucket), buckets row-major."""
+    lo = xy.min(axis=0)
+    span = xy.max(axis=0) - lo
+    side = float(np.sqrt(span[0] * span[1] / len(xy))) or float(span.max()) or 1.0
+    nx, ny = (int(v // side) + 1 for v in span)
+    ij = np.floor((xy - lo) / side)
+    i = np.clip(ij[:, 0], 0, nx - 1).astype(np.int64)
+    j = np.clip(ij[:, 1], 0, ny - 1).astype(np.int64)
+    bucket = j * nx + i
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(bucket, minlength=nx * ny))])
+    return float(lo[0]), float(lo[1]), side, nx, ny, ptr, np.argsort(bucket, kind="stable")
+
+
 def _node(xy: np.ndarray, rid: np.ndarray):
     """Insert every vertex that touches the inside of an edge into that edge.
 
@@ -94,8 +109,7 @@ def _node(xy: np.ndarray, rid: np.ndarray):
     so the boundary can be traced wedge by wedge and both triangulators see the same vertices.
     """
     nxt, _ = _links(rid)
-    by_x, by_y = np.argsort(xy[:, 0], kind="stable"), np.argsort(xy[:, 1], kind="stable")
-    args = (np.ascontiguousarray(xy), nxt, by_x, xy[by_x, 0], by_y, xy[by_y, 1])
+    args = (np.ascontiguousarray(xy), nxt, *_vertex_grid(xy))
     found = _k.touching(*args, np.empty(0, np.int64), np.empty(0, np.int64))
     if found == 0:
         return xy, rid
@@ -121,14 +135,14 @@ def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return inv.ravel(), np.stack([uniq.real, uniq.imag], axis=1)
 
 
-def _trace(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _trace(xy: np.ndarray, rid: np.ndarray, vid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Re-trace the boundary so that each vertex visit is one wedge: (vertex order, ring ptr).
 
     Where free space touches itself the walk turns into the touching ring, so holes that
     touch each other merge into one ring and holes touching the shell into the exterior.
+    ``vid``: coordinate ids of the vertices (``_coord_ids``).
     """
     nxt, _ = _links(rid)
-    vid, _ = _coord_ids(xy)
     outdeg = np.bincount(vid)
     arriving = np.flatnonzero(outdeg[vid[nxt]] > 1)
     if len(arriving):
@@ -157,28 +171,31 @@ class _Boundary:
     noded_xy: np.ndarray  # cleaned, oriented, noded input rings (before tracing)
     noded_rid: np.ndarray
     noded_ring_poly: np.ndarray
+    noded_vid: np.ndarray  # coordinate id of each noded vertex (``_coord_ids``)
+    uniq: np.ndarray  # (U, 2) the coordinates of the ids
+    corner_vid: np.ndarray  # (V,) coordinate id of each corner
     polygons: np.ndarray  # the input polygons
 
 
-def _check_input(polygons) -> np.ndarray:
+def _check_input(polygons, valid: bool) -> np.ndarray:
     polys = np.asarray(list(polygons), dtype=object)
     if len(polys) == 0:
         raise CdtError("no free space to dissect")
     for k, poly in enumerate(polys):
         if not isinstance(poly, shapely.Polygon) or poly.is_empty:
             raise CdtError(f"free-space component {k} is not a non-empty polygon")
-    valid = shapely.is_valid(polys)
-    if not valid.all():
-        k = int(np.argmin(valid))
+    ok = np.ones(len(polys), dtype=bool) if valid else shapely.is_valid(polys)
+    if not ok.all():
+        k = int(np.argmin(ok))
         raise CdtError(f"free-space component {k} is invalid: {shapely.is_valid_reason(polys[k])}")
     if not np.isfinite(shapely.get_coordinates(polys)).all():
         raise CdtError("free space has non-finite coordinates")
     return polys
 
 
-def _prepare(polygons) -> _Boundary:
+def _prepare(polygons, valid: bool = False) -> _Boundary:
     """Orient, clean (no repeated or collinear vertices), node and trace every component."""
-    polys = _check_input(polygons)
+    polys = _check_input(polygons, valid)
     rings, ring_poly = shapely.get_rings(polys, return_index=True)
     is_ext = np.r_[True, ring_poly[1:] != ring_poly[:-1]]
     xy, rid = shapely.get_coordinates(rings, return_index=True)
@@ -191,7 +208,8 @@ def _prepare(polygons) -> _Boundary:
     xy, rid = xy[keep], rid[keep]
     xy = _orient_rings(xy, rid, is_ext)
     xy, rid = _node(xy, rid)
-    order, ptr = _trace(xy, rid)
+    vid, uniq = _coord_ids(xy)
+    order, ptr = _trace(xy, rid, vid)
     n = len(order)
     sizes = np.diff(ptr)
     traced_poly = ring_poly[rid[order[ptr[:-1]]]]
@@ -208,7 +226,8 @@ def _prepare(polygons) -> _Boundary:
         )
     rank = np.lexsort((hole, traced_poly))  # per component: the exterior, then its holes
     new_ring = np.argsort(rank)[np.repeat(np.arange(len(sizes)), sizes)]
-    corners = pts[np.argsort(new_ring, kind="stable")]
+    by_ring = np.argsort(new_ring, kind="stable")
+    corners = pts[by_ring]
     sizes = sizes[rank]
     ring_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     cnxt, cprv = _links(np.repeat(np.arange(len(sizes)), sizes))
@@ -231,6 +250,9 @@ def _prepare(polygons) -> _Boundary:
         noded_xy=xy,
         noded_rid=rid,
         noded_ring_poly=ring_poly,
+        noded_vid=vid,
+        uniq=uniq,
+        corner_vid=vid[order][by_ring],
         polygons=polys,
     )
 
@@ -245,13 +267,12 @@ def _in_wedge(b: _Boundary, c: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.where(b.reflex[c], s1 | s2, s1 & s2)
 
 
-def _locate_corners(b: _Boundary, pts: np.ndarray, inward: np.ndarray) -> np.ndarray:
-    """Corner id of each point in ``pts``; at a pinch, the copy whose wedge holds ``inward``."""
-    n = len(b.corners)
-    gid, _ = _coord_ids(np.concatenate([b.corners, pts]))
-    cgid, pgid = gid[:n], gid[n:]
+def _locate_corners(b: _Boundary, pgid: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """Corner id of each point of coordinate id ``pgid``; at a pinch, the copy whose wedge
+    holds ``inward``."""
+    cgid = b.corner_vid
     by_group = np.argsort(cgid, kind="stable")
-    count = np.bincount(cgid, minlength=gid.max() + 1)
+    count = np.bincount(cgid, minlength=len(b.uniq))
     first = np.concatenate([[0], np.cumsum(count)])
     if np.any(count[pgid] == 0):
         raise RuntimeError("triangulation produced a vertex that is not a boundary corner")
@@ -331,7 +352,7 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     of the walls around them, which keeps islands inside holes and counts a wall shared by two
     rings twice.
     """
-    vid, uniq = _coord_ids(b.noded_xy)
+    vid, uniq = b.noded_vid, b.uniq
     nxt, _ = _links(b.noded_rid)
     tri = pythoncdt.Triangulation(
         pythoncdt.VertexInsertionOrder.AUTO, pythoncdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0
@@ -344,17 +365,28 @@ def _triangulate(b: _Boundary) -> np.ndarray:
             f"free-space walls cross after noding (a vertex within rounding of "
             f"another ring's edge); {_ADVICE}"
         ) from None
-    tri.erase_outer_triangles_and_holes()
-    if tri.vertices_count() != len(uniq):
+    if tri.vertices_count() != len(uniq) + 3:
         raise RuntimeError("triangulation added vertices to the free-space boundary")
-    xy = uniq[tri.triangles_array()["vertices"].astype(np.int64)]
+    tris = tri.triangles_array()
+    verts = np.ascontiguousarray(tris["vertices"])
+    by_vid = np.argsort(vid, kind="stable")
+    out_ptr = np.concatenate([[0], np.cumsum(np.bincount(vid, minlength=len(uniq)))])
+    walls = np.empty(verts.shape, np.uint8)
+    _k.wall_counts(verts, out_ptr, vid[nxt][by_vid], walls)
+    keep = np.empty(len(verts), np.uint8)
+    _k.inside_triangles(
+        verts, np.ascontiguousarray(tris["neighbors"]), walls, keep, np.empty(len(verts), np.int64)
+    )
+    tid = verts[keep.view(bool)].astype(np.int64) - 3
+    xy = uniq[tid]
     # a sliver between a vertex and a wall a rounding error away has an area float arithmetic
     # gets the sign of wrong: orient exactly
     p, q, r = xy[:, 0], xy[:, 1], xy[:, 2]
     ccw = orient_signs(p[:, 0], p[:, 1], q[:, 0], q[:, 1], r[:, 0], r[:, 1]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
+    tid[~ccw] = tid[~ccw][:, ::-1]
     inward = xy.mean(axis=1, keepdims=True) - xy  # from each vertex into its triangle
-    ids = _locate_corners(b, xy.reshape(-1, 2), inward.reshape(-1, 2))
+    ids = _locate_corners(b, tid.ravel(), inward.reshape(-1, 2))
     return ids.reshape(-1, 3)
 
 
@@ -466,6 +498,8 @@ def dissect(
     polygons: list[shapely.Polygon],
     bounds: tuple[float, float, float, float],
     method: str = DEFAULT_METHOD,
+    *,
+    valid: bool = False,
 ) -> Topology:
     """Convex cells and cutlines of the free space ``polygons`` (one per connected component).
 
@@ -473,8 +507,11 @@ def dissect(
     ``"authors"`` (cut each reflex corner to its nearest visible vertex); see docs/dissection.md.
     Cutline ``e`` runs ``cutlines[e, 0] -> cutlines[e, 1]`` along the counter-clockwise boundary
     of cell ``cutline_cells[e, 0]`` (and backwards along ``cutline_cells[e, 1]``).
+    ``valid=True`` skips GEOS's validity check of the polygons, for callers that made them
+    valid already (the free-space builders check their output): on a shell with 100k holes
+    the check costs more than the whole dissection and grows faster than linearly.
     """
     if method not in METHODS:
         raise CdtError(f"unknown dissection method {method!r} (choose from {', '.join(METHODS)})")
-    b = _prepare(polygons)
+    b = _prepare(polygons, valid)
     return _dissect_hm(b, bounds) if method == "hm" else _dissect_authors(b, bounds)

@@ -6,80 +6,124 @@ a diagonal whose removal leaves an angle of exactly 180 degrees or a cut grazing
 decided on the floats as they are, never by rounding.
 """
 
-from libc.math cimport atan2, fmod, INFINITY
+from libc.math cimport atan2, fabs, floor, fmod, INFINITY
+from libc.stdlib cimport free, malloc
 
 from cdt_cli.kernels.predicates cimport orient
 
 cdef double TWO_PI = 6.283185307179586  # 2 * numpy.pi, rounded as numpy rounds it
 
 
-cdef inline Py_ssize_t _lower(const double[::1] s, double v) noexcept nogil:
-    """First index with s[i] >= v (numpy.searchsorted side='left')."""
-    cdef Py_ssize_t lo = 0, hi = s.shape[0], mid
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if s[mid] < v:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
+cdef inline Py_ssize_t _cell(double v, double o, double size, Py_ssize_t n) noexcept nogil:
+    """Grid column (or row) of coordinate ``v``, clamped to the grid: numpy's
+    ``floor((v - o) / size)`` of the Python caller, so both place a vertex alike."""
+    cdef double f = floor((v - o) / size)
+    if f < 0:
+        return 0
+    if f > n - 1:
+        return n - 1
+    return <Py_ssize_t>f
 
 
-cdef inline Py_ssize_t _upper(const double[::1] s, double v) noexcept nogil:
-    """First index with s[i] > v (numpy.searchsorted side='right')."""
-    cdef Py_ssize_t lo = 0, hi = s.shape[0], mid
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if s[mid] <= v:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
+cdef Py_ssize_t _touch_cells(
+    const double[:, ::1] xy,
+    const long long[::1] bucket_ptr,
+    const long long[::1] bucket_items,
+    Py_ssize_t base,
+    Py_ssize_t stride,
+    Py_ssize_t i0,
+    Py_ssize_t i1,
+    Py_ssize_t e,
+    double ax, double ay, double bx, double by,
+    long long[::1] seg_out,
+    long long[::1] pt_out,
+    Py_ssize_t found,
+) noexcept nogil:
+    """Scan buckets base + i * stride, i in i0..i1 (part of a grid row or column), for vertices
+    exactly inside edge a-b; returns the updated pair count."""
+    cdef double x0 = min(ax, bx), x1 = max(ax, bx), y0 = min(ay, by), y1 = max(ay, by)
+    cdef double px, py
+    cdef Py_ssize_t i, k, cell
+    cdef long long p
+    for i in range(i0, i1 + 1):
+        cell = base + i * stride
+        for k in range(bucket_ptr[cell], bucket_ptr[cell + 1]):
+            p = bucket_items[k]
+            px, py = xy[p, 0], xy[p, 1]
+            if px < x0 or px > x1 or py < y0 or py > y1:
+                continue
+            if (px == ax and py == ay) or (px == bx and py == by):
+                continue
+            if orient(ax, ay, bx, by, px, py) == 0:
+                if found < seg_out.shape[0]:
+                    seg_out[found] = e
+                    pt_out[found] = p
+                found += 1
+    return found
 
 
 def touching(
     const double[:, ::1] xy,
     const long long[::1] nxt,
-    const long long[::1] by_x,
-    const double[::1] xs,
-    const long long[::1] by_y,
-    const double[::1] ys,
+    double ox,
+    double oy,
+    double size,
+    Py_ssize_t nx,
+    Py_ssize_t ny,
+    const long long[::1] bucket_ptr,
+    const long long[::1] bucket_items,
     long long[::1] seg_out,
     long long[::1] pt_out,
 ) -> int:
     """(edge, vertex) pairs where a vertex lies exactly inside an edge, in edge order.
 
-    Each edge scans the vertices within its x range or its y range, whichever holds fewer, so
-    axis-parallel edges (most of a pixel map) see only vertices on their own line. Writes at
-    most ``len(seg_out)`` pairs and returns how many there are (call again with room for all).
+    Vertices are bucketed in a grid of ``nx`` x ``ny`` squares of side ``size`` from (ox, oy)
+    (CSR, row-major). Each edge scans only the buckets along it: per grid line it crosses (rows
+    for a steep edge, columns for a flat one), the buckets its span there covers, widened by
+    one each side against rounding; so the work is the edge's length in buckets, not its box.
+    Writes at most ``len(seg_out)`` pairs and returns how many there are (call again with room
+    for all).
     """
-    cdef Py_ssize_t e, k, lx, hx, ly, hy, lo, hi, found = 0, room = seg_out.shape[0]
-    cdef long long p
-    cdef const long long[::1] cand
-    cdef double ax, ay, bx, by, x0, x1, y0, y1, px, py
+    cdef Py_ssize_t e, line, l0, l1, c0, c1, lo_c, hi_c, found = 0
+    cdef double ax, ay, bx, by, dx, dy, slope, u0, u1, v0, v1, w0, w1
+    cdef bint steep
     with nogil:
         for e in range(xy.shape[0]):
             ax, ay = xy[e, 0], xy[e, 1]
             bx, by = xy[nxt[e], 0], xy[nxt[e], 1]
-            x0, x1, y0, y1 = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-            lx, hx = _lower(xs, x0), _upper(xs, x1)
-            ly, hy = _lower(ys, y0), _upper(ys, y1)
-            if hx - lx <= hy - ly:
-                cand, lo, hi = by_x, lx, hx
+            dx, dy = bx - ax, by - ay
+            steep = fabs(dy) >= fabs(dx)
+            if steep:  # walk the rows; per row, the columns the edge spans there
+                l0, l1 = _cell(min(ay, by), oy, size, ny), _cell(max(ay, by), oy, size, ny)
+                c0, c1 = _cell(min(ax, bx), ox, size, nx), _cell(max(ax, bx), ox, size, nx)
+                slope = dx / dy if dy != 0 else 0.0
             else:
-                cand, lo, hi = by_y, ly, hy
-            for k in range(lo, hi):
-                p = cand[k]
-                px, py = xy[p, 0], xy[p, 1]
-                if px < x0 or px > x1 or py < y0 or py > y1:
-                    continue
-                if (px == ax and py == ay) or (px == bx and py == by):
-                    continue
-                if orient(ax, ay, bx, by, px, py) == 0:
-                    if found < room:
-                        seg_out[found] = e
-                        pt_out[found] = p
-                    found += 1
+                l0, l1 = _cell(min(ax, bx), ox, size, nx), _cell(max(ax, bx), ox, size, nx)
+                c0, c1 = _cell(min(ay, by), oy, size, ny), _cell(max(ay, by), oy, size, ny)
+                slope = dy / dx
+            for line in range(l0, l1 + 1):
+                if steep:
+                    u0 = max(min(ay, by), oy + line * size)
+                    u1 = min(max(ay, by), oy + (line + 1) * size)
+                    v0, v1 = ax + (u0 - ay) * slope, ax + (u1 - ay) * slope
+                    w0, w1 = min(v0, v1), max(v0, v1)
+                    lo_c = max(c0, _cell(w0, ox, size, nx) - 1)
+                    hi_c = min(c1, _cell(w1, ox, size, nx) + 1)
+                    found = _touch_cells(
+                        xy, bucket_ptr, bucket_items, line * nx, 1, lo_c, hi_c,
+                        e, ax, ay, bx, by, seg_out, pt_out, found,
+                    )
+                else:
+                    u0 = max(min(ax, bx), ox + line * size)
+                    u1 = min(max(ax, bx), ox + (line + 1) * size)
+                    v0, v1 = ay + (u0 - ax) * slope, ay + (u1 - ax) * slope
+                    w0, w1 = min(v0, v1), max(v0, v1)
+                    lo_c = max(c0, _cell(w0, oy, size, ny) - 1)
+                    hi_c = min(c1, _cell(w1, oy, size, ny) + 1)
+                    found = _touch_cells(
+                        xy, bucket_ptr, bucket_items, line, nx, lo_c, hi_c,
+                        e, ax, ay, bx, by, seg_out, pt_out, found,
+                    )
     return found
 
 
@@ -145,18 +189,17 @@ def cycles(
     return c
 
 
-cdef inline bint _stays_convex(
-    const double[:, ::1] xy,
-    const long long[::1] origin,
-    long long[::1] nxt,
-    long long[::1] prv,
-    long long e,
-    long long f,
-) noexcept nogil:
+cdef struct HalfEdge:
+    double x, y  # its origin
+    long long nxt, prv, twin
+
+
+cdef inline bint _stays_convex(const HalfEdge* he, long long e, long long f) noexcept nogil:
     """Whether dropping diagonal e (twin f) leaves the merged face convex at origin(e): the turn
     a -> v -> c is left or straight, decided exactly."""
-    cdef long long a = origin[prv[e]], v = origin[e], c = origin[nxt[nxt[f]]]
-    return orient(xy[a, 0], xy[a, 1], xy[v, 0], xy[v, 1], xy[c, 0], xy[c, 1]) >= 0
+    cdef const HalfEdge* a = &he[he[e].prv]
+    cdef const HalfEdge* c = &he[he[he[f].nxt].nxt]
+    return orient(a.x, a.y, he[e].x, he[e].y, c.x, c.y) >= 0
 
 
 def hm_merge(
@@ -172,22 +215,32 @@ def hm_merge(
     ``nxt``/``prv`` and clearing ``alive`` (all set on entry) for the dropped half-edges.
 
     Angles only grow as diagonals go, so one pass makes every remaining diagonal essential.
+    The half-edges are packed one record each for the pass (the order is spatially random, so
+    the time goes in memory fetches, one per record instead of one per array).
     """
-    cdef Py_ssize_t i
+    cdef Py_ssize_t i, n = origin.shape[0]
     cdef long long h, t
+    cdef HalfEdge* he = <HalfEdge*>malloc(max(n, 1) * sizeof(HalfEdge))
+    if he == NULL:
+        raise MemoryError()
     with nogil:
+        for i in range(n):
+            he[i].x = xy[origin[i], 0]
+            he[i].y = xy[origin[i], 1]
+            he[i].nxt, he[i].prv, he[i].twin = nxt[i], prv[i], twin[i]
         for i in range(order.shape[0]):
             h = order[i]
-            t = twin[h]
-            if _stays_convex(xy, origin, nxt, prv, h, t) and _stays_convex(
-                xy, origin, nxt, prv, t, h
-            ):
-                nxt[prv[h]] = nxt[t]
-                prv[nxt[t]] = prv[h]
-                nxt[prv[t]] = nxt[h]
-                prv[nxt[h]] = prv[t]
+            t = he[h].twin
+            if _stays_convex(he, h, t) and _stays_convex(he, t, h):
+                he[he[h].prv].nxt = he[t].nxt
+                he[he[t].nxt].prv = he[h].prv
+                he[he[t].prv].nxt = he[h].nxt
+                he[he[h].nxt].prv = he[t].prv
                 alive[h] = 0
                 alive[t] = 0
+        for i in range(n):
+            nxt[i], prv[i] = he[i].nxt, he[i].prv
+    free(he)
 
 
 cdef inline bint _same(double ax, double ay, double bx, double by) noexcept nogil:
@@ -296,3 +349,70 @@ def first_visible(
                 found = u
                 break
     return found
+
+
+def inside_triangles(
+    const unsigned int[:, ::1] vertices,
+    const unsigned int[:, ::1] neighbors,
+    const unsigned char[:, ::1] walls,
+    unsigned char[::1] keep,
+    long long[::1] queue,
+):
+    """``keep[t]``: whether triangle t lies at odd wall depth (in free space), by a walk from
+    the triangles at the super-triangle's vertices (ids 0-2, depth 0) that adds each crossed
+    edge's ``walls`` (how many rings run along edge i = vertices i -> i + 1) to the depth.
+
+    Even-odd, so islands inside holes are kept and a wall two rings share counts twice; the
+    same rule as CDT's ``erase_outer_triangles_and_holes``, in one pass over the triangles.
+    """
+    cdef Py_ssize_t n = vertices.shape[0], t, head = 0, tail = 0
+    cdef long long u, w
+    cdef unsigned int none = 0xFFFFFFFFu  # CDT's "no neighbour"
+    cdef int i
+    with nogil:
+        for t in range(n):
+            keep[t] = 2  # not reached yet
+            if vertices[t, 0] < 3 or vertices[t, 1] < 3 or vertices[t, 2] < 3:
+                keep[t] = 0
+                queue[tail] = t
+                tail += 1
+        while head < tail:
+            u = queue[head]
+            head += 1
+            for i in range(3):
+                if neighbors[u, i] == none:
+                    continue
+                w = neighbors[u, i]
+                if keep[w] == 2:
+                    keep[w] = keep[u] ^ (walls[u, i] & 1)
+                    queue[tail] = w
+                    tail += 1
+        for t in range(n):
+            if vertices[t, 0] < 3 or vertices[t, 1] < 3 or vertices[t, 2] < 3:
+                keep[t] = 0
+
+
+def wall_counts(
+    const unsigned int[:, ::1] vertices,
+    const long long[::1] out_ptr,
+    const long long[::1] out_to,
+    unsigned char[:, ::1] walls,
+):
+    """``walls[t, i]``: how many ring edges run along edge i (vertex i -> i + 1) of triangle
+    t, either way. Triangle vertex v is coordinate id v - 3 (CDT's super-triangle comes first);
+    the ring edges leaving coordinate id a are ``out_to[out_ptr[a]:out_ptr[a + 1]]``."""
+    cdef Py_ssize_t t, k
+    cdef long long a, b
+    cdef int i, count
+    with nogil:
+        for t in range(vertices.shape[0]):
+            for i in range(3):
+                a = <long long>vertices[t, i] - 3
+                b = <long long>vertices[t, (i + 1) % 3] - 3
+                count = 0
+                if a >= 0 and b >= 0:
+                    for k in range(out_ptr[a], out_ptr[a + 1]):
+                        count += out_to[k] == b
+                    for k in range(out_ptr[b], out_ptr[b + 1]):
+                        count += out_to[k] == a
+                walls[t, i] = count
