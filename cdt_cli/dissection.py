@@ -22,15 +22,14 @@ from dataclasses import dataclass
 import numpy as np
 import pythoncdt
 import shapely
-from numba import njit
 
 from cdt_cli.errors import CdtError
+from cdt_cli.kernels import dissection as _k
 from cdt_cli.predicates import orient_signs
 from cdt_cli.topology import Topology
 
 METHODS = ("hm", "authors")
 DEFAULT_METHOD = "hm"
-_COLLINEAR_RTOL = 1e-12
 #: What to try when free-space geometry is valid but too degenerate to dissect (docs/robustness.md).
 _ADVICE = "try a small --simplify (e.g. 0.01 map units), or --close 1 on a raster map"
 
@@ -87,35 +86,19 @@ def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.nda
     return out
 
 
-@njit(cache=True)
-def _touching(xy, nxt, by_x, xs, by_y, ys, rtol):
-    """(edge, vertex) pairs where a vertex lies inside an edge.
-
-    Each edge scans the vertices within its x range or its y range, whichever holds fewer,
-    so axis-parallel edges (most of a pixel map) see only vertices on their own line.
-    """
-    seg_out = []
-    pt_out = []
-    for e in range(len(xy)):
-        ax, ay = xy[e, 0], xy[e, 1]
-        bx, by = xy[nxt[e], 0], xy[nxt[e], 1]
-        x0, x1, y0, y1 = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-        lx, hx = np.searchsorted(xs, x0, "left"), np.searchsorted(xs, x1, "right")
-        ly, hy = np.searchsorted(ys, y0, "left"), np.searchsorted(ys, y1, "right")
-        cand = by_x[lx:hx] if hx - lx <= hy - ly else by_y[ly:hy]
-        dx, dy = bx - ax, by - ay
-        length = np.hypot(dx, dy)
-        for p in cand:
-            px, py = xy[p, 0], xy[p, 1]
-            if px < x0 or px > x1 or py < y0 or py > y1:
-                continue
-            if (px == ax and py == ay) or (px == bx and py == by):
-                continue
-            cr = dx * (py - ay) - dy * (px - ax)
-            if abs(cr) <= rtol * length * np.hypot(px - ax, py - ay):
-                seg_out.append(e)
-                pt_out.append(p)
-    return np.array(seg_out, np.int64), np.array(pt_out, np.int64)
+def _vertex_grid(xy: np.ndarray) -> tuple:
+    """Vertices bucketed in a grid of about one vertex a square, for the touch scan:
+    (x0, y0, side, nx, ny, bucket ptr, vertices by bucket), buckets row-major."""
+    lo = xy.min(axis=0)
+    span = xy.max(axis=0) - lo
+    side = float(np.sqrt(span[0] * span[1] / len(xy))) or float(span.max()) or 1.0
+    nx, ny = (int(v // side) + 1 for v in span)
+    ij = np.floor((xy - lo) / side)
+    i = np.clip(ij[:, 0], 0, nx - 1).astype(np.int64)
+    j = np.clip(ij[:, 1], 0, ny - 1).astype(np.int64)
+    bucket = j * nx + i
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(bucket, minlength=nx * ny))])
+    return float(lo[0]), float(lo[1]), side, nx, ny, ptr, np.argsort(bucket, kind="stable")
 
 
 def _node(xy: np.ndarray, rid: np.ndarray):
@@ -126,15 +109,12 @@ def _node(xy: np.ndarray, rid: np.ndarray):
     so the boundary can be traced wedge by wedge and both triangulators see the same vertices.
     """
     nxt, _ = _links(rid)
-    by_x, by_y = np.argsort(xy[:, 0], kind="stable"), np.argsort(xy[:, 1], kind="stable")
-    seg_i, pt_i = _touching(xy, nxt, by_x, xy[by_x, 0], by_y, xy[by_y, 1], _COLLINEAR_RTOL)
-    # the scan's tolerance only finds candidates: a vertex touches an edge iff it is exactly on
-    # its line (it is within the edge's box already)
-    a, b, p = xy[seg_i], xy[nxt[seg_i]], xy[pt_i]
-    on = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[:, 0], p[:, 1]) == 0
-    seg_i, pt_i = seg_i[on], pt_i[on]
-    if len(seg_i) == 0:
+    args = (np.ascontiguousarray(xy), nxt, *_vertex_grid(xy))
+    found = _k.touching(*args, np.empty(0, np.int64), np.empty(0, np.int64))
+    if found == 0:
         return xy, rid
+    seg_i, pt_i = np.empty(found, np.int64), np.empty(found, np.int64)
+    _k.touching(*args, seg_i, pt_i)
     p, a, b = xy[pt_i], xy[seg_i], xy[nxt[seg_i]]
     t = np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a)
     # Within a ring, vertex k sorts at 2k and a point inserted on edge k at 2k + t.
@@ -148,27 +128,6 @@ def _node(xy: np.ndarray, rid: np.ndarray):
     return xy[keep], rid[keep]
 
 
-@njit(cache=True)
-def _turn_into(pts, nxt, vid, by_vid, vptr, arriving):
-    """Successor edge of each edge: at a point with several outgoing edges, the first one
-    clockwise from the way back, which keeps free space on the left."""
-    succ = nxt.copy()
-    for e in arriving:
-        v = vid[nxt[e]]
-        back = np.arctan2(pts[e, 1] - pts[nxt[e], 1], pts[e, 0] - pts[nxt[e], 0])
-        best, best_cw = -1, 10.0
-        for k in range(vptr[v], vptr[v + 1]):
-            o = by_vid[k]
-            cw = back - np.arctan2(pts[nxt[o], 1] - pts[o, 1], pts[nxt[o], 0] - pts[o, 0])
-            cw = cw % (2 * np.pi)
-            if cw <= 0:
-                cw += 2 * np.pi
-            if cw < best_cw:
-                best, best_cw = o, cw
-        succ[e] = best
-    return succ
-
-
 def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(ids, unique coordinates): equal coordinates share an id (exact comparison)."""
     key = np.ascontiguousarray(xy, dtype=np.float64).view(np.complex128).ravel()
@@ -176,20 +135,22 @@ def _coord_ids(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return inv.ravel(), np.stack([uniq.real, uniq.imag], axis=1)
 
 
-def _trace(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _trace(xy: np.ndarray, rid: np.ndarray, vid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Re-trace the boundary so that each vertex visit is one wedge: (vertex order, ring ptr).
 
     Where free space touches itself the walk turns into the touching ring, so holes that
     touch each other merge into one ring and holes touching the shell into the exterior.
+    ``vid``: coordinate ids of the vertices (``_coord_ids``).
     """
     nxt, _ = _links(rid)
-    vid, _ = _coord_ids(xy)
     outdeg = np.bincount(vid)
     arriving = np.flatnonzero(outdeg[vid[nxt]] > 1)
     if len(arriving):
         by_vid = np.argsort(vid, kind="stable")
         vptr = np.concatenate([[0], np.cumsum(outdeg)])
-        nxt = _turn_into(xy, nxt, vid, by_vid, vptr, arriving)
+        succ = nxt.copy()
+        _k.turn_into(np.ascontiguousarray(xy), nxt, vid, by_vid, vptr, arriving, succ)
+        nxt = succ
     _, ptr, order = _cycles(nxt, np.ones(len(nxt), dtype=np.bool_))
     return order, ptr
 
@@ -210,28 +171,31 @@ class _Boundary:
     noded_xy: np.ndarray  # cleaned, oriented, noded input rings (before tracing)
     noded_rid: np.ndarray
     noded_ring_poly: np.ndarray
+    noded_vid: np.ndarray  # coordinate id of each noded vertex (``_coord_ids``)
+    uniq: np.ndarray  # (U, 2) the coordinates of the ids
+    corner_vid: np.ndarray  # (V,) coordinate id of each corner
     polygons: np.ndarray  # the input polygons
 
 
-def _check_input(polygons) -> np.ndarray:
+def _check_input(polygons, valid: bool) -> np.ndarray:
     polys = np.asarray(list(polygons), dtype=object)
     if len(polys) == 0:
         raise CdtError("no free space to dissect")
     for k, poly in enumerate(polys):
         if not isinstance(poly, shapely.Polygon) or poly.is_empty:
             raise CdtError(f"free-space component {k} is not a non-empty polygon")
-    valid = shapely.is_valid(polys)
-    if not valid.all():
-        k = int(np.argmin(valid))
+    ok = np.ones(len(polys), dtype=bool) if valid else shapely.is_valid(polys)
+    if not ok.all():
+        k = int(np.argmin(ok))
         raise CdtError(f"free-space component {k} is invalid: {shapely.is_valid_reason(polys[k])}")
     if not np.isfinite(shapely.get_coordinates(polys)).all():
         raise CdtError("free space has non-finite coordinates")
     return polys
 
 
-def _prepare(polygons) -> _Boundary:
+def _prepare(polygons, valid: bool = False) -> _Boundary:
     """Orient, clean (no repeated or collinear vertices), node and trace every component."""
-    polys = _check_input(polygons)
+    polys = _check_input(polygons, valid)
     rings, ring_poly = shapely.get_rings(polys, return_index=True)
     is_ext = np.r_[True, ring_poly[1:] != ring_poly[:-1]]
     xy, rid = shapely.get_coordinates(rings, return_index=True)
@@ -244,7 +208,8 @@ def _prepare(polygons) -> _Boundary:
     xy, rid = xy[keep], rid[keep]
     xy = _orient_rings(xy, rid, is_ext)
     xy, rid = _node(xy, rid)
-    order, ptr = _trace(xy, rid)
+    vid, uniq = _coord_ids(xy)
+    order, ptr = _trace(xy, rid, vid)
     n = len(order)
     sizes = np.diff(ptr)
     traced_poly = ring_poly[rid[order[ptr[:-1]]]]
@@ -261,7 +226,8 @@ def _prepare(polygons) -> _Boundary:
         )
     rank = np.lexsort((hole, traced_poly))  # per component: the exterior, then its holes
     new_ring = np.argsort(rank)[np.repeat(np.arange(len(sizes)), sizes)]
-    corners = pts[np.argsort(new_ring, kind="stable")]
+    by_ring = np.argsort(new_ring, kind="stable")
+    corners = pts[by_ring]
     sizes = sizes[rank]
     ring_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     cnxt, cprv = _links(np.repeat(np.arange(len(sizes)), sizes))
@@ -284,6 +250,9 @@ def _prepare(polygons) -> _Boundary:
         noded_xy=xy,
         noded_rid=rid,
         noded_ring_poly=ring_poly,
+        noded_vid=vid,
+        uniq=uniq,
+        corner_vid=vid[order][by_ring],
         polygons=polys,
     )
 
@@ -298,13 +267,12 @@ def _in_wedge(b: _Boundary, c: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.where(b.reflex[c], s1 | s2, s1 & s2)
 
 
-def _locate_corners(b: _Boundary, pts: np.ndarray, inward: np.ndarray) -> np.ndarray:
-    """Corner id of each point in ``pts``; at a pinch, the copy whose wedge holds ``inward``."""
-    n = len(b.corners)
-    gid, _ = _coord_ids(np.concatenate([b.corners, pts]))
-    cgid, pgid = gid[:n], gid[n:]
+def _locate_corners(b: _Boundary, pgid: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """Corner id of each point of coordinate id ``pgid``; at a pinch, the copy whose wedge
+    holds ``inward``."""
+    cgid = b.corner_vid
     by_group = np.argsort(cgid, kind="stable")
-    count = np.bincount(cgid, minlength=gid.max() + 1)
+    count = np.bincount(cgid, minlength=len(b.uniq))
     first = np.concatenate([[0], np.cumsum(count)])
     if np.any(count[pgid] == 0):
         raise RuntimeError("triangulation produced a vertex that is not a boundary corner")
@@ -328,26 +296,15 @@ def _locate_corners(b: _Boundary, pts: np.ndarray, inward: np.ndarray) -> np.nda
 # --- half-edge faces shared by both methods -------------------------------------------------
 
 
-@njit(cache=True)
-def _cycles(succ, alive):
+def _cycles(succ: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cycles of the permutation ``succ`` over the alive elements, in CSR form:
     (cycle of each element or -1, cycle ptr, elements in cycle order)."""
     n = len(succ)
     cycle = np.full(n, -1, np.int64)
+    ptr = np.empty(n + 1, np.int64)
     order = np.empty(n, np.int64)
-    ptr = [0]
-    k = 0
-    for s in range(n):
-        if not alive[s] or cycle[s] >= 0:
-            continue
-        e = s
-        while cycle[e] < 0:
-            cycle[e] = len(ptr) - 1
-            order[k] = e
-            k += 1
-            e = succ[e]
-        ptr.append(k)
-    return cycle, np.array(ptr, np.int64), order[:k]
+    count = _k.cycles(np.ascontiguousarray(succ, np.int64), alive.view(np.uint8), cycle, ptr, order)
+    return cycle, ptr[: count + 1].copy(), order[: ptr[count]].copy()
 
 
 def _assemble(
@@ -395,7 +352,7 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     of the walls around them, which keeps islands inside holes and counts a wall shared by two
     rings twice.
     """
-    vid, uniq = _coord_ids(b.noded_xy)
+    vid, uniq = b.noded_vid, b.uniq
     nxt, _ = _links(b.noded_rid)
     tri = pythoncdt.Triangulation(
         pythoncdt.VertexInsertionOrder.AUTO, pythoncdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0
@@ -408,17 +365,28 @@ def _triangulate(b: _Boundary) -> np.ndarray:
             f"free-space walls cross after noding (a vertex within rounding of "
             f"another ring's edge); {_ADVICE}"
         ) from None
-    tri.erase_outer_triangles_and_holes()
-    if tri.vertices_count() != len(uniq):
+    if tri.vertices_count() != len(uniq) + 3:
         raise RuntimeError("triangulation added vertices to the free-space boundary")
-    xy = uniq[tri.triangles_array()["vertices"].astype(np.int64)]
+    tris = tri.triangles_array()
+    verts = np.ascontiguousarray(tris["vertices"])
+    by_vid = np.argsort(vid, kind="stable")
+    out_ptr = np.concatenate([[0], np.cumsum(np.bincount(vid, minlength=len(uniq)))])
+    walls = np.empty(verts.shape, np.uint8)
+    _k.wall_counts(verts, out_ptr, vid[nxt][by_vid], walls)
+    keep = np.empty(len(verts), np.uint8)
+    _k.inside_triangles(
+        verts, np.ascontiguousarray(tris["neighbors"]), walls, keep, np.empty(len(verts), np.int64)
+    )
+    tid = verts[keep.view(bool)].astype(np.int64) - 3
+    xy = uniq[tid]
     # a sliver between a vertex and a wall a rounding error away has an area float arithmetic
     # gets the sign of wrong: orient exactly
     p, q, r = xy[:, 0], xy[:, 1], xy[:, 2]
     ccw = orient_signs(p[:, 0], p[:, 1], q[:, 0], q[:, 1], r[:, 0], r[:, 1]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
+    tid[~ccw] = tid[~ccw][:, ::-1]
     inward = xy.mean(axis=1, keepdims=True) - xy  # from each vertex into its triangle
-    ids = _locate_corners(b, xy.reshape(-1, 2), inward.reshape(-1, 2))
+    ids = _locate_corners(b, tid.ravel(), inward.reshape(-1, 2))
     return ids.reshape(-1, 3)
 
 
@@ -429,34 +397,6 @@ def _twins(origin: np.ndarray, dst: np.ndarray, n_corners: int) -> np.ndarray:
     rev = dst.astype(np.int64) * n_corners + origin
     pos = np.minimum(np.searchsorted(key[order], rev), len(key) - 1)
     return np.where(key[order][pos] == rev, order[pos], -1)
-
-
-@njit(cache=True)
-def _stays_convex(xy, origin, nxt, prv, e, f):
-    """Whether dropping diagonal e (twin f) leaves the merged face convex at origin(e)."""
-    a = xy[origin[prv[e]]]
-    v = xy[origin[e]]
-    c = xy[origin[nxt[nxt[f]]]]
-    return (v[0] - a[0]) * (c[1] - v[1]) - (v[1] - a[1]) * (c[0] - v[0]) >= 0
-
-
-@njit(cache=True)
-def _hm_merge(xy, origin, nxt, prv, twin, order):
-    """Drop each diagonal (in ``order``) whose removal keeps both of its ends convex.
-
-    Angles only grow as diagonals go, so one pass makes every remaining diagonal essential.
-    """
-    alive = np.ones(len(origin), np.bool_)
-    for h in order:
-        t = twin[h]
-        if _stays_convex(xy, origin, nxt, prv, h, t) and _stays_convex(xy, origin, nxt, prv, t, h):
-            nxt[prv[h]] = nxt[t]
-            prv[nxt[t]] = prv[h]
-            nxt[prv[t]] = nxt[h]
-            prv[nxt[h]] = prv[t]
-            alive[h] = False
-            alive[t] = False
-    return alive
 
 
 def _dissect_hm(b: _Boundary, bounds) -> Topology:
@@ -477,9 +417,10 @@ def _dissect_hm(b: _Boundary, bounds) -> Topology:
     # No order wins everywhere (docs/dissection.md): merging is cheap next to triangulating,
     # so try longest first, shortest first and triangulation order, keep the fewest cells.
     best = None
-    for order in (by_length[::-1], by_length, diag):
+    for order in (by_length[::-1].copy(), by_length, diag):
         links = nxt.copy(), prv.copy()
-        alive = _hm_merge(b.corners, origin, *links, twin, order)
+        alive = np.ones(n, dtype=bool)
+        _k.hm_merge(b.corners, origin, *links, twin, order, alive.view(np.uint8))
         if best is None or alive.sum() < best[0].sum():
             best = alive, links[0]
     alive, nxt = best
@@ -497,95 +438,17 @@ def _wedge_angle(b: _Boundary, c: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.mod(np.arctan2(cr, dt), 2 * np.pi)
 
 
-@njit(cache=True)
-def _orient(a, b, c):
-    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-
-@njit(cache=True)
-def _visible(xy, p, q, seg_a, seg_b, n_seg):
-    """Whether segment p-q (two corners) meets no corner and no boundary or cut in between."""
-    lo_x, hi_x = min(p[0], q[0]), max(p[0], q[0])
-    lo_y, hi_y = min(p[1], q[1]), max(p[1], q[1])
-    for i in range(len(xy)):
-        r = xy[i]
-        if r[0] < lo_x or r[0] > hi_x or r[1] < lo_y or r[1] > hi_y:
-            continue
-        if (
-            _orient(p, q, r) == 0
-            and not (r[0] == p[0] and r[1] == p[1])
-            and not (r[0] == q[0] and r[1] == q[1])
-        ):
-            return False
-    for i in range(n_seg):
-        a = seg_a[i]
-        b = seg_b[i]
-        if max(a[0], b[0]) < lo_x or min(a[0], b[0]) > hi_x:
-            continue
-        if max(a[1], b[1]) < lo_y or min(a[1], b[1]) > hi_y:
-            continue
-        shares = False
-        for s in (a, b):
-            if (s[0] == p[0] and s[1] == p[1]) or (s[0] == q[0] and s[1] == q[1]):
-                shares = True
-        if shares:
-            continue  # overlap along it would put a corner on p-q, tested above
-        d1 = _orient(p, q, a)
-        d2 = _orient(p, q, b)
-        d3 = _orient(a, b, p)
-        d4 = _orient(a, b, q)
-        if d1 * d2 <= 0 and d3 * d4 <= 0:
-            return False
-    return True
-
-
-@njit(cache=True)
-def _nearest_visible(xy, nxt, prv, reflex, comp, c, lo, hi, seg_a, seg_b, n_seg):
-    """Nearest corner seen from c strictly inside its angle (lo, hi), entering the right wedge.
-
-    Angles are measured counter-clockwise from c's outgoing wall; -1 if there is none.
-    """
-    p = xy[c]
-    e1 = xy[nxt[c]] - p
-    eps = 1e-12
-    n = len(xy)
-    dist = np.full(n, np.inf)
-    for u in range(n):
-        if comp[u] != comp[c]:
-            continue
-        d = xy[u] - p
-        if d[0] == 0 and d[1] == 0:
-            continue
-        ang = np.arctan2(e1[0] * d[1] - e1[1] * d[0], e1[0] * d[0] + e1[1] * d[1])
-        if ang < 0:
-            ang += 2 * np.pi
-        if not (lo + eps < ang < hi - eps):
-            continue
-        # The cut must enter u's own wedge (at a pinch, only one copy qualifies).
-        q = xy[u]
-        f1 = xy[nxt[u]] - q
-        f2 = xy[prv[u]] - q
-        s1 = f1[0] * -d[1] - f1[1] * -d[0] > 0
-        s2 = -d[0] * f2[1] - -d[1] * f2[0] > 0
-        if (s1 or s2) if reflex[u] else (s1 and s2):
-            dist[u] = d[0] * d[0] + d[1] * d[1]
-    for u in np.argsort(dist):
-        if dist[u] == np.inf:
-            break
-        if _visible(xy, p, xy[u], seg_a, seg_b, n_seg):
-            return u
-    return -1
-
-
 def _dissect_authors(b: _Boundary, bounds) -> Topology:
     n = len(b.corners)
     xy = b.corners
     theta = _wedge_angle(b, np.arange(n), xy[b.prv] - xy)
     cap = n + 2 * int(b.reflex.sum()) + 8
-    seg_a = np.empty((cap, 2))
-    seg_b = np.empty((cap, 2))
-    seg_a[:n], seg_b[:n] = xy, xy[b.nxt]
+    seg = np.empty((cap, 4))  # walls, then cuts: ax, ay, bx, by
+    seg[:n, :2], seg[:n, 2:] = xy, xy[b.nxt]
     n_seg = n
+    reflex = b.reflex.view(np.uint8)
+    comp = b.corner_component.astype(np.int64)
+    dist = np.empty(n)
     cut_ends: list[tuple[int, int]] = []
     cut_angles: list[tuple[float, float]] = []
     angles: dict[int, list[float]] = {}
@@ -596,26 +459,18 @@ def _dissect_authors(b: _Boundary, bounds) -> Topology:
             wide = int(np.argmax(gaps))
             if gaps[wide] <= np.pi + 1e-12:
                 break
-            u = _nearest_visible(
-                xy,
-                b.nxt,
-                b.prv,
-                b.reflex,
-                b.corner_component,
-                c,
-                stops[wide],
-                stops[wide + 1],
-                seg_a,
-                seg_b,
-                n_seg,
+            # the nearest corner seen strictly inside the widest gap, entering its own wedge
+            # (ties by corner id)
+            _k.wedge_candidates(
+                xy, b.nxt, b.prv, reflex, comp, c, stops[wide], stops[wide + 1], dist
             )
+            u = _k.first_visible(xy, c, np.argsort(dist, kind="stable"), dist, seg, n_seg)
             if u < 0:
                 raise RuntimeError(f"no visible vertex inside the reflex angle at {xy[c]}")
             if n_seg == cap:
-                seg_a = np.concatenate([seg_a, np.empty_like(seg_a)])
-                seg_b = np.concatenate([seg_b, np.empty_like(seg_b)])
+                seg = np.concatenate([seg, np.empty_like(seg)])
                 cap *= 2
-            seg_a[n_seg], seg_b[n_seg] = xy[c], xy[u]
+            seg[n_seg, :2], seg[n_seg, 2:] = xy[c], xy[u]
             n_seg += 1
             at_c = float(_wedge_angle(b, c, xy[u] - xy[c]))
             at_u = float(_wedge_angle(b, u, xy[c] - xy[u]))
@@ -643,6 +498,8 @@ def dissect(
     polygons: list[shapely.Polygon],
     bounds: tuple[float, float, float, float],
     method: str = DEFAULT_METHOD,
+    *,
+    valid: bool = False,
 ) -> Topology:
     """Convex cells and cutlines of the free space ``polygons`` (one per connected component).
 
@@ -650,8 +507,11 @@ def dissect(
     ``"authors"`` (cut each reflex corner to its nearest visible vertex); see docs/dissection.md.
     Cutline ``e`` runs ``cutlines[e, 0] -> cutlines[e, 1]`` along the counter-clockwise boundary
     of cell ``cutline_cells[e, 0]`` (and backwards along ``cutline_cells[e, 1]``).
+    ``valid=True`` skips GEOS's validity check of the polygons, for callers that made them
+    valid already (the free-space builders check their output): on a shell with 100k holes
+    the check costs more than the whole dissection and grows faster than linearly.
     """
     if method not in METHODS:
         raise CdtError(f"unknown dissection method {method!r} (choose from {', '.join(METHODS)})")
-    b = _prepare(polygons)
+    b = _prepare(polygons, valid)
     return _dissect_hm(b, bounds) if method == "hm" else _dissect_authors(b, bounds)
