@@ -23,10 +23,10 @@ from fractions import Fraction
 import cv2
 import numpy as np
 import shapely
-from numba import njit
 from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError, finite_nonnegative
+from cdt_cli.kernels.polygons import trace
 from cdt_cli.simplify import simplify_polygons
 
 #: Segments per quarter circle of an inflation arc; the radius is scaled by 1/cos(pi/(4*q)).
@@ -52,176 +52,13 @@ _EXACT_SQUARES = 2**22
 #: Masks with more pixels than this report progress stages.
 PROGRESS_PIXELS = 4_000_000
 
-# Directions E, N, W, S in the map's coordinates (x right, y = row index).
-_DX = np.array([1, 0, -1, 0], dtype=np.int64)
-_DY = np.array([0, 1, 0, -1], dtype=np.int64)
-
-
-@njit(cache=True)
-def _is_free(pad: np.ndarray, x: int, y: int, sx: int, sy: int) -> bool:
-    """Whether the pixel touching corner (x, y) on the (sx, sy) side is free (pad has a border)."""
-    col = x if sx > 0 else x - 1
-    row = y if sy > 0 else y - 1
-    return pad[row + 1, col + 1] != 0
-
-
-@njit(cache=True)
-def _horizontal_edges(pad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Boundary edges between vertically adjacent pixels, per corner row (CSR: ptr, column)."""
-    h = pad.shape[0] - 2
-    w = pad.shape[1] - 2
-    ptr = np.zeros(h + 2, dtype=np.int64)
-    for y in range(h + 1):
-        n = 0
-        for c in range(1, w + 1):
-            n += pad[y, c] != pad[y + 1, c]
-        ptr[y + 1] = ptr[y] + n
-    cols = np.empty(ptr[h + 1], dtype=np.int32)
-    for y in range(h + 1):
-        k = ptr[y]
-        for c in range(1, w + 1):
-            if pad[y, c] != pad[y + 1, c]:
-                cols[k] = c - 1
-                k += 1
-    return ptr, cols
-
-
-@njit(cache=True)
-def _edge_index(ptr: np.ndarray, cols: np.ndarray, y: int, c: int) -> int:
-    """Index of the horizontal boundary edge at corner row y, column c."""
-    lo = ptr[y]
-    return lo + np.searchsorted(cols[lo : ptr[y + 1]], c)
-
-
-@njit(cache=True)
-def _trace(pad: np.ndarray, dx: np.ndarray, dy: np.ndarray):
-    """Trace every boundary of the free pixels along pixel corners, free space on the left.
-
-    At a corner where two free pixels touch diagonally the walk turns toward the free pixel it
-    is following, so free pixels never connect through a corner. A walk that comes back to
-    such a corner is cut there into two simple loops, which is how a valid polygon holds a
-    pinch (a hole touching the shell or another hole at one point). Only corners where the
-    direction changes are kept.
-
-    Rows are scanned top down, so a walk first met on an edge with free space below starts a
-    new component (its outer boundary), and one met with free space above is a hole of the
-    component whose boundary was last crossed going down that column. Returns closed loops:
-    coordinates, CSR offsets, the component each loop bounds and twice its signed area.
-    """
-    h = pad.shape[0] - 2
-    w = pad.shape[1] - 2
-    ptr, cols = _horizontal_edges(pad)
-    n_h = len(cols)  # a loop turns at most twice per horizontal edge and has two of them
-    out = np.empty((2 * n_h + n_h // 2 + 1, 2), dtype=np.int32)
-    offsets = np.empty(n_h // 2 + 2, dtype=np.int64)
-    loop_label = np.empty(n_h // 2 + 1, dtype=np.int32)
-    loop_area2 = np.empty(n_h // 2 + 1, dtype=np.int64)
-    stack = np.empty((2 * n_h + 1, 2), dtype=np.int64)
-    owner = np.full(n_h, -1, dtype=np.int32)  # component of each traced horizontal edge
-    column_comp = np.full(w, -1, dtype=np.int32)
-    seen = dict()
-    seen[np.int64(-1)] = np.int64(0)
-    n_out = 0
-    n_loops = 0
-    n_comp = 0
-    offsets[0] = 0
-    serial = 0
-    for y0 in range(h + 1):
-        for k in range(ptr[y0], ptr[y0 + 1]):
-            c = cols[k]
-            below = pad[y0 + 1, c + 1] != 0
-            if owner[k] >= 0:
-                if below:
-                    column_comp[c] = owner[k]
-                continue
-            serial += 1
-            if below:  # free pixel at larger y: walk +x with it on the left
-                x0, d0, lab = c, 0, n_comp
-                n_comp += 1
-                column_comp[c] = lab
-            else:
-                x0, d0, lab = c + 1, 2, column_comp[c]
-            owner[k] = lab
-            x, y, d = x0, y0, d0
-            top = 0
-            while True:
-                x += dx[d]
-                y += dy[d]
-                lft = (d + 1) % 4
-                fl = _is_free(pad, x, y, dx[d] + dx[lft], dy[d] + dy[lft])
-                if not fl:
-                    nd = lft
-                elif _is_free(pad, x, y, dx[d] - dx[lft], dy[d] - dy[lft]):
-                    nd = (d + 3) % 4
-                else:
-                    nd = d
-                if nd != d:
-                    pinch = (not fl) and _is_free(pad, x, y, dx[d] - dx[lft], dy[d] - dy[lft])
-                    cut = -1
-                    if pinch:
-                        key = np.int64(y) * (w + 1) + x
-                        prev = seen.get(key, np.int64(-1))
-                        if prev >= 0 and (prev >> 32) == serial:
-                            cut = prev & 0xFFFFFFFF
-                        else:
-                            seen[key] = (np.int64(serial) << 32) | top
-                    if cut >= 0:
-                        n_out, n_loops = _emit(
-                            stack,
-                            cut,
-                            top,
-                            out,
-                            n_out,
-                            offsets,
-                            n_loops,
-                            loop_label,
-                            loop_area2,
-                            lab,
-                        )
-                        top = cut + 1
-                    else:
-                        stack[top, 0] = x
-                        stack[top, 1] = y
-                        top += 1
-                d = nd
-                if x == x0 and y == y0 and d == d0:
-                    break
-                if d == 0:
-                    owner[_edge_index(ptr, cols, y, x)] = lab
-                elif d == 2:
-                    owner[_edge_index(ptr, cols, y, x - 1)] = lab
-            n_out, n_loops = _emit(
-                stack, 0, top, out, n_out, offsets, n_loops, loop_label, loop_area2, lab
-            )
-    return (out[:n_out], offsets[: n_loops + 1], loop_label[:n_loops], loop_area2[:n_loops], n_comp)
-
-
-@njit(cache=True)
-def _emit(stack, lo, hi, out, n_out, offsets, n_loops, loop_label, loop_area2, lab):
-    """Append stack[lo:hi] as a closed loop; return the new output and loop counts."""
-    area2 = 0
-    for i in range(lo, hi):
-        j = i + 1 if i + 1 < hi else lo
-        area2 += stack[i, 0] * stack[j, 1] - stack[j, 0] * stack[i, 1]
-        out[n_out, 0] = stack[i, 0]
-        out[n_out, 1] = stack[i, 1]
-        n_out += 1
-    out[n_out, 0] = stack[lo, 0]
-    out[n_out, 1] = stack[lo, 1]
-    n_out += 1
-    loop_label[n_loops] = lab
-    loop_area2[n_loops] = area2
-    n_loops += 1
-    offsets[n_loops] = n_out
-    return n_out, n_loops
-
 
 def _exact_polygons(free: np.ndarray) -> np.ndarray:
     """Pixel-exact polygons (array of shapely Polygons), one per 4-connected free component."""
     h, w = free.shape
     pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
     pad[1:-1, 1:-1] = free
-    coords, offsets, label, area2, n_comp = _trace(pad, _DX, _DY)
+    coords, offsets, label, area2, n_comp = trace(pad)
     if n_comp == 0:
         return np.empty(0, dtype=object)
     del pad
