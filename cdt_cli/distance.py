@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import CdtError
-from .kernels.field import fill_runs
+from .kernels.field import fill_rows
 from .kernels.getgoal import Planner
 
 # Row bands per core: a few more than the cores, so that a band of costlier cells does not
@@ -109,19 +109,24 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
     kind = np.dtype(dtype)
     # values are computed in float64 and rounded once, as ``get_goal(...).length`` would be
     work = kind if kind in (np.dtype(np.float32), np.dtype(np.float64)) else np.dtype(np.float64)
-    out = np.full((rows, cols), np.inf, work)
+    out = np.empty((rows, cols), work)  # every row is written by the band that owns it
     xs, ys = grid_centres(grid)
     scale, shift = _grid_affine(grid)
     cell, row, lo, hi = _cell_rows(t, t.corners * scale + shift, grid.shape)
+    row_ptr = np.searchsorted(row, np.arange(rows + 1)).astype(np.int64)
     planner = _planner(init)
     unit = float(m.unit)
-    bands = _bands(row, (hi - lo + 1) * (np.diff(init.candidates.ptr)[cell] + 1))
+    cost = np.bincount(row, (hi - lo + 1) * (np.diff(init.candidates.ptr)[cell] + 1), rows)
 
     def band(span: tuple[int, int]) -> None:
-        fill_runs(planner, xs, ys, cell, row, lo, hi, unit, out, *span)
+        fill_rows(planner, xs, ys, row_ptr, cell, lo, hi, unit, out, *span)
 
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        list(pool.map(band, bands))
+    pool = ThreadPoolExecutor(max_workers=os.cpu_count() or 1)
+    try:
+        for _ in pool.map(band, _bands(cost + cols)):
+            pass
+    finally:  # on an interrupt, bands not yet started are dropped
+        pool.shutdown(cancel_futures=True)
     return out if work == kind else out.astype(kind)
 
 
@@ -145,17 +150,12 @@ def _planner(init):
     return Planner(cells, np.ascontiguousarray(cand.ptr, np.int64), cand.columns)
 
 
-def _bands(row: np.ndarray, work: np.ndarray) -> list[tuple[int, int]]:
-    """Split the runs (sorted by row) into about BANDS_PER_CPU x cpus spans of similar
-    ``work``, cut between rows so that no two spans write the same pixel."""
-    n = len(row)
-    if not n:
-        return []
+def _bands(cost: np.ndarray) -> list[tuple[int, int]]:
+    """Split the rows into about BANDS_PER_CPU x cpus ranges of similar total ``cost``."""
     parts = BANDS_PER_CPU * (os.cpu_count() or 1)
-    total = np.cumsum(work, dtype=np.float64)
+    total = np.cumsum(cost, dtype=np.float64)
     cut = np.searchsorted(total, total[-1] * np.arange(1, parts) / parts)
-    cut = np.searchsorted(row, row[np.minimum(cut, n - 1)])  # back to the start of the row
-    edges = np.unique(np.r_[0, cut, n])
+    edges = np.unique(np.r_[0, cut, len(cost)])
     return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
@@ -187,12 +187,19 @@ def _cell_rows(t, corners: np.ndarray, shape: tuple[int, int]):
     s = np.clip((row - pe[:, 1]) / (qe[:, 1] - pe[:, 1]), 0.0, 1.0)
     x = pe[:, 0] + s * (qe[:, 0] - pe[:, 0])
     key = row * t.n_cells + cell_of[edge]
+    if not len(key):  # no cell meets the grid
+        return (
+            np.zeros(0, np.int32),
+            np.zeros(0, np.int32),
+            np.zeros(0, np.int64),
+            np.zeros(0, np.int64),
+        )
     order = np.argsort(key, kind="stable")
     key, x = key[order], x[order]
-    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else key
-    lo = np.maximum(np.ceil(np.minimum.reduceat(x, first) - eps), 0) if len(key) else x
-    hi = np.minimum(np.floor(np.maximum.reduceat(x, first) + eps), cols - 1) if len(key) else x
-    row, cell = np.divmod(key[first], max(t.n_cells, 1))
+    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    lo = np.maximum(np.ceil(np.minimum.reduceat(x, first) - eps), 0)
+    hi = np.minimum(np.floor(np.maximum.reduceat(x, first) + eps), cols - 1)
+    row, cell = np.divmod(key[first], t.n_cells)
     keep = hi >= lo
     return (
         cell[keep].astype(np.int32),

@@ -9,8 +9,6 @@ import cv2
 import numpy as np
 import pytest
 from cli_run import run_cli
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from cdt_cli.api import build_map
 from cdt_cli.distance import distance_field, grid_centres, map_grid
@@ -123,35 +121,6 @@ def test_unreachable_component_is_inf(tmp_path: Path) -> None:
     # start in the right room: the left room becomes unreachable instead
     other = distance_field(m.set_init((60.0, 5.0)))
     assert np.isinf(other[:, :37]).all() and np.isfinite(other[:, 37:]).all()
-
-
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31 - 1), simplify=st.sampled_from([0.0, 1.0]))
-def test_random_maps_whole_field_equals_batch_get_goal(seed: int, simplify: float) -> None:
-    rng = np.random.default_rng(seed)
-    img = np.full((48, 64), 255, np.uint8)
-    for _ in range(rng.integers(1, 7)):
-        x, y = rng.integers(0, 60), rng.integers(0, 44)
-        img[y : y + rng.integers(2, 14), x : x + rng.integers(2, 14)] = 0
-    free = np.argwhere(img > 0)
-    r, c = free[rng.integers(len(free))]
-    try:
-        m = build_map(_write(img, seed), simplify=simplify)
-        init = m.set_init((c + 0.5, r + 0.5))
-    except CdtError:
-        return  # e.g. the start pixel was cut off by the conservative simplification
-    field = distance_field(init, dtype=np.float64)
-    rows, cols = np.indices(field.shape).reshape(2, -1)
-    ref = init.distances(_centres(m, rows, cols)).reshape(field.shape)
-    assert np.array_equal(np.isfinite(field), np.isfinite(ref))
-    fin = np.isfinite(ref)
-    np.testing.assert_allclose(field[fin], ref[fin], rtol=1e-9)
-
-
-def _write(img: np.ndarray, seed: int) -> Path:
-    path = Path(f"/tmp/cdt-distance-{seed}.png")
-    cv2.imwrite(str(path), img)
-    return path
 
 
 def test_bad_scale_and_shape_are_cdt_errors(tmp_path: Path) -> None:

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.api import build_map
-from cdt_cli.distance import distance_field, grid_centres, map_grid
+from cdt_cli.distance import Grid, distance_field, distance_on_grid, grid_centres, map_grid
 from cdt_cli.errors import CdtError
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
@@ -115,3 +115,20 @@ def test_random_maps_every_centre_equals_get_goal(seed: int, simplify: float, sc
     field = distance_field(init, scale=scale, dtype=np.float64)
     rows, cols = np.indices(field.shape).reshape(2, -1)
     _assert_field_is_get_goal(init, field, rows, cols, scale)
+
+
+def test_any_grid_equals_get_goal_and_is_inf_off_the_map(tmp_path: Path) -> None:
+    """A grid that overhangs the map (negative origin, odd step), and one beside it."""
+    img = np.full((40, 60), 255, np.uint8)
+    img[10:30, 20:24] = 0
+    img[5:9, 40:52] = 0
+    cv2.imwrite(str(tmp_path / "m.png"), img)
+    init = build_map(tmp_path / "m.png").set_init((5.5, 20.5))
+    over = Grid((-10.25, -7.5), 0.75, (80, 110))
+    field = distance_on_grid(init, over, dtype=np.float64)
+    xs, ys = grid_centres(over)
+    pts = np.column_stack([np.tile(xs, len(ys)), np.repeat(ys, len(xs))])
+    assert np.array_equal(field.ravel(), init.distances(pts))
+    assert np.isinf(field).any() and np.isfinite(field).any()
+    beside = distance_on_grid(init, Grid((100.0, 0.0), 1.0, (10, 10)))
+    assert beside.dtype == np.float32 and np.isinf(beside).all()

@@ -43,12 +43,12 @@ cdef inline double in_cell(Planner p, Py_ssize_t cell, double x, double y) noexc
     return length
 
 
-def fill_runs(
+def fill_rows(
     Planner planner,
     const double[::1] xs,
     const double[::1] ys,
+    const long long[::1] row_ptr,
     const int[::1] run_cell,
-    const int[::1] run_row,
     const long long[::1] run_lo,
     const long long[::1] run_hi,
     double unit,
@@ -56,20 +56,22 @@ def fill_runs(
     Py_ssize_t first,
     Py_ssize_t last,
 ):
-    """Write ``unit`` x GetGoal's length into ``out[row, lo:hi + 1]`` for runs first..last - 1
-    (cell, row, lo, hi); the GIL is released, so row bands run in parallel threads."""
-    cdef Py_ssize_t i, c, a, b, cell, r
+    """Fill rows first..last - 1 of ``out``: inf, then ``unit`` x GetGoal's length on each of
+    the row's runs ``row_ptr[r]..row_ptr[r + 1] - 1`` (cell, first and last column). The GIL
+    is released, so bands of rows run in parallel threads (and touch their own memory first)."""
+    cdef Py_ssize_t r, i, c, a, b, cell
     cdef double y
     with nogil:
-        for i in range(first, last):
-            cell, r = run_cell[i], run_row[i]
-            a, b = run_lo[i], run_hi[i]
+        for r in range(first, last):
+            out[r, :] = INFINITY
             y = ys[r]
-            while a <= b and not strictly_inside(planner, cell, xs[a], y):
-                out[r, a] = <floating>(located(planner, xs[a], y) * unit)
-                a += 1
-            while b >= a and not strictly_inside(planner, cell, xs[b], y):
-                out[r, b] = <floating>(located(planner, xs[b], y) * unit)
-                b -= 1
-            for c in range(a, b + 1):
-                out[r, c] = <floating>(in_cell(planner, cell, xs[c], y) * unit)
+            for i in range(row_ptr[r], row_ptr[r + 1]):
+                cell, a, b = run_cell[i], run_lo[i], run_hi[i]
+                while a <= b and not strictly_inside(planner, cell, xs[a], y):
+                    out[r, a] = <floating>(located(planner, xs[a], y) * unit)
+                    a += 1
+                while b >= a and not strictly_inside(planner, cell, xs[b], y):
+                    out[r, b] = <floating>(located(planner, xs[b], y) * unit)
+                    b -= 1
+                for c in range(a, b + 1):
+                    out[r, c] = <floating>(in_cell(planner, cell, xs[c], y) * unit)
