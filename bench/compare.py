@@ -604,9 +604,6 @@ def main(argv=None) -> None:
     started, t0 = datetime.datetime.now(datetime.timezone.utc), time.perf_counter()
     rows, jobs = [], []
     todo = cases(a.quick, a.maps)
-    if todo:  # numba's compiled code loads on first use: keep that out of the first figures
-        m = cdt_cli.build_map(ROOT / "maps" / "maze.png")
-        m.set_init((50, 50)).get_goal((950, 950))
     for case in todo:
         print(f"{case['name']} ...", file=sys.stderr, flush=True)
         row, job = bench_map(case, cfg)

@@ -87,3 +87,22 @@ def test_every_stage_runs_from_a_read_only_install_without_home(tmp_path):
     lengths = np.array([float(r["length"]) if r["length"] else np.inf for r in rows])
     np.testing.assert_array_equal(lengths, want)  # CSV prints round-trip floats
     assert np.isfinite(want).sum() > len(goals) // 2
+
+
+def test_no_stage_compiles_at_run_time():
+    """Building, SetInit, GetGoal (single and batched), the distance field and export import no
+    run-time compiler: every kernel was compiled at install."""
+    code = (
+        "import sys, numpy as np, cdt_cli\n"
+        f"m = cdt_cli.build_map({str(ROOT / 'maps' / 'trap.png')!r}, inflate=2)\n"
+        "i = m.set_init(m.snap((100.0, 100.0)))\n"
+        "i.get_goal(m.snap((900.0, 900.0)))\n"
+        "i.distances(np.random.default_rng(0).uniform(0, 1000, (10000, 2)))\n"
+        "i.distance_field()\n"
+        "jit = [k for k in ('numba', 'llvmlite', 'pyximport') if k in sys.modules]\n"
+        "print(jit)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
+    )
+    assert done.stdout.strip() == "[]", done.stdout + done.stderr

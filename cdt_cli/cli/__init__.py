@@ -2,7 +2,7 @@
 
 Every subcommand is a typer command on one click group (cdt_cli.cli.params holds the options
 typer cannot declare and the shared option groups). Only the subcommand being run is imported,
-so answering a goal loads no OpenCV, shapely or numba.
+so answering a goal loads no OpenCV or shapely.
 """
 
 from __future__ import annotations
