@@ -33,12 +33,23 @@ cdef inline int orient_filter(
         return -1
     if (ax == px or by == py) and (ay == py or bx == px):
         return 0
-    if (
-        fabs(left) + fabs(right) < LATTICE_PRODUCT
-        and floor(ax) == ax and floor(ay) == ay and floor(bx) == bx and floor(by) == by
-        and floor(px) == px and floor(py) == py
-    ):
-        return (det > 0) - (det < 0)
+    cdef double k = 1.0
+    while k <= 8.0:
+        # on a lattice of step 1 / k (pixel corners, centres, a field at a finer scale), the
+        # scaled coordinates are integers, and when their products stay below 2^52 every
+        # operation on them is exact: the sign is that of the scaled determinant
+        if (
+            floor(k * ax) == k * ax and floor(k * ay) == k * ay
+            and floor(k * bx) == k * bx and floor(k * by) == k * by
+            and floor(k * px) == k * px and floor(k * py) == k * py
+        ):
+            left = (k * ax - k * px) * (k * by - k * py)
+            right = (k * ay - k * py) * (k * bx - k * px)
+            if fabs(left) + fabs(right) < LATTICE_PRODUCT:
+                det = left - right
+                return (det > 0) - (det < 0)
+            return UNSURE
+        k *= 2.0
     return UNSURE
 
 
