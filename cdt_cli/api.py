@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .budget import DEFAULT_MAX_VERTICES
 from .errors import CdtError, FileFormatError
 from .formats import cdtinit
 from .formats.cdtmap import check_map_meta, load_locator_arrays
@@ -514,12 +515,14 @@ def build_map(
     method: str | None = None,
     close: int = 0,
     max_pixels: int = DEFAULT_MAX_PIXELS,
+    max_vertices: int = DEFAULT_MAX_VERTICES,
     progress=None,
 ) -> Map:
     """build-map: read a map file and build its convex-dissection topology graph.
 
     ``close``: closing radius in pixels that merges speckle (rasters only); ``max_pixels``:
-    rasters with more pixels are refused before they are decoded.
+    rasters with more pixels are refused before they are decoded; ``max_vertices``: maps whose
+    free space has more vertices are refused once they are counted (``cdt_cli.budget``).
     """
     from .build import build_topology, summary
     from .dissection import DEFAULT_METHOD
@@ -539,7 +542,12 @@ def build_map(
     t_read = time.perf_counter() - t0
     method = method or DEFAULT_METHOD
     topo, local, times = build_topology(
-        src, simplify=simplify, inflate=inflate, method=method, progress=progress
+        src,
+        simplify=simplify,
+        inflate=inflate,
+        method=method,
+        max_vertices=max_vertices,
+        progress=progress,
     )
     t1 = time.perf_counter()
     loc = Locator.build(topo)

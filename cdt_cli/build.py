@@ -10,6 +10,9 @@ import math
 import time
 from collections.abc import Callable
 
+import numpy as np
+
+from .budget import DEFAULT_MAX_VERTICES, check_max_vertices, check_vertices
 from .dissection import DEFAULT_METHOD, dissect
 from .errors import CdtError, finite_nonnegative
 from .frame import Frame
@@ -24,6 +27,7 @@ def build_topology(
     simplify: float | None = None,
     inflate: float = 0.0,
     method: str = DEFAULT_METHOD,
+    max_vertices: int = DEFAULT_MAX_VERTICES,
     progress: Callable[[str], None] | None = None,
 ) -> tuple[Topology, Frame, dict[str, float]]:
     """The convex-dissection topology of a map in its local frame, that frame, and seconds per
@@ -33,8 +37,10 @@ def build_topology(
     own coordinates, so that a map in UTM metres or at a scale of 1e-6 is planned exactly like
     the same map in pixels. ``simplify`` is in pixels for rasters (default 1) and in the map's
     units for GeoJSON (default 0: planned exactly as given); ``inflate`` (robot radius) is in
-    the map's units.
+    the map's units. A map with more than ``max_vertices`` free-space vertices is refused as
+    soon as they are counted (``cdt_cli.budget``).
     """
+    max_vertices = check_max_vertices(max_vertices)
     inflate = finite_nonnegative(inflate, "--inflate")
     if simplify is not None:
         simplify = finite_nonnegative(simplify, "--simplify")
@@ -58,15 +64,22 @@ def build_topology(
                 f"no free space left after inflation by the robot radius {inflate:g} {units} "
                 f"(largest radius that fits: {e.largest * unit:g} {units})"
             ) from None
+        check_vertices(
+            vertex_count(polys), max_vertices, raster=True, when="after tracing and simplifying"
+        )
         h, w = source.occupied.shape
         bounds = (0.0, 0.0, float(w), float(h))
     else:
         import shapely
 
+        given = vertex_count(shapely.get_parts(source.free_space))
+        if not simplify:  # nothing will drop vertices: refuse before any geometry work
+            check_vertices(given, max_vertices, raster=False, when="as read")
         free = shapely.transform(source.free_space, frame.to_pixel)
         polys = free_space_from_geometry(
             free, simplify=(simplify or 0.0) / unit, inflate=inflate / unit
         )
+        check_vertices(vertex_count(polys), max_vertices, raster=False, when="after simplifying")
         bounds = tuple(float(v) for v in free.bounds)
     times["polygons"] = time.perf_counter() - t0
     if not polys:
@@ -78,6 +91,17 @@ def build_topology(
     topo = dissect(polys, bounds, method=method)
     times["dissection"] = time.perf_counter() - t1
     return topo, frame, times
+
+
+def vertex_count(polys) -> int:
+    """Distinct vertices of polygons: their coordinates less each ring's closing repeat."""
+    import shapely
+
+    polys = np.asarray(polys, dtype=object)
+    if not len(polys):
+        return 0
+    rings = len(polys) + int(shapely.get_num_interior_rings(polys).sum())
+    return int(shapely.get_num_coordinates(polys).sum()) - rings
 
 
 def local_frame(source: Source) -> Frame:

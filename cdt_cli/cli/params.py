@@ -246,6 +246,12 @@ def _default_max_pixels() -> int:
     return DEFAULT_MAX_PIXELS
 
 
+def _default_max_vertices() -> int:
+    from cdt_cli.budget import DEFAULT_MAX_VERTICES
+
+    return DEFAULT_MAX_VERTICES
+
+
 #: build-map's options, shared with plan (values as build_map's keyword arguments)
 BUILD_OPTIONS: dict[str, tuple[type, object]] = {
     "occupied_thresh": (
@@ -318,6 +324,15 @@ BUILD_OPTIONS: dict[str, tuple[type, object]] = {
             metavar="N",
             help="Refuse images with more pixels than N, before decoding them (about 3.5 "
             "bytes of memory a pixel).",
+        ),
+    ),
+    "max_vertices": (
+        int,
+        typer.Option(
+            _default_max_vertices(),
+            metavar="N",
+            help="Refuse maps whose free space has more vertices than N, once traced or read "
+            "(about 2.5 kB of memory a vertex; see docs/robustness.md).",
         ),
     ),
 }

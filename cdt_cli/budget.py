@@ -1,0 +1,51 @@
+"""The memory budget of a build: bytes per pixel and per vertex, and the vertex limit.
+
+A build's peak memory is bounded by the input: about 3.5 bytes a raster pixel (reading,
+occupancy, tracing; docs/robustness.md) plus BYTES_PER_VERTEX a free-space vertex (the
+polygons, the dissection, point location and the saved map), both measured. The number of
+vertices is known only once the boundaries are traced and simplified (rasters) or the GeoJSON
+is read, so that is where a map over ``max_vertices`` is refused, before the dissection
+allocates by vertices.
+Only the standard library here: the command line imports this to declare its options.
+"""
+
+from __future__ import annotations
+
+import operator
+
+from cdt_cli.errors import CdtError
+
+#: Measured peak bytes per free-space vertex of build-map (and of set-init), rounded up.
+BYTES_PER_VERTEX = 2500
+#: Default --max-vertices: BYTES_PER_VERTEX times this is under 4 GB.
+DEFAULT_MAX_VERTICES = 1_500_000
+
+
+def check_max_vertices(max_vertices: int) -> int:
+    """``max_vertices`` if it is a positive whole number, else a CdtError naming the option."""
+    try:
+        if isinstance(max_vertices, bool):
+            raise TypeError
+        max_vertices = operator.index(max_vertices)  # int or numpy integer
+    except TypeError:
+        raise CdtError(f"--max-vertices must be a whole number, got {max_vertices!r}") from None
+    if max_vertices < 1:
+        raise CdtError(f"--max-vertices must be positive, got {max_vertices}")
+    return max_vertices
+
+
+def check_vertices(count: int, max_vertices: int, *, raster: bool, when: str) -> None:
+    """A CdtError saying how big the map is and what helps when it has over ``max_vertices``
+    vertices (``when`` says at which point they were counted)."""
+    if count <= max_vertices:
+        return
+    helps = (
+        "--close PX to merge speckle, a larger --simplify EPS"
+        if raster
+        else "a larger --simplify EPS (map units)"
+    )
+    raise CdtError(
+        f"the free space has {count:,} vertices {when}, more than --max-vertices "
+        f"{max_vertices:,} (about {BYTES_PER_VERTEX:,} bytes a vertex); {helps}, or a larger "
+        "--max-vertices if the machine has the memory"
+    )

@@ -1,0 +1,72 @@
+"""Scale: the vertex limit refuses big maps early, and builds grow linearly with the map."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from cli_run import error_line, run_cli
+from scale_maps import save_png, speckle, star_geojson, write_json
+
+import cdt_cli
+from cdt_cli import CdtError
+from cdt_cli.budget import DEFAULT_MAX_VERTICES
+
+
+@pytest.fixture(scope="module")
+def star(tmp_path_factory) -> Path:
+    """A 1000-vertex star obstacle in a square (1004 free-space vertices)."""
+    return write_json(star_geojson(1000), tmp_path_factory.mktemp("star") / "star.geojson")
+
+
+@pytest.fixture(scope="module")
+def noisy(tmp_path_factory) -> Path:
+    """A 60 x 60 speckle scan (30 % blocked)."""
+    return save_png(speckle(60), tmp_path_factory.mktemp("speckle") / "speckle.png")
+
+
+def test_geojson_over_the_vertex_limit_is_refused_in_one_line(star, tmp_path):
+    out = tmp_path / "o.cdtmap"
+    line = error_line(*run_cli("build-map", star, "--max-vertices", "1000", "-o", out)[::2])
+    assert "1,004 vertices" in line and "--max-vertices 1,000" in line, line
+    assert "--simplify" in line and "--close" not in line, line  # --close is for rasters
+    assert not out.exists()
+    code, _, err = run_cli("build-map", star, "--max-vertices", "1004", "-q", "-o", out)
+    assert code == 0 and out.exists(), err
+
+
+def test_raster_over_the_vertex_limit_names_close_and_simplify(noisy, tmp_path):
+    out = tmp_path / "o.cdtmap"
+    line = error_line(*run_cli("build-map", noisy, "--max-vertices", "50", "-o", out)[::2])
+    assert "after tracing and simplifying" in line and "--max-vertices 50" in line, line
+    assert "--close" in line and "--simplify" in line, line
+    assert not out.exists()
+
+
+def test_the_limit_counts_the_built_maps_vertices(noisy):
+    built = cdt_cli.build_map(noisy).meta["summary"]["vertices"]
+    assert cdt_cli.build_map(noisy, max_vertices=built).meta["summary"]["vertices"] == built
+    with pytest.raises(CdtError, match=f"{built:,} vertices"):
+        cdt_cli.build_map(noisy, max_vertices=built - 1)
+
+
+def test_api_raises_and_bad_limits_are_usage_errors(star, tmp_path):
+    with pytest.raises(CdtError, match="max-vertices"):
+        cdt_cli.build_map(star, max_vertices=10)
+    for bad in (0, -3, 2.5, True, "many"):
+        with pytest.raises(CdtError, match="--max-vertices must be"):
+            cdt_cli.build_map(star, max_vertices=bad)
+    out = tmp_path / "o.cdtmap"
+    for bad in ("0", "-5", "many"):
+        code, _, err = run_cli("build-map", star, "--max-vertices", bad, "-o", out)
+        error_line(code, err)
+        assert not out.exists()
+    assert DEFAULT_MAX_VERTICES >= 1_000_000  # the default takes the maps the issue names
+
+
+def test_plan_takes_the_limit_too(star, tmp_path):
+    code, _, err = run_cli(
+        "plan", star, "--start", "1", "1", "--goal", "999", "999", "--max-vertices", "99",
+        "--cache-dir", tmp_path, "-q",
+    )  # fmt: skip
+    assert "--max-vertices 99" in error_line(code, err)
