@@ -1,0 +1,202 @@
+"""Scale: build-map and set-init on speckled rasters and large GeoJSON maps, time and peak RSS.
+
+Run from the repo root: ``python bench/bench_scale.py`` prints issue #12's figures (speckle 30 %
+at 1000^2 and 2000^2: build time, peak RSS, set-init on the 1000^2; a 50k-vertex star
+obstacle: .cdtmap size and build time) next to the issue's targets. ``--profile`` instead
+prints the per-stage table of docs/profile.md ("End to end"): speckle 1000^2, stars of 10k,
+20k and 50k vertices and 10k small square obstacles. Every command runs as a fresh
+``python -m cdt_cli`` process (peak RSS is that process's ru_maxrss), ``--timeout`` seconds at
+most; the build's own stage times come from ``--json``, the sub-stages from its progress
+lines on stderr, time-stamped as they arrive.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from tests.scale_maps import save_png, speckle, squares_geojson, star_geojson, write_json  # noqa: E402
+
+#: Address-space cap of every command (bytes): a run that would take the machine's memory
+#: fails instead (set by --mem-limit).
+MEM_LIMIT = [8 << 30]
+
+
+def _cap_memory() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (MEM_LIMIT[0], MEM_LIMIT[0]))
+
+
+def run(args: list[str], timeout: float) -> dict:
+    """One cdt command in a fresh process: its seconds, peak RSS (MiB), JSON output and the
+    progress lines of stderr with the second each arrived at (None on a timeout)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    t0 = time.perf_counter()
+    p = subprocess.Popen(
+        [sys.executable, "-m", "cdt_cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=_cap_memory,
+    )
+    lines: list[tuple[float, str]] = []
+
+    def read_stderr() -> None:
+        for line in p.stderr:
+            lines.append((time.perf_counter() - t0, line.rstrip("\n")))
+
+    reader = threading.Thread(target=read_stderr, daemon=True)
+    reader.start()
+    timer = threading.Timer(timeout, p.kill)
+    timer.start()
+    out = p.stdout.read()
+    _, status, usage = os.wait4(p.pid, 0)
+    timer.cancel()
+    reader.join(5)
+    seconds = time.perf_counter() - t0
+    code = os.waitstatus_to_exitcode(status)
+    result = {
+        "code": code,
+        "seconds": seconds,
+        "rss_mib": usage.ru_maxrss / 1024,
+        "stderr": lines,
+        "json": None,
+    }
+    if code == 0:
+        result["json"] = json.loads(out)
+    return result
+
+
+def build_and_init(source: Path, start: tuple[float, float], timeout: float) -> dict:
+    """build-map then set-init (``--snap``) on one input; their run() results and file size."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cdtmap = Path(tmp) / "m.cdtmap"
+        build = run(["build-map", str(source), "-o", str(cdtmap), "--json"], timeout)
+        init = None
+        size = cdtmap.stat().st_size if cdtmap.exists() else None
+        if build["code"] == 0:
+            cmd = ["set-init", str(cdtmap), "--start", f"{start[0]:g}", f"{start[1]:g}"]
+            init = run([*cmd, "--snap", "-o", str(Path(tmp) / "i.cdtinit"), "--json"], timeout)
+    return {"build": build, "init": init, "cdtmap_bytes": size}
+
+
+def inputs(folder: Path, which: list[str]) -> dict[str, tuple[Path, tuple[float, float]]]:
+    """The named inputs written into ``folder``, each with a start point."""
+    made = {}
+    for name in which:
+        kind, _, size = name.partition("-")
+        if kind == "speckle":
+            n = int(size)
+            made[name] = (save_png(speckle(n), folder / f"{name}.png"), (n / 2, n / 2))
+        elif kind == "star":
+            doc = star_geojson(int(size.rstrip("k")) * 1000)
+            made[name] = (write_json(doc, folder / f"{name}.geojson"), (1.0, 1.0))
+        elif kind == "squares":
+            doc = squares_geojson(int(size.rstrip("k")) * 1000)
+            made[name] = (write_json(doc, folder / f"{name}.geojson"), (1.0, 1.0))
+        else:
+            raise SystemExit(f"unknown input {name}")
+    return made
+
+
+def _stages(r: dict) -> str:
+    """The build's stage seconds from its JSON, and its progress lines' arrival times."""
+    if r["json"] is None:
+        return f"exit {r['code']} after {r['seconds']:.1f} s"
+    parts = [f"{k} {v:.2f}" for k, v in r["json"]["seconds"].items() if k != "total"]
+    return ", ".join(parts)
+
+
+def profile(names: list[str], timeout: float) -> None:
+    print(
+        "| input | vertices | cells | build s | build stages (s) | build peak RSS MiB |"
+        " .cdtmap MB | set-init s | set-init peak RSS MiB |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (path, start) in inputs(Path(tmp), names).items():
+            r = build_and_init(path, start, timeout)
+            b, i = r["build"], r["init"]
+            s = b["json"] or {}
+            init_s = f"{i['seconds']:.1f} ({_stages(i)})" if i else "-"
+            init_rss = f"{i['rss_mib']:.0f}" if i else "-"
+            size = f"{r['cdtmap_bytes'] / 1e6:.1f}" if r["cdtmap_bytes"] else "-"
+            print(
+                f"| {name} | {s.get('vertices', '-')} | {s.get('cells', '-')} "
+                f"| {b['seconds']:.1f} | {_stages(b)} | {b['rss_mib']:.0f} | {size} "
+                f"| {init_s} | {init_rss} |",
+                flush=True,
+            )
+            for t, line in b["stderr"]:
+                print(f"    build {t:7.2f} s  {line}", file=sys.stderr)
+
+
+TARGETS = {
+    "speckle-1000": ("build <= 10 s, peak RSS <= 4 GB", 10.0),
+    "speckle-2000": ("build <= 40 s, peak RSS <= 4 GB", 40.0),
+    "star-50k": (".cdtmap <= 60 MB, build <= 30 s", 30.0),
+}
+
+
+def figures(timeout: float) -> None:
+    print("| input | build s | build peak RSS MiB | .cdtmap MB | set-init s | target | met |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (path, start) in inputs(Path(tmp), list(TARGETS)).items():
+            target, limit = TARGETS[name]
+            r = build_and_init(path, start, timeout)
+            b, i = r["build"], r["init"]
+            ok = b["code"] == 0 and b["seconds"] <= limit
+            if name.startswith("speckle"):
+                ok = ok and b["rss_mib"] <= 4 * 1024
+            size = r["cdtmap_bytes"] / 1e6 if r["cdtmap_bytes"] else None
+            if name.startswith("star"):
+                ok = ok and size is not None and size <= 60
+            built = (
+                f"{b['seconds']:.1f}"
+                if b["code"] == 0
+                else f"exit {b['code']} at {b['seconds']:.0f}"
+            )
+            init = "-"
+            if i is not None and name == "speckle-1000":
+                init = f"{i['seconds']:.2f}" if i["code"] == 0 else f"exit {i['code']}"
+            print(
+                f"| {name} | {built} | {b['rss_mib']:.0f} | "
+                f"{'-' if size is None else f'{size:.1f}'} | {init} | {target} | "
+                f"{'yes' if ok else 'no'} |",
+                flush=True,
+            )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--profile", action="store_true", help="the per-stage table instead")
+    ap.add_argument(
+        "--inputs",
+        nargs="*",
+        default=["speckle-1000", "star-10k", "star-20k", "star-50k", "squares-10k"],
+        help="inputs of --profile (speckle-N, star-Nk, squares-Nk)",
+    )
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds per command")
+    ap.add_argument("--mem-limit", type=float, default=8.0, help="GiB of address space a command")
+    a = ap.parse_args()
+    MEM_LIMIT[0] = int(a.mem_limit * (1 << 30))
+    if a.profile:
+        profile(a.inputs, a.timeout)
+    else:
+        figures(a.timeout)
+
+
+if __name__ == "__main__":
+    main()
