@@ -23,6 +23,8 @@ from .topology import Topology
 # and offset computed from the edge, then a x + b y - c): 16 ulps of |x| + |y| + 2 |corner|,
 # several times the worst case, so a point beyond it is on that side exactly.
 PLANE_ERROR = 16 * 2.0**-52
+#: Buckets an edge may cross on average (in rows plus columns) before the grid is made coarser.
+BOUNDARY_BUCKETS = 8
 
 
 @dataclass(eq=False)
@@ -70,32 +72,57 @@ class Locator:
 
     @classmethod
     def build(cls, topo: Topology) -> Locator:
-        xy = topo.corners[topo.cell_corners]
-        counts = np.diff(topo.cell_ptr)
-        cell_of = np.repeat(np.arange(topo.n_cells), counts)
-        lo = np.full((topo.n_cells, 2), np.inf)
-        hi = np.full((topo.n_cells, 2), -np.inf)
-        np.minimum.at(lo, cell_of, xy)
-        np.maximum.at(hi, cell_of, xy)
+        """The grid, with each cell listed in every bucket the cell itself meets.
+
+        Listing a cell in the buckets of its bounding box instead costs cells x box area: a
+        star obstacle's long thin fan cells each span hundreds of buckets (a 10k-vertex star
+        gave 12 million entries). Here each cell is rasterised row by row (its x-extent in
+        every bucket row, from its edges clipped to the row), and the grid is made coarser
+        until the cells' boundaries cross at most ``BOUNDARY_BUCKETS`` buckets an edge: the
+        lists then hold at most one entry a bucket (cells are interior-disjoint) plus a few an
+        edge, linear in the map's size whatever the shape of its cells.
+        """
+        edges = cell_edges(topo)
+        edge_cell = np.repeat(np.arange(topo.n_cells), np.diff(topo.cell_ptr))
+        lo = np.minimum(edges[:, :2], edges[:, 2:])
+        hi = np.maximum(edges[:, :2], edges[:, 2:])
         bmin, bmax = lo.min(axis=0), hi.max(axis=0)
         extent = float(max(bmax[0] - bmin[0], bmax[1] - bmin[1]))
         n = int(np.clip(np.sqrt(topo.n_cells) * 2, 1, 2048))
+        # the edges' L1 length in buckets grows linearly with n: shrink n until it fits
+        length = float((hi - lo).sum()) / extent if extent > 0 else 0.0
+        if length * n > BOUNDARY_BUCKETS * len(edges):
+            n = max(1, int(BOUNDARY_BUCKETS * len(edges) / length))
         size = extent / n * (1 + 1e-9) if extent > 0 else 1.0
         nx = int(np.floor((bmax[0] - bmin[0]) / size)) + 1
         ny = int(np.floor((bmax[1] - bmin[1]) / size)) + 1
-        # a cell is listed in every bucket its closed bounding box meets; a point's bucket is
-        # computed by the same monotone float operations, so a point in the box never falls
-        # in a bucket that does not list the cell
-        i0 = np.floor((lo - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
-        i1 = np.floor((hi - bmin) / size).astype(np.int64).clip(0, [nx - 1, ny - 1])
-        spans = (i1 - i0 + 1).prod(axis=1)
-        owner = np.repeat(np.arange(topo.n_cells), spans)
-        k = np.arange(spans.sum()) - np.repeat(np.cumsum(spans) - spans, spans)
-        w = (i1 - i0 + 1)[owner, 0]
-        bx = i0[owner, 0] + k % w
-        by = i0[owner, 1] + k // w
-        bucket = by * nx + bx
-        order = np.argsort(bucket, kind="stable")
+        # every float step below errs by far less than this margin, so a point of a cell is in
+        # the widened range of its bucket row, and floor((x - origin) / size), monotone in x,
+        # puts it in a listed bucket whatever its rounding
+        margin = 1e-6 * size + 16 * float(np.spacing(np.abs(edges).max()))
+        row0 = _index(lo[:, 1] - margin, bmin[1], size, ny)
+        row1 = _index(hi[:, 1] + margin, bmin[1], size, ny)
+        rows = row1 - row0 + 1
+        e = np.repeat(np.arange(len(edges)), rows)
+        row = np.arange(rows.sum()) - np.repeat(np.cumsum(rows) - rows, rows) + row0[e]
+        y0 = np.maximum(lo[e, 1], bmin[1] + row * size - margin)
+        y1 = np.minimum(hi[e, 1], bmin[1] + (row + 1) * size + margin)
+        xa, xb = _x_at(edges[e], y0, 0.0), _x_at(edges[e], y1, 1.0)
+        col0 = _index(np.minimum(xa, xb) - margin, bmin[0], size, nx)
+        col1 = _index(np.maximum(xa, xb) + margin, bmin[0], size, nx)
+        # a convex cell's x-extent in a row is that of its edges' parts in the row
+        key = edge_cell[e] * ny + row
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+        first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        c0 = np.minimum.reduceat(col0[order], first)
+        c1 = np.maximum.reduceat(col1[order], first)
+        cell, row = np.divmod(key[first], ny)
+        spans = c1 - c0 + 1
+        owner = np.repeat(cell, spans)
+        bucket = np.arange(spans.sum()) - np.repeat(np.cumsum(spans) - spans, spans)
+        bucket += np.repeat(row * nx + c0, spans)
+        order = np.argsort(bucket, kind="stable")  # cells in id order within a bucket
         bucket_ptr = np.zeros(nx * ny + 1, dtype=np.int64)
         np.add.at(bucket_ptr, bucket + 1, 1)
         return cls(
@@ -105,7 +132,7 @@ class Locator:
             bucket_ptr=np.cumsum(bucket_ptr),
             bucket_cells=owner[order].astype(np.int32),
             cell_ptr=np.asarray(topo.cell_ptr, dtype=np.int64),
-            edge_xy=cell_edges(topo),
+            edge_xy=edges,
         )
 
     def locate(self, pts: np.ndarray) -> np.ndarray:
@@ -156,6 +183,20 @@ class Locator:
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
         return sorted(self.locate_one(float(pt[0]), float(pt[1])))
+
+
+def _index(v: np.ndarray, origin: float, size: float, n: int) -> np.ndarray:
+    """The bucket index of each coordinate along one axis, clipped to the grid."""
+    return np.floor((v - origin) / size).astype(np.int64).clip(0, n - 1)
+
+
+def _x_at(edges: np.ndarray, y: np.ndarray, flat: float) -> np.ndarray:
+    """x of each edge at height y (clamped to the edge); a horizontal edge gives the point at
+    parameter ``flat`` (0 at the lower row bound, 1 at the upper: both its ends)."""
+    ax, ay, bx, by = edges.T
+    dy = by - ay
+    t = np.divide(y - ay, dy, out=np.full_like(y, flat), where=dy != 0).clip(0.0, 1.0)
+    return ax + t * (bx - ax)
 
 
 def _planes(edges: np.ndarray) -> np.ndarray:

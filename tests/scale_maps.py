@@ -46,13 +46,14 @@ def _square(x0: float, y0: float, x1: float, y1: float) -> list:
     return [[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]
 
 
-def star_geojson(vertices: int) -> dict:
-    """One star obstacle of ``vertices`` vertices inside a 1000 x 1000 square domain."""
+def star_geojson(vertices: int, r_in: float = 200.0) -> dict:
+    """One star obstacle of ``vertices`` vertices (tips at radius 400, notches at ``r_in``)
+    inside a 1000 x 1000 square domain."""
     return {
         "type": "FeatureCollection",
         "features": [
             _feature("boundary", _square(0, 0, 1000, 1000)),
-            _feature("obstacle", star_ring(vertices)),
+            _feature("obstacle", star_ring(vertices, r_in=r_in)),
         ],
     }
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import tracemalloc
+from itertools import pairwise
 from pathlib import Path
 
 import pytest
@@ -10,7 +12,7 @@ from scale_maps import save_png, speckle, star_geojson, write_json
 
 import cdt_cli
 from cdt_cli import CdtError
-from cdt_cli.budget import DEFAULT_MAX_VERTICES
+from cdt_cli.budget import BYTES_PER_VERTEX, DEFAULT_MAX_VERTICES
 
 
 @pytest.fixture(scope="module")
@@ -70,3 +72,31 @@ def test_plan_takes_the_limit_too(star, tmp_path):
         "--cache-dir", tmp_path, "-q",
     )  # fmt: skip
     assert "--max-vertices 99" in error_line(code, err)
+
+
+def _star_build(vertices: int, folder: Path) -> tuple[int, int, int]:
+    """(vertices, .cdtmap bytes, traced peak bytes of build_map + save) of a star obstacle.
+
+    Notches at radius 380 keep GEOS's validity checks of the input fast (deep thin spikes make
+    them quadratic); the dissection is the same fan of thin cells from the square's corners."""
+    src = write_json(star_geojson(vertices, r_in=380.0), folder / f"star{vertices}.geojson")
+    out = folder / f"star{vertices}.cdtmap"
+    tracemalloc.start()
+    try:
+        m = cdt_cli.build_map(src)
+        m.save(out)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    return m.meta["summary"]["vertices"], out.stat().st_size, peak
+
+
+def test_map_size_and_build_memory_are_linear_in_vertices(tmp_path):
+    cdt_cli.build_map(write_json(star_geojson(200), tmp_path / "warm.geojson"))  # load kernels
+    runs = [_star_build(n, tmp_path) for n in (10_000, 20_000, 40_000)]
+    for (v0, size0, peak0), (v1, size1, peak1) in pairwise(runs):
+        assert v1 > 1.9 * v0
+        assert size1 / size0 <= 2.5, (v0, size0, v1, size1)
+        assert peak1 / peak0 <= 2.5, (v0, peak0, v1, peak1)
+    v, size, peak = runs[-1]
+    assert size <= 200 * v and peak <= BYTES_PER_VERTEX * v, (v, size, peak)
