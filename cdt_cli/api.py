@@ -529,6 +529,9 @@ def build_map(
     from .input import read_source
 
     t0 = time.perf_counter()
+    if progress is not None:
+        named = isinstance(source, (str, os.PathLike))
+        progress(f"reading {Path(source).name}" if named else "reading the map")
     src = read_source(
         source,
         occupied_thresh=occupied_thresh,
@@ -550,6 +553,8 @@ def build_map(
         progress=progress,
     )
     t1 = time.perf_counter()
+    if progress is not None:
+        progress("point location")
     loc = Locator.build(topo)
     times = {"read": t_read, **times, "point_location": time.perf_counter() - t1}
     params = {

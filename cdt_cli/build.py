@@ -48,6 +48,8 @@ def build_topology(
     t0 = time.perf_counter()
     frame = local_frame(source)
     unit = abs(frame.scale[0])
+    if progress is not None:
+        progress("tracing and simplifying free-space boundaries")
     if source.occupied is not None:
         try:
             polys = free_space_from_mask(
@@ -85,7 +87,7 @@ def build_topology(
     if not polys:
         what = "after inflation by the robot radius" if inflate > 0 else "in the map"
         raise CdtError(f"no free space left {what}")
-    if progress is not None and sum(len(p.exterior.coords) for p in polys) > 20000:
+    if progress is not None:
         progress("convex dissection")
     t1 = time.perf_counter()
     topo = dissect(polys, bounds, method=method)

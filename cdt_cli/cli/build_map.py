@@ -30,9 +30,11 @@ def build_map(
 
     output_path(output, ".cdtmap", inputs=(source,))
     t0 = time.perf_counter()
-    m = build_from(source, progress=progress_printer(quiet), **build_kwargs(build))
-    t1 = time.perf_counter()
-    m.save(output)
+    with progress_printer(quiet) as progress:
+        m = build_from(source, progress=progress, **build_kwargs(build))
+        t1 = time.perf_counter()
+        progress(f"writing {output.name}")
+        m.save(output)
     seconds = {
         **m.meta["seconds"],
         "write": time.perf_counter() - t1,

@@ -213,14 +213,11 @@ def parse_goal_line(where: str, n: int, text: str) -> tuple[float, float]:
 
 
 def progress_printer(quiet: bool):
-    """A progress callback writing one line per stage to stderr (None when quiet)."""
-    if quiet:
-        return None
+    """The stages of a command on stderr, those over about a second (silent when quiet):
+    a live line in a terminal, plain lines otherwise (``cdt_cli.progress``)."""
+    from cdt_cli.progress import Stages
 
-    def report(message: str) -> None:
-        print(f"cdt: {message}...", file=sys.stderr, flush=True)
-
-    return report
+    return Stages(enabled=not quiet)
 
 
 def print_json(obj: object) -> None:

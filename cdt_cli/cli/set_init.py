@@ -12,8 +12,8 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import output_path, print_json, print_table
-from cdt_cli.cli.params import JSON, flag, output_option, point_option
+from cdt_cli.cli.options import output_path, print_json, print_table, progress_printer
+from cdt_cli.cli.params import JSON, QUIET, flag, output_option, point_option
 
 
 def set_init(
@@ -27,6 +27,7 @@ def set_init(
     snap: bool = flag(
         "--snap", help="Move a start outside free space to the nearest free point (and say so)."
     ),
+    quiet: bool = QUIET,
     json_out: bool = JSON,
 ) -> None:
     """Compute the optimal encoding set of every cutline for a start (SetInit).
@@ -38,12 +39,16 @@ def set_init(
 
     output_path(output, ".cdtinit", inputs=(map_file,))
     points = list(start)
-    t0 = time.perf_counter()
-    m = load_map(map_file)
-    t_load = time.perf_counter() - t0
-    init = m.set_init(points[0] if len(points) == 1 else points, snap=snap)
-    t1 = time.perf_counter()
-    init.save(output)
+    with progress_printer(quiet) as progress:
+        t0 = time.perf_counter()
+        progress(f"loading {map_file.name}")
+        m = load_map(map_file)
+        t_load = time.perf_counter() - t0
+        progress(f"SetInit from {len(points)} starts" if len(points) > 1 else "SetInit")
+        init = m.set_init(points[0] if len(points) == 1 else points, snap=snap)
+        t1 = time.perf_counter()
+        progress(f"writing {output.name}")
+        init.save(output)
     s = init.stats
     _say_snapped(s.get("snapped_from"), init)
     seconds = {"load": t_load, "set_init": s["seconds"], "write": time.perf_counter() - t1}

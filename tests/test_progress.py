@@ -1,0 +1,88 @@
+"""Progress on stderr: slow stages as plain lines off a terminal, a live line on one, and
+nothing with --quiet."""
+
+from __future__ import annotations
+
+import io
+import re
+import time
+
+import pytest
+from cli_run import run_cli
+from data_paths import MAPS
+
+from cdt_cli.progress import Stages
+
+MAZE = MAPS / "maze.png"
+LINE = re.compile(r"^cdt: (.+) \.\.\. (\d+\.\d) s$")
+
+
+def _stages(err: str) -> list[str]:
+    lines = err.strip().splitlines()
+    assert all(LINE.match(ln) for ln in lines), err
+    return [LINE.match(ln).group(1) for ln in lines]
+
+
+def test_build_and_set_init_print_their_stages_as_plain_lines(tmp_path, monkeypatch):
+    monkeypatch.setenv("CDT_PROGRESS_SECONDS", "0")  # show every stage, however quick
+    out = tmp_path / "maze.cdtmap"
+    code, _, err = run_cli("build-map", MAZE, "-o", out)
+    assert code == 0, err
+    assert _stages(err) == [
+        "reading maze.png",
+        "tracing and simplifying free-space boundaries",
+        "convex dissection",
+        "point location",
+        "writing maze.cdtmap",
+    ]
+    assert "\r" not in err and "\033" not in err  # not a terminal: no live line
+    code, _, err = run_cli("set-init", out, "--start", "15", "15", "-o", tmp_path / "i.cdtinit")
+    assert code == 0, err
+    assert _stages(err) == ["loading maze.cdtmap", "SetInit", "writing i.cdtinit"]
+
+
+@pytest.mark.parametrize("command", ["build-map", "set-init"])
+def test_quiet_prints_nothing(tmp_path, monkeypatch, command):
+    monkeypatch.setenv("CDT_PROGRESS_SECONDS", "0")
+    cdtmap = tmp_path / "maze.cdtmap"
+    assert run_cli("build-map", MAZE, "-q", "-o", cdtmap)[0] == 0
+    args = (MAZE, "-o", tmp_path / "m.cdtmap")
+    if command == "set-init":
+        args = (cdtmap, "--start", "15", "15", "-o", tmp_path / "i.cdtinit")
+    code, _, err = run_cli(command, *args, "-q")
+    assert code == 0 and err == "", err
+
+
+def test_quick_stages_are_not_shown():
+    stream = io.StringIO()
+    with Stages(stream=stream, live=False) as progress:
+        progress.threshold = 0.5
+        progress("quick")
+        progress("also quick")
+    assert stream.getvalue() == ""
+    with Stages(stream=stream, live=False) as progress:
+        progress.threshold = 0.05
+        progress("slow")
+        time.sleep(0.1)
+        progress("quick")
+    assert _stages(stream.getvalue()) == ["slow"]
+
+
+def test_a_terminal_gets_a_live_line_that_an_error_clears():
+    stream = io.StringIO()
+    with Stages(stream=stream, live=True) as progress:
+        progress.threshold = 0.0
+        progress("slow stage")
+        time.sleep(0.5)
+    text = stream.getvalue()
+    redraws = text.split("\r\033[K")
+    assert len(redraws) > 2 and all("slow stage ... " in r for r in redraws[1:-1]), text
+    assert re.search(r"cdt: \[ *=== *\] slow stage", text), text
+    assert _stages(redraws[-1]) == ["slow stage"]  # the final line stays, with its time
+    stream = io.StringIO()
+    with pytest.raises(RuntimeError), Stages(stream=stream, live=True) as progress:
+        progress.threshold = 0.0
+        progress("failing stage")
+        time.sleep(0.3)
+        raise RuntimeError
+    assert stream.getvalue().endswith("\r\033[K")  # cleared: the error message starts a line
