@@ -24,9 +24,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # a plain folder: site-packages may hold a "tests"
 
-from tests.scale_maps import save_png, speckle, squares_geojson, star_geojson, write_json  # noqa: E402
+from scale_maps import save_png, speckle, squares_geojson, star_geojson, write_json  # noqa: E402
 
 #: Address-space cap of every command (bytes): a run that would take the machine's memory
 #: fails instead (set by --mem-limit).
@@ -78,17 +78,21 @@ def run(args: list[str], timeout: float) -> dict:
     return result
 
 
-def build_and_init(source: Path, start: tuple[float, float], timeout: float) -> dict:
-    """build-map then set-init (``--snap``) on one input; their run() results and file size."""
+def build_and_init(
+    source: Path, start: tuple[float, float], timeout: float, *, init: bool = True
+) -> dict:
+    """build-map then (if ``init``) set-init (``--snap``) on one input; their run() results
+    and the map file's size."""
     with tempfile.TemporaryDirectory() as tmp:
         cdtmap = Path(tmp) / "m.cdtmap"
         build = run(["build-map", str(source), "-o", str(cdtmap), "--json"], timeout)
-        init = None
         size = cdtmap.stat().st_size if cdtmap.exists() else None
-        if build["code"] == 0:
+        result = {"build": build, "init": None, "cdtmap_bytes": size}
+        if init and build["code"] == 0:
             cmd = ["set-init", str(cdtmap), "--start", f"{start[0]:g}", f"{start[1]:g}"]
-            init = run([*cmd, "--snap", "-o", str(Path(tmp) / "i.cdtinit"), "--json"], timeout)
-    return {"build": build, "init": init, "cdtmap_bytes": size}
+            out = str(Path(tmp) / "i.cdtinit")
+            result["init"] = run([*cmd, "--snap", "-o", out, "--json"], timeout)
+    return result
 
 
 def inputs(folder: Path, which: list[str]) -> dict[str, tuple[Path, tuple[float, float]]]:
@@ -150,12 +154,15 @@ TARGETS = {
 
 
 def figures(timeout: float) -> None:
-    print("| input | build s | build peak RSS MiB | .cdtmap MB | set-init s | target | met |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| input | build s | build stages (s) | build peak RSS MiB | .cdtmap MB "
+        "| set-init s (stages), peak RSS | target | met |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for name, (path, start) in inputs(Path(tmp), list(TARGETS)).items():
             target, limit = TARGETS[name]
-            r = build_and_init(path, start, timeout)
+            r = build_and_init(path, start, timeout, init=name == "speckle-1000")
             b, i = r["build"], r["init"]
             ok = b["code"] == 0 and b["seconds"] <= limit
             if name.startswith("speckle"):
@@ -169,10 +176,10 @@ def figures(timeout: float) -> None:
                 else f"exit {b['code']} at {b['seconds']:.0f}"
             )
             init = "-"
-            if i is not None and name == "speckle-1000":
-                init = f"{i['seconds']:.2f}" if i["code"] == 0 else f"exit {i['code']}"
+            if i is not None:
+                init = f"{i['seconds']:.1f} ({_stages(i)}), {i['rss_mib']:.0f} MiB"
             print(
-                f"| {name} | {built} | {b['rss_mib']:.0f} | "
+                f"| {name} | {built} | {_stages(b)} | {b['rss_mib']:.0f} | "
                 f"{'-' if size is None else f'{size:.1f}'} | {init} | {target} | "
                 f"{'yes' if ok else 'no'} |",
                 flush=True,

@@ -15,10 +15,12 @@ import operator
 
 from cdt_cli.errors import CdtError
 
-#: Measured peak bytes per free-space vertex of build-map (and of set-init), rounded up.
+#: Peak bytes per free-space vertex of build-map, the most measured (GeoJSON, where GEOS reads
+#: the input; about 1 kB on rasters), rounded up.
 BYTES_PER_VERTEX = 2500
-#: Default --max-vertices: BYTES_PER_VERTEX times this is under 4 GB.
-DEFAULT_MAX_VERTICES = 1_500_000
+#: Default --max-vertices: at most about 6 GB (2.5 GB on a raster); a 30 % speckle scan of
+#: 2000 x 2000 pixels (2.3 million vertices) fits.
+DEFAULT_MAX_VERTICES = 2_500_000
 
 
 def check_max_vertices(max_vertices: int) -> int:

@@ -51,6 +51,13 @@ def build_topology(
     if progress is not None:
         progress("tracing and simplifying free-space boundaries")
     if source.occupied is not None:
+        if inflate == 0:  # inflation merges obstacles: then only the traced count is known
+            check_vertices(
+                raster_vertex_floor(source.occupied),
+                max_vertices,
+                raster=True,
+                when="or more (counted before tracing)",
+            )
         try:
             polys = free_space_from_mask(
                 source.occupied,
@@ -104,6 +111,40 @@ def vertex_count(polys) -> int:
         return 0
     rings = len(polys) + int(shapely.get_num_interior_rings(polys).sum())
     return int(shapely.get_num_coordinates(polys).sum()) - rings
+
+
+#: Pixels per strip of ``raster_vertex_floor`` (bounds its temporary arrays, about 8 B each).
+_STRIP_PIXELS = 1 << 22
+
+
+def raster_vertex_floor(blocked: np.ndarray) -> int:
+    """At least this many free-space vertices come out of tracing and simplifying ``blocked``,
+    found in one pass over its 2 x 2 windows, before tracing allocates anything by vertices.
+
+    Free space is traced as 4-connected free pixels, obstacles as 8-connected blocked pixels
+    (corner contacts block) framed by blocked pixels (outside the image). The Euler number E
+    of that framed blocked set (Gray's bit quads: windows with one, three, or two diagonal
+    blocked pixels) is C - F, its components less the free components it encloses; the free
+    space then has F exterior rings and C - 1 holes, E + 2F - 1 >= E + 1 rings (F >= 1 when
+    any pixel is free). Simplification keeps every ring (it only gives free space up, never
+    drops or joins an obstacle) with 3 vertices at least, hence 3 (E + 1).
+    """
+    h, w = blocked.shape
+    step = max(1, _STRIP_PIXELS // (w + 2))
+    q1 = q3 = qd = 0
+    for r in range(-1, h, step):  # window rows r, r + 1 of the image framed by blocked pixels
+        lo, hi = max(r, 0), min(r + step + 1, h)
+        rows = np.ones((min(r + step + 1, h + 1) - r, w + 2), dtype=np.uint8)
+        rows[lo - r : hi - r, 1:-1] = blocked[lo:hi]
+        a, b, c, d = rows[:-1, :-1], rows[:-1, 1:], rows[1:, :-1], rows[1:, 1:]
+        s = a + b + c + d
+        q1 += int(np.count_nonzero(s == 1))
+        q3 += int(np.count_nonzero(s == 3))
+        qd += int(np.count_nonzero((s == 2) & (a == d)))
+    # of the windows straddling the frame's outer edge only its 4 corners count (one pixel)
+    q1 += 4
+    euler = (q1 - q3 - 2 * qd) // 4
+    return 3 * max(euler + 1, 0)
 
 
 def local_frame(source: Source) -> Frame:

@@ -25,6 +25,7 @@ from .topology import Topology
 PLANE_ERROR = 16 * 2.0**-52
 #: Buckets an edge may cross on average (in rows plus columns) before the grid is made coarser.
 BOUNDARY_BUCKETS = 8
+_CHUNK = 1 << 16  # (edge, row) pairs rasterised at a time
 
 
 @dataclass(eq=False)
@@ -100,38 +101,32 @@ class Locator:
         # the widened range of its bucket row, and floor((x - origin) / size), monotone in x,
         # puts it in a listed bucket whatever its rounding
         margin = 1e-6 * size + 16 * float(np.spacing(np.abs(edges).max()))
+        grid = (bmin, size, nx, ny, margin)
         row0 = _index(lo[:, 1] - margin, bmin[1], size, ny)
-        row1 = _index(hi[:, 1] + margin, bmin[1], size, ny)
-        rows = row1 - row0 + 1
-        e = np.repeat(np.arange(len(edges)), rows)
-        row = np.arange(rows.sum()) - np.repeat(np.cumsum(rows) - rows, rows) + row0[e]
-        y0 = np.maximum(lo[e, 1], bmin[1] + row * size - margin)
-        y1 = np.minimum(hi[e, 1], bmin[1] + (row + 1) * size + margin)
-        xa, xb = _x_at(edges[e], y0, 0.0), _x_at(edges[e], y1, 1.0)
-        col0 = _index(np.minimum(xa, xb) - margin, bmin[0], size, nx)
-        col1 = _index(np.maximum(xa, xb) + margin, bmin[0], size, nx)
-        # a convex cell's x-extent in a row is that of its edges' parts in the row
-        key = edge_cell[e] * ny + row
-        order = np.argsort(key, kind="stable")
-        key = key[order]
-        first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-        c0 = np.minimum.reduceat(col0[order], first)
-        c1 = np.maximum.reduceat(col1[order], first)
-        cell, row = np.divmod(key[first], ny)
+        rows = _index(hi[:, 1] + margin, bmin[1], size, ny) - row0 + 1
+        # cells in chunks of about _CHUNK (edge, row) pairs bound the temporary arrays
+        cell_ptr = np.asarray(topo.cell_ptr, dtype=np.int64)
+        pairs = np.cumsum(np.add.reduceat(rows, cell_ptr[:-1]))
+        cuts = np.searchsorted(pairs, np.arange(_CHUNK, pairs[-1], _CHUNK), side="right")
+        chunks = np.unique(np.r_[0, cuts, topo.n_cells])
+        parts = [
+            _row_spans(edges, edge_cell, lo, hi, row0, rows, grid, cell_ptr[a], cell_ptr[b])
+            for a, b in zip(chunks[:-1], chunks[1:], strict=True)
+        ]
+        cell, row, c0, c1 = (np.concatenate(p) for p in zip(*parts, strict=True))
         spans = c1 - c0 + 1
-        owner = np.repeat(cell, spans)
+        owner = np.repeat(cell.astype(np.int32), spans)
         bucket = np.arange(spans.sum()) - np.repeat(np.cumsum(spans) - spans, spans)
-        bucket += np.repeat(row * nx + c0, spans)
+        bucket += np.repeat(row.astype(np.int64) * nx + c0, spans)
         order = np.argsort(bucket, kind="stable")  # cells in id order within a bucket
-        bucket_ptr = np.zeros(nx * ny + 1, dtype=np.int64)
-        np.add.at(bucket_ptr, bucket + 1, 1)
+        counts = np.bincount(bucket, minlength=nx * ny)
         return cls(
             origin=bmin.astype(np.float64),
             size=float(size),
             shape=(nx, ny),
-            bucket_ptr=np.cumsum(bucket_ptr),
-            bucket_cells=owner[order].astype(np.int32),
-            cell_ptr=np.asarray(topo.cell_ptr, dtype=np.int64),
+            bucket_ptr=np.r_[0, np.cumsum(counts)].astype(np.int64),
+            bucket_cells=owner[order],
+            cell_ptr=cell_ptr,
             edge_xy=edges,
         )
 
@@ -183,6 +178,29 @@ class Locator:
     def cells_at(self, pt: tuple[float, float]) -> list[int]:
         """Every cell whose closure holds the point (a point on a cutline or corner has several)."""
         return sorted(self.locate_one(float(pt[0]), float(pt[1])))
+
+
+def _row_spans(edges, edge_cell, lo, hi, row0, rows, grid, e0: int, e1: int):
+    """(cell, row, first column, last column) of every bucket row the cells of edges
+    e0..e1-1 meet (whole cells), sorted by cell and row: a convex cell's x-extent in a row is
+    that of its edges' parts clipped to the row, widened by the grid's margin."""
+    origin, size, nx, ny, margin = grid
+    counts = rows[e0:e1]
+    e = np.repeat(np.arange(e0, e1), counts)
+    row = np.arange(len(e)) - np.repeat(np.cumsum(counts) - counts, counts) + row0[e]
+    y0 = np.maximum(lo[e, 1], origin[1] + row * size - margin)
+    y1 = np.minimum(hi[e, 1], origin[1] + (row + 1) * size + margin)
+    xa, xb = _x_at(edges[e], y0, 0.0), _x_at(edges[e], y1, 1.0)
+    col0 = _index(np.minimum(xa, xb) - margin, origin[0], size, nx)
+    col1 = _index(np.maximum(xa, xb) + margin, origin[0], size, nx)
+    key = edge_cell[e] * ny + row
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    cell, row = np.divmod(key[first], ny)
+    c0 = np.minimum.reduceat(col0[order], first)
+    c1 = np.maximum.reduceat(col1[order], first)
+    return tuple(a.astype(np.int32) for a in (cell, row, c0, c1))
 
 
 def _index(v: np.ndarray, origin: float, size: float, n: int) -> np.ndarray:

@@ -6,6 +6,7 @@ import tracemalloc
 from itertools import pairwise
 from pathlib import Path
 
+import numpy as np
 import pytest
 from cli_run import error_line, run_cli
 from scale_maps import save_png, speckle, star_geojson, write_json
@@ -13,6 +14,7 @@ from scale_maps import save_png, speckle, star_geojson, write_json
 import cdt_cli
 from cdt_cli import CdtError
 from cdt_cli.budget import BYTES_PER_VERTEX, DEFAULT_MAX_VERTICES
+from cdt_cli.build import vertex_count
 
 
 @pytest.fixture(scope="module")
@@ -39,10 +41,14 @@ def test_geojson_over_the_vertex_limit_is_refused_in_one_line(star, tmp_path):
 
 def test_raster_over_the_vertex_limit_names_close_and_simplify(noisy, tmp_path):
     out = tmp_path / "o.cdtmap"
-    line = error_line(*run_cli("build-map", noisy, "--max-vertices", "50", "-o", out)[::2])
-    assert "after tracing and simplifying" in line and "--max-vertices 50" in line, line
+    limit = cdt_cli.build_map(noisy).meta["summary"]["vertices"] - 1  # passes the first count
+    code, _, err = run_cli("build-map", noisy, "--max-vertices", str(limit), "-o", out)
+    line = error_line(code, err)
+    assert "after tracing and simplifying" in line and f"--max-vertices {limit:,}" in line, line
     assert "--close" in line and "--simplify" in line, line
     assert not out.exists()
+    line = error_line(*run_cli("build-map", noisy, "--max-vertices", "50", "-o", out)[::2])
+    assert "counted before tracing" in line and "--close" in line, line
 
 
 def test_the_limit_counts_the_built_maps_vertices(noisy):
@@ -100,3 +106,36 @@ def test_map_size_and_build_memory_are_linear_in_vertices(tmp_path):
         assert peak1 / peak0 <= 2.5, (v0, peak0, v1, peak1)
     v, size, peak = runs[-1]
     assert size <= 200 * v and peak <= BYTES_PER_VERTEX * v, (v, size, peak)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_count_before_tracing_never_exceeds_the_traced_one(seed):
+    """raster_vertex_floor is a lower bound (so refusing on it is never wrong): speckle of
+    density 0.1-0.4, and its Euler number matches the components labelled one by one."""
+    from scipy import ndimage
+
+    from cdt_cli.build import raster_vertex_floor
+    from cdt_cli.polygons import free_space_from_mask
+
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        h, w = (int(v) for v in rng.integers(20, 120, 2))
+        blocked = rng.random((h, w)) < rng.uniform(0.1, 0.4)
+        framed = np.pad(blocked, 1, constant_values=True)
+        obstacles = ndimage.label(framed, structure=np.ones((3, 3)))[1]
+        free = ndimage.label(~framed)[1]
+        floor = raster_vertex_floor(blocked)
+        assert floor == 3 * max(obstacles - free + 1, 0)
+        for eps in (0.0, 1.0, 3.0):
+            assert floor <= vertex_count(free_space_from_mask(blocked, simplify=eps))
+
+
+def test_a_speckled_raster_is_refused_before_tracing(noisy, monkeypatch):
+    import cdt_cli.build
+
+    def not_traced(*args, **kwargs):
+        raise AssertionError("traced a map the count before tracing refuses")
+
+    monkeypatch.setattr(cdt_cli.build, "free_space_from_mask", not_traced)
+    with pytest.raises(CdtError, match=r"vertices or more \(counted before tracing\)"):
+        cdt_cli.build_map(noisy, max_vertices=100)
