@@ -153,14 +153,14 @@ TARGETS = {
 }
 
 
-def figures(timeout: float) -> None:
+def figures(names: list[str], timeout: float) -> None:
     print(
         "| input | build s | build stages (s) | build peak RSS MiB | .cdtmap MB "
         "| set-init s (stages), peak RSS | target | met |"
     )
     print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
-        for name, (path, start) in inputs(Path(tmp), list(TARGETS)).items():
+        for name, (path, start) in inputs(Path(tmp), names).items():
             target, limit = TARGETS[name]
             r = build_and_init(path, start, timeout, init=name == "speckle-1000")
             b, i = r["build"], r["init"]
@@ -192,17 +192,22 @@ def main() -> None:
     ap.add_argument(
         "--inputs",
         nargs="*",
-        default=["speckle-1000", "star-10k", "star-20k", "star-50k", "squares-10k"],
-        help="inputs of --profile (speckle-N, star-Nk, squares-Nk)",
+        default=None,
+        help="inputs (speckle-N, star-Nk, squares-Nk); default: the issue's (with --profile: "
+        "speckle-1000, star-10k, star-20k, star-50k, squares-10k); the figures take those of "
+        "the issue's targets only",
     )
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per command")
     ap.add_argument("--mem-limit", type=float, default=8.0, help="GiB of address space a command")
     a = ap.parse_args()
     MEM_LIMIT[0] = int(a.mem_limit * (1 << 30))
     if a.profile:
-        profile(a.inputs, a.timeout)
+        profile(
+            a.inputs or ["speckle-1000", "star-10k", "star-20k", "star-50k", "squares-10k"],
+            a.timeout,
+        )
     else:
-        figures(a.timeout)
+        figures([n for n in a.inputs or TARGETS if n in TARGETS], a.timeout)
 
 
 if __name__ == "__main__":

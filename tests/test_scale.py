@@ -8,13 +8,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from cli_run import error_line, run_cli
 from scale_maps import save_png, speckle, star_geojson, write_json
+from shapely.geometry import Polygon, box
 
 import cdt_cli
 from cdt_cli import CdtError
 from cdt_cli.budget import BYTES_PER_VERTEX, DEFAULT_MAX_VERTICES
 from cdt_cli.build import vertex_count
+from cdt_cli.input.geojson import free_space_of
 
 
 @pytest.fixture(scope="module")
@@ -139,3 +142,36 @@ def test_a_speckled_raster_is_refused_before_tracing(noisy, monkeypatch):
     monkeypatch.setattr(cdt_cli.build, "free_space_from_mask", not_traced)
     with pytest.raises(CdtError, match=r"vertices or more \(counted before tracing\)"):
         cdt_cli.build_map(noisy, max_vertices=100)
+
+
+def _boundary_and(*obstacles) -> dict:
+    """A GeoJSON map: the 10 x 10 square minus the given shapely polygons."""
+
+    def feature(role: str, poly) -> dict:
+        rings = [[list(p) for p in r.coords] for r in (poly.exterior, *poly.interiors)]
+        return {
+            "type": "Feature",
+            "properties": {"role": role},
+            "geometry": {"type": "Polygon", "coordinates": rings},
+        }
+
+    features = [feature("boundary", box(0, 0, 10, 10))]
+    features += [feature("obstacle", o) for o in obstacles]
+    return {"type": "FeatureCollection", "features": features}
+
+
+@pytest.mark.parametrize(
+    "obstacles",
+    [
+        (box(1, 1, 2, 2), box(3, 3, 4, 4)),  # strictly inside, apart: become holes directly
+        (box(1, 1, 3, 3), box(2, 2, 4, 4)),  # overlapping: merged first
+        (box(1, 1, 2, 2), box(2, 2, 3, 3)),  # touching at a corner: a closed pinch
+        (box(0, 0, 2, 2), box(5, 5, 6, 6)),  # touching the boundary: the overlay
+        (Polygon(box(1, 1, 9, 9).exterior, [box(2, 2, 8, 8).exterior.coords]),),  # with a hole
+    ],
+)
+def test_obstacles_as_holes_give_the_overlays_free_space(obstacles):
+    got = free_space_of(_boundary_and(*obstacles))
+    want = box(0, 0, 10, 10).difference(shapely.union_all(obstacles))
+    assert got.is_valid and got.symmetric_difference(want).area == 0
+    assert len(got.geoms) == len(shapely.get_parts(want))

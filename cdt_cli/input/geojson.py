@@ -91,6 +91,20 @@ def _polygonal(geom: shapely.Geometry) -> shapely.Geometry:
     return shapely.union_all(parts) if parts else Polygon()
 
 
+def _minus(space: shapely.Geometry, obstacles: shapely.Geometry) -> shapely.Geometry:
+    """The boundary's area minus the obstacles. Obstacles strictly inside it and without holes
+    of their own (the usual map) simply become its holes; GEOS's overlay would node every edge
+    against the others, which takes seconds on an obstacle with thousands of thin spikes."""
+    parts = shapely.get_parts(obstacles)
+    if (
+        isinstance(space, Polygon)
+        and not shapely.get_num_interior_rings(parts).any()
+        and shapely.contains_properly(space, obstacles)
+    ):
+        return Polygon(space.exterior, [*space.interiors, *(p.exterior for p in parts)])
+    return space.difference(obstacles)
+
+
 def _as_multipolygon(geom: shapely.Geometry) -> MultiPolygon:
     """Counter-clockwise shells and clockwise holes, no empty parts.
 
@@ -146,7 +160,7 @@ def free_space_of(doc: Any) -> MultiPolygon:
             for j, g in obstacles
         ]
         if blocked:
-            space = space.difference(shapely.union_all(blocked))
+            space = _minus(space, shapely.union_all(blocked))
     elif free:
         space = shapely.union_all(
             [_geometry(g, f"free (feature {j})", ("Polygon", "MultiPolygon")) for j, g in free]
