@@ -155,10 +155,10 @@ TARGETS = {
 
 def figures(names: list[str], timeout: float) -> None:
     print(
-        "| input | build s | build stages (s) | build peak RSS MiB | .cdtmap MB "
+        "| input | vertices | build s | build stages (s) | build peak RSS MiB | .cdtmap MB "
         "| set-init s (stages), peak RSS | target | met |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for name, (path, start) in inputs(Path(tmp), names).items():
             target, limit = TARGETS[name]
@@ -179,7 +179,8 @@ def figures(names: list[str], timeout: float) -> None:
             if i is not None:
                 init = f"{i['seconds']:.1f} ({_stages(i)}), {i['rss_mib']:.0f} MiB"
             print(
-                f"| {name} | {built} | {_stages(b)} | {b['rss_mib']:.0f} | "
+                f"| {name} | {(b['json'] or {}).get('vertices', '-')} | {built} | {_stages(b)} "
+                f"| {b['rss_mib']:.0f} | "
                 f"{'-' if size is None else f'{size:.1f}'} | {init} | {target} | "
                 f"{'yes' if ok else 'no'} |",
                 flush=True,
