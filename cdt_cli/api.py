@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .budget import DEFAULT_MAX_VERTICES
 from .errors import CdtError, FileFormatError
 from .formats import cdtinit
 from .formats.cdtmap import check_map_meta, load_locator_arrays
@@ -506,18 +507,23 @@ def build_map(
     method: str | None = None,
     close: int = 0,
     max_pixels: int = DEFAULT_MAX_PIXELS,
+    max_vertices: int = DEFAULT_MAX_VERTICES,
     progress=None,
 ) -> Map:
     """build-map: read a map file and build its convex-dissection topology graph.
 
     ``close``: closing radius in pixels that merges speckle (rasters only); ``max_pixels``:
-    rasters with more pixels are refused before they are decoded.
+    rasters with more pixels are refused before they are decoded; ``max_vertices``: maps whose
+    free space has more vertices are refused once they are counted (``cdt_cli.budget``).
     """
     from .build import build_topology, summary
     from .dissection import DEFAULT_METHOD
     from .input import read_source
 
     t0 = time.perf_counter()
+    if progress is not None:
+        named = isinstance(source, (str, os.PathLike))
+        progress(f"reading {Path(source).name}" if named else "reading the map")
     src = read_source(
         source,
         occupied_thresh=occupied_thresh,
@@ -531,9 +537,16 @@ def build_map(
     t_read = time.perf_counter() - t0
     method = method or DEFAULT_METHOD
     topo, local, times = build_topology(
-        src, simplify=simplify, inflate=inflate, method=method, progress=progress
+        src,
+        simplify=simplify,
+        inflate=inflate,
+        method=method,
+        max_vertices=max_vertices,
+        progress=progress,
     )
     t1 = time.perf_counter()
+    if progress is not None:
+        progress("point location")
     loc = Locator.build(topo)
     times = {"read": t_read, **times, "point_location": time.perf_counter() - t1}
     params = {

@@ -10,6 +10,9 @@ import math
 import time
 from collections.abc import Callable
 
+import numpy as np
+
+from .budget import DEFAULT_MAX_VERTICES, check_max_vertices, check_vertices
 from .dissection import DEFAULT_METHOD, dissect
 from .errors import CdtError, finite_nonnegative
 from .frame import Frame
@@ -24,6 +27,7 @@ def build_topology(
     simplify: float | None = None,
     inflate: float = 0.0,
     method: str = DEFAULT_METHOD,
+    max_vertices: int = DEFAULT_MAX_VERTICES,
     progress: Callable[[str], None] | None = None,
 ) -> tuple[Topology, Frame, dict[str, float]]:
     """The convex-dissection topology of a map in its local frame, that frame, and seconds per
@@ -33,8 +37,10 @@ def build_topology(
     own coordinates, so that a map in UTM metres or at a scale of 1e-6 is planned exactly like
     the same map in pixels. ``simplify`` is in pixels for rasters (default 1) and in the map's
     units for GeoJSON (default 0: planned exactly as given); ``inflate`` (robot radius) is in
-    the map's units.
+    the map's units. A map with more than ``max_vertices`` free-space vertices is refused as
+    soon as they are counted (``cdt_cli.budget``).
     """
+    max_vertices = check_max_vertices(max_vertices)
     inflate = finite_nonnegative(inflate, "--inflate")
     if simplify is not None:
         simplify = finite_nonnegative(simplify, "--simplify")
@@ -42,7 +48,16 @@ def build_topology(
     t0 = time.perf_counter()
     frame = local_frame(source)
     unit = abs(frame.scale[0])
+    if progress is not None:
+        progress("tracing and simplifying free-space boundaries")
     if source.occupied is not None:
+        if inflate == 0:  # inflation merges obstacles: then only the traced count is known
+            check_vertices(
+                raster_vertex_floor(source.occupied),
+                max_vertices,
+                raster=True,
+                when="or more (counted before tracing)",
+            )
         try:
             polys = free_space_from_mask(
                 source.occupied,
@@ -58,26 +73,78 @@ def build_topology(
                 f"no free space left after inflation by the robot radius {inflate:g} {units} "
                 f"(largest radius that fits: {e.largest * unit:g} {units})"
             ) from None
+        check_vertices(
+            vertex_count(polys), max_vertices, raster=True, when="after tracing and simplifying"
+        )
         h, w = source.occupied.shape
         bounds = (0.0, 0.0, float(w), float(h))
     else:
         import shapely
 
+        given = vertex_count(shapely.get_parts(source.free_space))
+        if not simplify:  # nothing will drop vertices: refuse before any geometry work
+            check_vertices(given, max_vertices, raster=False, when="as read")
         free = shapely.transform(source.free_space, frame.to_pixel)
         polys = free_space_from_geometry(
             free, simplify=(simplify or 0.0) / unit, inflate=inflate / unit
         )
+        check_vertices(vertex_count(polys), max_vertices, raster=False, when="after simplifying")
         bounds = tuple(float(v) for v in free.bounds)
     times["polygons"] = time.perf_counter() - t0
     if not polys:
         what = "after inflation by the robot radius" if inflate > 0 else "in the map"
         raise CdtError(f"no free space left {what}")
-    if progress is not None and sum(len(p.exterior.coords) for p in polys) > 20000:
+    if progress is not None:
         progress("convex dissection")
     t1 = time.perf_counter()
     topo = dissect(polys, bounds, method=method, valid=True)  # free_space_from_* checked them
     times["dissection"] = time.perf_counter() - t1
     return topo, frame, times
+
+
+def vertex_count(polys) -> int:
+    """Distinct vertices of polygons: their coordinates less each ring's closing repeat."""
+    import shapely
+
+    polys = np.asarray(polys, dtype=object)
+    if not len(polys):
+        return 0
+    rings = len(polys) + int(shapely.get_num_interior_rings(polys).sum())
+    return int(shapely.get_num_coordinates(polys).sum()) - rings
+
+
+#: Pixels per strip of ``raster_vertex_floor`` (bounds its temporary arrays, about 8 B each).
+_STRIP_PIXELS = 1 << 22
+
+
+def raster_vertex_floor(blocked: np.ndarray) -> int:
+    """At least this many free-space vertices come out of tracing and simplifying ``blocked``,
+    found in one pass over its 2 x 2 windows, before tracing allocates anything by vertices.
+
+    Free space is traced as 4-connected free pixels, obstacles as 8-connected blocked pixels
+    (corner contacts block) framed by blocked pixels (outside the image). The Euler number E
+    of that framed blocked set (Gray's bit quads: windows with one, three, or two diagonal
+    blocked pixels) is C - F, its components less the free components it encloses; the free
+    space then has F exterior rings and C - 1 holes, E + 2F - 1 >= E + 1 rings (F >= 1 when
+    any pixel is free). Simplification keeps every ring (it only gives free space up, never
+    drops or joins an obstacle) with 3 vertices at least, hence 3 (E + 1).
+    """
+    h, w = blocked.shape
+    step = max(1, _STRIP_PIXELS // (w + 2))
+    q1 = q3 = qd = 0
+    for r in range(-1, h, step):  # window rows r, r + 1 of the image framed by blocked pixels
+        lo, hi = max(r, 0), min(r + step + 1, h)
+        rows = np.ones((min(r + step + 1, h + 1) - r, w + 2), dtype=np.uint8)
+        rows[lo - r : hi - r, 1:-1] = blocked[lo:hi]
+        a, b, c, d = rows[:-1, :-1], rows[:-1, 1:], rows[1:, :-1], rows[1:, 1:]
+        s = a + b + c + d
+        q1 += int(np.count_nonzero(s == 1))
+        q3 += int(np.count_nonzero(s == 3))
+        qd += int(np.count_nonzero((s == 2) & (a == d)))
+    # of the windows straddling the frame's outer edge only its 4 corners count (one pixel)
+    q1 += 4
+    euler = (q1 - q3 - 2 * qd) // 4
+    return 3 * max(euler + 1, 0)
 
 
 def local_frame(source: Source) -> Frame:
