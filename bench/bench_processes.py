@@ -3,9 +3,11 @@
 Two measurements, both on the bundled cluttered map:
 
 1. First run against second run on a fresh install. The package is copied (compiled kernels
-   included, no bytecode) into an empty directory, and each command runs twice with an empty
-   bytecode cache: the first run pays for everything a fresh machine pays for, the second is
-   the steady state. Target: first <= 1.2x second.
+   included) into an empty directory, and each command runs twice: the first run pays for
+   everything a fresh machine pays for, the second is the steady state. Target: first <= 1.2x
+   second. Two cases: as ``pip install .`` leaves it (bytecode compiled at install, as pip
+   does), and as ``pip install -e .`` leaves it (cdt's own bytecode written by the first run;
+   the dependencies' was written when they were installed).
 2. Process time next to the import floors, runs interleaved (floor, command, floor, ...) so that
    load on a shared machine hits both alike, bytecode cached as in an installed cdt. Targets:
    ``cdt build-map`` <= 2x ``python -c "import numpy, cv2, msgpack"``; ``cdt set-init`` <= 1.5x
@@ -51,26 +53,34 @@ def _commands(image: Path, start, goal) -> dict[str, list[str]]:
     }
 
 
-def _env(site: Path | None, pycache: Path) -> dict:
+def _env(site: Path | None = None, pycache: Path | None = None) -> dict:
+    """Bytecode written (this machine may set PYTHONDONTWRITEBYTECODE), into ``pycache`` if
+    given; ``site`` first on the path."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    env["PYTHONPYCACHEPREFIX"] = str(pycache)
+    if pycache is not None:
+        env["PYTHONPYCACHEPREFIX"] = str(pycache)
     if site is not None:
         env["PYTHONPATH"] = str(site)
     return env
 
 
-def first_and_second(cmds: dict, runs: int, tmp: Path) -> dict[str, tuple[list, list]]:
-    """Per command: first-run and second-run times over ``runs`` fresh installs."""
+def first_and_second(
+    cmds: dict, runs: int, tmp: Path, *, bytecode: bool
+) -> dict[str, tuple[list, list]]:
+    """Per command: first-run and second-run times over ``runs`` fresh installs (with their
+    bytecode compiled at install when ``bytecode``)."""
     import cdt_cli
 
     package = Path(cdt_cli.__file__).resolve().parent
     out = {name: ([], []) for name in cmds}
     for i in range(runs):
-        site = tmp / f"fresh{i}"
+        site = tmp / f"fresh{i}{'b' if bytecode else ''}"
         shutil.copytree(
             package, site / "cdt_cli", ignore=shutil.ignore_patterns("__pycache__", "*.c")
         )
-        env = _env(site, tmp / f"pycache{i}")
+        if bytecode:
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(site)], check=True)
+        env = _env(site)
         for name, cmd in cmds.items():  # in stage order: each reads the file the last wrote
             out[name][0].append(_seconds(cmd, env, tmp))
         for name, cmd in cmds.items():
@@ -80,7 +90,7 @@ def first_and_second(cmds: dict, runs: int, tmp: Path) -> dict[str, tuple[list, 
 
 def against_floors(cmds: dict, runs: int, tmp: Path) -> dict[str, tuple[list, list]]:
     """Per command: (floor times, command times), interleaved, bytecode warm."""
-    env = _env(None, tmp / "pycache")
+    env = _env(pycache=tmp / "pycache")
     for cmd in (FLOOR_BUILD, FLOOR_QUERY, *cmds.values()):
         _seconds(cmd, env, tmp)  # warm the file cache and the bytecode
     floors = {"build-map": FLOOR_BUILD, "set-init": FLOOR_QUERY, "get-goal": FLOOR_QUERY}
@@ -103,15 +113,19 @@ def main() -> None:
     targets = {"build-map": 2.0, "set-init": 1.5, "get-goal": 1.3}
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        fresh = first_and_second(cmds, a.runs, tmp)
+        fresh = {
+            "pip install .": first_and_second(cmds, a.runs, tmp, bytecode=True),
+            "pip install -e .": first_and_second(cmds, a.runs, tmp, bytecode=False),
+        }
         floors = against_floors(cmds, a.runs, tmp)
     med = statistics.median
-    print(f"fresh install, {a.runs} installs: first run / second run (target <= 1.2x)")
-    for name, (first, second) in fresh.items():
-        print(
-            f"  {name:10s} {med(first) * 1e3:7.1f} ms / {med(second) * 1e3:7.1f} ms:"
-            f" {med(first) / med(second):.2f}x"
-        )
+    for how, times in fresh.items():
+        print(f"{how}, {a.runs} fresh installs: first run / second run (target <= 1.2x)")
+        for name, (first, second) in times.items():
+            print(
+                f"  {name:10s} {med(first) * 1e3:7.1f} ms / {med(second) * 1e3:7.1f} ms:"
+                f" {med(first) / med(second):.2f}x"
+            )
     print(f"process against its import floor, median (min) of {a.runs}, interleaved")
     for name, (floor, cmd) in floors.items():
         print(
