@@ -27,7 +27,7 @@ from shapely.geometry.base import BaseGeometry
 
 from cdt_cli.errors import CdtError, finite_nonnegative
 from cdt_cli.kernels.polygons import trace
-from cdt_cli.simplify import simplify_polygons
+from cdt_cli.simplify import simplify_polygons, simplify_ragged
 
 #: Segments per quarter circle of an inflation arc; the radius is scaled by 1/cos(pi/(4*q)).
 QUAD_SEGS = 8
@@ -53,31 +53,41 @@ _EXACT_SQUARES = 2**22
 PROGRESS_PIXELS = 4_000_000
 
 
-def _exact_polygons(free: np.ndarray) -> np.ndarray:
-    """Pixel-exact polygons (array of shapely Polygons), one per 4-connected free component."""
+def _exact_rings(free: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel-exact polygons, one per 4-connected free component, as shapely's ragged arrays:
+    closed ring coordinates (float), ring offsets, polygon offsets (shell first, then holes)."""
     h, w = free.shape
     pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
     pad[1:-1, 1:-1] = free
     coords, offsets, label, area2, n_comp = trace(pad)
-    if n_comp == 0:
-        return np.empty(0, dtype=object)
     del pad
+    if n_comp == 0:
+        return np.empty((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
     # Order loops as polygons: per component its (only) counter-clockwise loop, then its holes.
     order = np.lexsort((area2 < 0, label))
     sizes = np.diff(offsets)[order]
     starts = offsets[:-1][order]
     ring_off = np.zeros(len(order) + 1, dtype=np.int64)
     np.cumsum(sizes, out=ring_off[1:])
-    gather = np.repeat(starts - ring_off[:-1], sizes) + np.arange(ring_off[-1])
+    gather = np.repeat(starts - ring_off[:-1], sizes)
+    gather += np.arange(ring_off[-1])
     shells = np.flatnonzero(area2[order] > 0)
     if len(shells) != n_comp or np.any(np.diff(label[order][shells]) == 0):
         raise RuntimeError("boundary tracing found a component without exactly one shell")
     poly_off = np.append(shells, len(order)).astype(np.int64)
-    return shapely.from_ragged_array(
-        shapely.GeometryType.POLYGON,
-        coords[gather].astype(np.float64),
-        offsets=(ring_off, poly_off),
-    )
+    return coords[gather].astype(np.float64), ring_off, poly_off
+
+
+def _mask_polygons(
+    rings: tuple[np.ndarray, np.ndarray, np.ndarray], tol: float, report: Callable[[str], None]
+) -> np.ndarray:
+    """The traced polygons, simplified at ``tol`` > 0 straight from the tracer's arrays."""
+    if len(rings[2]) == 1:
+        return np.empty(0, dtype=object)
+    if tol > 0:
+        report("simplifying boundaries")
+        return simplify_ragged(*rings, tol)
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, rings[0], rings[1:])
 
 
 def _check_params(simplify: float, inflate: float) -> tuple[float, float]:
@@ -249,12 +259,12 @@ def free_space_from_mask(
     occ = occ.astype(bool, copy=False)
     if inflate > NEGLIGIBLE_RADIUS and not occ.all():
         report("inflating obstacles")
-        polys = _exact_polygons(_inflated_pixels(occ, inflate))
+        rings = _exact_rings(_inflated_pixels(occ, inflate))
     else:
         report("tracing free-space boundaries")
-        polys = _exact_polygons(~occ)
+        rings = _exact_rings(~occ)
     tol = simplify + STAIRCASE_SLACK if simplify > 0 else 0.0
-    return list(shapely.orient_polygons(_simplified(polys, tol, report)))
+    return list(shapely.orient_polygons(_mask_polygons(rings, tol, report)))
 
 
 def free_space_from_geometry(

@@ -26,8 +26,10 @@ from cdt_cli.kernels.simplify import (
     assemble,
     bucket_edges,
     duplicates,
+    interior_points,
     keep_ring,
     keep_rings,
+    ring_areas2,
 )
 
 #: Halvings of the tolerance tried for a polygon whose result fails a check before keeping it.
@@ -110,22 +112,77 @@ def _new_contacts(inp: shapely.Polygon, out: shapely.Polygon) -> bool:
     return not bool(np.all(shapely.equals(meet_in, meet_out)))
 
 
-def _failures(inp: np.ndarray, out: np.ndarray, exact: bool) -> np.ndarray:
-    """Mask of results that are invalid, not covered by their input, or touch themselves anew.
-
-    With exact chord tests no chord meets the input boundary outside its own notch, so
-    chords neither cross nor touch anything new, and a valid result is covered by its input:
-    only validity is tested (it catches a hole swallowed whole by a notch).
-    """
+def _failures(inp: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Mask of results that are invalid, not covered by their input, or touch themselves anew
+    (for inexact chord tests: coordinates that are not all small integers)."""
     bad = ~shapely.is_valid(out)
-    if exact:
-        return bad
     bad |= ~shapely.covers(inp, out)
     holed = np.flatnonzero(~bad & (shapely.get_num_interior_rings(out) > 0))
     touching = holed[~shapely.is_simple(shapely.boundary(out[holed]))]
     for i in touching:
         bad[i] = _new_contacts(inp[i], out[i])
     return bad
+
+
+def _unsound(
+    out: np.ndarray, coords: np.ndarray, r_off: np.ndarray, p_off: np.ndarray, area_in: np.ndarray
+) -> np.ndarray:
+    """Mask of results that are not valid polygons, when the chord tests were exact.
+
+    Then no chord meets the input boundary outside its own notch, so chords neither cross nor
+    touch anything new, and only two failures remain: a ring thinner than the tolerance that
+    collapses or turns inside out (its signed area loses its sign), and a hole swallowed
+    whole by a notch of its shell or of another hole (a point strictly inside the hole lies
+    outside the new shell, or inside another new hole). Both are tested in near-linear time
+    (GEOS's full validity test is quadratic-ish in the number of holes); a polygon whose test
+    rounding could decide is checked by GEOS instead. ``area_in`` is twice the signed area of
+    each input ring.
+    """
+    n_rings = len(r_off) - 1
+    owner = np.repeat(np.arange(len(out)), np.diff(p_off))
+    area, err = ring_areas2(coords, r_off)
+    bad = np.zeros(len(out), dtype=bool)
+    bad[owner[(np.abs(area) <= err) | ((area > 0) != (area_in > 0))]] = True
+    is_hole = np.ones(n_rings, dtype=bool)
+    is_hole[p_off[:-1]] = False
+    holes = np.flatnonzero(is_hole & ~bad[owner])
+    if len(holes) == 0:
+        return bad
+    px, py, unsure = interior_points(coords, r_off, holes)
+    one_ring = shapely.from_ragged_array(
+        shapely.GeometryType.POLYGON, coords, (r_off, np.arange(n_rings + 1))
+    )
+    shells = one_ring[p_off[:-1]]
+    shapely.prepare(shells)
+    hole_owner = owner[holes]
+    outside = ~shapely.contains_xy(shells[hole_owner], px, py)
+    bad[hole_owner[outside]] = True
+    point, ring = shapely.STRtree(one_ring[holes]).query(shapely.points(px, py), predicate="within")
+    other = (point != ring) & (hole_owner[point] == hole_owner[ring])
+    bad[hole_owner[point[other]]] = True
+    check = np.unique(hole_owner[unsure.view(bool)])
+    check = check[~bad[check]]
+    bad[check] = ~shapely.is_valid(out[check])
+    return bad
+
+
+def _ranges(starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Concatenated aranges: starts[i] .. starts[i] + sizes[i] - 1 for every i."""
+    ends = np.cumsum(sizes)
+    return np.repeat(starts - ends + sizes, sizes) + np.arange(ends[-1] if len(ends) else 0)
+
+
+def _polygons_of(
+    closed: np.ndarray, ring_off: np.ndarray, poly_off: np.ndarray, which: np.ndarray
+) -> np.ndarray:
+    """Shapely polygons ``which`` of ragged arrays (closed ring coordinates, offsets)."""
+    n_rings = poly_off[which + 1] - poly_off[which]
+    rings = _ranges(poly_off[which], n_rings)
+    sizes = ring_off[rings + 1] - ring_off[rings]
+    coords = closed[_ranges(ring_off[rings], sizes)]
+    r_off = np.concatenate(([0], np.cumsum(sizes)))
+    p_off = np.concatenate(([0], np.cumsum(n_rings)))
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, coords, (r_off, p_off))
 
 
 def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shapely.Polygon]:
@@ -143,24 +200,51 @@ def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shape
     if not np.all(shapely.get_type_id(polys) == shapely.GeometryType.POLYGON):
         raise CdtError("simplify_polygons takes polygons only")
     _, closed, (ring_off, poly_off) = shapely.to_ragged_array(polys)
+    return list(simplify_ragged(closed, ring_off, poly_off, tol, polys))
+
+
+def simplify_ragged(
+    closed: np.ndarray,
+    ring_off: np.ndarray,
+    poly_off: np.ndarray,
+    tol: float,
+    polys: np.ndarray | None = None,
+) -> np.ndarray:
+    """``simplify_polygons`` of polygons given as shapely's ragged arrays: closed ring
+    coordinates (n, 2), ring offsets into them and polygon offsets into the rings.
+
+    The tracer hands its output over this way, so no input geometry is built except for a
+    polygon that keeps its input (or for every one with inexact chord tests), unless the
+    input ``polys`` are at hand. Returns an array of polygons.
+    """
+    tol = _check_tol(tol)
     if not np.all(np.isfinite(closed)):
         raise CdtError("polygon has non-finite coordinates")
+    closed = np.ascontiguousarray(closed, dtype=np.float64)
+    ring_off = np.asarray(ring_off, dtype=np.int64)
+    poly_off = np.asarray(poly_off, dtype=np.int64)
+    n_polys = len(poly_off) - 1
+    area_in = ring_areas2(closed, ring_off)[0]
     n_rings = len(ring_off) - 1
     is_open = np.ones(len(closed), dtype=bool)
     is_open[ring_off[1:] - 1] = False
     x, y = np.ascontiguousarray(closed[is_open, 0]), np.ascontiguousarray(closed[is_open, 1])
-    ring_off = ring_off - np.arange(n_rings + 1)
-    ring_owner = np.repeat(np.arange(len(polys)), np.diff(poly_off))
+    del is_open
+    open_off = ring_off - np.arange(n_rings + 1)
+    ring_owner = np.repeat(np.arange(n_polys), np.diff(poly_off))
     is_shell = np.zeros(n_rings, dtype=bool)
     is_shell[poly_off[:-1]] = True
-    poly_of = np.repeat(ring_owner, np.diff(ring_off))
+    poly_of = np.repeat(ring_owner, np.diff(open_off))
     forced = duplicates(_bits(x), _bits(y), poly_of)
-    grid = _edge_grid(x, y, ring_off, poly_of)
+    grid = _edge_grid(x, y, open_off, poly_of)
+    del poly_of
     exact = _exact(x, y)
+    if polys is None and not exact:
+        polys = _polygons_of(closed, ring_off, poly_off, np.arange(n_polys))
 
-    result = polys.copy()
+    result = np.empty(n_polys, dtype=object)
     keep = np.ones(len(x), dtype=bool)
-    pending = np.arange(len(polys))
+    pending = np.arange(n_polys)
     for level in range(MAX_HALVINGS + 1 if tol > 0 else 1):
         if len(pending) == 0:
             break
@@ -169,7 +253,7 @@ def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shape
         keep_rings(
             x,
             y,
-            ring_off,
+            open_off,
             is_shell.view(np.uint8),
             tols,
             active.view(np.uint8),
@@ -178,10 +262,17 @@ def simplify_polygons(polygons: list[shapely.Polygon], tol: float) -> list[shape
             grid,
         )
         rings = np.flatnonzero(active)
-        coords, r_off = assemble(x, y, ring_off, keep.view(np.uint8), rings)
+        coords, r_off = assemble(x, y, open_off, keep.view(np.uint8), rings)
         p_off = np.searchsorted(rings, poly_off[np.append(pending, pending[-1] + 1)])
         out = shapely.from_ragged_array(shapely.GeometryType.POLYGON, coords, (r_off, p_off))
-        bad = _failures(polys[pending], out, exact)
+        if exact:
+            bad = _unsound(out, coords, r_off, p_off, area_in[rings])
+        else:
+            bad = _failures(polys[pending], out)
         result[pending[~bad]] = out[~bad]
         pending = pending[bad]
-    return list(result)
+    if len(pending) and polys is None:
+        result[pending] = _polygons_of(closed, ring_off, poly_off, pending)
+    elif len(pending):
+        result[pending] = polys[pending]
+    return result

@@ -6,6 +6,8 @@ marks the vertices each ring keeps. Bool arrays are passed as uint8 views.
 
 import numpy as np
 
+from libc.math cimport fabs
+
 from cdt_cli.kernels.predicates cimport orient
 
 
@@ -485,3 +487,77 @@ def bucket_edges(
                     fill[cell] += 1
     return start_a, edges_a
 
+
+def ring_areas2(const double[:, ::1] coords, const long long[::1] off):
+    """Twice the signed area of each closed ring coords[off[r]:off[r + 1]] (shoelace,
+    relative to the ring's first point) and a bound on its rounding error."""
+    cdef long long n_rings = off.shape[0] - 1, r, i
+    area_a = np.empty(n_rings, dtype=np.float64)
+    err_a = np.empty(n_rings, dtype=np.float64)
+    cdef double[::1] area = area_a, err = err_a
+    cdef double x0, y0, ax, ay, bx, by, s, t
+    with nogil:
+        for r in range(n_rings):
+            x0, y0 = coords[off[r], 0], coords[off[r], 1]
+            s = 0.0
+            t = 0.0
+            for i in range(off[r], off[r + 1] - 1):
+                ax, ay = coords[i, 0] - x0, coords[i, 1] - y0
+                bx, by = coords[i + 1, 0] - x0, coords[i + 1, 1] - y0
+                s += ax * by - bx * ay
+                t += fabs(ax * by) + fabs(bx * ay) + fabs(ax) + fabs(ay)
+            area[r] = s
+            # every rounding (differences, products, sums) is within 2**-53 of its result
+            err[r] = 4.0 * (off[r + 1] - off[r] + 2) * 2.220446049250313e-16 * t
+    return area_a, err_a
+
+
+def interior_points(
+    const double[:, ::1] coords, const long long[::1] off, const long long[::1] rings
+):
+    """A point strictly inside each selected closed ring, with a flag (uint8 1) where rounding
+    could have put it on or outside the ring (then the caller decides otherwise).
+
+    The point is the midpoint of the leftmost interval inside the ring on the horizontal line
+    halfway between the ring's lowest vertex y and the next higher one: the line meets no
+    vertex, and left of its first crossing is outside, so up to the second crossing is inside.
+    """
+    cdef long long n = rings.shape[0], t, r, i, lo, hi
+    px_a = np.empty(n, dtype=np.float64)
+    py_a = np.empty(n, dtype=np.float64)
+    unsure_a = np.zeros(n, dtype=np.uint8)
+    cdef double[::1] px = px_a, py = py_a
+    cdef unsigned char[::1] unsure = unsure_a
+    cdef double y_min, y_next, ys, ax, ay, bx, by, xc, x1, x2, big, inf = float("inf")
+    with nogil:
+        for t in range(n):
+            r = rings[t]
+            lo, hi = off[r], off[r + 1] - 1  # open ring: points lo .. hi - 1
+            y_min = inf
+            big = 0.0
+            for i in range(lo, hi):
+                y_min = min(y_min, coords[i, 1])
+                big = max(big, max(fabs(coords[i, 0]), fabs(coords[i, 1])))
+            y_next = inf
+            for i in range(lo, hi):
+                if coords[i, 1] > y_min:
+                    y_next = min(y_next, coords[i, 1])
+            ys = 0.5 * (y_min + y_next)
+            x1 = x2 = inf
+            for i in range(lo, hi):
+                ax, ay = coords[i, 0], coords[i, 1]
+                bx, by = coords[i + 1, 0], coords[i + 1, 1]
+                if (ay < ys) == (by < ys):
+                    continue
+                xc = ax if ax == bx else ax + (ys - ay) * (bx - ax) / (by - ay)
+                if xc < x1:
+                    x1, x2 = xc, x1
+                elif xc < x2:
+                    x2 = xc
+            px[t], py[t] = 0.5 * (x1 + x2), ys
+            # crossings are exact on vertical edges, else within a few ulps of ``big``
+            unsure[t] = not (
+                y_next < inf and x2 < inf and x2 - x1 > 64.0 * 2.220446049250313e-16 * big
+                and ys > y_min and ys < y_next
+            )
+    return px_a, py_a, unsure_a
