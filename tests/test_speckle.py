@@ -61,33 +61,34 @@ def test_speckle_simplified_stays_conservative(blocked):
         assert shapely.union_all(exact).covers(shapely.union_all(polys))
 
 
-def _bump(x0: int, y0: int, up: int) -> list[tuple[int, int]]:
-    """A triangular bump 10 high over [x0 - 20, x0 + 20] on the line y = y0, walked +x."""
-    return [(x0 - 20, y0), (x0, y0 + up * 10), (x0 + 20, y0)]
+def _bump(x0: int, y0: int) -> list[tuple[int, int]]:
+    """A triangular bump to y0 + 10 over [x0 - 20, x0 + 20] on the line y = y0, walked +x."""
+    return [(x0 - 20, y0), (x0, y0 + 10), (x0 + 20, y0)]
+
+
+def _assert_hole_kept(poly: shapely.Polygon, hole: list[tuple[int, int]]) -> None:
+    """Simplified at tol 11 (deeper than the notch holding ``hole``), ``poly`` stays valid,
+    covered by its input, with all its holes, and free space still rings ``hole``."""
+    assert poly.is_valid
+    (out,) = simplify_polygons([poly], 11.0)
+    assert out.is_valid
+    assert len(out.interiors) == len(poly.interiors)
+    assert poly.covers(out)
+    assert out.contains(shapely.Polygon(hole).buffer(1.0).exterior)
 
 
 def test_hole_in_a_notch_of_the_shell_is_not_swallowed():
     # The shell's bump (free space) holds a small hole; the chord across the bump at tol 11
     # would cut it off, so the polygon is simplified at a smaller tolerance instead.
-    shell = [(0, 0), (400, 0), (400, 400), *reversed(_bump(200, 400, 1)), (0, 400)]
+    shell = [(0, 0), (400, 0), (400, 400), *reversed(_bump(200, 400)), (0, 400)]
     hole = [(198, 402), (202, 402), (202, 404), (198, 404)]
-    poly = shapely.Polygon(shell, [hole])
-    assert poly.is_valid
-    (out,) = simplify_polygons([poly], 11.0)
-    assert out.is_valid
-    assert len(out.interiors) == 1
-    assert poly.covers(out)
-    assert out.contains(shapely.Polygon(hole).buffer(1.0).exterior)
+    _assert_hole_kept(shapely.Polygon(shell, [hole]), hole)
 
 
 def test_hole_in_a_notch_of_another_hole_is_not_swallowed():
     # A big hole with a dent (free space reaching into it) that holds a small hole.
-    big = [(100, 100), *_bump(200, 100, 1), (300, 100), (300, 300), (100, 300)]
+    big = [(100, 100), *_bump(200, 100), (300, 100), (300, 300), (100, 300)]
     small = [(198, 102), (202, 102), (202, 104), (198, 104)]
-    poly = shapely.Polygon([(0, 0), (400, 0), (400, 400), (0, 400)], [big, small])
-    assert poly.is_valid
-    (out,) = simplify_polygons([poly], 11.0)
-    assert out.is_valid
-    assert len(out.interiors) == 2
-    assert poly.covers(out)
-    assert out.contains(shapely.Polygon(small).buffer(1.0).exterior)
+    _assert_hole_kept(
+        shapely.Polygon([(0, 0), (400, 0), (400, 400), (0, 400)], [big, small]), small
+    )
