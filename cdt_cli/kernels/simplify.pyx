@@ -25,6 +25,22 @@ cdef struct Grid:
     long long ncx, ncy
 
 
+cdef struct Ring:
+    # One ring being simplified: its vertices (local index 0 .. n - 1, global s + local), the
+    # side its free space is on (1 left, -1 right), which vertices it must keep, which it
+    # keeps (the output), the work stacks of its chains and the polygon's edge grid.
+    const double* x
+    const double* y
+    long long n
+    long long s
+    double side
+    const unsigned char* forced
+    unsigned char* keep
+    long long* lo
+    long long* hi
+    const Grid* g
+
+
 cdef inline long long _mod(long long a, long long n) noexcept nogil:
     """a mod n in [0, n), also for negative a (C's % truncates)."""
     cdef long long r = a % n
@@ -118,17 +134,7 @@ cdef bint _chord_blocked(
     return False
 
 
-cdef long long _split(
-    const double* x,
-    const double* y,
-    long long n,
-    long long i,
-    long long j,
-    double side,
-    double tol,
-    const Grid* g,
-    long long s,
-) noexcept nogil:
+cdef long long _split(const Ring* r, long long i, long long j, double tol) noexcept nogil:
     """Vertex at which chord i..j (indices taken mod n) must split, or -1 to accept the chord.
 
     The farthest vertex strictly on the free side wins; otherwise the vertex farthest from the
@@ -136,7 +142,10 @@ cdef long long _split(
     polygon's boundary elsewhere. A chord of length zero (a loop back to the same point)
     always splits at its farthest vertex.
     """
-    cdef long long ia = i % n, ja = j % n, k, kk, k_free = -1, k_far = -1
+    cdef const double* x = r.x
+    cdef const double* y = r.y
+    cdef double side = r.side
+    cdef long long n = r.n, ia = i % n, ja = j % n, k, kk, k_free = -1, k_far = -1
     cdef double ax = x[ia], ay = y[ia]
     cdef double dx = x[ja] - ax, dy = y[ja] - ay
     cdef double l2 = dx * dx + dy * dy
@@ -161,67 +170,44 @@ cdef long long _split(
             best_far, k_far = d2, k
     if k_free >= 0:
         return k_free
-    if l2 == 0.0 or best_far > tol * tol or _chord_blocked(g, s, i, j, n):
+    if l2 == 0.0 or best_far > tol * tol or _chord_blocked(r.g, r.s, i, j, n):
         return k_far
     return -1
 
 
-cdef void _chain(
-    const double* x,
-    const double* y,
-    long long n,
-    long long i,
-    long long j,
-    double side,
-    double tol,
-    unsigned char* keep,
-    long long* lo,
-    long long* hi,
-    const Grid* g,
-    long long s,
-) noexcept nogil:
+cdef void _chain(const Ring* r, long long i, long long j, double tol) noexcept nogil:
     """One-sided Douglas-Peucker on the chain i..j (unwrapped indices), marking kept vertices."""
     cdef long long top = 1, a, b, k
+    cdef long long* lo = r.lo
+    cdef long long* hi = r.hi
     lo[0], hi[0] = i, j
     while top > 0:
         top -= 1
         a, b = lo[top], hi[top]
         if b - a < 2:
             continue
-        k = _split(x, y, n, a, b, side, tol, g, s)
+        k = _split(r, a, b, tol)
         if k < 0:
             continue
-        keep[k % n] = True
+        r.keep[k % r.n] = True
         lo[top], hi[top] = a, k
         lo[top + 1], hi[top + 1] = k, b
         top += 2
 
 
-cdef long long _farthest(const double* x, const double* y, long long n, long long a) noexcept nogil:
+cdef long long _farthest(const Ring* r, long long a) noexcept nogil:
     """Index of the vertex farthest from vertex ``a``."""
     cdef double best = -1.0, d, ex, ey
     cdef long long k = a, i
-    for i in range(n):
-        ex, ey = x[i] - x[a], y[i] - y[a]
+    for i in range(r.n):
+        ex, ey = r.x[i] - r.x[a], r.y[i] - r.y[a]
         d = ex * ex + ey * ey
         if d > best:
             best, k = d, i
     return k
 
 
-cdef long long _ring_pass(
-    const double* x,
-    const double* y,
-    long long n,
-    double side,
-    double tol,
-    const unsigned char* forced,
-    unsigned char* keep,
-    long long* lo,
-    long long* hi,
-    const Grid* g,
-    long long s,
-) noexcept nogil:
+cdef long long _ring_pass(const Ring* r, double tol) noexcept nogil:
     """Mark the vertices one ring keeps at ``tol``; returns how many it keeps.
 
     Anchors are the forced vertices; with fewer than two, the leftmost vertex and the vertex
@@ -229,7 +215,11 @@ cdef long long _ring_pass(
     chord over it passes the same one-sided test.
     """
     cdef long long extra[2]
-    cdef long long n_forced = 0, count = 0, i, a, b, first, u, w, t
+    cdef const double* x = r.x
+    cdef const double* y = r.y
+    cdef const unsigned char* forced = r.forced
+    cdef unsigned char* keep = r.keep
+    cdef long long n = r.n, n_forced = 0, count = 0, i, a, b, first, u, w, t
     extra[0] = extra[1] = -1
     for i in range(n):
         keep[i] = forced[i]
@@ -245,7 +235,7 @@ cdef long long _ring_pass(
     while not keep[first]:
         first += 1
     if n_forced < 2:
-        b = _farthest(x, y, n, first)
+        b = _farthest(r, first)
         if not keep[b]:
             extra[1] = b
             keep[b] = True
@@ -256,7 +246,7 @@ cdef long long _ring_pass(
         b = a + 1
         while b < first + n and not keep[b % n]:
             b += 1
-        _chain(x, y, n, a, b, side, tol, keep, lo, hi, g, s)
+        _chain(r, a, b, tol)
         if b >= first + n:
             break
         a = b
@@ -274,34 +264,22 @@ cdef long long _ring_pass(
             w += 1
         if u < 0:
             u, w = u + n, w + n
-        if _split(x, y, n, u, w, side, tol, g, s) < 0:
+        if _split(r, u, w, tol) < 0:
             keep[a] = False
             count -= 1
     return count
 
 
-cdef void _ring_keep(
-    const double* x,
-    const double* y,
-    long long n,
-    double side,
-    double tol,
-    const unsigned char* forced,
-    unsigned char* keep,
-    long long* lo,
-    long long* hi,
-    const Grid* g,
-    long long s,
-) noexcept nogil:
+cdef void _ring_keep(const Ring* r, double tol) noexcept nogil:
     """Kept vertices of one ring; a ring that would fall below 3 vertices only loses collinear
     ones (a free sliver thinner than the tolerance stays as it is)."""
     cdef long long i
-    if n <= 3:
-        for i in range(n):
-            keep[i] = True
+    if r.n <= 3:
+        for i in range(r.n):
+            r.keep[i] = True
         return
-    if _ring_pass(x, y, n, side, tol, forced, keep, lo, hi, g, s) < 3:
-        _ring_pass(x, y, n, side, 0.0, forced, keep, lo, hi, g, s)
+    if _ring_pass(r, tol) < 3:
+        _ring_pass(r, 0.0)
 
 
 cdef double _signed_area2(const double* x, const double* y, long long n) noexcept nogil:
@@ -329,8 +307,9 @@ def keep_ring(
     cdef Grid g = _grid(grid)
     cdef long long[::1] lo = np.empty(n + 2, dtype=np.int64)
     cdef long long[::1] hi = np.empty(n + 2, dtype=np.int64)
+    cdef Ring r = Ring(&x[0], &y[0], n, 0, side, &forced[0], &keep[0], &lo[0], &hi[0], &g)
     with nogil:
-        _ring_keep(&x[0], &y[0], n, side, tol, &forced[0], &keep[0], &lo[0], &hi[0], &g, 0)
+        _ring_keep(&r, tol)
 
 
 def keep_rings(
@@ -346,6 +325,7 @@ def keep_rings(
 ):
     """Simplify every active ring in place of ``keep``; the free side is the polygon interior."""
     cdef long long n_rings = ring_off.shape[0] - 1, longest = 0, r, s, e
+    cdef Ring ring
     cdef bint ccw
     cdef double side
     cdef Grid g = _grid(grid)
@@ -360,9 +340,8 @@ def keep_rings(
             s, e = ring_off[r], ring_off[r + 1]
             ccw = _signed_area2(&x[s], &y[s], e - s) > 0
             side = 1.0 if ccw == (is_shell[r] != 0) else -1.0
-            _ring_keep(
-                &x[s], &y[s], e - s, side, tols[r], &forced[s], &keep[s], &lo[0], &hi[0], &g, s
-            )
+            ring = Ring(&x[s], &y[s], e - s, s, side, &forced[s], &keep[s], &lo[0], &hi[0], &g)
+            _ring_keep(&ring, tols[r])
 
 
 def duplicates(const long long[::1] xb, const long long[::1] yb, const long long[::1] group):
