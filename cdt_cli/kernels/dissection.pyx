@@ -7,7 +7,6 @@ decided on the floats as they are, never by rounding.
 """
 
 from libc.math cimport atan2, fabs, floor, fmod, INFINITY
-from libc.stdlib cimport free, malloc
 
 from cdt_cli.kernels.predicates cimport orient
 
@@ -189,17 +188,18 @@ def cycles(
     return c
 
 
-cdef struct HalfEdge:
-    double x, y  # its origin
-    long long nxt, prv, twin
-
-
-cdef inline bint _stays_convex(const HalfEdge* he, long long e, long long f) noexcept nogil:
+cdef inline bint _stays_convex(
+    const double[:, ::1] xy,
+    const long long[::1] origin,
+    long long[::1] nxt,
+    long long[::1] prv,
+    long long e,
+    long long f,
+) noexcept nogil:
     """Whether dropping diagonal e (twin f) leaves the merged face convex at origin(e): the turn
     a -> v -> c is left or straight, decided exactly."""
-    cdef const HalfEdge* a = &he[he[e].prv]
-    cdef const HalfEdge* c = &he[he[he[f].nxt].nxt]
-    return orient(a.x, a.y, he[e].x, he[e].y, c.x, c.y) >= 0
+    cdef long long a = origin[prv[e]], v = origin[e], c = origin[nxt[nxt[f]]]
+    return orient(xy[a, 0], xy[a, 1], xy[v, 0], xy[v, 1], xy[c, 0], xy[c, 1]) >= 0
 
 
 def hm_merge(
@@ -215,32 +215,22 @@ def hm_merge(
     ``nxt``/``prv`` and clearing ``alive`` (all set on entry) for the dropped half-edges.
 
     Angles only grow as diagonals go, so one pass makes every remaining diagonal essential.
-    The half-edges are packed one record each for the pass (the order is spatially random, so
-    the time goes in memory fetches, one per record instead of one per array).
     """
-    cdef Py_ssize_t i, n = origin.shape[0]
+    cdef Py_ssize_t i
     cdef long long h, t
-    cdef HalfEdge* he = <HalfEdge*>malloc(max(n, 1) * sizeof(HalfEdge))
-    if he == NULL:
-        raise MemoryError()
     with nogil:
-        for i in range(n):
-            he[i].x = xy[origin[i], 0]
-            he[i].y = xy[origin[i], 1]
-            he[i].nxt, he[i].prv, he[i].twin = nxt[i], prv[i], twin[i]
         for i in range(order.shape[0]):
             h = order[i]
-            t = he[h].twin
-            if _stays_convex(he, h, t) and _stays_convex(he, t, h):
-                he[he[h].prv].nxt = he[t].nxt
-                he[he[t].nxt].prv = he[h].prv
-                he[he[t].prv].nxt = he[h].nxt
-                he[he[h].nxt].prv = he[t].prv
+            t = twin[h]
+            if _stays_convex(xy, origin, nxt, prv, h, t) and _stays_convex(
+                xy, origin, nxt, prv, t, h
+            ):
+                nxt[prv[h]] = nxt[t]
+                prv[nxt[t]] = prv[h]
+                nxt[prv[t]] = nxt[h]
+                prv[nxt[h]] = prv[t]
                 alive[h] = 0
                 alive[t] = 0
-        for i in range(n):
-            nxt[i], prv[i] = he[i].nxt, he[i].prv
-    free(he)
 
 
 cdef inline bint _same(double ax, double ay, double bx, double by) noexcept nogil:
