@@ -83,46 +83,34 @@ def touching(
     Writes at most ``len(seg_out)`` pairs and returns how many there are (call again with room
     for all).
     """
-    cdef Py_ssize_t e, line, l0, l1, c0, c1, lo_c, hi_c, found = 0
-    cdef double ax, ay, bx, by, dx, dy, slope, u0, u1, v0, v1, w0, w1
-    cdef bint steep
+    cdef Py_ssize_t e, line, l0, l1, c0, c1, lo_c, hi_c, n_along, n_cross, line_step, stride
+    cdef Py_ssize_t found = 0
+    cdef double ax, ay, bx, by, pa, pb, qa, qb, o_along, o_cross, slope, u0, u1, v0, v1
     with nogil:
         for e in range(xy.shape[0]):
             ax, ay = xy[e, 0], xy[e, 1]
             bx, by = xy[nxt[e], 0], xy[nxt[e], 1]
-            dx, dy = bx - ax, by - ay
-            steep = fabs(dy) >= fabs(dx)
-            if steep:  # walk the rows; per row, the columns the edge spans there
-                l0, l1 = _cell(min(ay, by), oy, size, ny), _cell(max(ay, by), oy, size, ny)
-                c0, c1 = _cell(min(ax, bx), ox, size, nx), _cell(max(ax, bx), ox, size, nx)
-                slope = dx / dy if dy != 0 else 0.0
-            else:
-                l0, l1 = _cell(min(ax, bx), ox, size, nx), _cell(max(ax, bx), ox, size, nx)
-                c0, c1 = _cell(min(ay, by), oy, size, ny), _cell(max(ay, by), oy, size, ny)
-                slope = dy / dx
+            # walk the grid lines along the edge's longer axis (p), each over the cross-axis
+            # (q) buckets the edge spans in that line
+            if fabs(by - ay) >= fabs(bx - ax):  # steep: rows
+                pa, pb, qa, qb, o_along, o_cross = ay, by, ax, bx, oy, ox
+                n_along, n_cross, line_step, stride = ny, nx, nx, 1
+            else:  # flat: columns
+                pa, pb, qa, qb, o_along, o_cross = ax, bx, ay, by, ox, oy
+                n_along, n_cross, line_step, stride = nx, ny, 1, nx
+            slope = (qb - qa) / (pb - pa) if pb != pa else 0.0
+            l0, l1 = _cell(min(pa, pb), o_along, size, n_along), _cell(max(pa, pb), o_along, size, n_along)
+            c0, c1 = _cell(min(qa, qb), o_cross, size, n_cross), _cell(max(qa, qb), o_cross, size, n_cross)
             for line in range(l0, l1 + 1):
-                if steep:
-                    u0 = max(min(ay, by), oy + line * size)
-                    u1 = min(max(ay, by), oy + (line + 1) * size)
-                    v0, v1 = ax + (u0 - ay) * slope, ax + (u1 - ay) * slope
-                    w0, w1 = min(v0, v1), max(v0, v1)
-                    lo_c = max(c0, _cell(w0, ox, size, nx) - 1)
-                    hi_c = min(c1, _cell(w1, ox, size, nx) + 1)
-                    found = _touch_cells(
-                        xy, bucket_ptr, bucket_items, line * nx, 1, lo_c, hi_c,
-                        e, ax, ay, bx, by, seg_out, pt_out, found,
-                    )
-                else:
-                    u0 = max(min(ax, bx), ox + line * size)
-                    u1 = min(max(ax, bx), ox + (line + 1) * size)
-                    v0, v1 = ay + (u0 - ax) * slope, ay + (u1 - ax) * slope
-                    w0, w1 = min(v0, v1), max(v0, v1)
-                    lo_c = max(c0, _cell(w0, oy, size, ny) - 1)
-                    hi_c = min(c1, _cell(w1, oy, size, ny) + 1)
-                    found = _touch_cells(
-                        xy, bucket_ptr, bucket_items, line, nx, lo_c, hi_c,
-                        e, ax, ay, bx, by, seg_out, pt_out, found,
-                    )
+                u0 = max(min(pa, pb), o_along + line * size)
+                u1 = min(max(pa, pb), o_along + (line + 1) * size)
+                v0, v1 = qa + (u0 - pa) * slope, qa + (u1 - pa) * slope
+                lo_c = max(c0, _cell(min(v0, v1), o_cross, size, n_cross) - 1)
+                hi_c = min(c1, _cell(max(v0, v1), o_cross, size, n_cross) + 1)
+                found = _touch_cells(
+                    xy, bucket_ptr, bucket_items, line * line_step, stride, lo_c, hi_c,
+                    e, ax, ay, bx, by, seg_out, pt_out, found,
+                )
     return found
 
 
