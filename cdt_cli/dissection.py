@@ -25,7 +25,7 @@ import shapely
 
 from cdt_cli.errors import CdtError
 from cdt_cli.kernels import dissection as _k
-from cdt_cli.predicates import orient_signs
+from cdt_cli.predicates import orient_sign, orient_signs
 from cdt_cli.topology import Topology
 
 METHODS = ("hm", "authors")
@@ -451,18 +451,29 @@ def _dissect_authors(b: _Boundary, bounds) -> Topology:
     dist = np.empty(n)
     cut_ends: list[tuple[int, int]] = []
     cut_angles: list[tuple[float, float]] = []
-    angles: dict[int, list[float]] = {}
+    # per corner, its cuts so far: (angle from the outgoing wall, corner at the far end)
+    angles: dict[int, list[tuple[float, int]]] = {}
+    pts = xy.tolist()  # Python floats for the exact orientation test
     for c in np.flatnonzero(b.reflex):
         while True:
-            stops = [0.0, *angles.get(c, []), float(theta[c])]
-            gaps = np.diff(stops)
-            wide = int(np.argmax(gaps))
-            if gaps[wide] <= np.pi + 1e-12:
+            stops = [(0.0, int(b.nxt[c])), *angles.get(c, []), (float(theta[c]), int(b.prv[c]))]
+            # A gap is wider than 180 degrees iff its two sides turn clockwise, decided exactly
+            # like the reflex test (a float angle test with a tolerance left a corner reflex
+            # by 1.8e-14 rad uncut); the gaps sum to under 360 degrees, so one at most.
+            wide = next(
+                (
+                    i
+                    for i in range(len(stops) - 1)
+                    if orient_sign(*pts[stops[i][1]], *pts[stops[i + 1][1]], *pts[c]) < 0
+                ),
+                -1,
+            )
+            if wide < 0:
                 break
-            # the nearest corner seen strictly inside the widest gap, entering its own wedge
+            # the nearest corner seen strictly inside that gap, entering its own wedge
             # (ties by corner id)
             _k.wedge_candidates(
-                xy, b.nxt, b.prv, reflex, comp, c, stops[wide], stops[wide + 1], dist
+                xy, b.nxt, b.prv, reflex, comp, c, stops[wide][0], stops[wide + 1][0], dist
             )
             u = _k.first_visible(xy, c, np.argsort(dist, kind="stable"), dist, seg, n_seg)
             if u < 0:
@@ -474,8 +485,8 @@ def _dissect_authors(b: _Boundary, bounds) -> Topology:
             n_seg += 1
             at_c = float(_wedge_angle(b, c, xy[u] - xy[c]))
             at_u = float(_wedge_angle(b, u, xy[c] - xy[u]))
-            bisect.insort(angles.setdefault(c, []), at_c)
-            bisect.insort(angles.setdefault(int(u), []), at_u)
+            bisect.insort(angles.setdefault(c, []), (at_c, int(u)))
+            bisect.insort(angles.setdefault(int(u), []), (at_u, int(c)))
             cut_ends.append((int(c), int(u)))
             cut_angles.append((at_c, at_u))
     # Half-edges: wall c (c -> nxt[c]), then each cut j as n + 2j (c -> u) and n + 2j + 1.

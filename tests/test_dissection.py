@@ -184,6 +184,24 @@ def test_pinch_grids(method, simplify, occ):
 
 
 @pytest.mark.parametrize("method", METHODS)
+def test_a_corner_reflex_by_a_rounding_error_gets_its_cutline(method):
+    """The corner (-9.8, -9.25) between (-9.85, -9.2) and (-9.75, -9.3), all scaled by 0.05 and
+    rounded (found by the random maps above): exactly on the floats it turns right, by 1.8e-14
+    rad, so it is reflex and must be cut like any reflex corner, or its cell is not convex."""
+    ring = [(-9.75, -9.200000000000001), (-9.75, -9.3), (-9.8, -9.25)]
+    ring.append((-9.850000000000001, -9.200000000000001))
+    poly = shapely.Polygon(ring)
+    ccw = np.array(poly.exterior.coords[:-1])[::-1]  # free space on the left
+    turns = _exact_turns(ccw)
+    corner = int(np.flatnonzero(np.all(ccw == (-9.8, -9.25), axis=1))[0])
+    assert turns.tolist().count(-1) == 1 and turns[corner] == -1
+    t = dissect([poly], (0.0, 0.0, 1.0, 1.0), method)
+    check_topology(t, [poly])
+    (c,) = np.flatnonzero(np.all(t.corners == (-9.8, -9.25), axis=1))
+    assert t.corner_reflex[c] and c in t.cutlines
+
+
+@pytest.mark.parametrize("method", METHODS)
 def test_pinch_corners_are_split_per_wedge(method):
     """Two holes meeting at a corner and a hole touching the shell's edge: no path through."""
     holes = [
