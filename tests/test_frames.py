@@ -4,8 +4,10 @@ thin wall, past a pinch point or into an acute corner."""
 
 from __future__ import annotations
 
+import decimal
 import json
 import math
+from fractions import Fraction
 from pathlib import Path
 
 import cv2
@@ -23,11 +25,15 @@ import cdt_cli
 UTM = (500_000.0, 5_000_000.0)
 
 
+def moved(polys: list[shapely.Polygon], scale: float, shift) -> list[shapely.Polygon]:
+    """The polygons mapped by x -> scale * x + shift, in floats (each coordinate rounded)."""
+    return [shapely.transform(p, lambda xy: xy * scale + np.asarray(shift, float)) for p in polys]
+
+
 def write_free(path: Path, polys: list[shapely.Polygon], scale: float, shift) -> Path:
     """A GeoJSON map of the free polygons (role "free"), mapped by x -> scale * x + shift."""
     feats = []
-    for p in polys:
-        q = shapely.transform(p, lambda xy: xy * scale + np.asarray(shift, float))
+    for q in moved(polys, scale, shift):
         feats.append(
             {"type": "Feature", "properties": {"role": "free"}, "geometry": q.__geo_interface__}
         )
@@ -40,6 +46,26 @@ def on_grid(p) -> tuple[float, float]:
     scaling it by 2^-20..2^20 are exact (a free point may round into an obstacle: then it is
     out of free space in every frame alike)."""
     return tuple(round(v * 2**8) / 2**8 for v in p)
+
+
+def map_on_grid(polys: list[shapely.Polygon]) -> list[shapely.Polygon]:
+    """The map with every vertex on the 2^-8 grid (GEOS keeps it valid), so that moving it is
+    exact as for points (see on_grid). Obstacles that overlap meet at vertices such as
+    (2.2142857142857144, 18.553571428571427) that no such move keeps: the moved map is then
+    another map, and a point 2e-16 from an edge may change sides."""
+    snapped = shapely.set_precision(shapely.union_all(polys), 2**-8)
+    return [p for p in shapely.get_parts(snapped) if isinstance(p, shapely.Polygon) and p.area > 0]
+
+
+def move_rounds(polys: list[shapely.Polygon], scale: float, shift) -> bool:
+    """Whether some vertex of the moved map is not the exact image of its original."""
+    a = shapely.get_coordinates(polys)
+    b = shapely.get_coordinates(moved(polys, scale, shift))
+    return any(
+        Fraction(w) != Fraction(v) * Fraction(scale) + shift[j]
+        for row_a, row_b in zip(a.tolist(), b.tolist(), strict=True)
+        for j, (v, w) in enumerate(zip(row_a, row_b, strict=True))
+    )
 
 
 def answers(m: cdt_cli.Map, start, goals) -> tuple[np.ndarray, list[bool]]:
@@ -62,16 +88,18 @@ def answers(m: cdt_cli.Map, start, goals) -> tuple[np.ndarray, list[bool]]:
     shift=st.tuples(st.integers(-(10**7), 10**7), st.integers(-(10**7), 10**7)),
 )
 def test_moved_and_scaled_polygon_maps_give_the_same_answers(tmp_path_factory, data, k, shift):
-    """Exact transforms (a power-of-two scale, an integer shift: every coordinate of the moved
-    map is the exact image of the original) change no reachability and no length beyond
+    """Exact transforms (a power-of-two scale, an integer shift, on a map whose vertices are on
+    the 2^-8 grid: every coordinate of the moved map is the exact image of the original) change
+    no reachability and no length beyond
     rounding, and the original answers equal the brute-force oracle's."""
-    polys, _ = data.draw(polygon_maps())
+    polys = map_on_grid(data.draw(polygon_maps())[0])
     start = on_grid(data.draw(free_points(polys)))
     goals = [on_grid(data.draw(free_points(polys))) for _ in range(data.draw(st.integers(1, 5)))]
     tmp = tmp_path_factory.mktemp("frames")
     base = cdt_cli.build_map(write_free(tmp / "a.geojson", polys, 1.0, (0, 0)))
     s = 2.0**k
     moved = cdt_cli.build_map(write_free(tmp / "b.geojson", polys, s, shift))
+    assert not move_rounds(polys, s, shift)
     to = lambda p: (p[0] * s + shift[0], p[1] * s + shift[1])  # noqa: E731
     if base.locate([start])[0] < 0:  # the start rounded into an obstacle: in every frame
         assert moved.locate([to(start)])[0] < 0
@@ -84,6 +112,102 @@ def test_moved_and_scaled_polygon_maps_give_the_same_answers(tmp_path_factory, d
     d1, reach1 = answers(moved, to(start), [to(g) for g in goals])
     assert reach1 == reach0
     np.testing.assert_allclose(d1[np.isfinite(d1)] / s, d0[np.isfinite(d0)], rtol=1e-12)
+
+
+def exact_length(path) -> float:
+    """A polyline's length from the exact squares of its segments (40 significant digits)."""
+    with decimal.localcontext() as ctx:
+        ctx.prec = 40
+        total = decimal.Decimal(0)
+        for a, b in zip(path[:-1], path[1:], strict=False):
+            q = (Fraction(b[0]) - Fraction(a[0])) ** 2 + (Fraction(b[1]) - Fraction(a[1])) ** 2
+            total += (decimal.Decimal(q.numerator) / q.denominator).sqrt()
+        return float(total)
+
+
+# Maps, scales, shifts, starts and goals the property test above drew before its maps were put
+# on the grid: each move rounds a vertex where two obstacles overlap.
+ROUNDED_MOVES = {
+    # the start is 2e-16 from the edge (2.2142857142857144, 18.553571428571427) -> (1.75, 19.25):
+    # on its free side, and on its obstacle side once x = 2.2142857142857144 / 64 - 106308 rounds
+    "start-changes-side": (
+        "POLYGON ((0 0, 0 33, 12 33, 12 0, 0 0), (1.75 1, 2 1, 2 2, 1 2, 1 1.25, 0.5 1.25, "
+        "0.5 0.75, 1 0.75, 1.5 0.75, 1.5 0.9166666666666666, 1.75 1), (3 18.75, "
+        "2.2142857142857144 18.553571428571427, 1.75 19.25, 2 18.5, 2.25 18.5, 3.5 18.5, "
+        "3 18.75))",
+        -6,
+        (-106308, 0),
+        (1.8671875, 19.07421875),
+        (2.71875, 18.5),
+    ),
+    # the goal is exactly on the edge (2, 1.5) -> (2.5714285714285716, 1.2142857142857142), and
+    # inside the obstacle once 2.5714285714285716 + 2 rounds
+    "goal-on-an-edge": (
+        "POLYGON ((0 12, 12 12, 12 0, 0 0, 0 0.5, 2 0.5, 2 1.5, 0 1.5, 0 12), "
+        "(2.5714285714285716 1.2142857142857142, 4 1.75, 1.5 1.75, 2 1.5, "
+        "2.5714285714285716 1.2142857142857142))",
+        0,
+        (2, 0),
+        (0.0, 0.0),
+        (2.5703125, 1.21484375),
+    ),
+    # the path turns at (2.3333333333333335, 1.3333333333333333); 1.3333333333333333 / 64 + 2048
+    # rounds by 1.4e-13, and the length changes by 1.9e-12 (relative)
+    "length-changes": (
+        "POLYGON ((0 12, 12 12, 12 0, 0 0, 0 0.5, 2 0.5, 2 1.5, 0 1.5, 0 12), (3 1.5, "
+        "2.3333333333333335 1.3333333333333333, 2.5714285714285716 1.2142857142857142, 4 1.75, "
+        "3 1.5), (5 1.75, 5 2.75, 4 2.75, 4 1.75, 5 1.75))",
+        -6,
+        (0, 2048),
+        (0.0, 0.0),
+        (2.91796875, 1.48046875),
+    ),
+}
+
+
+@pytest.mark.parametrize("case", ROUNDED_MOVES)
+def test_a_move_that_rounds_the_map_is_answered_as_the_moved_map_says(tmp_path, case):
+    """A move that rounds a vertex gives another map, and each map is answered exactly as its
+    own coordinates say: the start and goal are free where GEOS's robust predicate says so,
+    lengths equal the exact length of the oracle's path. On the grid, the move is exact and
+    answers agree to 1e-12."""
+    wkt, k, shift, start, goal = ROUNDED_MOVES[case]
+    s = 2.0**k
+    polys = [shapely.from_wkt(wkt)]
+    to = lambda p: (p[0] * s + shift[0], p[1] * s + shift[1])  # noqa: E731
+    assert move_rounds(polys, s, shift)
+    got = []
+    for frame, (scale, off) in enumerate([(1.0, (0, 0)), (s, shift)]):
+        here = moved(polys, scale, off)
+        a, b = (to(p) if frame else p for p in (start, goal))
+        m = cdt_cli.build_map(write_free(tmp_path / f"{frame}.geojson", polys, scale, off))
+        if not here[0].covers(shapely.Point(a)):
+            with pytest.raises(cdt_cli.CdtError, match="inside an obstacle"):
+                m.set_init(a)
+            got.append(math.nan)
+            continue
+        r = m.set_init(a).get_goal(b)
+        want, path = oracle.shortest_path(here, a, b)
+        assert r.reachable == math.isfinite(want)
+        assert r.reachable or not here[0].covers(shapely.Point(b))
+        if r.reachable:
+            assert r.length == pytest.approx(exact_length(path), rel=1e-15)
+        got.append(r.length / scale)
+    if case == "length-changes":  # cdt is exact on both maps: the maps differ
+        assert abs(got[1] - got[0]) > 1e-12 * got[0]
+    else:  # a point is free in the base map only
+        assert math.isfinite(got[0]) and not math.isfinite(got[1])
+
+    grid = map_on_grid(polys)
+    assert not move_rounds(grid, s, shift)
+    base = cdt_cli.build_map(write_free(tmp_path / "grid0.geojson", grid, 1.0, (0, 0)))
+    far = cdt_cli.build_map(write_free(tmp_path / "grid1.geojson", grid, s, shift))
+    assert (base.locate([start])[0] < 0) == (far.locate([to(start)])[0] < 0)
+    if base.locate([start])[0] >= 0:
+        d0, reach0 = answers(base, start, [goal])
+        d1, reach1 = answers(far, to(start), [to(goal)])
+        assert reach1 == reach0
+        np.testing.assert_allclose(d1[np.isfinite(d1)] / s, d0[np.isfinite(d0)], rtol=1e-12)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
