@@ -23,6 +23,7 @@ from .topology import Topology
 BOUNDARY_BUCKETS = 8
 _CHUNK = 1 << 16  # (edge, row) pairs rasterised at a time
 
+
 @dataclass(eq=False)
 class Locator:
     """Bucket grid over the cells, plus every cell's edges (flat, in the topology's order)."""
