@@ -4,7 +4,6 @@ valid map; vanishing radii are no inflation, radii with no room are refused quic
 from __future__ import annotations
 
 import math
-import time
 from fractions import Fraction
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from cdt_cli.build import build_topology
 from cdt_cli.dissection import dissect
 from cdt_cli.errors import CdtError
 from cdt_cli.input import read_source
+from cdt_cli import polygons
 from cdt_cli.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
@@ -254,15 +254,21 @@ def test_radius_without_room_names_the_largest_that_fits():
 
 
 @pytest.mark.parametrize("radius", ["0.5", "10", "1e308"])
-def test_no_room_on_a_512_maze_is_refused_in_well_under_a_second(tmp_path, radius):
+def test_no_room_on_a_512_maze_is_refused_before_tracing(tmp_path, radius, monkeypatch):
+    """A radius with no room is refused on the raster, before anything is traced (so in a
+    fraction of a second whatever the map: bench_inflate.py measures it)."""
     occ = _maze(256, 1)[:512, :512]  # 1-pixel corridors and walls
     path = tmp_path / "maze.png"
     cv2.imwrite(str(path), np.where(occ, 0, 255).astype(np.uint8))
     src = read_source(path)
-    t0 = time.perf_counter()
-    with pytest.raises(NoRoomError):
-        build_topology(src, inflate=float(radius))
-    assert time.perf_counter() - t0 < 0.5
+
+    def no_tracing(*_args, **_kwargs):
+        raise AssertionError("traced a map that has no room for the radius")
+
+    with monkeypatch.context() as m:
+        m.setattr(polygons, "_exact_rings", no_tracing)
+        with pytest.raises(NoRoomError):
+            build_topology(src, inflate=float(radius))
     code, _, err = run_cli(
         "build-map", str(path), "--inflate", radius, "-o", str(tmp_path / "m.cdtmap")
     )
