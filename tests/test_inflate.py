@@ -18,11 +18,11 @@ from test_dissection import check_topology
 from test_polygons import BUNDLED_MAPS, assert_keeps_far_pixels, assert_valid_oriented, masks
 from test_simplify import _maze
 
+from cdt_cli import polygons
 from cdt_cli.build import build_topology
 from cdt_cli.dissection import dissect
 from cdt_cli.errors import CdtError
 from cdt_cli.input import read_source
-from cdt_cli import polygons
 from cdt_cli.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
