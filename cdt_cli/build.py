@@ -51,7 +51,9 @@ def build_topology(
     if progress is not None:
         progress("tracing and simplifying free-space boundaries")
     if source.occupied is not None:
-        if inflate == 0:  # inflation merges obstacles: then only the traced count is known
+        # inflation merges obstacles: then only the traced count is known; and a raster too
+        # small to reach the budget whatever its pixels needs no count
+        if inflate == 0 and vertex_floor_bound(source.occupied.shape) > max_vertices:
             check_vertices(
                 raster_vertex_floor(source.occupied),
                 max_vertices,
@@ -111,6 +113,14 @@ def vertex_count(polys) -> int:
         return 0
     rings = len(polys) + int(shapely.get_num_interior_rings(polys).sum())
     return int(shapely.get_num_coordinates(polys).sum()) - rings
+
+
+def vertex_floor_bound(shape: tuple[int, int]) -> int:
+    """The largest ``raster_vertex_floor`` of any raster of this shape: its Euler number is at
+    most its blocked components, and 8-connected components of an (h + 2) x (w + 2) framed
+    raster are at most one per 2 x 2 block of pixel corners, plus the frame."""
+    h, w = shape
+    return 3 * ((h + 1) * (w + 1) // 4 + 2)
 
 
 #: Pixels per strip of ``raster_vertex_floor`` (bounds its temporary arrays, about 8 B each).

@@ -11,19 +11,14 @@ compiled pass releases the GIL); memory is the output plus the runs, no Python w
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import CdtError
 from .kernels.field import fill_rows
-from .kernels.getgoal import Planner
+from .parallel import for_row_bands
 
-# Row bands per core: a few more than the cores, so that a band of costlier cells does not
-# leave a core idle.
-BANDS_PER_CPU = 4
 # Pixel centres this close to a cell (in pixels, relative to the grid size) are candidates,
 # then decided exactly (``kernels/field.pyx``).
 REL_EPS = 1e-9
@@ -114,49 +109,15 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
     scale, shift = _grid_affine(grid)
     cell, row, lo, hi = _cell_rows(t, t.corners * scale + shift, grid.shape)
     row_ptr = np.searchsorted(row, np.arange(rows + 1)).astype(np.int64)
-    planner = _planner(init)
+    planner = init.planner
     unit = float(m.unit)
     cost = np.bincount(row, (hi - lo + 1) * (np.diff(init.candidates.ptr)[cell] + 1), rows)
 
-    def band(span: tuple[int, int]) -> None:
-        fill_rows(planner, xs, ys, row_ptr, cell, lo, hi, unit, out, *span)
+    def band(rows: slice) -> None:
+        fill_rows(planner, xs, ys, row_ptr, cell, lo, hi, unit, out, rows.start, rows.stop)
 
-    pool = ThreadPoolExecutor(max_workers=os.cpu_count() or 1)
-    try:
-        for _ in pool.map(band, _bands(cost + cols)):
-            pass
-    finally:  # on an interrupt, bands not yet started are dropped
-        pool.shutdown(cancel_futures=True)
+    for_row_bands(band, cost + cols)
     return out if work == kind else out.astype(kind)
-
-
-def _planner(init):
-    """The compiled GetGoal of this SetInit (``Init.planner`` when it has one)."""
-    planner = getattr(init, "planner", None)
-    if planner is not None:
-        return planner
-    loc, cand = init.map.locator, init.candidates
-    nx, ny = loc.shape
-    cells = (
-        np.ascontiguousarray(loc.origin, np.float64),
-        float(loc.size),
-        int(nx),
-        int(ny),
-        np.ascontiguousarray(loc.bucket_ptr, np.int64),
-        np.ascontiguousarray(loc.bucket_cells, np.int32),
-        np.ascontiguousarray(loc.cell_ptr, np.int64),
-        np.ascontiguousarray(loc.edge_xy, np.float64),
-    )
-    return Planner(cells, np.ascontiguousarray(cand.ptr, np.int64), cand.columns)
-
-
-def _bands(cost: np.ndarray) -> list[tuple[int, int]]:
-    """Split the rows into about BANDS_PER_CPU x cpus ranges of similar total ``cost``."""
-    parts = BANDS_PER_CPU * (os.cpu_count() or 1)
-    total = np.cumsum(cost, dtype=np.float64)
-    cut = np.searchsorted(total, total[-1] * np.arange(1, parts) / parts)
-    edges = np.unique(np.r_[0, cut, len(cost)])
-    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
 def _grid_affine(grid: Grid) -> tuple[np.ndarray, np.ndarray]:

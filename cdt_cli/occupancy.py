@@ -20,6 +20,7 @@ import numpy as np
 
 from cdt_cli.errors import CdtError
 from cdt_cli.kernels.occupancy import apply_table
+from cdt_cli.parallel import for_row_bands
 
 MODES = ("trinary", "scale", "raw")
 UNKNOWN = ("obstacle", "free")
@@ -125,17 +126,15 @@ def classify(
         mode=mode,
         unknown_blocks=unknown_blocks,
     )
+    img = np.ascontiguousarray(img)
+    table = np.ascontiguousarray(table, dtype=np.uint8)
     out = np.empty(img.shape[:2], dtype=np.bool_)
-    apply_table(
-        np.ascontiguousarray(img),
-        n_colour,
-        3 // n_colour,
-        alpha_mode,
-        maxval,
-        np.ascontiguousarray(table, dtype=np.uint8),
-        unknown_blocks,
-        out.view(np.uint8),
-    )
+
+    def band(rows: slice) -> None:
+        args = (n_colour, 3 // n_colour, alpha_mode, maxval, table, unknown_blocks)
+        apply_table(img[rows], *args, out[rows].view(np.uint8))
+
+    for_row_bands(band, np.full(img.shape[0], img.shape[1] * img.shape[2]))
     return out
 
 

@@ -133,6 +133,25 @@ def test_the_count_before_tracing_never_exceeds_the_traced_one(seed):
             assert floor <= vertex_count(free_space_from_mask(blocked, simplify=eps))
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_shape_bound_holds_every_count_before_tracing(seed):
+    """vertex_floor_bound (which lets small rasters skip the count) is at least the count of
+    any raster of its shape: isolated blocked pixels on every other row and column, the most
+    obstacle components a raster can hold, and random speckle."""
+    from cdt_cli.build import raster_vertex_floor, vertex_floor_bound
+
+    rng = np.random.default_rng(seed)
+    for _ in range(4):
+        h, w = (int(v) for v in rng.integers(1, 60, 2))
+        dots = np.zeros((h, w), dtype=bool)
+        dots[rng.integers(0, 2) :: 2, rng.integers(0, 2) :: 2] = True
+        for blocked in (dots, rng.random((h, w)) < rng.uniform(0.1, 0.6)):
+            assert raster_vertex_floor(blocked) <= vertex_floor_bound((h, w))
+    corners = np.zeros((9, 11), dtype=bool)
+    corners[::2, ::2] = True  # one obstacle component per 2 x 2 block, the most there can be
+    assert raster_vertex_floor(corners) <= vertex_floor_bound(corners.shape)
+
+
 def test_a_speckled_raster_is_refused_before_tracing(noisy, monkeypatch):
     import cdt_cli.build
 
