@@ -19,12 +19,12 @@ cdef int crossings(
 
 
 cdef class Pool:
-    """Every cutline's envelope in one growable pool, and the won intervals of the last
-    ``improve``."""
+    """Every cutline's envelope in one growable pool whose dead rows are reclaimed, and the
+    won intervals of the last ``improve``."""
     cdef double[:, ::1] pt
     cdef long long[::1] proot
-    cdef long long[::1] start, count
-    cdef Py_ssize_t used
+    cdef long long[::1] start, count, cap
+    cdef Py_ssize_t used, dead
     cdef double[:, ::1] won
 
     cdef Py_ssize_t improve(
@@ -32,4 +32,5 @@ cdef class Pool:
         const double[:, ::1] xy, const double[::1] g,
     ) except -1 nogil
     cdef int _grow(self, Py_ssize_t cap) except -1
+    cdef int _compact(self) except -1
     cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil

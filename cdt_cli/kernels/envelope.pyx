@@ -8,9 +8,14 @@ closed form). ``Pool.improve`` answers "where does a new root strictly improve t
 exactly, splitting at the crossovers of two pieces (at most two per pair).
 
 Envelopes live in one ``Pool`` of plain arrays: ``pt`` (rows (t0, t1)) and ``proot`` (each
-row's root); cutline c's pieces, sorted by t0, are rows ``start[c] : start[c] + count[c]``, and
-``Pool.replace`` writes an updated list at the end of the pool (``used`` rows so far), doubling
-it when full. A ``line`` is a cutline's row of five doubles: ax, ay, dx, dy, dx^2 + dy^2.
+row's root); cutline c's pieces, sorted by t0, are rows ``start[c] : start[c] + count[c]`` of
+its slot of ``cap[c]`` rows. ``Pool.replace`` writes an updated list past the last slot (``used``
+rows so far, the pool doubling when full), then copies it back into the cutline's slot if it
+fits, or else keeps it there as the cutline's new slot and counts the old one as ``dead``. When
+the dead rows outnumber the live ones the pool is compacted in place (live slots moved to the
+front, in storage order), so it holds O(live pieces) rows however many updates there were,
+and where a piece is stored never changes its value or its place in its cutline's list.
+A ``line`` is a cutline's row of five doubles: ax, ay, dx, dy, dx^2 + dy^2.
 """
 
 import numpy as np
@@ -160,7 +165,9 @@ cdef class Pool:
         self.proot = np.empty(cap, dtype=np.int64)
         self.start = np.zeros(n_cut, dtype=np.int64)
         self.count = np.zeros(n_cut, dtype=np.int64)
+        self.cap = np.zeros(n_cut, dtype=np.int64)
         self.used = 0
+        self.dead = 0
         self.won = np.empty((16, 2))
 
     cdef Py_ssize_t improve(
@@ -230,15 +237,25 @@ cdef class Pool:
     cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil:
         """Cut the won intervals out of cutline c's envelope and insert them for root ``r``.
 
-        Writes the new list at the end of the pool, doubling the pool when full.
+        Writes the new list past the last slot (doubling the pool when full), then moves it
+        into the cutline's slot if it fits; compacts the pool when it is mostly dead rows.
+        The pieces are disjoint and so are the won intervals, so a won interval starts inside
+        at most one piece and splits off at most one extra fragment: the new list has at most
+        n + 2 nwon rows.
         """
-        cdef Py_ssize_t s = self.start[c], n = self.count[c], out, w, k, i
-        cdef Py_ssize_t need = self.used + n + 2 * nwon + n * nwon + 1
+        cdef Py_ssize_t s, n = self.count[c], out, w, k, i, m
+        cdef Py_ssize_t need = self.used + n + 2 * nwon + 1
         cdef double t0, t1, cur, u0, u1
         cdef long long q
         if need > self.pt.shape[0]:
             with gil:
-                self._grow(max(2 * self.pt.shape[0], need))
+                # a full pool that is a quarter dead is compacted rather than doubled
+                if 4 * self.dead > self.used and self.dead > self.start.shape[0] + 4096:
+                    self._compact()
+                    need = self.used + n + 2 * nwon + 1
+                if need > self.pt.shape[0]:
+                    self._grow(max(2 * self.pt.shape[0], need))
+        s = self.start[c]
         cdef double[:, ::1] pt = self.pt, won = self.won
         cdef long long[::1] proot = self.proot
         out = self.used
@@ -267,9 +284,47 @@ cdef class Pool:
                 proot[out] = q
                 out += 1
         out = emit_won(pt, proot, out, won, &w, nwon, INFINITY, r)
+        m = out - self.used
+        self.count[c] = m
+        if m <= self.cap[c]:
+            for k in range(m):
+                pt[s + k, 0] = pt[self.used + k, 0]
+                pt[s + k, 1] = pt[self.used + k, 1]
+                proot[s + k] = proot[self.used + k]
+            return 0
+        self.dead += self.cap[c]
         self.start[c] = self.used
-        self.count[c] = out - self.used
+        self.cap[c] = m
         self.used = out
+        # compact once the dead rows outnumber the live ones (and the cutlines, so that the
+        # sort in _compact is paid for by the rows it frees)
+        if self.dead > self.used - self.dead and self.dead > self.start.shape[0] + 4096:
+            with gil:
+                self._compact()
+        return 0
+
+    cdef int _compact(self) except -1:
+        """Move every live slot to the front, in storage order (so no slot is overwritten
+        before it has moved), trimming each to its pieces."""
+        cdef long long[::1] order = np.argsort(self.start, kind="stable")
+        cdef double[:, ::1] pt = self.pt
+        cdef long long[::1] proot = self.proot
+        cdef Py_ssize_t j, k, c, s, m, o = 0
+        with nogil:
+            for j in range(order.shape[0]):
+                c = order[j]
+                s = self.start[c]
+                m = self.count[c]
+                if s != o:
+                    for k in range(m):
+                        pt[o + k, 0] = pt[s + k, 0]
+                        pt[o + k, 1] = pt[s + k, 1]
+                        proot[o + k] = proot[s + k]
+                self.start[c] = o
+                self.cap[c] = m
+                o += m
+        self.used = o
+        self.dead = 0
         return 0
 
     cdef int _grow(self, Py_ssize_t cap) except -1:

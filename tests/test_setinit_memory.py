@@ -1,0 +1,62 @@
+"""SetInit's memory is bounded by the envelopes it keeps, not by how often they were rewritten.
+
+A star obstacle's fan dissection gives quadratically many envelope pieces, each cutline's
+envelope rewritten hundreds of times; the envelope pool (kernels/envelope.pyx) must reclaim the
+old copies, so the traced peak per kept piece stays flat as the star grows.
+"""
+
+from __future__ import annotations
+
+import tracemalloc
+from pathlib import Path
+
+import pytest
+from scale_maps import star_geojson, write_json
+
+import cdt_cli
+from cdt_cli.setinit import set_init
+
+START = (1.0, 1.0)
+#: Traced bytes per kept piece: the whole of Map.set_init (envelopes, then GetGoal's candidate
+#: tables), and the propagation alone (the envelope pool and its output arrays).
+INIT_BYTES_PER_PIECE = 800
+PROPAGATE_BYTES_PER_PIECE = 150
+
+
+def _peaks(vertices: int, folder: Path) -> tuple[int, int, int]:
+    """(pieces, traced peak of Map.set_init, traced peak of the propagation) on a star."""
+    m = cdt_cli.build_map(write_json(star_geojson(vertices), folder / f"star{vertices}.geojson"))
+    m.set_init(START)  # build the cell graph outside the traced runs
+    peaks = []
+    for run in (
+        lambda: set_init(m.topology, m._graph, m.locator, tuple(m.to_local(START))),
+        lambda: m.set_init(START),
+    ):
+        tracemalloc.start()
+        try:
+            result = run()
+            peaks.append(tracemalloc.get_traced_memory()[1])
+        finally:
+            tracemalloc.stop()
+    return result.stats["pieces"], peaks[1], peaks[0]
+
+
+@pytest.fixture(scope="module")
+def stars(tmp_path_factory) -> dict[int, tuple[int, int, int]]:
+    folder = tmp_path_factory.mktemp("stars")
+    return {n: _peaks(n, folder) for n in (1000, 2000, 4000)}
+
+
+def test_peak_per_piece_is_bounded(stars):
+    for n, (pieces, init_peak, propagate_peak) in stars.items():
+        assert init_peak <= INIT_BYTES_PER_PIECE * pieces, (n, pieces, init_peak)
+        assert propagate_peak <= PROPAGATE_BYTES_PER_PIECE * pieces, (n, pieces, propagate_peak)
+
+
+def test_peak_grows_with_the_pieces_kept(stars):
+    sizes = sorted(stars)
+    for a, b in zip(sizes, sizes[1:], strict=False):
+        pieces_ratio = stars[b][0] / stars[a][0]
+        assert pieces_ratio > 2  # the fan's envelopes do grow faster than the vertices
+        for k in (1, 2):
+            assert stars[b][k] / stars[a][k] <= 1.3 * pieces_ratio, (a, b, stars[a], stars[b])
