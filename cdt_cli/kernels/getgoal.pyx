@@ -113,38 +113,39 @@ cdef class Planner(Cells):
         cdef Py_ssize_t k
         cdef double ux, uy, xa, ya, sx, kk, rax, ray, wx, wy, den, t, px, py, pen
         cdef double ex, ey, fx, fy, v
-        cdef const double[:, ::1] c = self.c
+        cdef const double* c
         for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
-            ux = x - c[k, 0]
-            uy = y - c[k, 1]
-            if c[k, 2] + sqrt(ux * ux + uy * uy) >= key[0]:
+            c = &self.c[k, 0]  # a pointer, not a memoryview: no reference counting per call
+            ux = x - c[0]
+            uy = y - c[1]
+            if c[2] + sqrt(ux * ux + uy * uy) >= key[0]:
                 continue
-            xa = x - c[k, 3]
-            ya = y - c[k, 4]
-            sx = c[k, 7] * ya - c[k, 8] * xa
-            kk = 2.0 * sx * c[k, 9] if c[k, 10] * sx > 0 else 0.0
-            rax = c[k, 0] - c[k, 3]
-            ray = c[k, 1] - c[k, 4]
-            wx = xa + kk * c[k, 8] - rax
-            wy = ya - kk * c[k, 7] - ray
-            den = c[k, 7] * wy - c[k, 8] * wx
+            xa = x - c[3]
+            ya = y - c[4]
+            sx = c[7] * ya - c[8] * xa
+            kk = 2.0 * sx * c[9] if c[10] * sx > 0 else 0.0
+            rax = c[0] - c[3]
+            ray = c[1] - c[4]
+            wx = xa + kk * c[8] - rax
+            wy = ya - kk * c[7] - ray
+            den = c[7] * wy - c[8] * wx
             if den != 0.0:
                 t = (rax * wy - ray * wx) / den
             else:
-                t = (xa * c[k, 7] + ya * c[k, 8]) * c[k, 9]
+                t = (xa * c[7] + ya * c[8]) * c[9]
             if 0.0 < t < 1.0:
-                px = c[k, 3] + t * c[k, 7]
-                py = c[k, 4] + t * c[k, 8]
+                px = c[3] + t * c[7]
+                py = c[4] + t * c[8]
                 pen = 1.0
             elif t <= 0.0:
-                px, py, pen = c[k, 3], c[k, 4], CLAMP
+                px, py, pen = c[3], c[4], CLAMP
             else:
-                px, py, pen = c[k, 5], c[k, 6], CLAMP
-            ex = px - c[k, 0]
-            ey = py - c[k, 1]
+                px, py, pen = c[5], c[6], CLAMP
+            ex = px - c[0]
+            ey = py - c[1]
             fx = x - px
             fy = y - py
-            v = c[k, 2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
+            v = c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
             if v * pen < key[0]:
                 key[0] = v * pen
                 length[0] = v
