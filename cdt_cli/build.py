@@ -53,7 +53,7 @@ def build_topology(
     if source.occupied is not None:
         # inflation merges obstacles: then only the traced count is known; and a raster too
         # small to reach the budget whatever its pixels needs no count
-        if inflate == 0 and vertex_floor_bound(source.occupied.shape) > max_vertices:
+        if inflate == 0 and vertex_floor_bound(source.occupied, max_vertices) > max_vertices:
             check_vertices(
                 raster_vertex_floor(source.occupied),
                 max_vertices,
@@ -115,12 +115,24 @@ def vertex_count(polys) -> int:
     return int(shapely.get_num_coordinates(polys).sum()) - rings
 
 
-def vertex_floor_bound(shape: tuple[int, int]) -> int:
-    """The largest ``raster_vertex_floor`` of any raster of this shape: its Euler number is at
-    most its blocked components, and 8-connected components of an (h + 2) x (w + 2) framed
-    raster are at most one per 2 x 2 block of pixel corners, plus the frame."""
-    h, w = shape
-    return 3 * ((h + 1) * (w + 1) // 4 + 2)
+def vertex_floor_bound(blocked: np.ndarray, limit: int) -> int:
+    """An upper bound of ``raster_vertex_floor(blocked)``, far cheaper, so that a raster that
+    cannot reach the budget skips the count: the Euler number is at most the obstacle
+    components, which are at most one a 2 x 2 block of pixel corners (from the shape alone,
+    enough when that is within ``limit``) and, but for the frame's, each hold a horizontal run
+    of blocked pixels (one pass over the rows)."""
+    h, w = blocked.shape
+    most = (h + 1) * (w + 1) // 4
+    if 3 * (most + 2) <= limit:
+        return 3 * (most + 2)
+    runs = 0
+    step = max(1, _STRIP_PIXELS // max(w, 1))
+    for r in range(0, h, step):
+        rows = blocked[r : r + step]
+        runs += int(np.count_nonzero(rows[:, 0])) + int(
+            np.count_nonzero(rows[:, 1:] & ~rows[:, :-1])
+        )
+    return 3 * (min(runs, most) + 2)
 
 
 #: Pixels per strip of ``raster_vertex_floor`` (bounds its temporary arrays, about 8 B each).

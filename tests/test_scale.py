@@ -135,8 +135,8 @@ def test_the_count_before_tracing_never_exceeds_the_traced_one(seed):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_the_shape_bound_holds_every_count_before_tracing(seed):
-    """vertex_floor_bound (which lets small rasters skip the count) is at least the count of
-    any raster of its shape: isolated blocked pixels on every other row and column, the most
+    """vertex_floor_bound (which lets rasters that cannot reach the budget skip the count) is
+    at least the count: isolated blocked pixels on every other row and column, the most
     obstacle components a raster can hold, and random speckle."""
     from cdt_cli.build import raster_vertex_floor, vertex_floor_bound
 
@@ -146,10 +146,12 @@ def test_the_shape_bound_holds_every_count_before_tracing(seed):
         dots = np.zeros((h, w), dtype=bool)
         dots[rng.integers(0, 2) :: 2, rng.integers(0, 2) :: 2] = True
         for blocked in (dots, rng.random((h, w)) < rng.uniform(0.1, 0.6)):
-            assert raster_vertex_floor(blocked) <= vertex_floor_bound((h, w))
+            floor = raster_vertex_floor(blocked)
+            for limit in (0, floor - 1, 10**9):  # the run count and the shape bound
+                assert floor <= vertex_floor_bound(blocked, limit)
     corners = np.zeros((9, 11), dtype=bool)
     corners[::2, ::2] = True  # one obstacle component per 2 x 2 block, the most there can be
-    assert raster_vertex_floor(corners) <= vertex_floor_bound(corners.shape)
+    assert raster_vertex_floor(corners) <= vertex_floor_bound(corners, 0)
 
 
 def test_a_speckled_raster_is_refused_before_tracing(noisy, monkeypatch):
