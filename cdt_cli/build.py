@@ -17,6 +17,7 @@ from .dissection import DEFAULT_METHOD, dissect
 from .errors import CdtError, finite_nonnegative
 from .frame import Frame
 from .input import Source
+from .kernels.polygons import blocked_runs
 from .polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
 from .topology import Topology
 
@@ -125,13 +126,7 @@ def vertex_floor_bound(blocked: np.ndarray, limit: int) -> int:
     most = (h + 1) * (w + 1) // 4
     if 3 * (most + 2) <= limit:
         return 3 * (most + 2)
-    runs = 0
-    step = max(1, _STRIP_PIXELS // max(w, 1))
-    for r in range(0, h, step):
-        rows = blocked[r : r + step]
-        runs += int(np.count_nonzero(rows[:, 0])) + int(
-            np.count_nonzero(rows[:, 1:] & ~rows[:, :-1])
-        )
+    runs = blocked_runs(np.ascontiguousarray(blocked).view(np.uint8))
     return 3 * (min(runs, most) + 2)
 
 

@@ -230,3 +230,17 @@ def trace(const unsigned char[:, ::1] pad):
         area2_a[:n_loops],
         n_comp,
     )
+
+
+def blocked_runs(const unsigned char[:, ::1] blocked) -> int:
+    """The number of horizontal runs of blocked (non-zero) pixels, row by row: one pass, no
+    temporary arrays (see ``build.vertex_floor_bound``)."""
+    cdef Py_ssize_t h = blocked.shape[0], w = blocked.shape[1], r, c
+    cdef long long runs = 0
+    with nogil:
+        for r in range(h):
+            if w:
+                runs += blocked[r, 0] != 0
+            for c in range(1, w):
+                runs += (blocked[r, c] != 0) & (blocked[r, c - 1] == 0)
+    return runs
