@@ -1,7 +1,10 @@
 """Hypothesis strategies for free-space maps, occupancy grids and points in free space.
 
-Coordinates of polygon maps are small multiples of 1/4, so touching and corner-touching
-obstacles touch exactly and points on edges are exactly on them.
+The obstacles of polygon maps are drawn with coordinates that are small multiples of 1/4, so
+touching and corner-touching obstacles touch exactly and points on edges are exactly on them;
+where drawn obstacles overlap, their union has vertices at the edges' crossings, which are
+rounded and need not be multiples of 1/4 (tests that move a map exactly put it on a grid
+first, see test_frames.py).
 """
 
 from __future__ import annotations
