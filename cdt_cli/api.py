@@ -310,7 +310,7 @@ class Init:
         """The compiled GetGoal over this init's candidates and the map's cells."""
         if self._planner is None:
             c = self.candidates
-            self._planner = Planner(self.map.locator.kernel_args(), c.ptr, c.columns)
+            self._planner = Planner(self.map.locator.kernel_args(), c.ptr, c.kernel_rows)
         return self._planner
 
     def _chain(self) -> tuple[np.ndarray, np.ndarray, set]:

@@ -38,36 +38,25 @@ class Candidates:
     ptr: np.ndarray  # (C + 1,) int64
     table: np.ndarray  # (M, 7) float64
     root: np.ndarray  # (M,) int32 root id (V = the start)
-    _cols: dict[str, np.ndarray] | None = None
+    _rows: np.ndarray | None = None
 
     @property
-    def columns(self) -> dict[str, np.ndarray]:
-        """Contiguous per-candidate columns, with what does not depend on the goal precomputed."""
-        if self._cols is None:
+    def kernel_rows(self) -> np.ndarray:
+        """(M, 11) one row per candidate for the compiled closed form, with what does not
+        depend on the goal precomputed: rx, ry, g, ax, ay, bx, by, dx, dy, 1 / |d|^2 (0 for a
+        point interval) and the root's side of J's line, (b - a) x (r - a)."""
+        if self._rows is None:
             t = self.table
-            rx, ry, g, ax, ay, bx, by = (
-                np.ascontiguousarray(t[:, k]) for k in (RX, RY, G, AX, AY, BX, BY)
-            )
+            rx, ry, g, ax, ay, bx, by = (t[:, k] for k in (RX, RY, G, AX, AY, BX, BY))
             dx = bx - ax
             dy = by - ay
             dd = dx * dx + dy * dy
             inv = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0)
-            self._cols = {
-                "rx": rx,
-                "ry": ry,
-                "g": g,
-                "ax": ax,
-                "ay": ay,
-                "bx": bx,
-                "by": by,
-                "dx": dx,
-                "dy": dy,
-                "inv_dd": inv,
-                "side_r": dx * (ry - ay) - dy * (rx - ax),
-                "rax": rx - ax,
-                "ray": ry - ay,
-            }
-        return self._cols
+            side = dx * (ry - ay) - dy * (rx - ax)
+            self._rows = np.ascontiguousarray(
+                np.column_stack([rx, ry, g, ax, ay, bx, by, dx, dy, inv, side])
+            )
+        return self._rows
 
 
 def build_candidates(

@@ -24,7 +24,7 @@ cdef class Cells:
 cdef class Planner(Cells):
     """Cells plus the per-cell candidate columns of one SetInit (see cdt_cli/getgoal.py)."""
     cdef const long long[::1] cand_ptr
-    cdef const double[:, ::1] c  # (M, 11) candidate rows, columns as getgoal.pyx COLUMNS
+    cdef const double[:, ::1] c  # (M, 11) candidate rows: Candidates.kernel_rows
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,

@@ -12,11 +12,11 @@ from libc.math cimport INFINITY, NAN, floor, isfinite, sqrt
 from cdt_cli.kernels.predicates cimport orient
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
-# this much longer (relative): see cdt_cli/getgoal.py, CLAMP_PENALTY.
+# this much longer (relative), so that among candidates tied to rounding the one whose straight
+# segment crosses its J wins: a bend at an interval's end that only rounding separates from a
+# straight path (a ray grazing an occluding corner, two pieces meeting where the ray crosses)
+# would put the returned path a rounding error off the true one.
 cdef double CLAMP = 1.0 + 1e-12
-
-# the candidate columns (cdt_cli.getgoal.Candidates.columns) a Planner reads, in this order
-COLUMNS = ("rx", "ry", "g", "ax", "ay", "bx", "by", "dx", "dy", "inv_dd", "side_r")
 
 
 cdef class Cells:
@@ -93,14 +93,14 @@ cdef class Cells:
 
 
 cdef class Planner(Cells):
-    def __init__(self, cells_args: tuple, const long long[::1] cand_ptr, columns: dict):
-        import numpy as np
-
+    def __init__(
+        self, cells_args: tuple, const long long[::1] cand_ptr, const double[:, ::1] rows
+    ):
+        """``rows``: ``Candidates.kernel_rows``, one row a candidate (its values share one or
+        two cache lines, which is what goals scattered over a large map read at random)."""
         Cells.__init__(self, *cells_args)
         self.cand_ptr = cand_ptr
-        # one row of COLUMNS per candidate: a candidate's values share one or two cache lines,
-        # which is what a batch of goals scattered over a large map reads at random
-        self.c = np.ascontiguousarray(np.column_stack([columns[k] for k in COLUMNS]))
+        self.c = rows
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,
