@@ -1,4 +1,5 @@
-"""Builds cdt's compiled kernels (cdt_cli/kernels/*.pyx) ahead of time, at install.
+"""Builds cdt's compiled kernels (the private ``_name.pyx`` beside each driving module) ahead of
+time, at install.
 
 Everything else about the package is declared in pyproject.toml; this file only lists the
 Cython extensions, so that ``pip install .`` / ``pip install -e .`` compile them with the
@@ -23,13 +24,13 @@ DIRECTIVES = {
 
 extensions = [
     Extension(
-        f"cdt_cli.kernels.{path.stem}",
+        ".".join(path.with_suffix("").parts),
         [str(path)],
         # -ffp-contract=off: no fused multiply-adds, so every product is rounded as written and
         # the error bounds of the exact predicates hold (and results match across machines).
         extra_compile_args=["-O3", "-g0", "-ffp-contract=off", "-fno-fast-math"],
     )
-    for path in sorted(Path("cdt_cli/kernels").glob("*.pyx"))
+    for path in sorted(Path("cdt_cli").rglob("_*.pyx"))
 ]
 
 setup(ext_modules=cythonize(extensions, compiler_directives=DIRECTIVES, quiet=True))

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from cdt_cli.dissection import METHODS, dissect
-from cdt_cli.input import read_source
-from cdt_cli.polygons import free_space_from_mask
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.io.readers import read_source
+from cdt_cli.mesh.dissection import METHODS, dissect
 
 MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 REAL = [

@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from cdt_cli.api import build_map
-from cdt_cli.distance import distance_field
+from cdt_cli.planning.field import distance_field
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
 PARTS = ("small", "big", "museum")

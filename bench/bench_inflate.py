@@ -54,7 +54,7 @@ SUFFIXES = {".yaml", ".pgm", ".png", ".map"}
 
 def pixel_maps():
     """(path, blocked mask in the pixel frame) of the bundled maps and the real ones present."""
-    from cdt_cli.input import read_source
+    from cdt_cli.io.readers import read_source
 
     for path in [ROOT / "maps" / n for n in BUNDLED] + [SHARED / n for n in REAL]:
         if path.exists():
@@ -79,7 +79,7 @@ def median_ms(fn, repeat: int) -> float:
 def build_table(repeat: int) -> None:
     """Median build time (polygons + dissection) of each bundled map per radius."""
     from cdt_cli.build import build_topology
-    from cdt_cli.input import read_source
+    from cdt_cli.io.readers import read_source
 
     radii = [0.0, *PIXEL_RADII]
     print("| map | W x H | " + " | ".join(f"R={r:g} px ms (cells)" for r in radii) + " |")
@@ -99,8 +99,8 @@ def build_table(repeat: int) -> None:
 def sweep_one(path: Path, check: bool) -> None:
     """Build one map at every radius as build-map does; print one JSON line per build."""
     from cdt_cli.build import build_topology
-    from cdt_cli.input import read_source
-    from cdt_cli.polygons import NoRoomError, free_space_from_mask
+    from cdt_cli.geometry.polygons import NoRoomError, free_space_from_mask
+    from cdt_cli.io.readers import read_source
 
     src = read_source(path)
     per_m = src.frame.length_to_pixels(1.0)
@@ -173,8 +173,8 @@ def sweep(check: bool, timeout: float) -> None:
 def offset_table(repeat: int) -> None:
     """Raster inflation (free_space_from_mask) against a GEOS offset of the simplified
     polygons (the former method): time, vertices, failures, free area, clearance."""
-    from cdt_cli.dissection import dissect
-    from cdt_cli.polygons import free_space_from_geometry, free_space_from_mask
+    from cdt_cli.geometry.polygons import free_space_from_geometry, free_space_from_mask
+    from cdt_cli.mesh.dissection import dissect
 
     sys.path.insert(0, str(ROOT / "tests"))
     from test_inflate import assert_clear_of_blocked
@@ -238,7 +238,7 @@ def _triangle_triangles(b) -> np.ndarray:
     """Shewchuk's Triangle (non-commercial licence: measured only, never a dependency)."""
     import triangle
 
-    from cdt_cli.dissection import _coord_ids, _links
+    from cdt_cli.mesh.dissection import _coord_ids, _links
 
     vid, uniq = _coord_ids(b.noded_xy)
     nxt, _ = _links(b.noded_rid)
@@ -255,7 +255,7 @@ def _triangle_triangles(b) -> np.ndarray:
 
 def _with_triangles(make):
     """A replacement for dissection._triangulate built on another triangulator."""
-    from cdt_cli import dissection
+    from cdt_cli.mesh import dissection
 
     def triangulate(b):
         xy = make(b)
@@ -271,8 +271,8 @@ def _with_triangles(make):
 
 def triangulator_table(repeat: int) -> None:
     """Dissection time and cells after Hertel-Mehlhorn with each triangulator."""
-    from cdt_cli import dissection
-    from cdt_cli.polygons import NoRoomError, free_space_from_mask
+    from cdt_cli.mesh import dissection
+    from cdt_cli.geometry.polygons import NoRoomError, free_space_from_mask
 
     makers = {"CDT": None, "GEOS": _geos_triangles, "Triangle": _triangle_triangles}
     try:

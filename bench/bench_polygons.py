@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 import shapely
 
-from cdt_cli.polygons import free_space_from_mask
+from cdt_cli.geometry.polygons import free_space_from_mask
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "maps"
 

@@ -17,7 +17,7 @@ import time
 import numpy as np
 import shapely
 
-from cdt_cli import polygons
+from cdt_cli.geometry import polygons
 
 
 def peak_rss_mb() -> int:

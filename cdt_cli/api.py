@@ -21,18 +21,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .budget import DEFAULT_MAX_VERTICES
-from .errors import CdtError, FileFormatError
-from .formats import cdtinit
-from .formats.cdtmap import check_map_meta, load_locator_arrays
-from .formats.cdtmap import load_map as _load_map_file
-from .formats.cdtmap import save_map as _save_map_file
-from .frame import Frame
-from .getgoal import Candidates, build_candidates, trace_path
-from .input import DEFAULT_MAX_PIXELS
-from .kernels.getgoal import Planner
-from .locate import Locator
-from .topology import Topology
+from cdt_cli.budget import DEFAULT_MAX_VERTICES
+from cdt_cli.errors import CdtError, FileFormatError
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.io import cdtinit
+from cdt_cli.io.cdtmap import check_map_meta, load_locator_arrays
+from cdt_cli.io.cdtmap import load_map as _load_map_file
+from cdt_cli.io.cdtmap import save_map as _save_map_file
+from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
+from cdt_cli.mesh.locate import Locator
+from cdt_cli.mesh.topology import Topology
+from cdt_cli.planning._getgoal import Planner
+from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
 
 
 @dataclass
@@ -186,7 +186,7 @@ class Map:
 
         ``start`` may be a list of points: one init from all of them (see ``set_init_sources``).
         """
-        from .setinit import CellGraph, set_init
+        from cdt_cli.planning.setinit import CellGraph, set_init
 
         if np.ndim(start) == 2:
             return self.set_init_sources(start, snap=snap)
@@ -226,7 +226,7 @@ class Map:
     def set_init_sources(self, starts, *, snap: bool = False) -> Init:
         """One SetInit from several starts (a Dijkstra seeded with all of them): every answer
         is the distance to the nearest start, and ``Init.source_of`` names that start."""
-        from .setinit import CellGraph, set_init_sources
+        from cdt_cli.planning.setinit import CellGraph, set_init_sources
 
         given = [_point(p, f"start {k}") for k, p in enumerate(np.asarray(starts, float))]
         if not given:
@@ -269,14 +269,14 @@ class Map:
     def shortest_in_class(self, start, goal, encoding):
         """The shortest path from start to goal homotopic to a path with this CDT encoding
         (cells in order, as ``get-goal --encoding`` prints them): a ``homotopy.ClassPath``."""
-        from .homotopy import map_shortest_in_class
+        from cdt_cli.planning.homotopy import map_shortest_in_class
 
         return map_shortest_in_class(self, _point(start, "start"), _point(goal, "goal"), encoding)
 
     def pairs(self, starts, goals, *, jobs: int | None = None, scheduler: str | None = None):
         """Answer (starts[i], goals[i]) for every i: one SetInit per distinct start, in
         parallel over ``jobs`` processes (default: every core) or a Dask ``scheduler``."""
-        from .pairs import pairs
+        from cdt_cli.planning.pairs import pairs
 
         return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler)
 
@@ -342,7 +342,7 @@ class Init:
     def alternatives(self, goal, k: int) -> list:
         """Up to ``k`` pairwise non-homotopic shortest paths to ``goal``, shortest first (the
         first is ``get_goal``'s), each a ``homotopy.ClassPath`` with its ``encoding``."""
-        from .homotopy import map_alternatives
+        from cdt_cli.planning.homotopy import map_alternatives
 
         if len(self.starts) > 1:
             raise CdtError("alternatives need an init from one start")
@@ -353,7 +353,7 @@ class Init:
     ) -> np.ndarray:
         """The exact distance at every pixel centre of the map's raster (rows x cols; inf where
         blocked or unreachable); ``scale`` times finer; ``field_grid`` says where pixels are."""
-        from .distance import distance_field
+        from cdt_cli.planning.field import distance_field
 
         return distance_field(self, shape=shape, scale=scale, dtype=dtype)
 
@@ -361,7 +361,7 @@ class Init:
         """Where ``distance_field``'s pixels lie in the map's frame: ``origin`` (the outer
         corner of pixel [0, 0]), ``step`` (signed map units per column and per row), ``shape``
         and the map's ``frame``; pixel [r, c] is the point origin + (c + 0.5, r + 0.5) * step."""
-        from .distance import field_georef, map_grid
+        from cdt_cli.planning.field import field_georef, map_grid
 
         return field_georef(self.map, map_grid(self.map, shape=shape, scale=scale))
 
@@ -432,7 +432,7 @@ class Init:
 
     def encoding(self, result: GoalResult) -> list[int]:
         """The CDT encoding (cell sequence) of an answered goal's path; [] when unreachable."""
-        from .getgoal import cell_sequence
+        from cdt_cli.planning.getgoal import cell_sequence
 
         if result.local_path is None:
             return []
@@ -516,9 +516,9 @@ def build_map(
     rasters with more pixels are refused before they are decoded; ``max_vertices``: maps whose
     free space has more vertices are refused once they are counted (``cdt_cli.budget``).
     """
-    from .build import build_topology, summary
-    from .dissection import DEFAULT_METHOD
-    from .input import read_source
+    from cdt_cli.build import build_topology, summary
+    from cdt_cli.io.readers import read_source
+    from cdt_cli.mesh.dissection import DEFAULT_METHOD
 
     t0 = time.perf_counter()
     if progress is not None:

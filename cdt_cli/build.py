@@ -12,14 +12,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .budget import DEFAULT_MAX_VERTICES, check_max_vertices, check_vertices
-from .dissection import DEFAULT_METHOD, dissect
-from .errors import CdtError, finite_nonnegative
-from .frame import Frame
-from .input import Source
-from .kernels.polygons import blocked_runs
-from .polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
-from .topology import Topology
+from cdt_cli.budget import DEFAULT_MAX_VERTICES, check_max_vertices, check_vertices
+from cdt_cli.errors import CdtError, finite_nonnegative
+from cdt_cli.geometry._polygons import blocked_runs
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.geometry.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
+from cdt_cli.io.readers import Source
+from cdt_cli.mesh.dissection import DEFAULT_METHOD, dissect
+from cdt_cli.mesh.topology import Topology
 
 
 def build_topology(

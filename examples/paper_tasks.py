@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import cdt_cli
-from cdt_cli.render import add_legend, topology_canvas, topology_legend, write_png
+from cdt_cli.io.render import add_legend, topology_canvas, topology_legend, write_png
 
 MAPS = Path(__file__).resolve().parent.parent / "maps"
 PATH_COLOUR = (40, 40, 220)  # BGR red

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import cdt_cli
-from cdt_cli.render import add_legend, topology_canvas, write_png
+from cdt_cli.io.render import add_legend, topology_canvas, write_png
 
 MAP = Path(__file__).resolve().parent.parent / "maps" / "cluttered.png"
 BASE = (500.0, 500.0)

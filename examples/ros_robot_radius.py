@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 import cdt_cli
-from cdt_cli.render import (
+from cdt_cli.io.render import (
     MapCanvas,
     add_legend,
     draw_cells,

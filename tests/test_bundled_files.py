@@ -56,8 +56,8 @@ def test_round_trip_and_tools(path, tmp_path):
 )
 def test_hostile_point_location_is_refused(tmp_path, key, value):
     from cdt_cli.errors import FileFormatError
-    from cdt_cli.formats.cdtmap import VERSION
-    from cdt_cli.formats.container import Document, read_document, write_document
+    from cdt_cli.io.cdtmap import VERSION
+    from cdt_cli.io.container import Document, read_document, write_document
 
     m = cdt_cli.build_map(MAPS / "maze.png")
     m.save(tmp_path / "m.cdtmap")

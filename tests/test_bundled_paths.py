@@ -16,7 +16,7 @@ import pytest
 from raster_check import path_crosses_blocked
 
 import cdt_cli
-from cdt_cli.input import read_source
+from cdt_cli.io.readers import read_source
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
 TASKS = json.loads((MAPS / "tasks.json").read_text())

@@ -16,7 +16,7 @@ import pytest
 from cli_run import run_cli
 
 from cdt_cli import api
-from cdt_cli.cache import default_cache_dir, entry_for, init_key, map_key
+from cdt_cli.cli.plan_cache import default_cache_dir, entry_for, init_key, map_key
 
 REPO = Path(__file__).resolve().parents[1]
 GOALS = ("--goal", "35", "35", "--goal", "30", "5", "--goal", "5", "35")

@@ -11,10 +11,10 @@ from data_paths import MAPS, data_file
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdt_cli.dissection import METHODS, dissect
 from cdt_cli.errors import CdtError
-from cdt_cli.polygons import free_space_from_mask
-from cdt_cli.topology import Topology
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.mesh.dissection import METHODS, dissect
+from cdt_cli.mesh.topology import Topology
 
 
 def _turns(xy: np.ndarray) -> np.ndarray:
@@ -261,7 +261,7 @@ REAL = [
 @pytest.mark.parametrize("name", REAL)
 def test_real_maps(name):
     path = data_file(name)
-    from cdt_cli.input import read_source
+    from cdt_cli.io.readers import read_source
 
     occ = read_source(path, frame="pixel").occupied
     polys = free_space_from_mask(occ, simplify=1.0)
@@ -283,7 +283,7 @@ def test_real_maps(name):
 )
 def test_real_maps_in_world_metres(path):
     """World frame: y flipped and coordinates like -10.05 + k * 0.05 that do not round-trip."""
-    from cdt_cli.input import read_source
+    from cdt_cli.io.readers import read_source
 
     src = read_source(path)
     occ = src.occupied

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from test_dissection import _exact_turns, check_topology
 from test_exact import check_against_oracle
 
-from cdt_cli.dissection import METHODS, dissect
-from cdt_cli.polygons import free_space_from_mask
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.mesh.dissection import METHODS, dissect
 
 SEEDS = st.integers(0, 2**32 - 1)
 DENSITIES = st.floats(0.1, 0.4)

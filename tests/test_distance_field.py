@@ -11,8 +11,8 @@ import pytest
 from cli_run import run_cli
 
 from cdt_cli.api import build_map
-from cdt_cli.distance import distance_field, grid_centres, map_grid
 from cdt_cli.errors import CdtError
+from cdt_cli.planning.field import distance_field, grid_centres, map_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = ROOT / "maps"

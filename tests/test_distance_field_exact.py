@@ -13,8 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.api import build_map
-from cdt_cli.distance import Grid, distance_field, distance_on_grid, grid_centres, map_grid
 from cdt_cli.errors import CdtError
+from cdt_cli.planning.field import Grid, distance_field, distance_on_grid, grid_centres, map_grid
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
 BUNDLED = {

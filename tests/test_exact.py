@@ -22,9 +22,9 @@ from raster_check import path_crosses_blocked
 from strategies import free_points, occupancy_grids, polygon_maps
 
 from cdt_cli.api import Map
-from cdt_cli.dissection import dissect
-from cdt_cli.frame import Frame
-from cdt_cli.polygons import free_space_from_mask
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.mesh.dissection import dissect
 
 REL = 1e-9
 

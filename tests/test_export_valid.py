@@ -16,7 +16,7 @@ import shapely.geometry as sg
 from cli_run import run_cli
 
 import cdt_cli
-from cdt_cli.formats.geojson_export import topology_to_geojson
+from cdt_cli.io.geojson_export import topology_to_geojson
 
 REPO = Path(__file__).resolve().parents[1]
 ROS = REPO / "tests" / "data" / "ros"

@@ -18,10 +18,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError, FileFormatError
-from cdt_cli.formats import cdtmap, container
-from cdt_cli.formats.cdtmap import load_map, save_map, validate_topology
-from cdt_cli.formats.container import Document, encode_document, read_document, write_document
-from cdt_cli.topology import Topology
+from cdt_cli.io import cdtmap, container
+from cdt_cli.io.cdtmap import load_map, save_map, validate_topology
+from cdt_cli.io.container import Document, encode_document, read_document, write_document
+from cdt_cli.mesh.topology import Topology
 
 REPO = Path(__file__).resolve().parents[1]
 FAST = settings(
@@ -210,7 +210,7 @@ def test_loaded_arrays_are_read_only(tmp_path: Path) -> None:
 
 def test_reader_imports_no_heavy_library() -> None:
     code = (
-        "import sys, cdt_cli.formats.cdtmap\n"
+        "import sys, cdt_cli.io.cdtmap\n"
         "print(sorted(m for m in ('cv2', 'shapely', 'numba', 'scipy') if m in sys.modules))"
     )
     out = subprocess.run(
@@ -502,7 +502,7 @@ WRITER = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from cdt_cli.formats.container import Document, write_document
+    from cdt_cli.io.container import Document, write_document
     path, value, count, size = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
     x = np.full(size, value, np.int64)
     doc = Document({"format": "t", "version": 1}, {"x": x}, {"v": value})

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError
-from cdt_cli.frame import Frame
+from cdt_cli.geometry.frame import Frame
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 resolution = st.floats(1e-4, 1e3, allow_nan=False)

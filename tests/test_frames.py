@@ -408,8 +408,8 @@ def test_a_start_a_hair_from_a_corner_sees_past_it(offset):
     still found strictly on one side of the next cell's cutline (found by the random maps of
     test_exact): the goal straight above is reached in a straight line."""
     from cdt_cli.api import Map
-    from cdt_cli.dissection import dissect
-    from cdt_cli.frame import Frame
+    from cdt_cli.geometry.frame import Frame
+    from cdt_cli.mesh.dissection import dissect
 
     poly = shapely.Polygon(
         [(0, 0), (0, 8), (8, 8), (8, 0)], [[(3, 1.5), (1, 1.5), (1, 0.5), (3, 0.5)]]

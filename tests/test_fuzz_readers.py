@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from cdt_cli.api import build_map, load_init, load_map
 from cdt_cli.errors import CdtError
-from cdt_cli.input import read_source
+from cdt_cli.io.readers import read_source
 
 REPO = Path(__file__).resolve().parents[1]
 SUFFIXES = [".png", ".pgm", ".yaml", ".map", ".geojson", ".bmp", ".tif", ""]

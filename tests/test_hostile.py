@@ -19,11 +19,11 @@ import pytest
 from cli_run import error_line, run_cli
 
 from cdt_cli import api
-from cdt_cli.cache import DEFAULT_MAX_BYTES, EVICT_GRACE_SECONDS, parse_size
+from cdt_cli.cli.plan_cache import DEFAULT_MAX_BYTES, EVICT_GRACE_SECONDS, parse_size
 from cdt_cli.errors import CdtError
-from cdt_cli.formats import cdtmap
-from cdt_cli.formats.container import read_document, write_document
-from cdt_cli.input import read_source
+from cdt_cli.io import cdtmap
+from cdt_cli.io.container import read_document, write_document
+from cdt_cli.io.readers import read_source
 
 REPO = Path(__file__).resolve().parents[1]
 START, GOAL = ("--start", "5", "17"), ("--goal", "35", "35")

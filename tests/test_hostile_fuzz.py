@@ -24,8 +24,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdt_cli import api
-from cdt_cli.formats import cdtmap
-from cdt_cli.formats.container import read_document, write_document
+from cdt_cli.io import cdtmap
+from cdt_cli.io.container import read_document, write_document
 
 REPO = Path(__file__).resolve().parents[1]
 MEMORY_LIMIT = 2 << 30  # bytes of address space per run (a normal run needs about 1 GB)

@@ -18,12 +18,12 @@ from test_dissection import check_topology
 from test_polygons import BUNDLED_MAPS, assert_keeps_far_pixels, assert_valid_oriented, masks
 from test_simplify import _maze
 
-from cdt_cli import polygons
+from cdt_cli.geometry import polygons
 from cdt_cli.build import build_topology
-from cdt_cli.dissection import dissect
 from cdt_cli.errors import CdtError
-from cdt_cli.input import read_source
-from cdt_cli.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
+from cdt_cli.geometry.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
+from cdt_cli.io.readers import read_source
+from cdt_cli.mesh.dissection import dissect
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
 RADII = [0.5, 1.0, 2.0, 3.0, 5.0]
@@ -202,7 +202,7 @@ def test_inflated_maps_dissect_validly(mask, eps, radius):
 
 def test_dilation_and_distance_transform_agree():
     """Small radii dilate, large ones threshold a distance transform: the same pixels."""
-    from cdt_cli import polygons
+    from cdt_cli.geometry import polygons
 
     rng = np.random.default_rng(7)
     for _ in range(25):

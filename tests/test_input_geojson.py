@@ -10,8 +10,8 @@ import shapely
 from shapely.geometry import Point, Polygon, box
 
 from cdt_cli.errors import CdtError
-from cdt_cli.frame import Frame
-from cdt_cli.input import read_source
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.io.readers import read_source
 
 
 def square(x0, y0, x1, y1):
@@ -273,8 +273,8 @@ def test_reads_back_what_export_writes(tmp_path):
     import numpy as np
 
     from cdt_cli.build import build_topology
-    from cdt_cli.formats.geojson_export import topology_to_geojson
-    from cdt_cli.input import Source
+    from cdt_cli.io.geojson_export import topology_to_geojson
+    from cdt_cli.io.readers import Source
 
     occupied = np.zeros((12, 12), bool)
     occupied[3:6, 3:6] = occupied[6:9, 6:9] = True  # two obstacles meeting at corner (6, 6)

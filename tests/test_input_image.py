@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cdt_cli.errors import CdtError
-from cdt_cli.input import read_source
+from cdt_cli.io.readers import read_source
 
 FREE, OCCUPIED, UNKNOWN = 254, 0, 160  # occ = 0.37: unknown at the default thresholds
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cdt_cli.errors import CdtError
-from cdt_cli.input import read_source
+from cdt_cli.io.readers import read_source
 
 ROWS = ["@@@@@@@", "@..G.T@", "@.S@@W@", "@....O@", "@@@@@@@"]
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from cdt_cli.errors import CdtError
-from cdt_cli.occupancy import classify, shade_of
+from cdt_cli.geometry.occupancy import classify, shade_of
 
 
 def nav2_cell(pixel, maxval, occupied_thresh, free_thresh, negate, mode):

@@ -11,7 +11,7 @@ import yaml
 from data_paths import DATA, data_files
 
 from cdt_cli.errors import CdtError
-from cdt_cli.input import read_source
+from cdt_cli.io.readers import read_source
 
 YAMLS = data_files("*.yaml")
 GRIDS = data_files("*.map")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cdt_cli.errors import CdtError
-from cdt_cli.input import read_source
+from cdt_cli.io.readers import read_source
 
 RES, OX, OY = 0.05, -10.0, -2.5
 

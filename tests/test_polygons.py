@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdt_cli.errors import CdtError
-from cdt_cli.polygons import (
+from cdt_cli.geometry.polygons import (
     INFLATE_FACTOR,
     NoRoomError,
     free_space_from_geometry,
@@ -320,7 +320,7 @@ BUNDLED_MAPS = sorted(
 @pytest.mark.parametrize(("eps", "radius"), [(0.0, 0.0), (1.0, 0.0), (1.0, 2.0)])
 def test_bundled_maps(name, eps, radius):
     """Every bundled map, as build-map reads it (thresholds, unknown as obstacle)."""
-    from cdt_cli.input import read_source
+    from cdt_cli.io.readers import read_source
 
     mask = read_source(BUNDLED / name, frame="pixel" if name.endswith(".yaml") else None).occupied
     polys = inflated(mask, eps, radius)

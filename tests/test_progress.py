@@ -11,7 +11,7 @@ import pytest
 from cli_run import run_cli
 from data_paths import MAPS
 
-from cdt_cli.progress import Stages
+from cdt_cli.cli.progress import Stages
 
 MAZE = MAPS / "maze.png"
 LINE = re.compile(r"^cdt: (.+) \.\.\. (\d+\.\d) s$")

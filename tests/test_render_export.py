@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_formats import fan, square_with_hole, topology_from_cells, two_triangles
 
-from cdt_cli.formats.geojson_export import topology_to_geojson
-from cdt_cli.frame import Frame
-from cdt_cli.render import (
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.io.geojson_export import topology_to_geojson
+from cdt_cli.io.render import (
     CELL_PALETTE,
     FREE,
     OBSTACLE,
@@ -217,7 +217,7 @@ REAL_MAPS = [
 @pytest.mark.parametrize("path", REAL_MAPS, ids=lambda p: p.name)
 def test_real_map_export_and_render(path: Path) -> None:
     from cdt_cli.build import build_topology
-    from cdt_cli.input import read_source
+    from cdt_cli.io.readers import read_source
 
     src = read_source(path)
     t, _, _ = build_topology(src)

@@ -10,7 +10,7 @@ import pytest
 from cli_run import error_line, run_cli
 
 from cdt_cli.api import build_map
-from cdt_cli.render import (
+from cdt_cli.io.render import (
     GOAL,
     PATH,
     canvas_field,

@@ -9,7 +9,7 @@ import pytest
 from cli_run import error_line, run_cli
 
 import cdt_cli
-from cdt_cli.render import CUTLINE, OBSTACLE, PATH
+from cdt_cli.io.render import CUTLINE, OBSTACLE, PATH
 
 
 @pytest.fixture(scope="module")

@@ -25,11 +25,11 @@ from raster_check import path_crosses_blocked
 
 from cdt_cli.api import build_map, load_init, load_map
 from cdt_cli.errors import CdtError
-from cdt_cli.formats import cdtinit, cdtmap
-from cdt_cli.formats.container import Document, encode_document
-from cdt_cli.input import read_source
-from cdt_cli.occupancy import close_blocked
-from cdt_cli.polygons import free_space_from_mask
+from cdt_cli.geometry.occupancy import close_blocked
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.io import cdtinit, cdtmap
+from cdt_cli.io.container import Document, encode_document
+from cdt_cli.io.readers import read_source
 
 REPO = Path(__file__).resolve().parents[1]
 WILLOW = data_file("ros/willow_garage/willow-2010-02-18-0.10.yaml")

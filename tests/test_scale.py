@@ -17,7 +17,7 @@ import cdt_cli
 from cdt_cli import CdtError
 from cdt_cli.budget import BYTES_PER_VERTEX, DEFAULT_MAX_VERTICES
 from cdt_cli.build import vertex_count
-from cdt_cli.input.geojson import free_space_of
+from cdt_cli.io.readers.geojson import free_space_of
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +118,7 @@ def test_the_count_before_tracing_never_exceeds_the_traced_one(seed):
     from scipy import ndimage
 
     from cdt_cli.build import raster_vertex_floor
-    from cdt_cli.polygons import free_space_from_mask
+    from cdt_cli.geometry.polygons import free_space_from_mask
 
     rng = np.random.default_rng(seed)
     for _ in range(3):

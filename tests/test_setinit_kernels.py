@@ -1,4 +1,4 @@
-"""SetInit's compiled kernels (kernels/setinit.pyx, kernels/envelope.pyx) on sparsely speckled
+"""SetInit's compiled kernels (planning/_setinit.pyx, _envelope.pyx) on sparsely speckled
 grids, whose envelopes outgrow the pool's first buffer.
 
 Checked against the brute-force oracle: every envelope piece, at its ends and midpoint, is a
@@ -14,9 +14,9 @@ import oracle
 import pytest
 
 from cdt_cli.api import Map
-from cdt_cli.dissection import dissect
-from cdt_cli.frame import Frame
-from cdt_cli.polygons import free_space_from_mask
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.mesh.dissection import dissect
 
 REL = 1e-9
 

@@ -1,7 +1,7 @@
 """SetInit's memory is bounded by the envelopes it keeps, not by how often they were rewritten.
 
 A star obstacle's fan dissection gives quadratically many envelope pieces, each cutline's
-envelope rewritten hundreds of times; the envelope pool (kernels/envelope.pyx) must reclaim the
+envelope rewritten hundreds of times; the envelope pool (planning/_envelope.pyx) must reclaim the
 old copies, so the traced peak per kept piece stays flat as the star grows.
 """
 
@@ -14,7 +14,7 @@ import pytest
 from scale_maps import star_geojson, write_json
 
 import cdt_cli
-from cdt_cli.setinit import set_init
+from cdt_cli.planning.setinit import set_init
 
 START = (1.0, 1.0)
 #: Traced bytes per kept piece: the whole of Map.set_init (envelopes, then GetGoal's candidate

@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 from strategies import occupancy_grids
 
 from cdt_cli.errors import CdtError
-from cdt_cli.polygons import free_space_from_mask
-from cdt_cli.simplify import simplify_polygons, simplify_ring
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.geometry.simplify import simplify_polygons, simplify_ring
 
 
 def _n_vertices(polys) -> int:

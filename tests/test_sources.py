@@ -110,7 +110,7 @@ def test_damaged_sources_are_refused(tmp_path, change, message):
     m, free = _grid_map(tmp_path, 7)
     init = m.set_init(free[:3])
     init.save(tmp_path / "s.cdtinit")
-    from cdt_cli.formats import cdtinit
+    from cdt_cli.io import cdtinit
 
     doc = cdtinit.load_init(tmp_path / "s.cdtinit")
     arrays = {k: np.array(v) for k, v in doc.arrays.items()}

@@ -13,8 +13,8 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cdt_cli.polygons import free_space_from_mask
-from cdt_cli.simplify import simplify_polygons
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.geometry.simplify import simplify_polygons
 
 speckle = st.builds(
     lambda seed, n, m, density: np.random.default_rng(seed).random((n, m)) < density,

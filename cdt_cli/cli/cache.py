@@ -20,7 +20,7 @@ CACHE_DIR = typer.Option(
 
 
 def _root(cache_dir: Path | None) -> Path:
-    from cdt_cli.cache import default_cache_dir
+    from cdt_cli.cli.plan_cache import default_cache_dir
 
     return cache_dir if cache_dir is not None else default_cache_dir()
 
@@ -54,7 +54,7 @@ def _options_text(options: dict | None) -> str:
 
 def cache_list(cache_dir: Path | None = CACHE_DIR, json_out: bool = JSON) -> None:
     """List the cached maps: input, options, starts planned from, size and age."""
-    from cdt_cli.cache import list_entries
+    from cdt_cli.cli.plan_cache import list_entries
 
     root = _root(cache_dir)
     entries = list_entries(root, now=time.time())
@@ -75,7 +75,7 @@ def cache_list(cache_dir: Path | None = CACHE_DIR, json_out: bool = JSON) -> Non
 
 def cache_clear(cache_dir: Path | None = CACHE_DIR) -> None:
     """Delete every cached map and SetInit."""
-    from cdt_cli.cache import clear
+    from cdt_cli.cli.plan_cache import clear
 
     root = _root(cache_dir)
     removed, freed = clear(root)

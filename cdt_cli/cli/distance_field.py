@@ -40,13 +40,13 @@ def distance_field(
     check_field_size(init.map, scale)
     t0 = time.perf_counter()
     if suffix == ".png":
-        from cdt_cli.render import render_distance_field, write_png
+        from cdt_cli.io.render import render_distance_field, write_png
 
         image = render_distance_field(init, scale=scale)
         write_png(output, image)
         what = f"{image.shape[1]}x{image.shape[0]} heatmap"
     else:
-        from cdt_cli.distance import distance_on_grid, field_georef, map_grid
+        from cdt_cli.planning.field import distance_on_grid, field_georef, map_grid
 
         grid = map_grid(init.map, scale=scale)
         field = distance_on_grid(init, grid)
@@ -57,8 +57,8 @@ def distance_field(
 
 def check_field_size(m, scale: float) -> None:
     """Refuse a field above the pixel budget before allocating it (``--scale 1000``)."""
-    from cdt_cli.distance import map_grid
-    from cdt_cli.input import DEFAULT_MAX_PIXELS
+    from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
+    from cdt_cli.planning.field import map_grid
 
     rows, cols = map_grid(m, scale=scale).shape
     if rows * cols > DEFAULT_MAX_PIXELS:
@@ -79,7 +79,7 @@ def write_field(path: Path, field, georef: dict) -> None:
 
     import numpy as np
 
-    from cdt_cli.formats.container import atomic_write_bytes
+    from cdt_cli.io.container import atomic_write_bytes
 
     field = np.ascontiguousarray(field, dtype=np.float32)
     if path.suffix.lower() == ".npy":

@@ -17,8 +17,8 @@ def export(
 ) -> None:
     """Write the free space (role "free"), cells ("cell") and cutlines ("cutline") as GeoJSON."""
     from cdt_cli.api import load_map
-    from cdt_cli.formats.container import atomic_write_bytes
-    from cdt_cli.formats.geojson_export import topology_to_geojson
+    from cdt_cli.io.container import atomic_write_bytes
+    from cdt_cli.io.geojson_export import topology_to_geojson
 
     output_path(output, (".geojson", ".json"), inputs=(file,))
     m = load_map(file)

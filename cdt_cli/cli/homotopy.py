@@ -1,4 +1,4 @@
-"""get-goal --in-class / --alternatives: paths per homotopy class (see cdt_cli.homotopy)."""
+"""get-goal --in-class / --alternatives: paths per homotopy class (planning.homotopy)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ def write_classes(init, goals, in_class: str | None, alternatives: int | None, w
     """
     from cdt_cli.api import GoalResult
     from cdt_cli.errors import CdtError
-    from cdt_cli.homotopy import parse_encoding
+    from cdt_cli.planning.homotopy import parse_encoding
 
     if len(init.starts) > 1:
         raise CdtError("--in-class and --alternatives need an init from one start")

@@ -8,8 +8,8 @@ import typer
 
 from cdt_cli.cli.options import print_json, print_table
 from cdt_cli.cli.params import JSON
-from cdt_cli.formats.cdtmap import VERSION
-from cdt_cli.frame import Frame
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.io.cdtmap import VERSION
 
 
 def info(
@@ -17,10 +17,10 @@ def info(
     json_out: bool = JSON,
 ) -> None:
     """Describe a map or init file: where it came from, what it holds."""
-    from cdt_cli.formats.container import read_document
+    from cdt_cli.io.container import read_document
 
     if file.suffix.lower() == ".cdtinit":
-        from cdt_cli.formats.cdtinit import load_init
+        from cdt_cli.io.cdtinit import load_init
 
         doc = load_init(file)
         a = doc.arrays

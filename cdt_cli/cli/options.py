@@ -214,8 +214,8 @@ def parse_goal_line(where: str, n: int, text: str) -> tuple[float, float]:
 
 def progress_printer(quiet: bool):
     """The stages of a command on stderr, those over about a second (silent when quiet):
-    a live line in a terminal, plain lines otherwise (``cdt_cli.progress``)."""
-    from cdt_cli.progress import Stages
+    a live line in a terminal, plain lines otherwise (``cdt_cli.cli.progress``)."""
+    from cdt_cli.cli.progress import Stages
 
     return Stages(enabled=not quiet)
 

@@ -241,7 +241,7 @@ class Method(str, Enum):
 
 
 def _default_max_pixels() -> int:
-    from cdt_cli.input import DEFAULT_MAX_PIXELS
+    from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 
     return DEFAULT_MAX_PIXELS
 

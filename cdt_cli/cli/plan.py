@@ -1,6 +1,6 @@
 """cdt plan: map + start + goals -> paths in one command, reusing cached builds and SetInits.
 
-The map and the SetInit are looked up in the cache (cdt_cli.cache) by the input's content, the
+The map and the SetInit are looked up in the cache (cli.plan_cache) by the input's content, the
 build options and the start; only what is missing or damaged is computed. The answer is written
 by get-goal itself, so formats, messages and exit codes are exactly get-goal's.
 """
@@ -59,7 +59,7 @@ def plan(
     goals: dict,
     build: dict,
 ) -> None:
-    from cdt_cli.cache import entry_for, evict, fill, max_bytes_from
+    from cdt_cli.cli.plan_cache import entry_for, evict, fill, max_bytes_from
 
     if json_out:
         goals = {**goals, "fmt": "json"}

@@ -76,7 +76,7 @@ def draw(
     ``view``: None (the whole map), "crop" (the free space's box) or (x0, y0, x1, y1).
     """
     from cdt_cli.api import load_init, load_map
-    from cdt_cli.render import render_plan, render_topology, write_png
+    from cdt_cli.io.render import render_plan, render_topology, write_png
 
     output_path(output, ".png", inputs=(file, init_file))
     if not 16 <= max_size <= MAX_PICTURE_SIDE:  # a 100000-pixel side would need ~30 GB
@@ -109,7 +109,7 @@ def draw(
 
 def _window(m, view) -> tuple[float, float, float, float] | None:
     """The box to show, in topology coordinates (a --window is given in the map's frame)."""
-    from cdt_cli.render import free_space_box
+    from cdt_cli.io.render import free_space_box
 
     if view is None:
         return None

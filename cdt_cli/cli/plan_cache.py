@@ -1,0 +1,554 @@
+"""A cache of built maps and SetInit results, so that planning again on the same map is instant.
+
+Entries are keyed by content, never by path: the key of a map is the SHA-256 of the input's raw
+bytes (for a ROS YAML, the YAML and its image), its file extension, every option that changes
+the result and the cdt and file-format versions; the key of an init adds the start. The raw
+bytes are hashed without decoding the image, so deciding a hit costs a read and a hash.
+
+Layout under the cache folder (``$XDG_CACHE_HOME/cdt``, else ``~/.cache/cdt``)::
+
+    <map key>/map.cdtmap            the built map
+    <map key>/map.json              what it was built from (for ``cdt cache list``)
+    <map key>/init-<init key>.cdtinit and .json   one per start
+
+Every file is written atomically, so two processes filling the same entry both succeed (the
+last rename wins, both contents are valid). What the cache serves is verified, never trusted:
+the container's checksum, the map's source digest and build options against the input's
+(recomputed from its bytes, not read from the entry), the init's map id against the map's
+content and its start against the one asked for. A mismatch is rebuilt and said once.
+
+Folders are created 0700 and files 0600; an entry folder that is a symlink is never
+followed. The cache has a size cap (``--cache-max``, ``$CDT_CACHE_MAX``, default 2 GB):
+after a plan, the least recently used entries are removed until it fits, sparing any entry
+used in the last ``EVICT_GRACE_SECONDS`` (another plan may be reading it).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import os
+import re
+import stat
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from cdt_cli import __version__
+from cdt_cli.errors import CdtError, FileFormatError, shown
+from cdt_cli.io import cdtinit, cdtmap
+from cdt_cli.io.container import atomic_write_bytes
+
+KEY_CHARS = 32  # hex digits of a key kept in names: 128 bits, no practical collision
+MAP_FILE = "map.cdtmap"
+#: Written in the cache folder (https://bford.info/cachedir/): backup tools skip the folder,
+#: and ``clear`` only empties a folder that carries it, i.e. one this cache created.
+TAG_FILE = "CACHEDIR.TAG"
+_TAG = b"Signature: 8a477f597d28d172789f06886806bc55\n# cdt plan cache (cdt cache clear)\n"
+DEFAULT_MAX_BYTES = 2_000_000_000
+MAX_ENV = "CDT_CACHE_MAX"
+#: An entry used this recently is never evicted: a concurrent plan may be about to read it.
+EVICT_GRACE_SECONDS = 60.0
+_DIR_MODE, _FILE_MODE = 0o700, 0o600
+_ENTRY_DIR = re.compile(rf"^[0-9a-f]{{{KEY_CHARS}}}$")
+_ENTRY_FILE = re.compile(
+    rf"^(map\.(cdtmap|json)|init-[0-9a-f]{{{KEY_CHARS}}}\.(cdtinit|json)|\..+\.tmp)$"
+)
+
+Progress = Callable[[str], None] | None
+
+
+def default_cache_dir(env: Mapping[str, str] = os.environ) -> Path:
+    """``$XDG_CACHE_HOME/cdt`` (an absolute XDG_CACHE_HOME only, as the XDG spec says), else
+    ``~/.cache/cdt``."""
+    xdg = env.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "cdt"
+
+
+def input_files(source: Path, data: bytes) -> list[Path]:
+    """The files whose bytes determine the map: the source, plus a ROS YAML's image.
+
+    A YAML that cannot be parsed or names no readable image yields only itself: building will
+    then fail with the reader's own message, so no entry is ever stored under such a key.
+    """
+    from cdt_cli.io.readers import detect_kind
+
+    if detect_kind(source, data) != "ros":
+        return [source]
+    import yaml
+
+    try:
+        doc = yaml.safe_load(data)
+    except (yaml.YAMLError, RecursionError):
+        return [source]
+    image = doc.get("image") if isinstance(doc, dict) else None
+    if not isinstance(image, str) or not image.strip():
+        return [source]
+    path = Path(image.strip())
+    path = path if path.is_absolute() else source.parent / path
+    return [source, path]
+
+
+@dataclass(frozen=True)
+class Digests:
+    """Of an input's raw bytes: ``key`` (each file framed by its length) names the entry;
+    ``source`` (the files' bytes back to back) is what a map built from them records."""
+
+    key: str
+    source: str
+
+
+def input_digests(source: str | os.PathLike) -> Digests:
+    """Both digests of the input file(s), each read with the readers' own bounds."""
+    from cdt_cli.io.readers import read_file
+
+    source = Path(source)
+    key, plain = hashlib.sha256(), hashlib.sha256()
+    data = _read(source, read_file)
+    for i, path in enumerate(input_files(source, data)):
+        try:
+            chunk = data if i == 0 else read_file(path)
+        except CdtError:
+            chunk = b""  # missing or unreadable: the build reports it, nothing is stored
+        key.update(len(chunk).to_bytes(8, "little"))
+        key.update(chunk)
+        plain.update(chunk)
+    return Digests(key.hexdigest(), plain.hexdigest())
+
+
+def input_digest(source: str | os.PathLike) -> str:
+    """SHA-256 of the raw bytes of the input file(s), each framed by its length."""
+    return input_digests(source).key
+
+
+def _read(source: Path, read_file) -> bytes:
+    try:
+        return read_file(source)
+    except CdtError as e:
+        raise CdtError(f"{shown(source)}: {e}") from None
+
+
+def _hash(doc: dict) -> str:
+    text = json.dumps(doc, sort_keys=True, allow_nan=False, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:KEY_CHARS]
+
+
+def map_key(digest: str, suffix: str, options: Mapping[str, object]) -> str:
+    """Key of a built map: input bytes, extension (it picks the reader), options, versions.
+
+    ``options`` are the build options as given (None = the file's or the default value): an
+    unset option and its default value give two keys for one result, which only costs a build.
+    A non-finite number (``--inflate nan``) is refused here, naming the option.
+    """
+    for name, value in options.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise CdtError(f"--{name.replace('_', '-')} must be a finite number, got {value}")
+    return _hash(
+        {
+            "input": digest,
+            "suffix": suffix.lower(),
+            "options": dict(options),
+            "cdt": __version__,
+            "formats": [cdtmap.VERSION, cdtinit.VERSION],
+        }
+    )
+
+
+def init_key(map_key: str, start: tuple[float, float], snap: bool) -> str:
+    """Key of a SetInit result: the map's key, the start (exact float bits) and the snap flag."""
+    return _hash({"map": map_key, "start": [float(v).hex() for v in start], "snap": bool(snap)})
+
+
+@dataclass(frozen=True)
+class Entry:
+    """Where one (map, start) pair lives in a cache folder, and what it must hold."""
+
+    root: Path
+    map_key: str
+    init_key: str
+    source_sha256: str = ""  # recomputed from the input: the entry's map must record it
+
+    @property
+    def folder(self) -> Path:
+        return self.root / self.map_key
+
+    @property
+    def map_file(self) -> Path:
+        return self.folder / MAP_FILE
+
+    @property
+    def init_file(self) -> Path:
+        return self.folder / f"init-{self.init_key}.cdtinit"
+
+    def is_filled(self) -> bool:
+        """Both files exist (they may still be damaged: loading verifies them)."""
+        return _is_regular(self.map_file) and _is_regular(self.init_file)
+
+
+def entry_for(
+    source: str | os.PathLike,
+    start: tuple[float, float],
+    options: Mapping[str, object],
+    *,
+    snap: bool = False,
+    root: str | os.PathLike | None = None,
+) -> Entry:
+    """The cache entry for planning from ``start`` on ``source`` built with ``options``."""
+    source = Path(source)
+    digests = input_digests(source)
+    mkey = map_key(digests.key, source.suffix, options)
+    folder = Path(root) if root is not None else default_cache_dir()
+    return Entry(folder, mkey, init_key(mkey, start, snap), digests.source)
+
+
+def _say(progress: Progress, message: str) -> None:
+    if progress is not None:
+        progress(message)
+
+
+def _is_regular(path: Path) -> bool:
+    """A regular file, not a symlink to one (nothing in an entry is followed)."""
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    atomic_write_bytes(path, json.dumps(doc, allow_nan=False).encode(), mode=_FILE_MODE)
+
+
+def _private(path: Path) -> None:
+    """A file this cache just wrote (through the map and init writers) made 0600."""
+    try:
+        os.chmod(path, _FILE_MODE)
+    except OSError as e:
+        raise CdtError(f"cache file {shown(path)}: {e.strerror or e}") from None
+
+
+def check_map(m, entry: Entry, options: Mapping[str, object]) -> None:
+    """Refuse a cached map not built from this input with these options (FileFormatError).
+
+    The source digest is the one recomputed from the input's bytes, so a valid map of another
+    input copied into the entry is caught; each option given must equal what the map records.
+    """
+    source = m.meta.get("source")
+    recorded = source.get("sha256") if isinstance(source, dict) else None
+    if entry.source_sha256 and recorded != entry.source_sha256:
+        raise FileFormatError("its map was built from another input")
+    params = m.meta.get("params")
+    params = params if isinstance(params, dict) else {}
+    for name, value in options.items():
+        if value is None or (name not in params and name != "close"):
+            continue  # left to the file or default, or not an option of this kind of map
+        stored = params.get(name, 0)
+        if stored != value:
+            raise FileFormatError(f"its map was built with {name}={stored!r}, not {value!r}")
+
+
+def check_init(init, start: tuple[float, float], snap: bool) -> None:
+    """Refuse a cached init made for another start (its map is checked by ``load_init``)."""
+    asked = [float(start[0]), float(start[1])]
+    moved = init.stats.get("snapped_from") if isinstance(init.stats, dict) else None
+    if list(init.start) != asked and not (snap and moved == asked):
+        raise FileFormatError(f"its SetInit is for start {init.start}, not {tuple(asked)}")
+
+
+def fill(
+    entry: Entry,
+    source: str | os.PathLike,
+    start: tuple[float, float],
+    options: Mapping[str, object],
+    *,
+    snap: bool = False,
+    progress: Progress = None,
+) -> None:
+    """Make ``entry`` hold a valid map and init: reuse what verifies, build what is missing,
+    damaged or mismatched (replaced, never trusted). Only what was verified or built is left
+    in the entry; if building fails, a folder this call created is removed again."""
+    from cdt_cli import api
+
+    problems: list[str] = []
+    m = _cached_map(entry, options, problems)
+    if m is not None and _is_regular(entry.init_file):
+        try:
+            init = api.load_init(entry.init_file, map_path=entry.map_file)
+            check_init(init, start, snap)
+            _touch(entry.folder)
+            _say(progress, "map and SetInit from the cache")
+            return
+        except CdtError as e:
+            problems.append(f"SetInit: {e}")
+    if problems:  # said once, whatever was wrong
+        _say(progress, f"cache entry is damaged or does not match ({problems[0]}); rebuilding")
+    elif m is not None:
+        _say(progress, "map from the cache")
+    created = _make_entry_folder(entry)
+    try:
+        if m is None:
+            _say(progress, f"building the map of {Path(source).name} (not in the cache)")
+            m = api.build_map(source, progress=progress, **options)
+        _say(progress, f"SetInit for start ({start[0]:g}, {start[1]:g}) (not in the cache)")
+        init = m.set_init(start, snap=snap)
+        if "snapped_from" in init.stats:
+            _say(progress, f"start is not free; snapped to ({init.start[0]:g}, {init.start[1]:g})")
+        if m.path != str(entry.map_file):
+            m.save(entry.map_file)
+            _private(entry.map_file)
+            about = {"input": str(Path(source).resolve()), "options": dict(options)}
+            _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": __version__})
+        init.save(entry.init_file)
+        _private(entry.init_file)
+        _write_json(entry.init_file.with_suffix(".json"), {"start": list(init.start), "snap": snap})
+    except BaseException:
+        if created:
+            _remove_entry(entry.root, entry.map_key)
+        raise
+
+
+def _cached_map(entry: Entry, options: Mapping[str, object], problems: list[str]):
+    """The entry's map if it verifies, else None (with the reason added to ``problems``)."""
+    from cdt_cli import api
+
+    if not _is_regular(entry.map_file):
+        return None
+    try:
+        m = api.load_map(entry.map_file)
+        check_map(m, entry, options)
+        return m
+    except CdtError as e:
+        problems.append(f"map: {e}")
+        return None
+
+
+def _make_entry_folder(entry: Entry) -> bool:
+    """Create the cache folder (tagged) and the entry folder, 0700; True if the entry folder
+    is new. An entry path that is a symlink (or anything but a folder) is replaced."""
+    try:
+        entry.root.mkdir(mode=_DIR_MODE, parents=True, exist_ok=True)
+        tag = entry.root / TAG_FILE
+        if not _is_regular(tag):
+            atomic_write_bytes(tag, _TAG, mode=_FILE_MODE)
+        try:
+            st = os.lstat(entry.folder)
+        except FileNotFoundError:
+            st = None
+        if st is not None and not stat.S_ISDIR(st.st_mode):
+            os.unlink(entry.folder)  # a symlink or file under our entry name: never followed
+            st = None
+        if st is None:
+            try:
+                os.mkdir(entry.folder, _DIR_MODE)
+            except FileExistsError:  # another plan made it just now
+                return False
+            return True
+        _touch(entry.folder)
+        return False
+    except OSError as e:
+        raise CdtError(f"cache folder {shown(entry.root)}: {e.strerror or e}") from None
+
+
+def _touch(folder: Path) -> None:
+    """Mark an entry as used now (its folder's mtime is its last use)."""
+    with contextlib.suppress(OSError):
+        os.utime(folder, follow_symlinks=False)
+
+
+def parse_size(text: str, what: str) -> int:
+    """Bytes from '2G', '500MB', '1.5GiB', '10k' or '123' (decimal units, binary with 'i')."""
+    m = re.fullmatch(r"\s*(\d+(?:\.\d*)?|\.\d+)\s*([kmgt]?)(i?)b?\s*", str(text), re.I)
+    if m is None:
+        raise CdtError(f"{what} must be a size such as 2G, 500M or 1000000, got {shown(text, 40)}")
+    power = "kmgt".find(m[2].lower()) + 1 if m[2] else 0
+    return int(float(m[1]) * (1024 if m[3] else 1000) ** power)
+
+
+def max_bytes_from(option: str | None, env: Mapping[str, str] = os.environ) -> int:
+    """The size cap: ``--cache-max``, else ``$CDT_CACHE_MAX``, else DEFAULT_MAX_BYTES."""
+    if option is not None:
+        return parse_size(option, "--cache-max")
+    if env.get(MAX_ENV):
+        return parse_size(env[MAX_ENV], MAX_ENV)
+    return DEFAULT_MAX_BYTES
+
+
+def _read_json(path: Path) -> dict:
+    if not _is_regular(path):
+        return {}
+    try:
+        doc = json.loads(path.read_bytes()[: 1 << 20])
+    except (OSError, ValueError, RecursionError):
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def _entry_folders(root: Path) -> list[Path]:
+    """Real folders (not symlinks) with an entry's name, owned by this user."""
+    try:
+        with os.scandir(root) as it:
+            names = [
+                e.name
+                for e in it
+                if _ENTRY_DIR.match(e.name)
+                and e.is_dir(follow_symlinks=False)
+                and e.stat(follow_symlinks=False).st_uid == os.getuid()
+            ]
+    except FileNotFoundError:
+        return []
+    except OSError as e:
+        raise CdtError(f"cache folder {shown(root)}: {e.strerror or e}") from None
+    return [root / n for n in sorted(names)]
+
+
+def _entry_files(folder_fd: int) -> list[tuple[str, int]]:
+    """(name, size) of the files this cache writes in an entry: regular files (not symlinks)
+    with the names it gives, owned by this user. Anything else is not ours."""
+    out = []
+    with os.scandir(folder_fd) as it:
+        for e in it:
+            if _ENTRY_FILE.match(e.name) and e.is_file(follow_symlinks=False):
+                st = e.stat(follow_symlinks=False)
+                if st.st_uid == os.getuid():
+                    out.append((e.name, st.st_size))
+    return out
+
+
+@contextlib.contextmanager
+def _open_folder(path: Path):
+    """A file descriptor of a real folder (O_NOFOLLOW: a symlink swapped in is refused)."""
+    fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    try:
+        yield fd
+    finally:
+        os.close(fd)
+
+
+def _entry_size(folder: Path) -> int:
+    try:
+        with _open_folder(folder) as fd:
+            return sum(size for _, size in _entry_files(fd))
+    except OSError:
+        return 0
+
+
+def list_entries(root: str | os.PathLike, *, now: float | None = None) -> list[dict]:
+    """One dict per cached map: key, input, options, starts, size_bytes, age_seconds (since
+    the map was built; None when its map file is missing) and last_used_seconds (since a plan
+    last used it)."""
+    now = time.time() if now is None else now
+    out = []
+    for folder in _entry_folders(Path(root)):
+        about = _read_json(folder / "map.json")
+        starts = [
+            _read_json(p).get("start")
+            for p in sorted(folder.glob("init-*.json"))
+            if _is_regular(p.with_suffix(".cdtinit"))
+        ]
+        map_file = folder / MAP_FILE
+        try:
+            used = now - os.lstat(folder).st_mtime
+        except OSError:
+            continue  # removed meanwhile
+        out.append(
+            {
+                "key": folder.name,
+                "input": about.get("input"),
+                "options": about.get("options"),
+                "starts": starts,
+                "size_bytes": _entry_size(folder),
+                "age_seconds": now - map_file.lstat().st_mtime if _is_regular(map_file) else None,
+                "last_used_seconds": used,
+            }
+        )
+    return out
+
+
+def _remove_entry(root: Path, name: str) -> int:
+    """Remove one entry's files (only ours) and its folder if then empty; bytes freed.
+
+    Everything goes through file descriptors of real folders, so a symlink put in place of
+    the folder, or of a file in it, is never followed.
+    """
+    freed = 0
+    try:
+        with _open_folder(root) as root_fd:
+            try:
+                folder_fd = os.open(
+                    name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW, dir_fd=root_fd
+                )
+            except OSError:
+                return 0
+            try:
+                for file_name, size in _entry_files(folder_fd):
+                    try:
+                        os.unlink(file_name, dir_fd=folder_fd)
+                    except FileNotFoundError:
+                        continue  # another process removed it first
+                    freed += size
+            finally:
+                os.close(folder_fd)
+            with contextlib.suppress(OSError):  # holds something not ours, or is being refilled
+                os.rmdir(name, dir_fd=root_fd)
+    except OSError as e:
+        raise CdtError(f"cache folder {shown(root)}: {e.strerror or e}") from None
+    return freed
+
+
+def clear(root: str | os.PathLike) -> tuple[int, int]:
+    """Delete every cache entry under ``root``: (entries removed, bytes freed).
+
+    Only a folder tagged by this cache is emptied, and in it only the entry folders and files
+    this cache creates (by name, type and owner; symlinks are never followed).
+    """
+    root = Path(root)
+    folders = _entry_folders(root)
+    if folders and not _is_tagged(root):
+        raise CdtError(
+            f"{shown(root)} is not a cdt cache folder (it has no {TAG_FILE} written by cdt): "
+            "nothing removed"
+        )
+    freed = sum(_remove_entry(root, f.name) for f in folders)
+    return len(folders), freed
+
+
+def _is_tagged(root: Path) -> bool:
+    if not _is_regular(root / TAG_FILE):
+        return False
+    try:
+        return (root / TAG_FILE).read_bytes()[: len(_TAG)] == _TAG
+    except OSError:
+        return False
+
+
+def evict(
+    root: str | os.PathLike, max_bytes: int, *, keep: str = "", now: float | None = None
+) -> list[str]:
+    """Remove least recently used entries until the cache holds at most ``max_bytes``; the keys
+    removed. ``keep`` (the entry just used) and entries used in the last EVICT_GRACE_SECONDS
+    stay, so the cap may be exceeded while several plans run at once."""
+    root = Path(root)
+    if not _is_tagged(root):
+        return []
+    now = time.time() if now is None else now
+    sized = []
+    for folder in _entry_folders(root):
+        try:
+            used = os.lstat(folder).st_mtime
+        except OSError:
+            continue
+        sized.append((used, folder.name, _entry_size(folder)))
+    total = sum(size for _, _, size in sized)
+    removed = []
+    for used, name, size in sorted(sized):
+        if total <= max_bytes:
+            break
+        if name == keep or now - used < EVICT_GRACE_SECONDS:
+            continue
+        _remove_entry(root, name)
+        total -= size
+        removed.append(name)
+    return removed

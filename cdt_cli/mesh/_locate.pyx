@@ -1,0 +1,83 @@
+"""Point location, compiled: whether a point is in a convex cell's closure, decided exactly.
+
+``Cells.holds`` applies the exact orientation test (``geometry/_predicates.pxd``) to every edge
+of a cell, so a point on a wall, cutline or corner belongs to every cell it touches and a point a
+hair inside an obstacle to none. GetGoal's ``Planner`` (``planning/_getgoal.pyx``) extends it.
+"""
+
+from libc.math cimport floor, isfinite
+
+from cdt_cli.geometry._predicates cimport orient
+
+
+cdef class Cells:
+    def __init__(
+        self,
+        const double[::1] origin,
+        double size,
+        Py_ssize_t nx,
+        Py_ssize_t ny,
+        const long long[::1] bucket_ptr,
+        const int[::1] bucket_cells,
+        const long long[::1] cell_ptr,
+        const double[:, ::1] edge_xy,
+    ):
+        self.ox, self.oy, self.size = origin[0], origin[1], size
+        self.nx, self.ny = nx, ny
+        self.bucket_ptr, self.bucket_cells = bucket_ptr, bucket_cells
+        self.cell_ptr, self.edge_xy = cell_ptr, edge_xy
+
+    cdef Py_ssize_t bucket(self, double x, double y) noexcept nogil:
+        cdef double fi = floor((x - self.ox) / self.size)
+        cdef double fj = floor((y - self.oy) / self.size)
+        fi = min(max(fi, 0.0), <double>(self.nx - 1))
+        fj = min(max(fj, 0.0), <double>(self.ny - 1))
+        return <Py_ssize_t>fj * self.nx + <Py_ssize_t>fi
+
+    cdef int holds(self, Py_ssize_t cell, double x, double y) noexcept nogil:
+        """OUTSIDE, ON_BOUNDARY (in the closure, on an edge's line) or INSIDE (strictly).
+
+        A point strictly inside one cell is in no other cell's closure (cells only share
+        boundaries), so a caller can stop looking at INSIDE."""
+        cdef Py_ssize_t e
+        cdef int s, where = INSIDE
+        for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+            s = orient(
+                self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2], self.edge_xy[e, 3],
+                x, y,
+            )
+            if s < 0:
+                return OUTSIDE
+            if s == 0:
+                where = ON_BOUNDARY
+        return where
+
+    def locate_one(self, double x, double y) -> list:
+        """Every cell holding the point, in bucket order ([] for none, or a non-finite point)."""
+        cdef list found = []
+        cdef Py_ssize_t b, k
+        cdef int where
+        if not (isfinite(x) and isfinite(y)):
+            return found
+        b = self.bucket(x, y)
+        for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
+            where = self.holds(self.bucket_cells[k], x, y)
+            if where != OUTSIDE:
+                found.append(self.bucket_cells[k])
+                if where == INSIDE:
+                    break
+        return found
+
+    def locate(self, const double[:, ::1] pts, long long[::1] out):
+        """``out[i]``: the first cell holding ``pts[i]`` (left as it is where none does)."""
+        cdef Py_ssize_t i, b, k
+        cdef double x, y
+        for i in range(pts.shape[0]):
+            x, y = pts[i, 0], pts[i, 1]
+            if not (isfinite(x) and isfinite(y)):
+                continue
+            b = self.bucket(x, y)
+            for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
+                if self.holds(self.bucket_cells[k], x, y) != OUTSIDE:
+                    out[i] = self.bucket_cells[k]
+                    break

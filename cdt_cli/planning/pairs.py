@@ -1,0 +1,209 @@
+"""Many (start, goal) pairs in one call: one SetInit per distinct start, run in parallel.
+
+A benchmark scenario (MovingAI ``.scen``) or a fleet's job list gives pairs, and nearly every
+pair can have its own start. SetInit is the expensive step (per start), GetGoal is cheap (per
+goal), so pairs are grouped by start: each distinct start gets one SetInit, answering all its
+goals at once. The groups are independent, so they run on ``jobs`` local processes or on a
+Dask cluster; either way rows come back in input order and equal the serial answer exactly
+(each group is computed the same way wherever it runs).
+
+Only the public API is used (``Map.set_init``, ``Init.get_goals``), so coordinates and lengths
+are in the map's frame here as everywhere.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from cdt_cli.errors import CdtError
+
+# Groups per task sent to a worker: enough to keep every worker busy to the end, few enough
+# that sending a task costs little next to its SetInits.
+TASKS_PER_WORKER = 4
+
+
+@dataclass
+class PairResult:
+    """The answer for one (start, goal) pair, in the map's frame."""
+
+    start: tuple[float, float]
+    result: object  # the GoalResult of the goal from that start
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self.result.goal
+
+    @property
+    def reachable(self) -> bool:
+        return self.result.reachable
+
+    @property
+    def length(self) -> float:
+        return self.result.length
+
+    @property
+    def path(self) -> np.ndarray | None:
+        return self.result.path
+
+    @property
+    def error(self) -> str | None:
+        return self.result.error
+
+    @property
+    def turns(self) -> int:
+        return self.result.turns
+
+    def to_json(self) -> dict:
+        return {"start": list(self.start), **self.result.to_json()}
+
+
+Group = tuple[tuple[float, float], list[int], list[tuple[float, float]]]
+
+
+def group_by_start(starts: np.ndarray, goals: np.ndarray) -> list[Group]:
+    """Pairs grouped by start (exactly equal coordinates), in order of first appearance.
+
+    Each group is (start, row numbers, goals); a group's rows keep their input order.
+    """
+    index: dict[tuple[float, float], int] = {}
+    groups: list[Group] = []
+    for i, (s, g) in enumerate(zip(starts.tolist(), goals.tolist(), strict=True)):
+        key = (s[0], s[1])
+        k = index.setdefault(key, len(groups))
+        if k == len(groups):
+            groups.append((key, [], []))
+        groups[k][1].append(i)
+        groups[k][2].append((g[0], g[1]))
+    return groups
+
+
+def answer_group(m, start: tuple[float, float], goals: list[tuple[float, float]]) -> list:
+    """One SetInit from ``start``, GetGoal for each of its goals (GoalResults, in order).
+
+    A start that is not free is not an error of the whole call: its rows say why.
+    """
+    from cdt_cli.api import GoalResult
+
+    try:
+        init = m.set_init(start)
+    except CdtError as e:
+        return [GoalResult(g, False, math.inf, None, str(e)) for g in goals]
+    return init.get_goals(goals)
+
+
+def answer_groups(m, groups: list[Group]) -> list[list]:
+    """``answer_group`` for several groups (one task of a worker)."""
+    return [answer_group(m, start, goals) for start, _, goals in groups]
+
+
+def default_jobs() -> int:
+    """Every core this process may use."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # not Linux
+        return max(os.cpu_count() or 1, 1)
+
+
+def pairs(
+    m,
+    starts,
+    goals,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+) -> list[PairResult]:
+    """Answer every pair (starts[i], goals[i]); one SetInit per distinct start.
+
+    ``jobs``: local worker processes (default: every core; 1 runs in this process);
+    ``scheduler``: the address of a Dask scheduler to run the groups on instead.
+    """
+    s = _pairs_array(starts, "starts")
+    g = _pairs_array(goals, "goals")
+    if len(s) != len(g):
+        raise CdtError(f"{len(s)} starts but {len(g)} goals: pairs need one of each")
+    if jobs is not None and jobs < 1:
+        raise CdtError(f"jobs must be at least 1, got {jobs}")
+    groups = group_by_start(s, g)
+    if scheduler is not None:
+        answers = _run_dask(m, groups, scheduler)
+    else:
+        answers = _run_local(m, groups, jobs or default_jobs())
+    out: list[PairResult | None] = [None] * len(s)
+    for (start, rows, _), results in zip(groups, answers, strict=True):
+        for i, r in zip(rows, results, strict=True):
+            out[i] = PairResult(start, r)
+    return out  # type: ignore[return-value]
+
+
+def _pairs_array(points, what: str) -> np.ndarray:
+    a = np.asarray(points, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise CdtError(f"{what} must be an (N, 2) array, got shape {a.shape}")
+    return a
+
+
+def _tasks(groups: list[Group], workers: int) -> list[list[Group]]:
+    """Consecutive runs of groups, about ``TASKS_PER_WORKER`` per worker."""
+    n = max(1, min(len(groups), workers * TASKS_PER_WORKER))
+    size = -(-len(groups) // n)
+    return [groups[i : i + size] for i in range(0, len(groups), size)]
+
+
+_WORKER_MAP = None
+
+
+def _init_worker(m) -> None:
+    global _WORKER_MAP
+    _WORKER_MAP = m
+
+
+def _worker_task(groups: list[Group]) -> list[list]:
+    return answer_groups(_WORKER_MAP, groups)
+
+
+def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
+    """Groups on ``jobs`` processes (the map is sent once per process, not per task).
+
+    The first group is answered here before the workers start: that loads the compiled
+    kernels once, and forked workers inherit them instead of each loading its own.
+    """
+    jobs = min(jobs, len(groups))
+    if jobs <= 1:
+        return answer_groups(m, groups)
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    first = answer_groups(m, groups[:1])
+    jobs = min(jobs, len(groups) - 1)
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=mp.get_context(method),
+        initializer=_init_worker,
+        initargs=(m,),
+    ) as pool:
+        parts = list(pool.map(_worker_task, _tasks(groups[1:], jobs)))
+    return first + [answer for part in parts for answer in part]
+
+
+def _run_dask(m, groups: list[Group], address: str) -> list[list]:
+    """Groups as tasks on a Dask cluster; the map is broadcast to every worker once."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise CdtError("--scheduler needs dask.distributed: pip install 'cdt-cli[dask]'") from None
+    try:
+        client = Client(address, timeout=30)
+    except (OSError, ValueError) as e:
+        raise CdtError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+    with client:
+        workers = max(len(client.scheduler_info().get("workers", {})), 1)
+        shared = client.scatter(m, broadcast=True)
+        tasks = _tasks(groups, workers)
+        futures = client.map(answer_groups, [shared] * len(tasks), tasks, pure=False)
+        parts = client.gather(futures)
+    return [answer for part in parts for answer in part]
