@@ -271,8 +271,8 @@ def _with_triangles(make):
 
 def triangulator_table(repeat: int) -> None:
     """Dissection time and cells after Hertel-Mehlhorn with each triangulator."""
-    from cdt_cli.mesh import dissection
     from cdt_cli.geometry.polygons import NoRoomError, free_space_from_mask
+    from cdt_cli.mesh import dissection
 
     makers = {"CDT": None, "GEOS": _geos_triangles, "Triangle": _triangle_triangles}
     try:

@@ -18,9 +18,9 @@ from test_dissection import check_topology
 from test_polygons import BUNDLED_MAPS, assert_keeps_far_pixels, assert_valid_oriented, masks
 from test_simplify import _maze
 
-from cdt_cli.geometry import polygons
 from cdt_cli.build import build_topology
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry import polygons
 from cdt_cli.geometry.polygons import NoRoomError, free_space_from_geometry, free_space_from_mask
 from cdt_cli.io.readers import read_source
 from cdt_cli.mesh.dissection import dissect
