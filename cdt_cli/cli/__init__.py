@@ -55,9 +55,9 @@ def build_app(only: str | None = None):
 
     def show_version(value: bool) -> None:
         if value:
-            from cdt_cli import __version__
+            from cdt_cli.version import version
 
-            print(f"cdt {__version__}")
+            print(f"cdt {version()}")
             raise typer.Exit()
 
     @app.callback()

@@ -21,21 +21,14 @@ from enum import Enum
 from pathlib import Path
 
 import typer
+
+# typer (>= 0.28) carries its own copy of click and exports neither its usage errors nor the
+# current context; cdt raises and catches those, so it reads them from that copy.
+from typer._click.exceptions import ClickException, MissingParameter, NoArgsIsHelpError, UsageError
+from typer._click.globals import get_current_context
 from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 
 from cdt_cli.errors import CdtError
-
-try:  # typer >= 0.17 carries its own copy of click
-    from typer._click.exceptions import (
-        ClickException,
-        MissingParameter,
-        NoArgsIsHelpError,
-        UsageError,
-    )
-    from typer._click.globals import get_current_context
-except ImportError:  # pragma: no cover - older typer on click
-    from click import get_current_context
-    from click.exceptions import ClickException, MissingParameter, NoArgsIsHelpError, UsageError
 
 __all__ = ["ClickException", "NoArgsIsHelpError", "UsageError"]
 

@@ -37,10 +37,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from cdt_cli import __version__
 from cdt_cli.errors import CdtError, FileFormatError, shown
 from cdt_cli.io import cdtinit, cdtmap
 from cdt_cli.io.container import atomic_write_bytes
+from cdt_cli.version import version
 
 KEY_CHARS = 32  # hex digits of a key kept in names: 128 bits, no practical collision
 MAP_FILE = "map.cdtmap"
@@ -152,7 +152,7 @@ def map_key(digest: str, suffix: str, options: Mapping[str, object]) -> str:
             "input": digest,
             "suffix": suffix.lower(),
             "options": dict(options),
-            "cdt": __version__,
+            "cdt": version(),
             "formats": [cdtmap.VERSION, cdtinit.VERSION],
         }
     )
@@ -300,7 +300,7 @@ def fill(
             m.save(entry.map_file)
             _private(entry.map_file)
             about = {"input": str(Path(source).resolve()), "options": dict(options)}
-            _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": __version__})
+            _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": version()})
         init.save(entry.init_file)
         _private(entry.init_file)
         _write_json(entry.init_file.with_suffix(".json"), {"start": list(init.start), "snap": snap})

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cdt_cli import __version__
 from cdt_cli.errors import FileFormatError
 from cdt_cli.io.container import Document, read_document, write_document
+from cdt_cli.version import version
 
 FORMAT = "cdtinit"
 VERSION = 1
@@ -41,7 +41,7 @@ def save_init(
         header={
             "format": FORMAT,
             "version": VERSION,
-            "created_by": f"cdt {__version__}",
+            "created_by": f"cdt {version()}",
             "source_sha256": map_id,
             "params": params,
         },

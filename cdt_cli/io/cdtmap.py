@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cdt_cli import __version__
 from cdt_cli.errors import FileFormatError, bounded, shown
 from cdt_cli.io.container import Document, read_document, write_document
 from cdt_cli.mesh.topology import ARRAY_DTYPES, Topology
+from cdt_cli.version import version
 
 FORMAT = "cdtmap"
 VERSION = 2  # 2: topology in the local frame, exact point location (no planes)
@@ -47,7 +47,7 @@ def save_map(
     header = {
         "format": FORMAT,
         "version": VERSION,
-        "created_by": f"cdt {__version__}",
+        "created_by": f"cdt {version()}",
         "source_sha256": source_sha256,
         "params": params,
     }
