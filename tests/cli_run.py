@@ -1,11 +1,17 @@
-"""Run the ``cdt`` command in-process and capture its exit code and output."""
+"""Run the ``cdt`` command in-process and capture its exit code and output; ``CDT``, the
+installed command, for the tests that need a process of their own."""
 
 from __future__ import annotations
 
 import io
 import sys
+from pathlib import Path
 
 from cdt_cli.cli import main
+
+#: The installed ``cdt``: the console script beside this interpreter. Not ``python -m cdt_cli``,
+#: which would import the package from the working directory when that is the source tree.
+CDT = [str(Path(sys.executable).with_name("cdt"))]
 
 
 def run_cli(*args: str, stdin: str = "") -> tuple[int, str, str]:

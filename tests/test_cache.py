@@ -4,16 +4,14 @@ entries are rebuilt, concurrent fills both succeed; cdt cache list / clear."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from cli_run import run_cli
+from cli_run import CDT, run_cli
 
 from cdt_cli import api
 from cdt_cli.cli.plan_cache import default_cache_dir, entry_for, init_key, map_key
@@ -176,12 +174,11 @@ def test_damaged_entry_is_rebuilt(rooms, damage, which):
 
 
 def test_concurrent_fills_both_succeed(rooms):
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    cmd = [sys.executable, "-m", "cdt_cli", "plan", str(rooms / "rooms.png"), "--start", "5", "17"]
+    cmd = [*CDT, "plan", str(rooms / "rooms.png"), "--start", "5", "17"]
     cmd += [*GOALS, "--format", "jsonl", "--cache-dir", str(rooms / "cache")]
 
     def run(_: int) -> subprocess.CompletedProcess:
-        return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
 
     with ThreadPoolExecutor(3) as pool:
         results = list(pool.map(run, range(3)))

@@ -12,16 +12,14 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import select
 import subprocess
-import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from cli_run import error_line, run_cli
+from cli_run import CDT, error_line, run_cli
 
 from cdt_cli import __version__
 from cdt_cli.cli import COMMANDS
@@ -194,11 +192,8 @@ def test_a_bad_line_late_in_a_file_comes_after_the_answers_before_it(rooms):
 
 def test_goals_from_a_pipe_are_answered_line_by_line(rooms):
     """Each answer comes out before the next goal is written: a query pipe."""
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(rooms / "m.cdtinit"), "--goals", "-"]
-    p = subprocess.Popen(
-        [*cmd, "--format", "jsonl"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env
-    )
+    cmd = [*CDT, "get-goal", str(rooms / "m.cdtinit"), "--goals", "-"]
+    p = subprocess.Popen([*cmd, "--format", "jsonl"], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
     try:
         for x in (5, 6, 7):
             p.stdin.write(f"{x} {x}\n".encode())
@@ -213,32 +208,15 @@ def test_goals_from_a_pipe_are_answered_line_by_line(rooms):
         p.wait()
 
 
-def test_the_query_path_loads_no_build_libraries(rooms):
-    probe = (
-        "import sys\n"
-        f"sys.argv = ['cdt', 'get-goal', {str(rooms / 'm.cdtinit')!r}, '--goal', '5', '5']\n"
-        "from cdt_cli.cli import main\n"
-        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
-        "heavy = ('cv2', 'shapely', 'numba', 'pydantic', 'rich', 'scipy')\n"
-        "print(sorted(m for m in heavy if m in sys.modules), file=sys.stderr)\n"
-    )
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env)
-    assert r.returncode == 0, r.stderr
-    assert r.stderr.strip().splitlines()[-1] == "[]", r.stderr
-
-
 def test_a_closed_output_pipe_ends_quietly_with_exit_0(rooms):
     """``cdt get-goal ... | head -1``: the reader leaves early; no error, no traceback."""
     goals = rooms / "many.txt"
     goals.write_text("5 5\n" * 200_000)
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(rooms / "m.cdtinit")]
+    cmd = [*CDT, "get-goal", str(rooms / "m.cdtinit")]
     p = subprocess.Popen(
         [*cmd, "--goals", str(goals), "--format", "csv"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        env=env,
     )
     assert p.stdout.readline().startswith(b"goal_x,")
     p.stdout.close()

@@ -16,13 +16,13 @@ import cv2
 import numpy as np
 import pytest
 import yaml
+from cli_run import CDT
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
 ENV = {
     **os.environ,
-    "PYTHONPATH": str(REPO),
-    "CDT": f"{sys.executable} -m cdt_cli",
+    "CDT": " ".join(CDT),
     "PYTHON": sys.executable,
 }
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import os
 import signal
 import subprocess
 import sys
@@ -208,13 +207,18 @@ def test_loaded_arrays_are_read_only(tmp_path: Path) -> None:
         back.corners[0, 0] = 5.0
 
 
-def test_reader_imports_no_heavy_library() -> None:
+def test_reader_imports_no_heavy_library(tmp_path: Path) -> None:
     code = (
         "import sys, cdt_cli.io.cdtmap\n"
         "print(sorted(m for m in ('cv2', 'shapely', 'numba', 'scipy') if m in sys.modules))"
     )
     out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=child_env()
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+        timeout=120,
     )
     assert out.stdout.strip() == "[]"
 
@@ -492,12 +496,6 @@ def test_any_index_change_is_caught_or_harmless(tmp_path: Path, name, where, val
 # ---------------------------------------------------------------- atomic writes
 
 
-def child_env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")])
-    return env
-
-
 WRITER = textwrap.dedent(
     """
     import sys
@@ -517,7 +515,7 @@ def start_writer(path: Path, value: int, count: int, size: int) -> subprocess.Po
     proc = subprocess.Popen(
         [sys.executable, "-c", WRITER, str(path), str(value), str(count), str(size)],
         stdout=subprocess.PIPE,
-        env=child_env(),
+        cwd=path.parent,
     )
     assert proc.stdout.readline().strip() == b"ready"
     return proc

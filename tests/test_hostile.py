@@ -3,20 +3,20 @@ unbounded read, no internal error. Each case is built in a temporary folder."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import resource
 import stat
 import struct
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from cli_run import error_line, run_cli
+from cli_run import CDT, error_line, run_cli
 
 from cdt_cli import api
 from cdt_cli.cli.plan_cache import DEFAULT_MAX_BYTES, EVICT_GRACE_SECONDS, parse_size
@@ -41,10 +41,9 @@ def run_limited(args: list, *, mem_mb: int = 1500, stdin=None, timeout: float = 
     def limit() -> None:
         resource.setrlimit(resource.RLIMIT_AS, (mem_mb << 20, mem_mb << 20))
 
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    env.pop("CDT_DEBUG", None)
+    env = {k: v for k, v in os.environ.items() if k != "CDT_DEBUG"}
     return subprocess.run(
-        [sys.executable, "-m", "cdt_cli", *map(str, args)],
+        [*CDT, *map(str, args)],
         capture_output=True,
         text=True,
         env=env,
@@ -412,26 +411,26 @@ def test_a_10_mb_goal_line_is_not_echoed(built):
 def test_goals_from_a_pipe_are_read(built):
     fifo = built / "goals.fifo"
     os.mkfifo(fifo)
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    p = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "cdt_cli",
-            "get-goal",
-            built / "m.cdtinit",
-            "--goals",
-            fifo,
-            "--format",
-            "jsonl",
-        ],
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
-    with open(fifo, "w") as w:
-        w.write("35 35\n")
-    out, _ = p.communicate(timeout=60)
+    cmd = [*CDT, "get-goal", built / "m.cdtinit", "--goals", fifo, "--format", "jsonl"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    try:
+        # Opened without blocking, so a reader that never comes (cdt failed before opening
+        # the pipe) fails the test instead of hanging it.
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                w = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+                break
+            except OSError as e:
+                if e.errno != errno.ENXIO or p.poll() is not None or time.monotonic() > deadline:
+                    raise AssertionError(f"cdt never opened the pipe (exit {p.poll()})") from e
+                time.sleep(0.01)
+        os.write(w, b"35 35\n")
+        os.close(w)
+        out, _ = p.communicate(timeout=60)
+    finally:
+        p.kill()
+        p.wait()
     assert p.returncode == 0 and json.loads(out)["reachable"]
 
 
@@ -658,17 +657,15 @@ def test_negative_numbers_in_every_spelling_are_values(built):
 
 def test_stdout_on_a_full_disk_or_closed(built):
     args = ["get-goal", built / "m.cdtinit", *GOAL]
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    cmd = [sys.executable, "-m", "cdt_cli", *map(str, args)]
+    cmd = [*CDT, *map(str, args)]
     with open("/dev/full", "w") as full:
-        r = subprocess.run(cmd, stdout=full, stderr=subprocess.PIPE, text=True, env=env, timeout=60)
+        r = subprocess.run(cmd, stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
     assert "No space left" in one_error(r.returncode, r.stderr)
     r = subprocess.run(
         cmd,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
-        env=env,
         timeout=60,
         pass_fds=(),
         preexec_fn=lambda: os.close(1),
@@ -709,13 +706,10 @@ def test_a_bad_goal_line_in_a_document_format_keeps_the_goals_before_it(built, f
 
 
 def test_plans_running_together_under_a_tiny_cap_all_succeed(rooms):
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    base = [sys.executable, "-m", "cdt_cli", "plan", str(rooms / "rooms.png"), *START, *GOAL]
+    base = [*CDT, "plan", str(rooms / "rooms.png"), *START, *GOAL]
     base += ["--format", "jsonl", "--cache-dir", str(rooms / "cache"), "--cache-max", "1"]
     procs = [
-        subprocess.Popen(
-            [*base, "--inflate", r], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
-        )
+        subprocess.Popen([*base, "--inflate", r], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         for r in ("0", "0.5", "1", "0")
     ]
     results = [(p.communicate(timeout=120), p.returncode)[::-1] for p in procs]

@@ -13,13 +13,13 @@ import resource
 import shutil
 import struct
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+from cli_run import CDT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -240,11 +240,11 @@ def test_hostile_command_lines(pool, data):
     before = _snapshot(pool_dir)
     out = Path(tempfile.mkdtemp(prefix="cdt-fuzz-"))
     try:
-        env = {**os.environ, "PYTHONPATH": str(REPO), "XDG_CACHE_HOME": str(out / "xdg")}
+        env = {**os.environ, "XDG_CACHE_HOME": str(out / "xdg")}
         env.pop("CDT_DEBUG", None)
         with open("/dev/zero", "rb") as stdin:  # --goals - reads an endless stdin
             r = subprocess.run(
-                [sys.executable, "-m", "cdt_cli", *args],
+                [*CDT, *args],
                 cwd=out,
                 stdin=stdin,
                 capture_output=True,

@@ -9,7 +9,6 @@ import resource
 import signal
 import struct
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -19,7 +18,7 @@ import numpy as np
 import oracle
 import pytest
 import shapely
-from cli_run import error_line, run_cli
+from cli_run import CDT, error_line, run_cli
 from data_paths import data_file
 from raster_check import path_crosses_blocked
 
@@ -567,8 +566,7 @@ def test_hostile_init_is_rejected_before_use(maze_files, tmp_path):
 
 def _cdt(*args) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "cdt_cli", *map(str, args)],
-        cwd=REPO,
+        [*CDT, *map(str, args)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
