@@ -33,36 +33,7 @@ from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import Planner
 from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
-
-
-@dataclass
-class GoalResult:
-    """The answer for one goal (coordinates in the map's frame)."""
-
-    goal: tuple[float, float]
-    reachable: bool
-    length: float  # inf when unreachable or not answered
-    path: np.ndarray | None  # (N, 2) waypoints start -> goal
-    error: str | None = None  # why the goal could not be answered (outside, in an obstacle)
-    snapped_from: tuple[float, float] | None = None  # the goal as given, when --snap moved it
-    local_path: np.ndarray | None = field(default=None, repr=False)  # path in the local frame
-
-    @property
-    def turns(self) -> int:
-        return 0 if self.path is None else max(len(self.path) - 2, 0)
-
-    def to_json(self) -> dict:
-        d = {
-            "goal": list(self.goal),
-            "reachable": self.reachable,
-            "length": self.length if self.reachable else None,
-            "path": self.path.tolist() if self.path is not None else None,
-        }
-        if self.error:
-            d["error"] = self.error
-        if self.snapped_from is not None:
-            d["snapped_from"] = list(self.snapped_from)
-        return d
+from cdt_cli.planning.result import GoalResult
 
 
 def _map_id(topo: Topology) -> str:

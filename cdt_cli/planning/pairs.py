@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.errors import CdtError
+from cdt_cli.planning.result import GoalResult
 
 # Groups per task sent to a worker: enough to keep every worker busy to the end, few enough
 # that sending a task costs little next to its SetInits.
@@ -31,7 +32,7 @@ class PairResult:
     """The answer for one (start, goal) pair, in the map's frame."""
 
     start: tuple[float, float]
-    result: object  # the GoalResult of the goal from that start
+    result: GoalResult  # of the goal from that start
 
     @property
     def goal(self) -> tuple[float, float]:
@@ -86,8 +87,6 @@ def answer_group(m, start: tuple[float, float], goals: list[tuple[float, float]]
 
     A start that is not free is not an error of the whole call: its rows say why.
     """
-    from cdt_cli.api import GoalResult
-
     try:
         init = m.set_init(start)
     except CdtError as e:

@@ -17,7 +17,7 @@ import numpy as np
 
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
-from cdt_cli.io.readers import DEFAULT_MAX_PIXELS, Source
+from cdt_cli.io.readers.source import DEFAULT_MAX_PIXELS, Source
 
 
 def read_array(

@@ -21,7 +21,7 @@ from shapely.geometry.polygon import orient
 
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
 from cdt_cli.geometry.frame import Frame
-from cdt_cli.io.readers import Source
+from cdt_cli.io.readers.source import Source
 
 
 def _finite_float(text: str) -> float:

@@ -19,7 +19,7 @@ import numpy as np
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.occupancy import check_options, classify
-from cdt_cli.io.readers import DEFAULT_MAX_PIXELS, Source
+from cdt_cli.io.readers.source import DEFAULT_MAX_PIXELS, Source
 
 DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.25

@@ -9,8 +9,8 @@ import numpy as np
 
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.occupancy import UNKNOWN
-from cdt_cli.io.readers import DEFAULT_MAX_PIXELS, Source
 from cdt_cli.io.readers.image import check_pixels, pixel_frame
+from cdt_cli.io.readers.source import DEFAULT_MAX_PIXELS, Source
 
 _BLOCKED = np.ones(256, dtype=bool)
 _BLOCKED[list(b".GS")] = False

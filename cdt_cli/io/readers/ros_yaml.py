@@ -12,8 +12,9 @@ import yaml
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, bounded, shown
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.occupancy import MODES, check_options
-from cdt_cli.io.readers import DEFAULT_MAX_PIXELS, Source, read_file
+from cdt_cli.io.readers.files import read_file
 from cdt_cli.io.readers.image import blocked_mask, decode_image
+from cdt_cli.io.readers.source import DEFAULT_MAX_PIXELS, Source
 
 REQUIRED = ("image", "resolution", "origin")
 
