@@ -1,16 +1,23 @@
-"""bench/compare.py --quick on one small map writes every table of the comparison."""
+"""bench/compare.py --quick on one small map writes every table of the comparison.
+
+The peers it runs (the ``bench`` extra) pin other versions of cdt's own dependencies
+(extremitypathfinder: numpy<2), so they live in an environment of their own: the test runs
+compare.py with ``$CDT_BENCH_PYTHON`` (CI sets it to its bench venv), else with this
+interpreter when the peers are installed here. Without either it is skipped and says why; in
+CI (``CI`` set) it fails instead, so CI never passes without it.
+"""
 
 from __future__ import annotations
 
+import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
 
-import extremitypathfinder  # noqa: F401 - the peers are in the test extra: fail, never skip
-import matplotlib  # noqa: F401
-import ompl  # noqa: F401
-import skfmm  # noqa: F401
+import pytest
 
+PEERS = ("ompl", "extremitypathfinder", "skfmm", "matplotlib", "numba", "psutil")
 ROOT = Path(__file__).resolve().parents[1]
 HEADINGS = (
     "### cdt",
@@ -33,6 +40,24 @@ def table_rows(text: str, heading: str) -> list[str]:
     return rows
 
 
+def bench_python() -> str:
+    """The interpreter with the bench peers installed."""
+    given = os.environ.get("CDT_BENCH_PYTHON")
+    if given:
+        return given
+    missing = [m for m in PEERS if importlib.util.find_spec(m) is None]
+    if missing:
+        why = (
+            f"the bench extra is not installed here (no {', '.join(missing)}): install "
+            "'.[bench]' in a venv of its own and set CDT_BENCH_PYTHON to its python"
+        )
+        if os.environ.get("CI"):
+            pytest.fail(why)
+        pytest.skip(why)
+    return sys.executable
+
+
+@pytest.mark.timeout(600)  # the peers compile their numba code on first use
 def test_quick_one_map(tmp_path: Path) -> None:
     out = tmp_path / "bench.md"
     out.write_text(
@@ -40,7 +65,7 @@ def test_quick_one_map(tmp_path: Path) -> None:
     )
     run = subprocess.run(
         [
-            sys.executable,
+            bench_python(),
             str(ROOT / "bench" / "compare.py"),
             "--quick",
             "--maps",
@@ -50,7 +75,7 @@ def test_quick_one_map(tmp_path: Path) -> None:
         ],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=540,
         cwd=ROOT,
     )
     assert run.returncode == 0, run.stderr[-2000:]
