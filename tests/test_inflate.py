@@ -4,6 +4,7 @@ valid map; vanishing radii are no inflation, radii with no room are refused quic
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 import shapely
 from cli_run import run_cli
+from data_paths import pooled
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_dissection import check_topology
@@ -281,10 +283,14 @@ def test_no_room_on_a_512_maze_is_refused_before_tracing(tmp_path, radius, monke
 @pytest.mark.parametrize("name", BUNDLED_MAPS)
 def test_bundled_maps_build_inflated_and_stay_clear(name):
     """As build-map runs it (YAML radii in metres: 1, 2, 4 resolutions), then checked exactly
-    in the pixel frame."""
+    in the pixel frame (museum.png pooled to PROPERTY_PIXELS)."""
     path = MAPS / name
     src = read_source(path)
-    pixel = read_source(path, frame="pixel").occupied if name.endswith(".yaml") else src.occupied
+    if name.endswith(".yaml"):
+        pixel = read_source(path, frame="pixel").occupied
+    else:
+        pixel = pooled(src.occupied)
+        src = replace(src, occupied=pixel)
     res = src.frame.length_to_pixels(1.0) if name.endswith(".yaml") else 1.0
     radii = [1.0, 2.0, 4.0] if name.endswith(".yaml") else RADII
     for radius in radii:

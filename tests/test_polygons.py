@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -9,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 import shapely
-from data_paths import MAPS, data_file
+from data_paths import MAPS, data_file, pooled
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -316,13 +317,23 @@ BUNDLED_MAPS = sorted(
 )
 
 
+@functools.cache
+def bundled_mask(name: str) -> np.ndarray:
+    """A bundled map's blocked pixels in the pixel frame, read once for every (eps, radius)."""
+    from cdt_cli.io.readers import read_source
+
+    src = read_source(BUNDLED / name, frame="pixel" if name.endswith(".yaml") else None)
+    mask = pooled(src.occupied)
+    mask.flags.writeable = False  # shared by the tests: none may change it
+    return mask
+
+
 @pytest.mark.parametrize("name", BUNDLED_MAPS)
 @pytest.mark.parametrize(("eps", "radius"), [(0.0, 0.0), (1.0, 0.0), (1.0, 2.0)])
 def test_bundled_maps(name, eps, radius):
-    """Every bundled map, as build-map reads it (thresholds, unknown as obstacle)."""
-    from cdt_cli.io.readers import read_source
-
-    mask = read_source(BUNDLED / name, frame="pixel" if name.endswith(".yaml") else None).occupied
+    """Every bundled map, as build-map reads it (thresholds, unknown as obstacle; museum.png
+    pooled to PROPERTY_PIXELS)."""
+    mask = bundled_mask(name)
     polys = inflated(mask, eps, radius)
     assert_valid_oriented(polys)
     assert_conservative(mask, polys)
