@@ -186,7 +186,7 @@ def test_concurrent_fills_both_succeed(rooms):
     assert len({r.stdout for r in results}) == 1
     leftovers = [p for p in (rooms / "cache").rglob("*") if p.name.endswith(".tmp")]
     assert leftovers == []
-    assert run_cli("plan", *cmd[4:])[:2] == (0, results[0].stdout)
+    assert run_cli(*cmd[len(CDT) :])[:2] == (0, results[0].stdout)
 
 
 def test_exit_codes_as_get_goal(rooms):

@@ -82,6 +82,26 @@ def test_a_point_option_cut_short_says_so(rooms):
     assert "--goal" in error_line(code, err)
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("get-goal", "m.cdtinit", "--goal", "8"),
+        ("set-init", "m.cdtmap", "-o", "x.cdtinit", "--start", "8"),
+        ("plan", "rooms.png", "--start", "5", "17", "--goal", "8"),
+        ("render", "m.cdtmap", "-o", "x.png", "--window", "0", "0", "9"),
+    ],
+    ids=lambda a: a[0],
+)
+def test_an_option_given_too_few_values_shows_the_usage_line(rooms, argv):
+    """The parser's own errors (no context attached) show the usage line too."""
+    code, out, err = run_cli(
+        *(rooms / a if a.endswith(("cdtinit", "cdtmap", "png")) else a for a in argv)
+    )
+    line = error_line(code, err)
+    assert err.startswith(f"Usage: cdt {argv[0]} ") and not out, err
+    assert "requires" in line and line.endswith(f"(see cdt {argv[0]} --help)"), line
+
+
 def test_plan_has_the_build_options_of_build_map():
     def options(sub):
         text = run_cli(sub, "--help")[1]

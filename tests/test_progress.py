@@ -4,6 +4,7 @@ nothing with --quiet."""
 from __future__ import annotations
 
 import io
+import json
 import re
 import time
 
@@ -49,7 +50,35 @@ def test_quiet_prints_nothing(tmp_path, monkeypatch, command):
     args = (MAZE, "-o", tmp_path / "m.cdtmap")
     if command == "set-init":
         args = (cdtmap, "--start", "15", "15", "-o", tmp_path / "i.cdtinit")
-    code, _, err = run_cli(command, *args, "-q")
+    code, out, err = run_cli(command, *args, "-q")
+    assert code == 0 and err == "" and out == "", (out, err)
+    code, out, err = run_cli(command, *args, "-q", "--json")  # asked for: still printed
+    assert code == 0 and err == "" and json.loads(out)["output"] == str(args[-1])
+
+
+def test_plan_shows_its_stages_as_build_map_does_and_the_cache_as_notices(tmp_path, monkeypatch):
+    monkeypatch.setenv("CDT_PROGRESS_SECONDS", "0")
+    args = ("plan", MAZE, "--start", "15", "15", "--goal", "25", "15")
+    args += ("--cache-dir", tmp_path / "cache")
+    code, _, err = run_cli(*args)
+    assert code == 0, err
+    lines = err.strip().splitlines()
+    notices = [ln for ln in lines if not LINE.match(ln)]
+    assert notices == [
+        "cdt: building the map of maze.png (not in the cache)",
+        "cdt: SetInit for start (15, 15) (not in the cache)",
+    ], err
+    assert _stages("\n".join(ln for ln in lines if LINE.match(ln))) == [
+        "reading maze.png",
+        "tracing and simplifying free-space boundaries",
+        "convex dissection",
+        "point location",
+        "SetInit",
+        "writing the cache entry",
+    ]
+    code, _, err = run_cli(*args)
+    assert code == 0 and err == "cdt: map and SetInit from the cache\n", err
+    code, _, err = run_cli(*args, "-q")
     assert code == 0 and err == "", err
 
 

@@ -154,14 +154,23 @@ def _run(args: list[str]) -> None:
         print(e.ctx.get_help() if e.ctx is not None else e.format_message())
         return
     except UsageError as e:
-        if e.ctx is not None:
-            print(e.ctx.get_usage(), file=sys.stderr)
-        help_hint = f" (see {e.ctx.command_path} --help)" if e.ctx is not None else ""
-        _fail(f"cdt: error: {_one_line(e.format_message())}{help_hint}", 2)
+        ctx = e.ctx if e.ctx is not None else _context_of(group, known)
+        print(ctx.get_usage(), file=sys.stderr)
+        _fail(f"cdt: error: {_one_line(e.format_message())} (see {ctx.command_path} --help)", 2)
     except ClickException as e:
         _fail(f"cdt: error: {_one_line(e.format_message())}", 2)
     if isinstance(code, int) and code:
         sys.exit(code)
+
+
+def _context_of(group, name: str | None):
+    """The context of ``cdt NAME`` (or of ``cdt``), for a usage error the parser raised without
+    one (``--goal 8``: an option given too few values), so that it too shows the usage line."""
+    top = group.make_context("cdt", [], resilient_parsing=True)
+    command = group.get_command(top, name) if name is not None else None
+    if command is None:
+        return top
+    return command.make_context(name, [], parent=top, resilient_parsing=True)
 
 
 def _one_line(text: str) -> str:

@@ -45,6 +45,8 @@ def build_map(
             {"output": str(output), **m.meta["summary"], "seconds": seconds, "frame": m.frame.name}
         )
         return
+    if quiet:
+        return
     s = m.meta["summary"]
     print_table(
         f"{output}: {s['cells']} convex cells, {s['cutlines']} cutlines",

@@ -174,7 +174,9 @@ def flag(*names: str, help: str) -> typer.Option:
     return typer.Option(False, *names, help=help, show_default=False)
 
 
-QUIET = flag("--quiet", "-q", help="No progress messages on stderr.")
+QUIET = flag(
+    "--quiet", "-q", help="No progress on stderr and no summary on stdout (--json still prints it)."
+)
 QUIET_GOALS = flag(
     "--quiet",
     "-q",

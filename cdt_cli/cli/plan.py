@@ -7,12 +7,12 @@ by get-goal itself, so formats, messages and exit codes are exactly get-goal's.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
 from cdt_cli.cli import get_goal
+from cdt_cli.cli.options import progress_printer
 from cdt_cli.cli.params import (
     BUILD_OPTIONS,
     EXIT_CODES,
@@ -72,17 +72,16 @@ def plan(
         if options[name] == unset:  # options plan gained later key the cache only when given
             del options[name]
     entry = entry_for(source, start, options, snap=goals["snap"], root=cache_dir)
-    progress = None if goals["quiet"] else _report
-    fill(entry, source, start, options, snap=goals["snap"], progress=progress)
-    removed = evict(entry.root, max_bytes, keep=entry.map_key)
-    if removed and progress is not None:
-        progress(f"cache over {max_bytes:,} bytes: removed {len(removed)} least recently used")
+    with progress_printer(goals["quiet"]) as stages:
+        progress = None if goals["quiet"] else stages
+        fill(entry, source, start, options, snap=goals["snap"], progress=progress)
+        removed = evict(entry.root, max_bytes, keep=entry.map_key)
+        if removed and progress is not None:
+            stages.note(
+                f"cdt: cache over {max_bytes:,} bytes: removed {len(removed)} least recently used"
+            )
     get_goal.answer(entry.init_file, entry.map_file, goals)
 
 
 plan.__doc__ = HELP
 plan = with_options(BUILD_OPTIONS, "build")(with_options(GOAL_OPTIONS, "goals")(plan))
-
-
-def _report(message: str) -> None:
-    print(f"cdt: {message}", file=sys.stderr, flush=True)

@@ -33,14 +33,18 @@ import os
 import re
 import stat
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cdt_cli.errors import CdtError, FileFormatError, shown
 from cdt_cli.io import cdtinit, cdtmap
 from cdt_cli.io.container import atomic_write_bytes
 from cdt_cli.version import version
+
+if TYPE_CHECKING:
+    from cdt_cli.cli.progress import Stages
 
 KEY_CHARS = 32  # hex digits of a key kept in names: 128 bits, no practical collision
 MAP_FILE = "map.cdtmap"
@@ -57,8 +61,6 @@ _ENTRY_DIR = re.compile(rf"^[0-9a-f]{{{KEY_CHARS}}}$")
 _ENTRY_FILE = re.compile(
     rf"^(map\.(cdtmap|json)|init-[0-9a-f]{{{KEY_CHARS}}}\.(cdtinit|json)|\..+\.tmp)$"
 )
-
-Progress = Callable[[str], None] | None
 
 
 def default_cache_dir(env: Mapping[str, str] = os.environ) -> Path:
@@ -205,9 +207,18 @@ def entry_for(
     return Entry(folder, mkey, init_key(mkey, start, snap), digests.source)
 
 
-def _say(progress: Progress, message: str) -> None:
+def _say(progress: Stages | None, message: str) -> None:
+    """A notice of what the cache does (a hit, a miss, a repair): shown at once, after the
+    stage before it ends."""
     if progress is not None:
-        progress(message)
+        progress.done()
+        progress.note(f"cdt: {message}")
+
+
+def _stage(progress: Stages | None, name: str) -> None:
+    """A stage of the work: timed, shown as build-map shows its stages (when slow)."""
+    if progress is not None:
+        progress(name)
 
 
 def _is_regular(path: Path) -> bool:
@@ -265,7 +276,7 @@ def fill(
     options: Mapping[str, object],
     *,
     snap: bool = False,
-    progress: Progress = None,
+    progress: Stages | None = None,
 ) -> None:
     """Make ``entry`` hold a valid map and init: reuse what verifies, build what is missing,
     damaged or mismatched (replaced, never trusted). Only what was verified or built is left
@@ -293,9 +304,11 @@ def fill(
             _say(progress, f"building the map of {Path(source).name} (not in the cache)")
             m = api.build_map(source, progress=progress, **options)
         _say(progress, f"SetInit for start ({start[0]:g}, {start[1]:g}) (not in the cache)")
+        _stage(progress, "SetInit")
         init = m.set_init(start, snap=snap)
         if "snapped_from" in init.stats:
             _say(progress, f"start is not free; snapped to ({init.start[0]:g}, {init.start[1]:g})")
+        _stage(progress, "writing the cache entry")
         if m.path != str(entry.map_file):
             m.save(entry.map_file)
             _private(entry.map_file)

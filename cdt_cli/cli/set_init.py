@@ -67,6 +67,8 @@ def set_init(
     if json_out:
         print_json(summary)
         return
+    if quiet:
+        return
     where = ", ".join(f"({x:g}, {y:g})" for x, y in starts)
     print_table(
         f"{output}: {'start' if len(starts) == 1 else f'{len(starts)} sources'} {where}",
