@@ -109,11 +109,20 @@ def test_plan_has_the_build_options_of_build_map():
 
     build = options("build-map") - {"--output", "--json", "--quiet"}
     assert build <= options("plan"), build - options("plan")
-    assert {"--method", "--max-pixels", "--json", "--negate"} <= options("plan")
+    assert {"--method", "--max-pixels", "--format", "--negate"} <= options("plan")
+    assert "--json" not in options("plan")  # --json is a summary elsewhere: plan's is hidden
     text = run_cli("plan", "--help")[1]
     for opt in ("--occupied-thresh", "--free-thresh", "--negate / --no-negate"):
         line = next(x for x in text.splitlines() if x.strip().startswith(opt))
         assert len(line.split(maxsplit=2)) > 2, f"{opt} has no help"
+
+
+def test_plan_json_still_means_format_json(rooms, tmp_path):
+    base = ("plan", rooms / "rooms.png", "--start", "5", "17", "--goal", "30", "5", "-q")
+    base += ("--cache-dir", tmp_path / "cache")
+    old = run_cli(*base, "--json")
+    assert old[0] == 0 and old[:2] == run_cli(*base, "--format", "json")[:2]
+    assert json.loads(old[1])
 
 
 def _goals(*points) -> list[str]:

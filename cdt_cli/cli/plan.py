@@ -53,7 +53,8 @@ def plan(
         False,
         "--json",
         show_default=False,
-        help="The answers as JSON (the same as --format json).",
+        hidden=True,  # --json prints a summary elsewhere; kept so that old command lines work
+        help="The answers as JSON: --format json.",
     ),
     *,
     goals: dict,
