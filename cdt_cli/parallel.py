@@ -17,10 +17,13 @@ BANDS_PER_CPU = 4
 MIN_PARALLEL_COST = 1 << 20
 
 
-def for_row_bands(work: Callable[[slice], None], cost: np.ndarray) -> None:
+def for_row_bands(
+    work: Callable[[slice], None], cost: np.ndarray, *, stop: np.ndarray | None = None
+) -> None:
     """Call ``work(rows)`` for bands of rows of about equal total ``cost`` (one value a row),
     in threads when there is enough of it. On an interrupt, bands not yet started are
-    dropped."""
+    dropped and ``stop[0]`` is set (bands that watch it end early) before waiting for the
+    running ones."""
     cpus = os.cpu_count() or 1
     total = np.cumsum(cost, dtype=np.float64)
     if cpus == 1 or not len(total) or total[-1] < MIN_PARALLEL_COST:
@@ -34,5 +37,9 @@ def for_row_bands(work: Callable[[slice], None], cost: np.ndarray) -> None:
     try:
         for _ in pool.map(work, spans):
             pass
+    except BaseException:
+        if stop is not None:
+            stop[0] = 1
+        raise
     finally:
         pool.shutdown(cancel_futures=True)

@@ -724,3 +724,144 @@ def test_plans_running_together_under_a_tiny_cap_all_succeed(rooms):
     assert results[0][1] == results[3][1]  # same question, same answer, whoever filled it
     want = api.build_map(rooms / "rooms.png", inflate=1).set_init((5, 17)).get_goal((35, 35))
     assert json.loads(results[2][1])["length"] == pytest.approx(want.length, rel=1e-12)
+
+
+# --- round 3 (issue 21): no hang, no planted answer, no overwritten input, no exit 1 -------
+
+
+def _crafted_init(d: Path, name: str, change) -> Path:
+    """``m.cdtinit`` with ``change(arrays)`` applied and its digests recomputed (as an attacker
+    who knows the format would write it)."""
+    doc = read_document(d / "m.cdtinit", format="cdtinit", max_version=9)
+    doc.arrays = {k: v.copy() for k, v in doc.arrays.items()}
+    change(doc.arrays)
+    write_document(d / name, doc)
+    return d / name
+
+
+def _reached(a: dict) -> np.ndarray:
+    """Corners with a parent, nearest first."""
+    linked = np.flatnonzero(a["parent"] >= 0)
+    return linked[np.argsort(a["g"][linked])]
+
+
+def _cycle(a: dict) -> None:
+    """Two reached corners made each other's parent, at one distance (so only the cycle
+    check, not the distance check, can see it)."""
+    i, j = _reached(a)[:2]
+    a["parent"][i], a["parent"][j] = j, i
+    a["g"][j] = a["g"][i]
+
+
+def _nearer_than_parent(a: dict) -> None:
+    i = _reached(a)[-1]
+    a["g"][i] = a["g"][a["parent"][i]] / 2
+
+
+def _source_with_parent(a: dict) -> None:
+    a["parent"][-1] = _reached(a)[0]
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (_cycle, "cycle"),
+        (_nearer_than_parent, "nearer than its parent"),
+        (_source_with_parent, "source has a parent"),
+    ],
+)
+@pytest.mark.parametrize("command", ["get-goal", "render", "distance-field"])
+def test_a_crafted_shortest_path_tree_is_refused_at_load(built, change, words, command):
+    init = _crafted_init(built, "crafted.cdtinit", change)
+    args = {
+        "get-goal": ["get-goal", init, "--goal", "35", "35"],
+        "render": ["render", built / "m.cdtmap", "--init", init, *GOAL, "-o", built / "r.png"],
+        "distance-field": ["distance-field", init, "-o", built / "f.npy"],
+    }[command]
+    r = run_limited(args, timeout=30)  # before the fix the cycle spun here forever
+    line = one_error(r.returncode, r.stderr)
+    assert "corrupt init file" in line and words in line
+
+
+def test_the_compiled_walk_up_the_tree_is_bounded():
+    from cdt_cli.planning._getgoal import root_path
+
+    parent = np.array([1, 0, -1], np.int32)
+    with pytest.raises(CdtError, match="cycle"):
+        root_path(np.zeros((3, 2)), parent, 0, [])
+    path = root_path(np.arange(6.0).reshape(3, 2), np.array([2, 0, -1], np.int32), 1, [(9, 9)])
+    assert path.tolist() == [[4, 5], [0, 1], [2, 3], [9, 9]]
+
+
+_INTERRUPTED = """
+import sys, numpy as np
+from cdt_cli import api
+init = api.load_init(sys.argv[1])
+init.planner
+print("ready", flush=True)
+try:
+    if sys.argv[2] == "goals":
+        init.distances(np.random.default_rng(0).uniform(0, 40, (20_000_000, 2)))
+    else:
+        init.distance_field(scale=300)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def _interrupt(cmd: list, *, wait_line: bool, after: float = 1.0) -> tuple[int, float]:
+    """(exit code, seconds from SIGINT to exit) of ``cmd`` interrupted ``after`` seconds in."""
+    import signal
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        if wait_line:
+            assert p.stdout.readline().strip() == "ready"
+        time.sleep(after)
+        assert p.poll() is None, "finished before the interrupt: make the work longer"
+        t = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        p.communicate(timeout=30)
+        return p.returncode, time.monotonic() - t
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+@pytest.mark.parametrize("work", ["goals", "field"])
+def test_ctrl_c_stops_the_compiled_loops_within_a_second(built, work):
+    code, took = _interrupt(
+        [sys.executable, "-c", _INTERRUPTED, str(built / "m.cdtinit"), work], wait_line=True
+    )
+    assert code == 130 and took < 1.0
+
+
+def test_ctrl_c_stops_get_goal_on_a_long_batch_with_exit_130(built):
+    goals = np.random.default_rng(1).uniform(0, 40, (300_000, 2))
+    np.savetxt(built / "goals.txt", goals, fmt="%.4f")
+    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(built / "m.cdtinit")]
+    code, took = _interrupt([*cmd, "--goals", str(built / "goals.txt"), "-q"], wait_line=False)
+    assert code == 130 and took < 2.0
+
+
+def test_ctrl_c_or_refusal_on_a_crafted_init_within_2_s(built):
+    """The cycle that used to spin forever: refused at load, so the run is over (exit 2)
+    before an interrupt could be needed; an interrupt that lands first still exits 130."""
+    init = _crafted_init(built, "crafted.cdtinit", _cycle)
+    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(init), "--goal", "35", "35"]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    try:
+        time.sleep(1.0)
+        if p.poll() is None:
+            import signal
+
+            p.send_signal(signal.SIGINT)
+        p.communicate(timeout=2)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode in (2, 130)

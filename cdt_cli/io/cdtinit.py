@@ -65,7 +65,8 @@ def load_init(path: str | Path) -> Document:
 def check_against_map(
     doc: Document, name: str, n_corners: int, n_cells: int, n_cutlines: int
 ) -> None:
-    """Refuse an init file whose indices do not fit the map it is used with."""
+    """Refuse an init file whose indices do not fit the map it is used with, or whose
+    shortest-path tree is not one (checked here, where the number of sources is known)."""
     a = doc.arrays
     _check(
         doc,
@@ -80,6 +81,9 @@ def check_against_map(
             (len(a["piece_ptr"]) == n_cutlines + 1, "made for a map with other cutlines"),
         ],
     )
+    message = _tree_fault(a["g"], a["parent"], len(a["g"]) - n_corners)
+    if message:
+        raise FileFormatError(f"{name}: corrupt init file: {message}")
 
 
 def _check(doc: Document, name: str, extra: list[tuple[bool, str]]) -> None:
@@ -108,6 +112,34 @@ def _check(doc: Document, name: str, extra: list[tuple[bool, str]]) -> None:
     for ok, message in checks + extra:
         if not ok:
             raise FileFormatError(f"{name}: corrupt init file: {message}")
+
+
+def _tree_fault(g: np.ndarray, parent: np.ndarray, n_sources: int) -> str | None:
+    """What is wrong with the shortest-path tree (``parent`` links, root distances ``g``), or
+    None. Checked once at load so that every walk up ``parent`` (a path's waypoints) ends:
+    the links must be acyclic, a root's distance at least its parent's, a source (the last
+    ``n_sources`` roots) at distance 0 with no parent, any other parentless root unreached."""
+    n = len(g)
+    linked = parent >= 0
+    tops = ~linked
+    tops[n - n_sources :] = False
+    if np.isnan(g).any() or (g < 0).any():
+        return "a root distance is negative or NaN"
+    if (g[n - n_sources :] != 0).any() or linked[n - n_sources :].any():
+        return "a source has a parent or a distance"
+    if not np.isinf(g[tops]).all():
+        return "a reached root has no parent"
+    if not (g[linked] >= g[parent[linked]]).all() or np.isinf(g[linked]).any():
+        return "a root is nearer than its parent"
+    # pointer doubling: after k rounds every root points 2**k links up (n = above the tree),
+    # so a chain of n links ends in ceil(log2(n + 1)) rounds unless it is a cycle
+    up = np.where(linked, parent, n).astype(np.int64)
+    up = np.append(up, n)
+    for _ in range(max(1, int(n).bit_length())):
+        up = up[up]
+    if (up[:n] != n).any():
+        return "the parent links form a cycle"
+    return None
 
 
 def _csr_ok(ptr: np.ndarray, n: int) -> bool:

@@ -9,6 +9,7 @@ row in an open interval), so no other cell holds them and ``Planner.best_in_cell
 cell alone is GetGoal's answer. Either way the value is GetGoal's, bit for bit.
 """
 
+from cpython.exc cimport PyErr_CheckSignals
 from cython cimport floating
 from libc.math cimport INFINITY
 
@@ -55,14 +56,22 @@ def fill_rows(
     floating[:, ::1] out,
     Py_ssize_t first,
     Py_ssize_t last,
+    const unsigned char[::1] stop,
 ):
     """Fill rows first..last - 1 of ``out``: inf, then ``unit`` x GetGoal's length on each of
     the row's runs ``row_ptr[r]..row_ptr[r + 1] - 1`` (cell, first and last column). The GIL
-    is released, so bands of rows run in parallel threads (and touch their own memory first)."""
+    is released, so bands of rows run in parallel threads (and touch their own memory first).
+
+    Between rows the band stops when ``stop[0]`` is set (another thread was interrupted) and,
+    in the main thread, services Ctrl-C (KeyboardInterrupt), so an interrupt waits one row."""
     cdef Py_ssize_t r, i, c, a, b, cell
     cdef double y
     with nogil:
         for r in range(first, last):
+            if stop[0]:
+                break
+            with gil:
+                PyErr_CheckSignals()
             out[r, :] = INFINITY
             y = ys[r]
             for i in range(row_ptr[r], row_ptr[r + 1]):

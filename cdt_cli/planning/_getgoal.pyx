@@ -7,7 +7,14 @@ every goal, single or batched, and every pixel of the distance field, goes throu
 
 from libc.math cimport INFINITY, NAN, isfinite, sqrt
 
+from cpython.exc cimport PyErr_CheckSignals
+
+from cdt_cli.errors import CdtError
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
+
+# Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
+cdef enum:
+    SIGNAL_EVERY = 4096
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
 # this much longer (relative), so that among candidates tied to rounding the one whose straight
@@ -111,17 +118,24 @@ cdef class Planner(Cells):
         """``answer_one`` for every row of ``goals``, into the output arrays."""
         cdef Py_ssize_t i
         for i in range(goals.shape[0]):
+            if i % SIGNAL_EVERY == 0:
+                PyErr_CheckSignals()
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
 
 
 def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):
     """The waypoints start -> ... -> ``root`` (following ``parent``), then the points of
-    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path)."""
+    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path).
+
+    The walk is bounded by the number of roots: links that do not end (a cycle, which
+    ``io/cdtinit.py`` refuses at load) are a CdtError, never an endless loop."""
     import numpy as np
 
     cdef Py_ssize_t n = 0, r = root, i
     while r >= 0:
         n += 1
+        if n > parent.shape[0]:
+            raise CdtError("the shortest-path tree's parent links form a cycle")
         r = parent[r]
     out = np.empty((n + len(tail), 2))
     cdef double[:, ::1] o = out

@@ -113,10 +113,12 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
     unit = float(m.unit)
     cost = np.bincount(row, (hi - lo + 1) * (np.diff(init.candidates.ptr)[cell] + 1), rows)
 
-    def band(rows: slice) -> None:
-        fill_rows(planner, xs, ys, row_ptr, cell, lo, hi, unit, out, rows.start, rows.stop)
+    stop = np.zeros(1, np.uint8)  # set on an interrupt: the other bands end at their next row
 
-    for_row_bands(band, cost + cols)
+    def band(rows: slice) -> None:
+        fill_rows(planner, xs, ys, row_ptr, cell, lo, hi, unit, out, rows.start, rows.stop, stop)
+
+    for_row_bands(band, cost + cols, stop=stop)
     return out if work == kind else out.astype(kind)
 
 
