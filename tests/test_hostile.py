@@ -865,3 +865,81 @@ def test_ctrl_c_or_refusal_on_a_crafted_init_within_2_s(built):
             p.kill()
             p.wait()
     assert p.returncode in (2, 130)
+
+
+def _plant(entry: Path) -> Path:
+    """Every candidate distance of the entry's init +1000, digests recomputed: the answer an
+    attacker would plant. The planted file replaces the entry's (same name)."""
+    f = next(entry.glob("init-*.cdtinit"))
+    doc = read_document(f, format="cdtinit", max_version=9)
+    doc.arrays = {**doc.arrays, "cand_table": doc.arrays["cand_table"].copy()}
+    doc.arrays["cand_table"][:, 2] += 1000
+    write_document(f, doc)
+    return f
+
+
+def _plan_lengths(rooms: Path) -> tuple[list, str]:
+    code, out, err = plan(rooms, *START, *GOAL, "--format", "jsonl")
+    assert code == 0, err
+    return lengths(out), err
+
+
+def test_an_entry_file_writable_by_others_is_not_read(rooms):
+    entry = _plan_entry(rooms)
+    truth = expected_lengths(rooms / "rooms.png", (5, 17), [(35, 35)])
+    planted = _plant(entry)
+    planted.chmod(0o666)
+    got, err = _plan_lengths(rooms)
+    assert got == truth and "not written by this user" in err
+    assert stat.S_IMODE(planted.stat().st_mode) == 0o600  # rebuilt, private again
+
+
+def test_the_cache_folder_and_new_parents_are_made_private(rooms):
+    root = rooms / "a" / "b" / "cache"
+    code, _, err = run_cli("plan", rooms / "rooms.png", *START, *GOAL, "--cache-dir", root)
+    assert code == 0, err
+    for folder in (rooms / "a", rooms / "a" / "b", root):
+        assert stat.S_IMODE(folder.stat().st_mode) == 0o700, folder
+    root.chmod(0o777)  # left open (umask 000): tightened on the next read
+    assert run_cli("plan", rooms / "rooms.png", *START, *GOAL, "--cache-dir", root)[0] == 0
+    assert stat.S_IMODE(root.stat().st_mode) == 0o700
+
+
+ROOT_ONLY = pytest.mark.skipif(
+    not hasattr(os, "geteuid") or os.geteuid() != 0,
+    reason="files owned by another user can only be made by root",
+)
+OTHER_UID = 65534  # nobody
+
+
+@ROOT_ONLY
+@pytest.mark.parametrize("owned", ["init file", "entry folder", "cache folder"])
+def test_an_entry_planted_by_another_user_is_not_used(rooms, owned):
+    """Another user plants the victim's own entry (every distance +1000, digests recomputed)
+    in a cache folder they created or that was left open: the answer is still the true one."""
+    entry = _plan_entry(rooms)
+    truth = expected_lengths(rooms / "rooms.png", (5, 17), [(35, 35)])
+    planted = _plant(entry)
+    target = {"init file": planted, "entry folder": entry, "cache folder": rooms / "cache"}
+    os.chown(target[owned], OTHER_UID, OTHER_UID)
+    before = planted.read_bytes()
+    got, err = _plan_lengths(rooms)
+    assert got == truth
+    said = [line for line in err.splitlines() if "another user" in line or "this user" in line]
+    assert len(said) == 1, err
+    if owned != "init file":  # not ours to replace: left as it was, used by no one
+        assert planted.read_bytes() == before
+        assert not list(Path(os.environ.get("TMPDIR", "/tmp")).glob("cdt-plan-*/" + entry.name))
+
+
+@pytest.mark.parametrize(
+    "origin, resolution", [((1e20, 0), 1), ((0, 0), 1e-200), ((0, 1e200), 1), ((5, 5), 1e101)]
+)
+def test_an_array_frame_is_refused_as_the_yaml_reader_refuses_it(tmp_path, origin, resolution):
+    cv2.imwrite(str(tmp_path / "rooms.png"), rooms_image())
+    y = _ros(tmp_path, resolution=repr(resolution), origin=f"[{origin[0]!r}, {origin[1]!r}, 0]")
+    with pytest.raises(CdtError) as from_yaml:
+        api.build_map(y)
+    with pytest.raises(CdtError) as from_array:
+        api.build_map(rooms_image(), frame={"origin": origin, "resolution": resolution})
+    assert str(from_yaml.value).endswith(f": {from_array.value}")

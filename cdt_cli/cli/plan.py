@@ -59,7 +59,7 @@ def plan(
     goals: dict,
     build: dict,
 ) -> None:
-    from cdt_cli.cli.plan_cache import entry_for, evict, fill, max_bytes_from
+    from cdt_cli.cli.plan_cache import entry_for, evict, fill, max_bytes_from, trusted
 
     if json_out:
         goals = {**goals, "fmt": "json"}
@@ -73,11 +73,12 @@ def plan(
             del options[name]
     entry = entry_for(source, start, options, snap=goals["snap"], root=cache_dir)
     progress = None if goals["quiet"] else _report
-    fill(entry, source, start, options, snap=goals["snap"], progress=progress)
-    removed = evict(entry.root, max_bytes, keep=entry.map_key)
-    if removed and progress is not None:
-        progress(f"cache over {max_bytes:,} bytes: removed {len(removed)} least recently used")
-    get_goal.answer(entry.init_file, entry.map_file, goals)
+    with trusted(entry, _report) as entry:
+        fill(entry, source, start, options, snap=goals["snap"], progress=progress)
+        removed = evict(entry.root, max_bytes, keep=entry.map_key)
+        if removed and progress is not None:
+            progress(f"cache over {max_bytes:,} bytes: removed {len(removed)} least recently used")
+        get_goal.answer(entry.init_file, entry.map_file, goals)
 
 
 plan.__doc__ = HELP

@@ -17,10 +17,14 @@ the container's checksum, the map's source digest and build options against the 
 (recomputed from its bytes, not read from the entry), the init's map id against the map's
 content and its start against the one asked for. A mismatch is rebuilt and said once.
 
-Folders are created 0700 and files 0600; an entry folder that is a symlink is never
-followed. The cache has a size cap (``--cache-max``, ``$CDT_CACHE_MAX``, default 2 GB):
-after a plan, the least recently used entries are removed until it fits, sparing any entry
-used in the last ``EVICT_GRACE_SECONDS`` (another plan may be reading it).
+Folders are created 0700 (the cache folder and any parent created for it; an existing cache
+folder of this user is tightened to 0700) and files 0600; an entry folder that is a symlink is
+never followed. Nothing is read that this user did not write: a cache folder or entry folder
+owned by another user, or writable by others, is not used (said once; the plan is then made in
+a private temporary folder), and an entry file not owned by this user or writable by others
+is rebuilt like a damaged one. The cache has a size cap (``--cache-max``, ``$CDT_CACHE_MAX``,
+default 2 GB): after a plan, the least recently used entries are removed until it fits,
+sparing any entry used in the last ``EVICT_GRACE_SECONDS`` (another plan may be reading it).
 """
 
 from __future__ import annotations
@@ -218,6 +222,81 @@ def _is_regular(path: Path) -> bool:
         return False
 
 
+def _foreign(st: os.stat_result) -> str | None:
+    """Why a file or folder with this status was not written by this cache for this user."""
+    if st.st_uid != os.getuid():
+        return "is owned by another user"
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        return "is writable by others"
+    return None
+
+
+def _trusted_file(path: Path) -> bool:
+    """``path`` is a regular file of this user that no one else can write (else it is not read:
+    another user could have planted it, with its digests recomputed)."""
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    return stat.S_ISREG(st.st_mode) and _foreign(st) is None
+
+
+def make_private_folder(folder: Path) -> None:
+    """Create ``folder`` and every missing parent 0700; an existing ``folder`` of this user
+    is tightened to 0700. OSError when that fails."""
+    missing = []
+    at = folder
+    while not at.exists() and at != at.parent:
+        missing.append(at)
+        at = at.parent
+    for path in reversed(missing):
+        with contextlib.suppress(FileExistsError):  # another plan made it just now
+            os.mkdir(path, _DIR_MODE)
+    st = os.stat(folder)
+    if st.st_uid == os.getuid() and stat.S_IMODE(st.st_mode) != _DIR_MODE:
+        os.chmod(folder, _DIR_MODE)
+
+
+def _untrusted(entry: Entry) -> str | None:
+    """Why ``entry`` must not be used (its cache folder or entry folder is another user's, or
+    others can write it), or None; the cache folder is created or tightened first."""
+    try:
+        make_private_folder(entry.root)
+        why = _foreign(os.stat(entry.root))
+        if why:
+            return f"cache folder {shown(entry.root)} {why}"
+        try:
+            st = os.lstat(entry.folder)
+        except FileNotFoundError:
+            return None
+        if stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid():
+            os.chmod(entry.folder, _DIR_MODE)  # ours: tightened, its files are checked one by one
+            return None
+        why = _foreign(st) if stat.S_ISDIR(st.st_mode) else None
+        return f"cache entry {shown(entry.folder)} {why}" if why else None
+    except OSError as e:
+        return f"cache folder {shown(entry.root)}: {e.strerror or e}"
+
+
+@contextlib.contextmanager
+def trusted(entry: Entry, warn: Callable[[str], None]):
+    """``entry`` if this user alone can have written it; else (said once through ``warn``)
+    the same entry in a private temporary folder, removed afterwards."""
+    why = _untrusted(entry)
+    if why is None:
+        yield entry
+        return
+    import shutil
+    import tempfile
+
+    warn(f"{why}: not used (planning without the cache)")
+    folder = tempfile.mkdtemp(prefix="cdt-plan-")
+    try:
+        yield Entry(Path(folder), entry.map_key, entry.init_key, entry.source_sha256)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def _write_json(path: Path, doc: dict) -> None:
     atomic_write_bytes(path, json.dumps(doc, allow_nan=False).encode(), mode=_FILE_MODE)
 
@@ -274,7 +353,9 @@ def fill(
 
     problems: list[str] = []
     m = _cached_map(entry, options, problems)
-    if m is not None and _is_regular(entry.init_file):
+    if m is not None and _is_regular(entry.init_file) and not _trusted_file(entry.init_file):
+        problems.append("SetInit: its file was not written by this user")
+    elif m is not None and _is_regular(entry.init_file):
         try:
             init = api.load_init(entry.init_file, map_path=entry.map_file)
             check_init(init, start, snap)
@@ -316,6 +397,9 @@ def _cached_map(entry: Entry, options: Mapping[str, object], problems: list[str]
 
     if not _is_regular(entry.map_file):
         return None
+    if not _trusted_file(entry.map_file):
+        problems.append("map: its file was not written by this user")
+        return None
     try:
         m = api.load_map(entry.map_file)
         check_map(m, entry, options)
@@ -329,7 +413,7 @@ def _make_entry_folder(entry: Entry) -> bool:
     """Create the cache folder (tagged) and the entry folder, 0700; True if the entry folder
     is new. An entry path that is a symlink (or anything but a folder) is replaced."""
     try:
-        entry.root.mkdir(mode=_DIR_MODE, parents=True, exist_ok=True)
+        make_private_folder(entry.root)
         tag = entry.root / TAG_FILE
         if not _is_regular(tag):
             atomic_write_bytes(tag, _TAG, mode=_FILE_MODE)

@@ -45,7 +45,7 @@ def read_array(
     if a.shape[0] == 0 or a.shape[1] == 0:
         raise CdtError(f"a map array must not be empty, got shape {a.shape}")
     check_pixels(a.shape[1], a.shape[0], max_pixels)
-    fr = array_frame(frame, a.shape[0])
+    fr = array_frame(frame, a.shape)
     if a.dtype == np.bool_:
         if a.ndim != 2:
             raise CdtError("a bool map array must be (H, W): True = blocked")
@@ -94,11 +94,15 @@ def read_array(
     )
 
 
-def array_frame(frame, height: int) -> Frame:
-    """The frame of an array map: pixel (None / "pixel"), ROS-like world, or a given Frame."""
+def array_frame(frame, shape: tuple) -> Frame:
+    """The frame of an array map of ``shape``: pixel (None / "pixel"), ROS-like world, or a
+    given Frame; a world frame must be representable pixel by pixel, as a YAML map's must."""
+    from cdt_cli.io.readers.ros_yaml import check_world_extent, world_frame
+
     if frame is None or frame == "pixel":
         return Frame.identity("pixel")
     if isinstance(frame, Frame):
+        check_world_extent(frame.origin, abs(frame.scale[0]), shape)
         return frame
     if isinstance(frame, dict) and set(frame) == {"origin", "resolution"}:
         try:
@@ -110,7 +114,7 @@ def array_frame(frame, height: int) -> Frame:
             ) from None
         if not (np.isfinite([ox, oy, res]).all() and res > 0):
             raise CdtError(f"frame origin must be finite and resolution positive: {frame}")
-        return Frame.ros_world(ox, oy, res, height)
+        return world_frame((ox, oy), res, shape)
     raise CdtError(
         "frame of an array map: None, 'pixel', a Frame, or {'origin': (x, y), 'resolution': r}"
     )

@@ -59,6 +59,15 @@ def check_world_extent(origin: tuple[float, float], resolution: float, shape: tu
         )
 
 
+def world_frame(origin: tuple[float, float], resolution: float, shape: tuple) -> Frame:
+    """map_server's world frame of an image of ``shape`` (rows first), refused when it is not
+    representable pixel by pixel: the one rule for YAML maps and arrays given a world frame."""
+    ox, oy = (bounded(float(v), "'origin'") for v in origin)
+    resolution = bounded(float(resolution), "'resolution'", positive=True)
+    check_world_extent((ox, oy), resolution, shape)
+    return Frame.ros_world(ox, oy, resolution, shape[0])
+
+
 def _negate(doc: dict) -> bool:
     v = doc["negate"]
     if v in (0, 1) and not isinstance(v, float):
@@ -138,15 +147,13 @@ def read_ros_yaml(
         image = decode_image(image_bytes, max_pixels)
     except CdtError as e:
         raise CdtError(f"image '{shown(image_path)}': {e}") from None
-    if frame != "pixel":
-        check_world_extent(cfg["origin"], cfg["resolution"], image.shape)
-    params = {k: cfg[k] for k in ("occupied_thresh", "free_thresh", "negate", "mode")}
-    params["unknown"] = unknown
-    blocked = blocked_mask(image, **params)
     if frame == "pixel":
         fr = Frame.identity("pixel")
     else:
-        fr = Frame.ros_world(*cfg["origin"], cfg["resolution"], blocked.shape[0])
+        fr = world_frame(cfg["origin"], cfg["resolution"], image.shape)
+    params = {k: cfg[k] for k in ("occupied_thresh", "free_thresh", "negate", "mode")}
+    params["unknown"] = unknown
+    blocked = blocked_mask(image, **params)
     digest = hashlib.sha256(data)
     digest.update(image_bytes)
     return Source(
