@@ -943,3 +943,107 @@ def test_an_array_frame_is_refused_as_the_yaml_reader_refuses_it(tmp_path, origi
     with pytest.raises(CdtError) as from_array:
         api.build_map(rooms_image(), frame={"origin": origin, "resolution": resolution})
     assert str(from_yaml.value).endswith(f": {from_array.value}")
+
+
+# --- no input overwritten, no half-written pair -------------------------------------------
+
+
+def _field_cases(d: Path) -> dict:
+    (d / "D.npy.json").write_bytes((d / "m.cdtmap").read_bytes())  # a map named as a sidecar
+    return {
+        "sidecar over --map": [
+            "distance-field",
+            d / "m.cdtinit",
+            "--map",
+            d / "D.npy.json",
+            "-o",
+            d / "D.npy",
+        ],
+        "field over the map's image": ["distance-field", d / "m.cdtinit", "-o", d / "rooms.png"],
+        "render over the map's image": ["render", d / "m.cdtmap", "-o", d / "rooms.png"],
+        "render with init over the image": [
+            "render",
+            d / "m.cdtmap",
+            "--init",
+            d / "m.cdtinit",
+            "-o",
+            d / "rooms.png",
+        ],
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "sidecar over --map",
+        "field over the map's image",
+        "render over the map's image",
+        "render with init over the image",
+    ],
+)
+def test_no_output_replaces_a_file_behind_the_inputs(built, monkeypatch, case):
+    monkeypatch.chdir(built)  # the map records its image as given, relative to here
+    args = _field_cases(built)[case]
+    before = _snapshot(built)
+    line = one_error(*run_cli(*args)[::2])
+    assert "not overwriting it" in line
+    assert _snapshot(built) == before
+
+
+def test_export_never_replaces_the_geojson_a_map_was_built_from(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    Path("g.geojson").write_text(_collection(_polygon([SQUARE], "boundary")))
+    api.build_map("g.geojson").save("g.cdtmap")
+    before = Path("g.geojson").read_bytes()
+    line = one_error(*run_cli("export", "g.cdtmap", "-o", "g.geojson")[::2])
+    assert "not overwriting it" in line and Path("g.geojson").read_bytes() == before
+
+
+@pytest.mark.parametrize("extra", range(233, 238))
+def test_an_output_whose_sidecar_name_is_too_long_is_refused_first(built, extra):
+    out = built / ("a" * (extra - len(".npy")) + ".npy")
+    assert len(out.name) == extra
+    line = one_error(*run_cli("distance-field", built / "m.cdtinit", "-o", out)[::2])
+    assert "file name longer" in line
+    assert not list(built.glob("a*")) and not list(built.glob(".a*"))
+
+
+def _failing(monkeypatch, which: str) -> None:
+    """Make the sidecar's temp write (full disk) or its rename fail."""
+    from cdt_cli.io import container
+
+    if which == "write":
+        real_write = container._write_temp
+
+        def write(path, chunks, mode):
+            if path.name.endswith(".json"):
+                raise CdtError(f"cannot write {path}: No space left on device")
+            return real_write(path, chunks, mode)
+
+        monkeypatch.setattr(container, "_write_temp", write)
+    else:
+        real_rename = container._rename
+
+        def rename(tmp, path):
+            if path.name.endswith(".json"):
+                tmp.unlink()
+                raise CdtError(f"cannot write {path}: No space left on device")
+            return real_rename(tmp, path)
+
+        monkeypatch.setattr(container, "_rename", rename)
+
+
+@pytest.mark.parametrize("which", ["write", "rename"])
+def test_a_field_and_its_sidecar_are_written_as_one_unit(built, monkeypatch, which):
+    out = built / "D.npy"
+    assert run_cli("distance-field", built / "m.cdtinit", "-o", out)[0] == 0
+    old = out.read_bytes()
+    _failing(monkeypatch, which)
+    code, _, err = run_cli("distance-field", built / "m.cdtinit", "-o", out, "--scale", "2")
+    assert "No space left" in one_error(code, err)
+    side = built / "D.npy.json"
+    if which == "write":  # nothing renamed yet: the previous pair is whole
+        assert out.read_bytes() == old and side.exists()
+    else:  # the new array landed: the previous run's sidecar must not stay beside it
+        assert np.load(out).shape == (80, 120) and not side.exists()
+    assert not list(built.glob(".*.tmp"))

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import output_path
+from cdt_cli.cli.options import map_files, output_path
 from cdt_cli.cli.params import MAP_FILE, output_option
 from cdt_cli.errors import CdtError
 
@@ -31,12 +31,14 @@ def distance_field(
     where blocked or unreachable; a world-frame map gives a GeoTIFF. .png: a heatmap.
     """
     suffix = output.suffix.lower()
-    output_path(output, tuple(FORMATS), inputs=(init_file, map_file))
+    sidecars = (sidecar_path(output),) if suffix == ".npy" else ()
+    output_path(output, tuple(FORMATS), inputs=(init_file, map_file), also=sidecars)
     if not (math.isfinite(scale) and scale > 0):
         raise CdtError(f"--scale must be a positive number, got {scale:g}")
     from cdt_cli.api import load_init
 
     init = load_init(init_file, map_path=map_file)
+    output_path(output, tuple(FORMATS), inputs=(init_file, *map_files(init.map)), also=sidecars)
     check_field_size(init.map, scale)
     t0 = time.perf_counter()
     if suffix == ".png":
@@ -79,15 +81,15 @@ def write_field(path: Path, field, georef: dict) -> None:
 
     import numpy as np
 
-    from cdt_cli.io.container import atomic_write_bytes
+    from cdt_cli.io.container import atomic_write_bytes, atomic_write_pair
 
     field = np.ascontiguousarray(field, dtype=np.float32)
     if path.suffix.lower() == ".npy":
         buf = io.BytesIO()
         np.save(buf, field, allow_pickle=False)
-        atomic_write_bytes(path, buf.getbuffer())
         side = {**georef, "pixel": "value [r, c] is at origin + (c + 0.5, r + 0.5) * step"}
-        atomic_write_bytes(sidecar_path(path), (json.dumps(side, indent=1) + "\n").encode())
+        text = (json.dumps(side, indent=1) + "\n").encode()
+        atomic_write_pair(path, buf.getbuffer(), sidecar_path(path), text)
         return
     import tifffile
 

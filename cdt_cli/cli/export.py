@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import output_path
+from cdt_cli.cli.options import map_files, output_path
 from cdt_cli.cli.params import output_option
 
 
@@ -22,6 +22,7 @@ def export(
 
     output_path(output, (".geojson", ".json"), inputs=(file,))
     m = load_map(file)
+    output_path(output, (".geojson", ".json"), inputs=map_files(m))
     data = json.dumps(topology_to_geojson(m.topology, m.frame)).encode()
     atomic_write_bytes(output, data)
     print(f"{output}: {m.topology.n_cells} cells, {m.topology.n_cutlines} cutlines")

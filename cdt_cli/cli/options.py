@@ -31,22 +31,35 @@ def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, 
 
 
 def output_path(
-    path: Path, suffix: str | tuple[str, ...] | None = None, *, inputs: tuple = ()
+    path: Path,
+    suffix: str | tuple[str, ...] | None = None,
+    *,
+    inputs: tuple = (),
+    also: tuple = (),
 ) -> Path:
     """An output file that can be written without harm, checked before any work is done.
 
-    Its folder must exist; it must not be a folder or a device (an atomic rename would replace
-    the device node); its name must end in ``suffix`` (one of them, if a tuple) and be short
-    enough for the temp file written beside it; and it must not be one of ``inputs`` (same
-    path, or the same file under another name), so that no command overwrites what it reads.
+    The one rule of every command, for every file it writes (``path`` and ``also``, such as a
+    sidecar) against every file it reads (``inputs``; pass the map an init records once it is
+    known). Each output's folder must exist; it must not be a folder or a device (an atomic
+    rename would replace the device node); its name must be short enough for the temp file
+    written beside it; and it must not be one of the inputs (same path, or the same file under
+    another name), so that no command overwrites what it reads. ``path``'s name must end in
+    ``suffix`` (one of them, if a tuple).
     """
-    try:
-        return _checked_output(Path(path), suffix, inputs)
-    except OSError as e:
-        raise CdtError(f"output {shown(path)}: {e.strerror or e}") from None
+    path = Path(path)
+    suffixes = (suffix,) if isinstance(suffix, str) else suffix
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise CdtError(f"output {shown(path)} should end in {' or '.join(suffixes)}")
+    for out in (path, *map(Path, also)):
+        try:
+            _checked_output(out, inputs)
+        except OSError as e:
+            raise CdtError(f"output {shown(out)}: {e.strerror or e}") from None
+    return path
 
 
-def _checked_output(path: Path, suffix: str | tuple[str, ...] | None, inputs: tuple) -> Path:
+def _checked_output(path: Path, inputs: tuple) -> None:
     folder = path.parent if str(path.parent) else Path(".")
     name_max = os.pathconf(folder, "PC_NAME_MAX") if folder.is_dir() else 255
     if len(os.fsencode(path.name)) + _TEMP_NAME_EXTRA > name_max:
@@ -58,13 +71,23 @@ def _checked_output(path: Path, suffix: str | tuple[str, ...] | None, inputs: tu
         raise CdtError(f"output {shown(path)} is a folder, not a file")
     if path.exists() and not path.is_file():
         raise CdtError(f"output {shown(path)} exists and is not a regular file")
-    suffixes = (suffix,) if isinstance(suffix, str) else suffix
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise CdtError(f"output {shown(path)} should end in {' or '.join(suffixes)}")
     for source in inputs:
         if source is not None and _same_file(path, Path(source)):
             raise CdtError(f"output {shown(path)} is the input {shown(source)}: not overwriting it")
-    return path
+
+
+def map_files(m) -> tuple[Path, ...]:
+    """The files behind a loaded map, for ``output_path``'s ``inputs``: its .cdtmap and the
+    source it was built from (the path it records, as given and beside the map), so that no
+    output replaces the map an init records or the image that map was made of."""
+    files = [Path(m.path)] if m.path else []
+    source = m.meta.get("source")
+    recorded = source.get("path") if isinstance(source, dict) else None
+    if isinstance(recorded, str) and recorded:
+        files.append(Path(recorded))
+        if m.path:
+            files.append(Path(m.path).parent / recorded)
+    return tuple(files)
 
 
 _TEMP_NAME_EXTRA = len("..0123456789ab.tmp")  # the atomic write's temp name around the name

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import output_path
+from cdt_cli.cli.options import map_files, output_path
 from cdt_cli.cli.params import flag, output_option, point_option, usage_error
 from cdt_cli.errors import CdtError
 
@@ -85,12 +85,14 @@ def draw(
         raise CdtError("--goal and --distance need --init (a .cdtinit of this map)")
     if init_file is None:
         m = load_map(file)
+        output_path(output, ".png", inputs=map_files(m))
         shape = m.meta.get("raster_shape")
         image = render_topology(
             m.topology, raster_shape=shape, max_size=max_size, window=_window(m, view), style=style
         )
     else:
         init = load_init(init_file, map_path=file)
+        output_path(output, ".png", inputs=map_files(init.map))
         results = init.get_goals(points) if points else []
         for r in results:
             if r.error:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import output_path, print_json, print_table, progress_printer
+from cdt_cli.cli.options import map_files, output_path, print_json, print_table, progress_printer
 from cdt_cli.cli.params import JSON, QUIET, flag, output_option, point_option
 
 
@@ -43,6 +43,7 @@ def set_init(
         t0 = time.perf_counter()
         progress(f"loading {map_file.name}")
         m = load_map(map_file)
+        output_path(output, ".cdtinit", inputs=map_files(m))
         t_load = time.perf_counter() - t0
         progress(f"SetInit from {len(points)} starts" if len(points) > 1 else "SetInit")
         init = m.set_init(points[0] if len(points) == 1 else points, snap=snap)

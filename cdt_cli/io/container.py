@@ -58,6 +58,40 @@ def atomic_write_bytes(
     problem. ``mode`` is the new file's permissions (less the umask).
     """
     path = Path(path)
+    tmp = _write_temp(path, chunks, mode)
+    _rename(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def atomic_write_pair(
+    path: str | Path, data: bytes | memoryview, sidecar: str | Path, side: bytes
+) -> None:
+    """Write a file and its sidecar as one unit: both go to temp names first, then the file is
+    renamed and the sidecar last, so a sidecar never describes another run's file. When the
+    sidecar cannot follow (a full disk, an interrupt), the old sidecar is removed rather than
+    left beside the new file."""
+    path, sidecar = Path(path), Path(sidecar)
+    tmp = _write_temp(path, (data,), 0o666)
+    try:
+        tmp_side = _write_temp(sidecar, (side,), 0o666)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    try:
+        _rename(tmp, path)
+    except BaseException:
+        tmp_side.unlink(missing_ok=True)
+        raise
+    try:
+        _rename(tmp_side, sidecar)
+    except BaseException:
+        sidecar.unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _write_temp(path: Path, chunks, mode: int) -> Path:
+    """The fsynced temp file beside ``path`` holding ``chunks`` (removed on any failure)."""
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
@@ -69,13 +103,23 @@ def atomic_write_bytes(
                 f.write(chunk)
             f.flush()
             os.fsync(f.fileno())
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise CdtError(f"cannot write {shown(path)}: {exc.strerror or exc}") from exc
+        raise
+    return tmp
+
+
+def _rename(tmp: Path, path: Path) -> None:
+    """``tmp`` renamed over ``path`` (atomic); on failure ``tmp`` is removed."""
+    try:
         os.replace(tmp, path)
     except BaseException as exc:
         tmp.unlink(missing_ok=True)
         if isinstance(exc, OSError):
             raise CdtError(f"cannot write {shown(path)}: {exc.strerror or exc}") from exc
         raise
-    _fsync_dir(path.parent)
 
 
 def _fsync_dir(folder: Path) -> None:
