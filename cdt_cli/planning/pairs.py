@@ -212,10 +212,13 @@ def scheduler_timeout(env=os.environ) -> float:
 
 
 def check_scheduler_address(address: str) -> str:
-    """A plain TCP address (``tcp://host:port`` or ``host:port``): other Dask transports
-    (ucx://, tls://, ws://) need a setup of their own (TLS certificates, UCX) that cdt
-    cannot pass on, and would fail deep inside the client."""
+    """A plain TCP address (``tcp://host:port`` or ``host:port``), or the ``inproc://`` one
+    of a cluster in this very process: other Dask transports (ucx://, tls://, ws://) need a
+    setup of their own (TLS certificates, UCX) that cdt cannot pass on, and would fail deep
+    inside the client."""
     scheme, sep, rest = address.partition("://")
+    if scheme == "inproc" and rest:
+        return address
     if not sep:
         scheme, rest = "tcp", address
     host, colon, port = rest.rpartition(":")
