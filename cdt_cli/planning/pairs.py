@@ -241,7 +241,7 @@ def _run_dask(m, groups: list[Group], address: str) -> list[list]:
         client = Client(address, timeout=timeout)
     except Exception as e:  # noqa: BLE001 - whatever answers there is not a Dask scheduler
         raise CdtError(
-            f"cannot reach a Dask scheduler at {address}: {type(e).__name__}: {e}"
+            f"cannot reach the Dask scheduler at {address}: {type(e).__name__}: {e}"
         ) from None
     with client:
         try:
