@@ -621,16 +621,6 @@ def _write(path: Path, data: bytes) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", list(CASES))
-def test_bad_input_is_one_line_and_exit_2(built, case):
-    args = CASES[case](built)
-    before = {p for p in built.rglob("*")}
-    code, out, err = run_cli(*args)
-    assert len(one_error(code, err.replace(out, ""))) < 400
-    new = {p for p in built.rglob("*")} - before
-    assert not [p for p in new if p.suffix in (".cdtmap", ".cdtinit", ".png", ".npy")]
-
-
 def test_a_huge_goal_is_outside_the_map_without_warnings(built):
     r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e99", "1", "--goal", "35", "35"])
     assert r.returncode == 4 and "outside the map" in r.stderr
@@ -718,3 +708,823 @@ def test_plans_running_together_under_a_tiny_cap_all_succeed(rooms):
     assert results[0][1] == results[3][1]  # same question, same answer, whoever filled it
     want = api.build_map(rooms / "rooms.png", inflate=1).set_init((5, 17)).get_goal((35, 35))
     assert json.loads(results[2][1])["length"] == pytest.approx(want.length, rel=1e-12)
+
+
+# --- round 3 (issue 21): no hang, no planted answer, no overwritten input, no exit 1 -------
+
+
+def _crafted_init(d: Path, name: str, change) -> Path:
+    """``m.cdtinit`` with ``change(arrays)`` applied and its digests recomputed (as an attacker
+    who knows the format would write it)."""
+    doc = read_document(d / "m.cdtinit", format="cdtinit", max_version=9)
+    doc.arrays = {k: v.copy() for k, v in doc.arrays.items()}
+    change(doc.arrays)
+    write_document(d / name, doc)
+    return d / name
+
+
+def _reached(a: dict) -> np.ndarray:
+    """Corners with a parent, nearest first."""
+    linked = np.flatnonzero(a["parent"] >= 0)
+    return linked[np.argsort(a["g"][linked])]
+
+
+def _cycle(a: dict) -> None:
+    """Two reached corners made each other's parent, at one distance (so only the cycle
+    check, not the distance check, can see it)."""
+    i, j = _reached(a)[:2]
+    a["parent"][i], a["parent"][j] = j, i
+    a["g"][j] = a["g"][i]
+
+
+def _nearer_than_parent(a: dict) -> None:
+    i = _reached(a)[-1]
+    a["g"][i] = a["g"][a["parent"][i]] / 2
+
+
+def _source_with_parent(a: dict) -> None:
+    a["parent"][-1] = _reached(a)[0]
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (_cycle, "cycle"),
+        (_nearer_than_parent, "nearer than its parent"),
+        (_source_with_parent, "source has a parent"),
+    ],
+)
+@pytest.mark.parametrize("command", ["get-goal", "render", "distance-field"])
+def test_a_crafted_shortest_path_tree_is_refused_at_load(built, change, words, command):
+    init = _crafted_init(built, "crafted.cdtinit", change)
+    args = {
+        "get-goal": ["get-goal", init, "--goal", "35", "35"],
+        "render": ["render", built / "m.cdtmap", "--init", init, *GOAL, "-o", built / "r.png"],
+        "distance-field": ["distance-field", init, "-o", built / "f.npy"],
+    }[command]
+    r = run_limited(args, timeout=30)  # before the fix the cycle spun here forever
+    line = one_error(r.returncode, r.stderr)
+    assert "corrupt init file" in line and words in line
+
+
+def test_the_compiled_walk_up_the_tree_is_bounded():
+    from cdt_cli.planning._getgoal import root_path
+
+    parent = np.array([1, 0, -1], np.int32)
+    with pytest.raises(CdtError, match="cycle"):
+        root_path(np.zeros((3, 2)), parent, 0, [])
+    path = root_path(np.arange(6.0).reshape(3, 2), np.array([2, 0, -1], np.int32), 1, [(9, 9)])
+    assert path.tolist() == [[4, 5], [0, 1], [2, 3], [9, 9]]
+
+
+_INTERRUPTED = """
+import sys, numpy as np
+from cdt_cli import api
+init = api.load_init(sys.argv[1])
+init.planner
+print("ready", flush=True)
+try:
+    if sys.argv[2] == "goals":
+        init.distances(np.random.default_rng(0).uniform(0, 40, (20_000_000, 2)))
+    else:
+        init.distance_field(scale=300)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def _interrupt(cmd: list, *, wait_line: bool, after: float = 1.0) -> tuple[int, float]:
+    """(exit code, seconds from SIGINT to exit) of ``cmd`` interrupted ``after`` seconds in."""
+    import signal
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        if wait_line:
+            assert p.stdout.readline().strip() == "ready"
+        time.sleep(after)
+        assert p.poll() is None, "finished before the interrupt: make the work longer"
+        t = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        p.communicate(timeout=30)
+        return p.returncode, time.monotonic() - t
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+@pytest.mark.parametrize("work", ["goals", "field"])
+def test_ctrl_c_stops_the_compiled_loops_within_a_second(built, work):
+    code, took = _interrupt(
+        [sys.executable, "-c", _INTERRUPTED, str(built / "m.cdtinit"), work], wait_line=True
+    )
+    assert code == 130 and took < 1.0
+
+
+def test_ctrl_c_stops_get_goal_on_a_long_batch_with_exit_130(built):
+    goals = np.random.default_rng(1).uniform(0, 40, (300_000, 2))
+    np.savetxt(built / "goals.txt", goals, fmt="%.4f")
+    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(built / "m.cdtinit")]
+    code, took = _interrupt([*cmd, "--goals", str(built / "goals.txt"), "-q"], wait_line=False)
+    assert code == 130 and took < 2.0
+
+
+def test_ctrl_c_or_refusal_on_a_crafted_init_within_2_s(built):
+    """The cycle that used to spin forever: refused at load, so the run is over (exit 2)
+    before an interrupt could be needed; an interrupt that lands first still exits 130."""
+    init = _crafted_init(built, "crafted.cdtinit", _cycle)
+    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(init), "--goal", "35", "35"]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    try:
+        time.sleep(1.0)
+        if p.poll() is None:
+            import signal
+
+            p.send_signal(signal.SIGINT)
+        p.communicate(timeout=2)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode in (2, 130)
+
+
+def _plant(entry: Path) -> Path:
+    """Every candidate distance of the entry's init +1000, digests recomputed: the answer an
+    attacker would plant. The planted file replaces the entry's (same name)."""
+    f = next(entry.glob("init-*.cdtinit"))
+    doc = read_document(f, format="cdtinit", max_version=9)
+    doc.arrays = {**doc.arrays, "cand_table": doc.arrays["cand_table"].copy()}
+    doc.arrays["cand_table"][:, 2] += 1000
+    write_document(f, doc)
+    return f
+
+
+def _plan_lengths(rooms: Path) -> tuple[list, str]:
+    code, out, err = plan(rooms, *START, *GOAL, "--format", "jsonl")
+    assert code == 0, err
+    return lengths(out), err
+
+
+def test_an_entry_file_writable_by_others_is_not_read(rooms):
+    entry = _plan_entry(rooms)
+    truth = expected_lengths(rooms / "rooms.png", (5, 17), [(35, 35)])
+    planted = _plant(entry)
+    planted.chmod(0o666)
+    got, err = _plan_lengths(rooms)
+    assert got == truth and "not written by this user" in err
+    assert stat.S_IMODE(planted.stat().st_mode) == 0o600  # rebuilt, private again
+
+
+def test_the_cache_folder_and_new_parents_are_made_private(rooms):
+    root = rooms / "a" / "b" / "cache"
+    code, _, err = run_cli("plan", rooms / "rooms.png", *START, *GOAL, "--cache-dir", root)
+    assert code == 0, err
+    for folder in (rooms / "a", rooms / "a" / "b", root):
+        assert stat.S_IMODE(folder.stat().st_mode) == 0o700, folder
+    root.chmod(0o777)  # left open (umask 000): tightened on the next read
+    assert run_cli("plan", rooms / "rooms.png", *START, *GOAL, "--cache-dir", root)[0] == 0
+    assert stat.S_IMODE(root.stat().st_mode) == 0o700
+
+
+ROOT_ONLY = pytest.mark.skipif(
+    not hasattr(os, "geteuid") or os.geteuid() != 0,
+    reason="files owned by another user can only be made by root",
+)
+OTHER_UID = 65534  # nobody
+
+
+@ROOT_ONLY
+@pytest.mark.parametrize("owned", ["init file", "entry folder", "cache folder"])
+def test_an_entry_planted_by_another_user_is_not_used(rooms, owned):
+    """Another user plants the victim's own entry (every distance +1000, digests recomputed)
+    in a cache folder they created or that was left open: the answer is still the true one."""
+    entry = _plan_entry(rooms)
+    truth = expected_lengths(rooms / "rooms.png", (5, 17), [(35, 35)])
+    planted = _plant(entry)
+    target = {"init file": planted, "entry folder": entry, "cache folder": rooms / "cache"}
+    os.chown(target[owned], OTHER_UID, OTHER_UID)
+    before = planted.read_bytes()
+    got, err = _plan_lengths(rooms)
+    assert got == truth
+    said = [line for line in err.splitlines() if "another user" in line or "this user" in line]
+    assert len(said) == 1, err
+    if owned != "init file":  # not ours to replace: left as it was, used by no one
+        assert planted.read_bytes() == before
+        assert not list(Path(os.environ.get("TMPDIR", "/tmp")).glob("cdt-plan-*/" + entry.name))
+
+
+@pytest.mark.parametrize(
+    "origin, resolution", [((1e20, 0), 1), ((0, 0), 1e-200), ((0, 1e200), 1), ((5, 5), 1e101)]
+)
+def test_an_array_frame_is_refused_as_the_yaml_reader_refuses_it(tmp_path, origin, resolution):
+    cv2.imwrite(str(tmp_path / "rooms.png"), rooms_image())
+    y = _ros(tmp_path, resolution=repr(resolution), origin=f"[{origin[0]!r}, {origin[1]!r}, 0]")
+    with pytest.raises(CdtError) as from_yaml:
+        api.build_map(y)
+    with pytest.raises(CdtError) as from_array:
+        api.build_map(rooms_image(), frame={"origin": origin, "resolution": resolution})
+    assert str(from_yaml.value).endswith(f": {from_array.value}")
+
+
+# --- no input overwritten, no half-written pair -------------------------------------------
+
+
+def _field_cases(d: Path) -> dict:
+    (d / "D.npy.json").write_bytes((d / "m.cdtmap").read_bytes())  # a map named as a sidecar
+    return {
+        "sidecar over --map": [
+            "distance-field",
+            d / "m.cdtinit",
+            "--map",
+            d / "D.npy.json",
+            "-o",
+            d / "D.npy",
+        ],
+        "field over the map's image": ["distance-field", d / "m.cdtinit", "-o", d / "rooms.png"],
+        "render over the map's image": ["render", d / "m.cdtmap", "-o", d / "rooms.png"],
+        "render with init over the image": [
+            "render",
+            d / "m.cdtmap",
+            "--init",
+            d / "m.cdtinit",
+            "-o",
+            d / "rooms.png",
+        ],
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "sidecar over --map",
+        "field over the map's image",
+        "render over the map's image",
+        "render with init over the image",
+    ],
+)
+def test_no_output_replaces_a_file_behind_the_inputs(built, monkeypatch, case):
+    monkeypatch.chdir(built)  # the map records its image as given, relative to here
+    args = _field_cases(built)[case]
+    before = _snapshot(built)
+    line = one_error(*run_cli(*args)[::2])
+    assert "not overwriting it" in line
+    assert _snapshot(built) == before
+
+
+def test_export_never_replaces_the_geojson_a_map_was_built_from(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    Path("g.geojson").write_text(_collection(_polygon([SQUARE], "boundary")))
+    api.build_map("g.geojson").save("g.cdtmap")
+    before = Path("g.geojson").read_bytes()
+    line = one_error(*run_cli("export", "g.cdtmap", "-o", "g.geojson")[::2])
+    assert "not overwriting it" in line and Path("g.geojson").read_bytes() == before
+
+
+@pytest.mark.parametrize("extra", range(233, 238))
+def test_an_output_whose_sidecar_name_is_too_long_is_refused_first(built, extra):
+    out = built / ("a" * (extra - len(".npy")) + ".npy")
+    assert len(out.name) == extra
+    line = one_error(*run_cli("distance-field", built / "m.cdtinit", "-o", out)[::2])
+    assert "file name longer" in line
+    assert not list(built.glob("a*")) and not list(built.glob(".a*"))
+
+
+def _failing(monkeypatch, which: str) -> None:
+    """Make the sidecar's temp write (full disk) or its rename fail."""
+    from cdt_cli.io import container
+
+    if which == "write":
+        real_write = container._write_temp
+
+        def write(path, chunks, mode):
+            if path.name.endswith(".json"):
+                raise CdtError(f"cannot write {path}: No space left on device")
+            return real_write(path, chunks, mode)
+
+        monkeypatch.setattr(container, "_write_temp", write)
+    else:
+        real_rename = container._rename
+
+        def rename(tmp, path):
+            if path.name.endswith(".json"):
+                tmp.unlink()
+                raise CdtError(f"cannot write {path}: No space left on device")
+            return real_rename(tmp, path)
+
+        monkeypatch.setattr(container, "_rename", rename)
+
+
+@pytest.mark.parametrize("which", ["write", "rename"])
+def test_a_field_and_its_sidecar_are_written_as_one_unit(built, monkeypatch, which):
+    out = built / "D.npy"
+    assert run_cli("distance-field", built / "m.cdtinit", "-o", out)[0] == 0
+    old = out.read_bytes()
+    _failing(monkeypatch, which)
+    code, _, err = run_cli("distance-field", built / "m.cdtinit", "-o", out, "--scale", "2")
+    assert "No space left" in one_error(code, err)
+    side = built / "D.npy.json"
+    if which == "write":  # nothing renamed yet: the previous pair is whole
+        assert out.read_bytes() == old and side.exists()
+    else:  # the new array landed: the previous run's sidecar must not stay beside it
+        assert np.load(out).shape == (80, 120) and not side.exists()
+    assert not list(built.glob(".*.tmp"))
+
+
+# --- Dask for real, and bounded parallelism -----------------------------------------------
+
+
+def test_a_map_and_an_init_pickle_and_answer_the_same(built):
+    import pickle
+
+    m = api.load_map(built / "m.cdtmap")
+    init = m.set_init((5, 17))
+    goals = [(35, 35), (30, 5), (55, 20)]
+    m2, init2 = pickle.loads(pickle.dumps((m, init)))
+    assert [r.to_json() for r in init2.get_goals(goals)] == [
+        r.to_json() for r in init.get_goals(goals)
+    ]
+    assert [r.to_json() for r in m2.set_init((5, 17)).get_goals(goals)] == [
+        r.to_json() for r in init.get_goals(goals)
+    ]
+
+
+def _pairs_file(d: Path) -> Path:
+    rng = np.random.default_rng(5)
+    m = api.load_map(d / "m.cdtmap")
+    pts = rng.uniform(0, 40, (60, 2))
+    pts = pts[m.locate(pts) >= 0]
+    lines = [
+        f"{a!r},{b!r},{c!r},{e!r}"
+        for (a, b), (c, e) in zip(pts[:6].tolist() * 3, pts[6:24].tolist(), strict=True)
+    ]
+    (d / "p.txt").write_text("\n".join(lines) + "\n")
+    return d / "p.txt"
+
+
+def test_pairs_on_a_process_cluster_equal_the_serial_answer(built):
+    distributed = pytest.importorskip("distributed")
+    pairs = _pairs_file(built)
+    code, serial, err = run_cli("pairs", built / "m.cdtmap", "--pairs", pairs, "--jobs", "1")
+    assert code == 0, err
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        host="127.0.0.1",
+    ) as cluster:
+        code, out, err = run_cli(
+            "pairs", built / "m.cdtmap", "--pairs", pairs, "--scheduler", cluster.scheduler_address
+        )
+    assert code == 0, err
+    assert out == serial
+
+
+def _dask(*args: str, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "dask", *args],
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+
+
+def _stop(*procs: subprocess.Popen) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def _scheduler_address(scheduler_file: Path, proc: subprocess.Popen) -> str:
+    for _ in range(300):  # at most 30 s
+        if scheduler_file.exists():
+            try:
+                return json.loads(scheduler_file.read_text())["address"]
+            except (ValueError, KeyError):
+                pass
+        assert proc.poll() is None, "the scheduler exited"
+        time.sleep(0.1)
+    raise AssertionError("the scheduler did not start within 30 s")
+
+
+@pytest.fixture()
+def scheduler(tmp_path):
+    """A ``dask scheduler`` on 127.0.0.1 (its own process), stopped afterwards."""
+    pytest.importorskip("distributed")
+    f = tmp_path / "scheduler.json"
+    proc = _dask(
+        "scheduler",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        "0",
+        "--no-dashboard",
+        "--scheduler-file",
+        str(f),
+        cwd=tmp_path,
+    )
+    try:
+        yield _scheduler_address(f, proc), f, tmp_path
+    finally:
+        _stop(proc)
+
+
+def test_pairs_on_a_scheduler_and_worker_in_their_own_processes(built, scheduler):
+    address, f, folder = scheduler
+    worker = _dask(
+        "worker",
+        "--scheduler-file",
+        str(f),
+        "--nworkers",
+        "1",
+        "--nthreads",
+        "1",
+        "--host",
+        "127.0.0.1",
+        "--no-dashboard",
+        cwd=folder,
+    )
+    try:
+        pairs = _pairs_file(built)
+        code, serial, err = run_cli("pairs", built / "m.cdtmap", "--pairs", pairs, "--jobs", "1")
+        assert code == 0, err
+        r = run_limited(
+            ["pairs", built / "m.cdtmap", "--pairs", pairs, "--scheduler", address],
+            mem_mb=4000,
+            timeout=120,
+        )
+        assert r.returncode == 0, r.stderr
+        assert r.stdout == serial
+    finally:
+        _stop(worker)
+
+
+def test_a_scheduler_without_workers_times_out_with_exit_2(built, scheduler, monkeypatch):
+    address = scheduler[0]
+    monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "2")
+    t = time.monotonic()
+    code, _, err = run_cli(
+        "pairs", built / "m.cdtmap", "--pairs", _pairs_file(built), "--scheduler", address
+    )
+    assert "has no workers" in one_error(code, err) and time.monotonic() - t < 30
+
+
+@pytest.fixture()
+def garbage_server():
+    """A 127.0.0.1 server answering every connection with garbage, for at most 60 s."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(8)
+    srv.settimeout(0.2)
+    done = threading.Event()
+
+    def serve() -> None:
+        end = time.monotonic() + 60
+        while not done.is_set() and time.monotonic() < end:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                continue
+            with conn:
+                conn.sendall(struct.pack("<Q", 2**63) + b"\xff" * 200)
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    try:
+        yield f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+    finally:
+        done.set()
+        t.join(5)
+        srv.close()
+
+
+def test_a_server_answering_garbage_is_exit_2(built, garbage_server, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "3")
+    code, _, err = run_cli(
+        "pairs", built / "m.cdtmap", "--pairs", _pairs_file(built), "--scheduler", garbage_server
+    )
+    assert "Dask scheduler" in one_error(code, err)
+
+
+@pytest.mark.parametrize(
+    "address", ["ucx://127.0.0.1:1", "tls://127.0.0.1:1", "ws://x:1", "tcp://h:"]
+)
+def test_a_scheduler_address_other_than_tcp_is_exit_2(built, address):
+    code, _, err = run_cli(
+        "pairs", built / "m.cdtmap", "--pairs", _pairs_file(built), "--scheduler", address
+    )
+    assert "only plain TCP" in one_error(code, err)
+
+
+def test_jobs_are_capped_at_the_cores(built, monkeypatch):
+    from concurrent import futures
+
+    from cdt_cli.planning import pairs as pairs_module
+
+    seen = []
+    real = futures.ProcessPoolExecutor
+
+    def pool(max_workers=None, **kw):
+        seen.append(max_workers)
+        return real(max_workers=max_workers, **kw)
+
+    monkeypatch.setattr(futures, "ProcessPoolExecutor", pool)
+    m = api.load_map(built / "m.cdtmap")
+    rng = np.random.default_rng(2)
+    pts = rng.uniform(0, 40, (400, 2))
+    pts = pts[m.locate(pts) >= 0][:200]
+    m.pairs(pts[:100], pts[100:200], jobs=300)
+    assert seen and max(seen) <= pairs_module.default_jobs()
+
+
+# --- no exit 1 from any input: each attack is exit 2 with one line -------------------------
+
+
+def _resigned_map(d: Path, factor: float) -> Path:
+    """``m.cdtmap`` with every corner times ``factor``, re-signed (digests recomputed)."""
+    doc = read_document(d / "m.cdtmap", format="cdtmap", max_version=cdtmap.VERSION)
+    doc.arrays = {**doc.arrays, "corners": doc.arrays["corners"] * factor}
+    write_document(d / "huge.cdtmap", doc)
+    return d / "huge.cdtmap"
+
+
+def _scen(d: Path, line: str) -> Path:
+    return _write(d / "s.scen", f"version 1\n{line}\n".encode())
+
+
+DIGITS_309 = "9" * 309
+
+
+def _yaml_case(key: str, value: str):
+    """build-map of a ROS YAML whose ``key`` is written ``value``."""
+    return lambda d: ("build-map", _ros(d, **{key: value}), "-o", d / "o.cdtmap")
+
+
+ROUND3 = {
+    "--cache-max of 309 digits": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--cache-max",
+        DIGITS_309,
+    ),
+    "--cache-max 1e400 style": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--cache-max",
+        "1" + "0" * 400,
+    ),
+    "--cache-max in Arabic-Indic digits": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--cache-max",
+        "\u0661\u0660G",
+    ),
+    **{
+        f"yaml {key} {value[:10]}": _yaml_case(key, value)
+        for key, value in [
+            ("resolution", "1" * 5001),
+            ("resolution", "0x10"),
+            ("resolution", "1:30"),
+            ("resolution", "1_0"),
+            ("origin", "[0o17, 0, 0]"),
+        ]
+    },
+    "re-signed map, corners x 1e305, distance-field": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "--map",
+        _resigned_map(d, 1e305),
+        "-o",
+        d / "f.npy",
+    ),
+    "re-signed map, corners x 1e305, render": lambda d: (
+        "render",
+        _resigned_map(d, 1e305),
+        "-o",
+        d / "r.png",
+    ),
+    "re-signed map, corners x 1e305, set-init": lambda d: (
+        "set-init",
+        _resigned_map(d, 1e305),
+        "--start",
+        "5",
+        "17",
+        "-o",
+        d / "i.cdtinit",
+    ),
+    "goal 1_0": lambda d: ("get-goal", d / "m.cdtinit", "--goal", "1_0", "5"),
+    "goal in Arabic-Indic digits": lambda d: (
+        "get-goal",
+        d / "m.cdtinit",
+        "--goal",
+        "\u0661\u0660",
+        "5",
+    ),
+    "goal of 309 digits": lambda d: ("get-goal", d / "m.cdtinit", "--goal", DIGITS_309, "5"),
+    "goals file 1_0": lambda d: (
+        "get-goal",
+        d / "m.cdtinit",
+        "--goals",
+        _write(d / "g.txt", b"35 35\n1_0 5\n"),
+    ),
+    "goals file Arabic-Indic": lambda d: (
+        "get-goal",
+        d / "m.cdtinit",
+        "--goals",
+        _write(d / "g.txt", "35 35\n\u0661\u0660 5\n".encode()),
+    ),
+    "pairs file 1_0": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n5 17 1_0 5\n"),
+    ),
+    "scen 1_0": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--scen",
+        _scen(d, "0\tm.map\t60\t40\t5\t17\t1_0\t5\t1"),
+    ),
+    "--scale 1_0": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "-o",
+        d / "f.npy",
+        "--scale",
+        "1_0",
+    ),
+    "--max-size in full-width digits": lambda d: (
+        "render",
+        d / "m.cdtmap",
+        "-o",
+        d / "r.png",
+        "--max-size",
+        "\uff11\uff10\uff10",
+    ),
+    "--jobs 1_0": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n"),
+        "--jobs",
+        "1_0",
+    ),
+    "--scheduler ucx://": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n"),
+        "--scheduler",
+        "ucx://127.0.0.1:1",
+    ),
+    "--scheduler tls://": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n"),
+        "--scheduler",
+        "tls://127.0.0.1:1",
+    ),
+    "distance-field --scale 199 as a heatmap": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "-o",
+        d / "f.png",
+        "--scale",
+        "199",
+    ),
+    "distance-field --scale 400": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "-o",
+        d / "f.npy",
+        "--scale",
+        "400",
+    ),
+    "render --distance --max-size 20000": lambda d: (
+        "render",
+        d / "m.cdtmap",
+        "--init",
+        d / "m.cdtinit",
+        "--distance",
+        "--max-size",
+        "20000",
+        "-o",
+        d / "r.png",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", [*CASES, *ROUND3])
+def test_bad_input_is_one_line_and_exit_2(built, case, monkeypatch):
+    """Issue 13's bad inputs and round 3's (issue 21): exit 2, one line, no output file."""
+    monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "2")
+    args = {**CASES, **ROUND3}[case](built)
+    before = {p for p in built.rglob("*")}
+    code, out, err = run_cli(*args)
+    assert len(one_error(code, err.replace(out, ""))) < 400
+    new = {p for p in built.rglob("*")} - before
+    assert not [p for p in new if p.suffix in (".cdtmap", ".cdtinit", ".png", ".npy")]
+
+
+@pytest.mark.parametrize("value", [DIGITS_309, "1_0", "\u0661\u0660", "1e999G"])
+def test_cdt_cache_max_from_the_environment_is_read_strictly(rooms, monkeypatch, value):
+    monkeypatch.setenv("CDT_CACHE_MAX", value)
+    line = one_error(*plan(rooms, *START, *GOAL)[::2])
+    assert "CDT_CACHE_MAX" in line
+
+
+@pytest.mark.parametrize(
+    "text, value", [("0.05", 0.05), ("5e-2", 0.05), ("+0.5", 0.5), ("'0.25'", 0.25), ("2", 2.0)]
+)
+def test_yaml_numbers_map_server_reads_still_read(tmp_path, text, value):
+    from cdt_cli.io.readers.ros_yaml import parse_map_yaml
+
+    doc = f"image: a.png\nresolution: {text}\norigin: [-1, {text}, 0]\nnegate: 0\n"
+    doc += "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    none = {"occupied_thresh": None, "free_thresh": None, "negate": None}
+    cfg = parse_map_yaml(doc.encode(), none)
+    assert cfg["resolution"] == value and cfg["origin"] == (-1.0, value)
+    assert cfg["negate"] is False and cfg["free_thresh"] == 0.196
+
+
+def test_a_hash_in_a_scen_map_name_is_part_of_the_name(built):
+    line = "0\tmaps/room#2.map\t60\t40\t5\t17\t35\t35\t1"
+    code, out, err = run_cli("pairs", built / "m.cdtmap", "--scen", _scen(built, line))
+    assert code in (0, 3, 4), err
+    assert len(_rows_jsonl(out)) == 1
+
+
+def _rows_jsonl(out: str) -> list:
+    return [json.loads(line) for line in out.splitlines() if line.strip()]
+
+
+def test_a_truncated_pgm_is_one_line_without_opencv_log(tmp_path):
+    pgm = _write(tmp_path / "t.pgm", b"P5\n60 40\n255\n" + b"\xff" * 100)
+    r = run_limited(["build-map", pgm, "-o", tmp_path / "t.cdtmap"])
+    line = one_error(r.returncode, r.stderr)
+    assert "truncated" in line and "[ERROR" not in r.stderr and "loadsave" not in r.stderr
+
+
+def test_a_geojson_sliver_1e100_by_1e_100_never_exits_1(tmp_path):
+    ring = [[0, 0], [1e100, 0], [1e100, 1e-100], [0, 1e-100], [0, 0]]
+    g = _write(tmp_path / "g.geojson", _collection(_polygon([ring], "boundary")).encode())
+    r = run_limited(["build-map", g, "-o", tmp_path / "g.cdtmap"], timeout=60)
+    assert r.returncode in (0, 2), r.stderr
+    if r.returncode == 2:
+        one_error(r.returncode, r.stderr)
+    else:
+        m = api.load_map(tmp_path / "g.cdtmap")
+        assert m.topology.n_cells == 1
+
+
+def test_render_far_outside_the_map_is_answered_without_exact_tests(built):
+    """Every pixel of a 1e100-wide window but one is far off the map: no cell holds it, and
+    the point location says so from its grid alone (it used to test the border cells in the
+    exact fallback, 138 s). The picture equals the window's own answer: outside everywhere."""
+    m = api.load_map(built / "m.cdtmap")
+    pts = np.array([[1e100, 1e100], [-1e100, 5.0], [5.0, 1e99], [1e50, -1e50]])
+    assert (m.locate(pts) == -1).all()
+    init = api.load_init(built / "m.cdtinit")
+    assert all(r.length is None or not np.isfinite(r.length) for r in init.get_goals(pts))
+    code, _, err = run_cli(
+        "render",
+        built / "m.cdtmap",
+        "--init",
+        built / "m.cdtinit",
+        "--distance",
+        "--window",
+        "0",
+        "0",
+        "1e100",
+        "1e100",
+        "-o",
+        built / "w.png",
+    )
+    assert code == 0, err

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli.options import output_path
+from cdt_cli.cli.options import map_files, output_path
 from cdt_cli.cli.params import MAP_FILE, output_option
 from cdt_cli.errors import CdtError
 
@@ -31,13 +31,15 @@ def distance_field(
     where blocked or unreachable; a world-frame map gives a GeoTIFF. .png: a heatmap.
     """
     suffix = output.suffix.lower()
-    output_path(output, tuple(FORMATS), inputs=(init_file, map_file))
+    sidecars = (sidecar_path(output),) if suffix == ".npy" else ()
+    output_path(output, tuple(FORMATS), inputs=(init_file, map_file), also=sidecars)
     if not (math.isfinite(scale) and scale > 0):
         raise CdtError(f"--scale must be a positive number, got {scale:g}")
     from cdt_cli.api import load_init
 
     init = load_init(init_file, map_path=map_file)
-    check_field_size(init.map, scale)
+    output_path(output, tuple(FORMATS), inputs=(init_file, *map_files(init.map)), also=sidecars)
+    check_field_size(init.map, scale, "picture" if suffix == ".png" else "data")
     t0 = time.perf_counter()
     if suffix == ".png":
         from cdt_cli.io.render import render_distance_field, write_png
@@ -55,17 +57,13 @@ def distance_field(
     print(f"{output}: {what} in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
 
 
-def check_field_size(m, scale: float) -> None:
-    """Refuse a field above the pixel budget before allocating it (``--scale 1000``)."""
-    from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
+def check_field_size(m, scale: float, kind: str) -> None:
+    """Refuse a field above the memory budget before allocating it (``--scale 199``)."""
+    from cdt_cli.budget import check_field_pixels
     from cdt_cli.planning.field import map_grid
 
     rows, cols = map_grid(m, scale=scale).shape
-    if rows * cols > DEFAULT_MAX_PIXELS:
-        raise CdtError(
-            f"--scale {scale:g} makes a {rows} x {cols} field, more than "
-            f"{DEFAULT_MAX_PIXELS:,} pixels (lower --scale)"
-        )
+    check_field_pixels(rows, cols, kind, f"--scale {scale:g}")
 
 
 # GeoTIFF tags (GeoTIFF 1.0): pixel size, the tie of pixel (0, 0)'s corner to the map, keys.
@@ -79,15 +77,15 @@ def write_field(path: Path, field, georef: dict) -> None:
 
     import numpy as np
 
-    from cdt_cli.io.container import atomic_write_bytes
+    from cdt_cli.io.container import atomic_write_bytes, atomic_write_pair
 
     field = np.ascontiguousarray(field, dtype=np.float32)
     if path.suffix.lower() == ".npy":
         buf = io.BytesIO()
         np.save(buf, field, allow_pickle=False)
-        atomic_write_bytes(path, buf.getbuffer())
         side = {**georef, "pixel": "value [r, c] is at origin + (c + 0.5, r + 0.5) * step"}
-        atomic_write_bytes(sidecar_path(path), (json.dumps(side, indent=1) + "\n").encode())
+        text = (json.dumps(side, indent=1) + "\n").encode()
+        atomic_write_pair(path, buf.getbuffer(), sidecar_path(path), text)
         return
     import tifffile
 

@@ -5,7 +5,6 @@ The command-line parameters themselves are declared in cdt_cli.cli.params."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import select
 import stat
@@ -14,39 +13,51 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
+from cdt_cli.numbers import is_number
 
 
 def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, float]:
-    """Two numbers from the command line, finite, or a CdtError naming the option."""
-    try:
-        x, y = (float(v) for v in values)
-    except (TypeError, ValueError):
+    """Two numbers from the command line or a goal, pair or scenario line (plain decimal,
+    ``cdt_cli.numbers``), finite, or a CdtError naming the option or line."""
+    if len(values) != 2 or not all(isinstance(v, str) and is_number(v) for v in values):
         got = shown(" ".join(map(str, values)), 80)
-        raise CdtError(f"{what} must be two numbers X Y, got {got}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise CdtError(f"{what} must be finite, got {x} {y}")
+        raise CdtError(f"{what} must be two numbers X Y (finite, plain decimal), got {got}")
+    x, y = (float(v) for v in values)
     if max(abs(x), abs(y)) > MAX_MAGNITUDE:  # no map reaches there; products would overflow
         raise CdtError(f"{what} {x:g} {y:g} is beyond {MAX_MAGNITUDE:g}, outside any map")
     return x, y
 
 
 def output_path(
-    path: Path, suffix: str | tuple[str, ...] | None = None, *, inputs: tuple = ()
+    path: Path,
+    suffix: str | tuple[str, ...] | None = None,
+    *,
+    inputs: tuple = (),
+    also: tuple = (),
 ) -> Path:
     """An output file that can be written without harm, checked before any work is done.
 
-    Its folder must exist; it must not be a folder or a device (an atomic rename would replace
-    the device node); its name must end in ``suffix`` (one of them, if a tuple) and be short
-    enough for the temp file written beside it; and it must not be one of ``inputs`` (same
-    path, or the same file under another name), so that no command overwrites what it reads.
+    The one rule of every command, for every file it writes (``path`` and ``also``, such as a
+    sidecar) against every file it reads (``inputs``; pass the map an init records once it is
+    known). Each output's folder must exist; it must not be a folder or a device (an atomic
+    rename would replace the device node); its name must be short enough for the temp file
+    written beside it; and it must not be one of the inputs (same path, or the same file under
+    another name), so that no command overwrites what it reads. ``path``'s name must end in
+    ``suffix`` (one of them, if a tuple).
     """
-    try:
-        return _checked_output(Path(path), suffix, inputs)
-    except OSError as e:
-        raise CdtError(f"output {shown(path)}: {e.strerror or e}") from None
+    path = Path(path)
+    suffixes = (suffix,) if isinstance(suffix, str) else suffix
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise CdtError(f"output {shown(path)} should end in {' or '.join(suffixes)}")
+    for out in (path, *map(Path, also)):
+        try:
+            _checked_output(out, inputs)
+        except OSError as e:
+            raise CdtError(f"output {shown(out)}: {e.strerror or e}") from None
+    return path
 
 
-def _checked_output(path: Path, suffix: str | tuple[str, ...] | None, inputs: tuple) -> Path:
+def _checked_output(path: Path, inputs: tuple) -> None:
     folder = path.parent if str(path.parent) else Path(".")
     name_max = os.pathconf(folder, "PC_NAME_MAX") if folder.is_dir() else 255
     if len(os.fsencode(path.name)) + _TEMP_NAME_EXTRA > name_max:
@@ -58,13 +69,23 @@ def _checked_output(path: Path, suffix: str | tuple[str, ...] | None, inputs: tu
         raise CdtError(f"output {shown(path)} is a folder, not a file")
     if path.exists() and not path.is_file():
         raise CdtError(f"output {shown(path)} exists and is not a regular file")
-    suffixes = (suffix,) if isinstance(suffix, str) else suffix
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise CdtError(f"output {shown(path)} should end in {' or '.join(suffixes)}")
     for source in inputs:
         if source is not None and _same_file(path, Path(source)):
             raise CdtError(f"output {shown(path)} is the input {shown(source)}: not overwriting it")
-    return path
+
+
+def map_files(m) -> tuple[Path, ...]:
+    """The files behind a loaded map, for ``output_path``'s ``inputs``: its .cdtmap and the
+    source it was built from (the path it records, as given and beside the map), so that no
+    output replaces the map an init records or the image that map was made of."""
+    files = [Path(m.path)] if m.path else []
+    source = m.meta.get("source")
+    recorded = source.get("path") if isinstance(source, dict) else None
+    if isinstance(recorded, str) and recorded:
+        files.append(Path(recorded))
+        if m.path:
+            files.append(Path(m.path).parent / recorded)
+    return tuple(files)
 
 
 _TEMP_NAME_EXTRA = len("..0123456789ab.tmp")  # the atomic write's temp name around the name
@@ -95,10 +116,11 @@ def check_goals_source(source: str) -> None:
         raise CdtError(f"goals file {shown(source)}: not a regular file or a pipe")
 
 
-def goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
+def goal_lines(source: str, *, comments: bool = True) -> Iterator[tuple[str, int, str]]:
     """(source, line number, text) of every goal line of a file or of stdin ("-"), comments
-    and blank lines skipped; a line longer than MAX_GOAL_LINE or not UTF-8 is an error."""
-    return iter(GoalLines(source))
+    (unless ``comments`` is False: a scenario's map name may hold '#') and blank lines
+    skipped; a line longer than MAX_GOAL_LINE or not UTF-8 is an error."""
+    return iter(GoalLines(source, comments=comments))
 
 
 class GoalLines:
@@ -110,9 +132,10 @@ class GoalLines:
     answers in batches). From a regular file ``waiting()`` is always False.
     """
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, *, comments: bool = True) -> None:
         check_goals_source(source)
         self.source = source
+        self.comments = comments
         self.pipe: _PipeReader | None = None
 
     def waiting(self) -> bool:
@@ -125,9 +148,9 @@ class GoalLines:
             fd = _fileno(sys.stdin)
             if fd is not None and not stat.S_ISREG(os.fstat(fd).st_mode):
                 self.pipe = _PipeReader(fd)
-                yield from _lines(self.pipe, "-")
+                yield from _lines(self.pipe, "-", self.comments)
                 return
-            yield from _lines(getattr(sys.stdin, "buffer", sys.stdin), "-")
+            yield from _lines(getattr(sys.stdin, "buffer", sys.stdin), "-", self.comments)
             return
         try:
             fd = os.open(self.source, os.O_RDONLY)
@@ -135,11 +158,11 @@ class GoalLines:
             raise CdtError(f"goals file {shown(self.source)}: {e.strerror or e}") from None
         if stat.S_ISREG(os.fstat(fd).st_mode):
             with open(fd, "rb") as stream:
-                yield from _lines(stream, shown(self.source))
+                yield from _lines(stream, shown(self.source), self.comments)
             return
         try:
             self.pipe = _PipeReader(fd)
-            yield from _lines(self.pipe, shown(self.source))
+            yield from _lines(self.pipe, shown(self.source), self.comments)
         finally:
             os.close(fd)
 
@@ -179,7 +202,7 @@ class _PipeReader:
         return bool(select.select([self.fd], [], [], 0)[0])
 
 
-def _lines(stream, where: str) -> Iterator[tuple[str, int, str]]:
+def _lines(stream, where: str, comments: bool) -> Iterator[tuple[str, int, str]]:
     n = 0
     while True:
         try:
@@ -199,7 +222,7 @@ def _lines(stream, where: str) -> Iterator[tuple[str, int, str]]:
                     f"{where}:{n}: not UTF-8 text (byte 0x{line[e.start]:02x} at column "
                     f"{e.start + 1})"
                 ) from None
-        text = line.split("#", 1)[0].strip()
+        text = (line.split("#", 1)[0] if comments else line).strip()
         if text:
             yield where, n, text
 

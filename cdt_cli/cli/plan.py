@@ -60,7 +60,7 @@ def plan(
     goals: dict,
     build: dict,
 ) -> None:
-    from cdt_cli.cli.plan_cache import entry_for, evict, fill, max_bytes_from
+    from cdt_cli.cli.plan_cache import entry_for, evict, fill, max_bytes_from, trusted
 
     if json_out:
         goals = {**goals, "fmt": "json"}
@@ -75,13 +75,19 @@ def plan(
     entry = entry_for(source, start, options, snap=goals["snap"], root=cache_dir)
     with progress_printer(goals["quiet"]) as stages:
         progress = None if goals["quiet"] else stages
-        fill(entry, source, start, options, snap=goals["snap"], progress=progress)
-        removed = evict(entry.root, max_bytes, keep=entry.map_key)
-        if removed and progress is not None:
-            stages.note(
-                f"cdt: cache over {max_bytes:,} bytes: removed {len(removed)} least recently used"
-            )
-    get_goal.answer(entry.init_file, entry.map_file, goals)
+
+        def warn(message: str) -> None:  # said even with -q: the cache was not trusted
+            stages.note(f"cdt: {message}")
+
+        with trusted(entry, warn) as entry:
+            fill(entry, source, start, options, snap=goals["snap"], progress=progress)
+            removed = evict(entry.root, max_bytes, keep=entry.map_key)
+            if removed and progress is not None:
+                stages.note(
+                    f"cdt: cache over {max_bytes:,} bytes: removed {len(removed)} least recently"
+                    " used"
+                )
+            get_goal.answer(entry.init_file, entry.map_file, goals)
 
 
 plan.__doc__ = HELP
