@@ -10,6 +10,7 @@ import resource
 import stat
 import struct
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -797,7 +798,7 @@ def _interrupt(cmd: list, *, wait_line: bool, after: float = 1.0) -> tuple[int, 
     """(exit code, seconds from SIGINT to exit) of ``cmd`` interrupted ``after`` seconds in."""
     import signal
 
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = dict(os.environ)
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         if wait_line:
@@ -825,7 +826,7 @@ def test_ctrl_c_stops_the_compiled_loops_within_a_second(built, work):
 def test_ctrl_c_stops_get_goal_on_a_long_batch_with_exit_130(built):
     goals = np.random.default_rng(1).uniform(0, 40, (300_000, 2))
     np.savetxt(built / "goals.txt", goals, fmt="%.4f")
-    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(built / "m.cdtinit")]
+    cmd = [*CDT, "get-goal", str(built / "m.cdtinit")]
     code, took = _interrupt([*cmd, "--goals", str(built / "goals.txt"), "-q"], wait_line=False)
     assert code == 130 and took < 2.0
 
@@ -834,8 +835,8 @@ def test_ctrl_c_or_refusal_on_a_crafted_init_within_2_s(built):
     """The cycle that used to spin forever: refused at load, so the run is over (exit 2)
     before an interrupt could be needed; an interrupt that lands first still exits 130."""
     init = _crafted_init(built, "crafted.cdtinit", _cycle)
-    cmd = [sys.executable, "-m", "cdt_cli", "get-goal", str(init), "--goal", "35", "35"]
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    cmd = [*CDT, "get-goal", str(init), "--goal", "35", "35"]
+    env = dict(os.environ)
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     try:
         time.sleep(1.0)
@@ -1089,7 +1090,7 @@ def _dask(*args: str, cwd: Path) -> subprocess.Popen:
         cwd=cwd,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
+        env=dict(os.environ),
     )
 
 

@@ -380,10 +380,10 @@ def test_crafted_containers_with_recomputed_digests(pool, data):
                     ]
                 )
             )
-        env = {**os.environ, "PYTHONPATH": str(REPO)}
+        env = dict(os.environ)
         env.pop("CDT_DEBUG", None)
         r = subprocess.run(
-            [sys.executable, "-m", "cdt_cli", *map(str, args)],
+            [*CDT, *map(str, args)],
             cwd=out,
             capture_output=True,
             env=env,
