@@ -1,18 +1,85 @@
-# Shewchuk's orientation test for the compiled kernels, the same as cdt_cli/geometry/predicates.py:
-# the float filter with its forward error bound, then the exact integer test (in Python, only
-# for the rare point within rounding of a line). Inline, so every kernel that needs it shares
-# this one definition.
+# Shewchuk's orientation test for the compiled kernels, the same as cdt_cli/geometry/predicates.py
+# (which calls these through geometry/_orient.pyx): the float filter with its forward error
+# bound, then, for the rare point within rounding of a line, the exact sign in C by expansion
+# arithmetic (Shewchuk's two-product and two-sum), without the GIL. Inline, so every kernel that
+# needs it shares this one definition.
 
 from libc.math cimport fabs, floor
 
 cdef extern from *:
     """
+    #include <math.h>
     /* Shewchuk's ccwerrboundA = (3 + 16 eps) eps, eps = 2^-53 */
     #define CDT_ERRBOUND ((3.0 + 16.0 * 1.1102230246251565e-16) * 1.1102230246251565e-16)
     #define CDT_LATTICE_PRODUCT 4503599627370496.0
+
+    /* x + y == a + b exactly (Knuth's two-sum; exact whatever the magnitudes, barring
+       overflow) */
+    static inline void cdt_two_sum(double a, double b, double *x, double *y) {
+        double s = a + b, bv = s - a, av = s - bv;
+        *x = s;
+        *y = (a - av) + (b - bv);
+    }
+
+    /* x + y == a * b exactly (Dekker's product with Veltkamp's split; exact when neither the
+       product nor its error term under- or overflows, which cdt_orient_exact arranges) */
+    static inline void cdt_two_product(double a, double b, double *x, double *y) {
+        double p = a * b;
+        double c = 134217729.0 * a, ah = c - (c - a), al = a - ah;
+        double d = 134217729.0 * b, bh = d - (d - b), bl = b - bh;
+        *x = p;
+        *y = al * bl - (((p - ah * bh) - al * bh) - ah * bl);
+    }
+
+    /* Exact sign of (a - p) x (b - p) = ax by - ax py - px by - ay bx + ay px + py bx: the six
+       products as twelve floats summed into a nonoverlapping expansion (Shewchuk's
+       grow-expansion with zero elimination), whose sign is that of its largest component.
+       The six inputs are first scaled by one power of two (exact, the sign unchanged) so that
+       the largest is about 2^500: then no product overflows, and none of the error terms
+       underflows unless a nonzero input is below 2^-485 after scaling (some 290 orders of
+       magnitude under the largest); for those it answers 2 (not decided). */
+    static int cdt_orient_exact(double ax, double ay, double bx, double by, double px,
+                                double py) {
+        double v[6] = {ax, ay, bx, by, px, py};
+        double big = 0.0;
+        int i, j, e, m = 0;
+        for (i = 0; i < 6; i++) if (fabs(v[i]) > big) big = fabs(v[i]);
+        if (big == 0.0) return 0;
+        frexp(big, &e);
+        for (i = 0; i < 6; i++) {
+            double s = ldexp(v[i], 500 - e);
+            if (s != 0.0 && fabs(s) < 0x1p-485) return 2;
+            if (ldexp(s, e - 500) != v[i]) return 2;
+            v[i] = s;
+        }
+        /* (i, j, sign) of each product */
+        static const int terms[6][3] = {{0, 3, 1}, {0, 5, -1}, {4, 3, -1},
+                                        {1, 2, -1}, {1, 4, 1}, {5, 2, 1}};
+        double h[12], hi, lo, q, t;
+        for (i = 0; i < 6; i++) {
+            cdt_two_product(v[terms[i][0]], v[terms[i][1]], &hi, &lo);
+            if (terms[i][2] < 0) { hi = -hi; lo = -lo; }
+            double parts[2] = {lo, hi};
+            for (int k = 0; k < 2; k++) {
+                q = parts[k];
+                int n = 0;
+                for (j = 0; j < m; j++) {
+                    cdt_two_sum(q, h[j], &q, &t);
+                    if (t != 0.0) h[n++] = t;
+                }
+                if (q != 0.0) h[n++] = q;
+                m = n;
+            }
+        }
+        if (m == 0) return 0;
+        return (h[m - 1] > 0) - (h[m - 1] < 0);
+    }
     """
     const double ERRBOUND "CDT_ERRBOUND"
     const double LATTICE_PRODUCT "CDT_LATTICE_PRODUCT"
+    int orient_expansion "cdt_orient_exact"(
+        double ax, double ay, double bx, double by, double px, double py
+    ) noexcept nogil
 
 # orient_filter's answer when floats cannot tell
 cdef enum:
@@ -60,7 +127,10 @@ cdef inline int orient(
     cdef int s = orient_filter(ax, ay, bx, by, px, py)
     if s != UNSURE:
         return s
-    with gil:
+    s = orient_expansion(ax, ay, bx, by, px, py)
+    if s != UNSURE:
+        return s
+    with gil:  # inputs some 290 orders of magnitude apart: integers in Python
         from cdt_cli.geometry.predicates import orient_exact
 
         return orient_exact(ax, ay, bx, by, px, py)
