@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from fractions import Fraction
 
 import numpy as np
 
@@ -168,9 +169,10 @@ def local_frame(source: Source) -> Frame:
     """The frame a map is planned in, as the affine map local -> the map's own coordinates.
 
     A raster is planned in its pixel frame (small exact numbers whatever its georeferencing).
-    A GeoJSON map is translated to its lower-left corner and scaled by a power of two to an
-    extent of 512-1024: both steps are exact on the coordinates (the translation by Sterbenz's
-    lemma within the map's extent), so no answer depends on where the map sits or its units.
+    A GeoJSON map is scaled by a power of two to an extent of 512-1024, and translated, axis by
+    axis, only where that is exact (``exact_shift``): so every coordinate of the map, and every
+    goal, start or query in its box, is the same number in both frames up to that power of two,
+    and a point on an edge (or a hair off it) stays there whatever the map's position or units.
     """
     if source.occupied is not None:
         return source.frame
@@ -181,7 +183,25 @@ def local_frame(source: Source) -> Frame:
     step = 2.0 ** (math.floor(math.log2(extent)) - 9)
     if not (math.isfinite(step) and step > 0):
         raise CdtError(f"the GeoJSON map's extent {extent:g} is out of range")
-    return Frame(source.frame.name, (xmin, ymin), (step, step))
+    return Frame(
+        source.frame.name, (exact_shift(xmin, xmax), exact_shift(ymin, ymax)), (step, step)
+    )
+
+
+def exact_shift(lo: float, hi: float) -> float:
+    """The translation of one axis spanning [lo, hi]: the end nearer zero when subtracting it
+    is exact for every float of [lo, hi], else 0 (an axis straddling 0, or a map wide against
+    its distance from 0).
+
+    The floats of [lo, hi] (one sign) are multiples of u, the ulp of that end, so x - end is
+    exact while |x - end| < 2^53 u; and a point beyond the box maps beyond it too (rounding is
+    monotone and nothing rounds onto the box's far side), so no goal outside lands on an edge.
+    """
+    if lo <= 0.0 <= hi:
+        return 0.0
+    end = lo if lo > 0.0 else hi
+    span = Fraction(hi) - Fraction(lo)
+    return end if span < 2**53 * Fraction(math.ulp(end)) else 0.0
 
 
 def summary(topo: Topology) -> dict[str, int]:
