@@ -9,6 +9,7 @@ import numpy as np
 
 from libc.math cimport INFINITY, fabs, hypot
 
+from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 
 
@@ -211,8 +212,9 @@ def propagate(
     cdef const double* l2
     cdef double ab[2]
     cdef double pq[2]
-    cdef double d, rx, ry, lo, hi, plo, phi, u0, u1, w0, w1, width, scale, sg, tol
-    cdef double ex0, ey0, ex1, ey1, px0, py0, px1, py1, vx, vy
+    cdef double d, rx, ry, lo, hi, plo, phi, u0, u1, w0, w1, width, scale, sg
+    cdef double ex0, ey0, ex1, ey1, px0, py0, px1, py1, qx0, qy0, qx1, qy1
+    cdef int side
     cdef long long r, v, c, c2, cell, other
     cdef Py_ssize_t nwon, w, k, j, f, sp, f0, f1
     cdef bint inside
@@ -287,14 +289,21 @@ def propagate(
                     if fabs(width) <= min_width * scale:
                         continue
                     sg = 1.0 if width > 0 else -1.0
-                    tol = 1e-12 * scale
+                    # a reflex corner of the cell is reached from r when it lies in the closed
+                    # cone from r through the window's ends (the cutline's own corners where
+                    # the window reaches them), decided exactly: a sliver's tip a hair outside
+                    # the cone is not (it is reached around the sliver, as a root of its own)
+                    qx0 = line[0] if u0 == 0.0 else ex0 + rx
+                    qy0 = line[1] if u0 == 0.0 else ey0 + ry
+                    qx1 = line[5] if u1 == 1.0 else ex1 + rx
+                    qy1 = line[6] if u1 == 1.0 else ey1 + ry
+                    side = orient(rx, ry, qx0, qy0, qx1, qy1)
                     for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
                         v = reflex_ids[k]
-                        vx = xy[v, 0] - rx
-                        vy = xy[v, 1] - ry
                         if (
-                            sg * (px0 * vy - py0 * vx) >= -tol
-                            and sg * (vx * py1 - vy * px1) >= -tol
+                            side != 0
+                            and side * orient(rx, ry, qx0, qy0, xy[v, 0], xy[v, 1]) >= 0
+                            and side * orient(rx, ry, qx1, qy1, xy[v, 0], xy[v, 1]) <= 0
                         ):
                             roots.relax(v, r, d)
                     for k in range(edge_ptr[cell], edge_ptr[cell + 1]):

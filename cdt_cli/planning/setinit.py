@@ -53,7 +53,7 @@ class CellGraph:
     edge_other: np.ndarray  # the cell across each such edge
     fan_ptr: np.ndarray  # corner -> the cells that contain it
     fan_cells: np.ndarray
-    lines: np.ndarray  # (E, 5) per cutline: ax, ay, dx, dy, dx^2 + dy^2
+    lines: np.ndarray  # (E, 7) per cutline: ax, ay, dx, dy, dx^2 + dy^2, bx, by
 
     @classmethod
     def build(cls, topo: Topology) -> CellGraph:
@@ -69,7 +69,8 @@ class CellGraph:
         )
         order = np.argsort(corner, kind="stable")
         a = topo.corners[topo.cutlines[:, 0]]
-        d = topo.corners[topo.cutlines[:, 1]] - a
+        b = topo.corners[topo.cutlines[:, 1]]
+        d = b - a
         return cls(
             xy=np.vstack([topo.corners, np.zeros((1, 2))]),
             reflex_ptr=_ptr(cell_of[refl], topo.n_cells),
@@ -79,7 +80,7 @@ class CellGraph:
             edge_other=other,
             fan_ptr=_ptr(corner[order], len(topo.corners)),
             fan_cells=cell_of[order].astype(np.int64),
-            lines=np.column_stack([a, d, (d * d).sum(axis=1)]),
+            lines=np.column_stack([a, d, (d * d).sum(axis=1), b]),
         )
 
 
