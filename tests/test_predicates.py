@@ -82,3 +82,28 @@ def test_inputs_far_apart_in_magnitude() -> None:
     for v in cases:
         assert orient_sign(*v) == rational_sign(*v), v
         assert int(orient_signs(*(np.array([c]) for c in v))[0]) == rational_sign(*v)
+
+
+def test_ring_area_signs_of_slivers_match_rationals() -> None:
+    """The dissection orients rings by the sign of their area: on sliver rings far from the
+    origin (area below the shoelace sum's rounding) it is still the rational one."""
+    from cdt_cli.mesh.dissection import _area_signs
+
+    rng = np.random.default_rng(11)
+    rings, want = [], []
+    for _ in range(300):
+        x0, y0 = rng.uniform(-1e3, 1e3, 2)
+        x1, y1 = x0 + rng.uniform(1, 500), y0 + rng.uniform(-500, 500)
+        mid = (
+            nudge((x0 + x1) / 2, int(rng.integers(-2, 3))),
+            nudge((y0 + y1) / 2, int(rng.integers(-2, 3))),
+        )
+        ring = [(x0, y0), (x1, y1), mid] if rng.random() < 0.5 else [(x0, y0), mid, (x1, y1)]
+        rings.append(ring)
+        f = [(Fraction(x), Fraction(y)) for x, y in ring]
+        area = sum(f[i][0] * f[i - 2][1] - f[i - 2][0] * f[i][1] for i in range(3))
+        want.append((area > 0) - (area < 0))
+    xy = np.array([p for r in rings for p in r])
+    rid = np.repeat(np.arange(len(rings)), 3)
+    assert _area_signs(xy, rid, len(rings)).astype(int).tolist() == want
+    assert {-1, 0, 1} <= set(want)

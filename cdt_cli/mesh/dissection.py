@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 import pythoncdt
@@ -75,15 +76,33 @@ def _clean(xy: np.ndarray, rid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _orient_rings(xy: np.ndarray, rid: np.ndarray, is_ext: np.ndarray) -> np.ndarray:
     """Reverse rings as needed so that free space is on the left (exterior CCW, holes CW)."""
-    nxt, _ = _links(rid)
-    area2 = np.bincount(rid, xy[:, 0] * xy[nxt, 1] - xy[nxt, 0] * xy[:, 1], len(is_ext))
-    flip = (area2 > 0) != is_ext
+    flip = (_area_signs(xy, rid, len(is_ext)) > 0) != is_ext
     base, size = _ring_layout(rid)
     idx = np.arange(len(rid))
     dest = np.where(flip[rid], 2 * base + size - 1 - idx, idx)
     out = np.empty_like(xy)
     out[dest] = xy
     return out
+
+
+def _area_signs(xy: np.ndarray, rid: np.ndarray, n_rings: int) -> np.ndarray:
+    """The sign of each ring's signed area, exactly: the shoelace sum in floats where it is
+    larger than its rounding error (a sum of n products is within (n + 2) eps of the sum of
+    their magnitudes), else in rationals on the floats (a sliver ring of almost no area)."""
+    nxt, _ = _links(rid)
+    left, right = xy[:, 0] * xy[nxt, 1], xy[nxt, 0] * xy[:, 1]
+    area2 = np.bincount(rid, left - right, n_rings)
+    size = np.bincount(rid, minlength=n_rings)
+    bound = (size + 2) * 2.0**-52 * np.bincount(rid, np.abs(left) + np.abs(right), n_rings)
+    signs = np.sign(area2)
+    for j in np.flatnonzero(np.abs(area2) <= bound):
+        ring = xy[rid == j].tolist()
+        exact = sum(
+            Fraction(x0) * Fraction(y1) - Fraction(x1) * Fraction(y0)
+            for (x0, y0), (x1, y1) in zip(ring, ring[1:] + ring[:1], strict=True)
+        )
+        signs[j] = (exact > 0) - (exact < 0)
+    return signs
 
 
 def _vertex_grid(xy: np.ndarray) -> tuple:

@@ -84,18 +84,15 @@ def build_candidates(
     cut_of = np.repeat(np.arange(topo.n_cutlines), counts)
     a = topo.corners[topo.cutlines[cut_of, 0]]
     b = topo.corners[topo.cutlines[cut_of, 1]]
-    d = b - a
     pa, pb = _on_cutline(a, b, piece_t[:, :1]), _on_cutline(a, b, piece_t[:, 1:2])
     rxy = root_xy[piece_root]
     # which side of its cutline a root is on, exactly: a root a hair off the cutline's line
     # (a start 1e-20 from a corner) is still strictly on one side
     side_r = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], rxy[:, 0], rxy[:, 1])
-    cell_mid = _cell_centroids(topo)
+    cell_side = _cell_sides(topo)
     for k in (0, 1):
         cell = topo.cutline_cells[cut_of, k]
-        m = cell_mid[cell]
-        side_c = np.sign(d[:, 0] * (m[:, 1] - a[:, 1]) - d[:, 1] * (m[:, 0] - a[:, 0]))
-        far = side_r * side_c < 0
+        far = side_r * cell_side[cut_of, k] < 0
         rows_cell.append(cell[far])
         rows.append(np.column_stack([rxy[far], g[piece_root[far]], pa[far], pb[far]]))
         roots.append(piece_root[far])
@@ -138,13 +135,24 @@ def _on_cutline(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.where((1 - t) * reach <= ulps, b, p)
 
 
-def _cell_centroids(topo: Topology) -> np.ndarray:
-    """A point strictly inside each convex cell (vertex mean)."""
+def _cell_sides(topo: Topology) -> np.ndarray:
+    """(E, 2) int8: the side of cutline a -> b that each of its two cells lies on, exactly (the
+    orientation of a cell's corners off the line: in a convex cell they all agree)."""
+    a = topo.corners[topo.cutlines[:, 0]]
+    b = topo.corners[topo.cutlines[:, 1]]
     counts = np.diff(topo.cell_ptr)
-    cell_of = np.repeat(np.arange(topo.n_cells), counts)
-    s = np.zeros((topo.n_cells, 2))
-    np.add.at(s, cell_of, topo.corners[topo.cell_corners])
-    return s / counts[:, None]
+    out = np.zeros(topo.cutline_cells.shape, np.int8)
+    for k in (0, 1):
+        cell = topo.cutline_cells[:, k]
+        n = counts[cell]
+        first = np.cumsum(n) - n
+        cut = np.repeat(np.arange(len(cell)), n)
+        v = topo.corners[
+            topo.cell_corners[np.repeat(topo.cell_ptr[cell] - first, n) + np.arange(n.sum())]
+        ]
+        s = orient_signs(a[cut, 0], a[cut, 1], b[cut, 0], b[cut, 1], v[:, 0], v[:, 1])
+        out[:, k] = np.maximum.reduceat(s, first) + np.minimum.reduceat(s, first)
+    return out
 
 
 def trace_path(
