@@ -9,6 +9,10 @@ import numpy as np
 from libc.math cimport fabs
 
 from cdt_cli.geometry._predicates cimport orient
+from cdt_cli.geometry import tolerances as _tol
+
+cdef double SIMPLIFY_BUCKET_MARGIN = _tol.SIMPLIFY_BUCKET_MARGIN
+cdef double MACHINE_EPS = _tol.MACHINE_EPS
 
 
 cdef struct Grid:
@@ -117,7 +121,7 @@ cdef bint _chord_blocked(
             tr = min(max((xr - ax) / (bx - ax), 0.0), 1.0)
             ya, yb = ay + tl * (by - ay), ay + tr * (by - ay)
             ylo, yhi = min(ya, yb), max(ya, yb)
-        margin = 1e-9 * (size + abs(ylo) + abs(yhi))
+        margin = SIMPLIFY_BUCKET_MARGIN * (size + abs(ylo) + abs(yhi))
         r0 = max(<long long>((ylo - margin - y0) / size), 0)
         r1 = min(<long long>((yhi + margin - y0) / size), ncy - 1)
         for cy in range(r0, r1 + 1):
@@ -487,7 +491,7 @@ def ring_areas2(const double[:, ::1] coords, const long long[::1] off):
                 t += fabs(ax * by) + fabs(bx * ay) + fabs(ax) + fabs(ay)
             area[r] = s
             # every rounding (differences, products, sums) is within 2**-53 of its result
-            err[r] = 4.0 * (off[r + 1] - off[r] + 2) * 2.220446049250313e-16 * t
+            err[r] = 4.0 * (off[r + 1] - off[r] + 2) * MACHINE_EPS * t
     return area_a, err_a
 
 
@@ -536,7 +540,7 @@ def interior_points(
             px[t], py[t] = 0.5 * (x1 + x2), ys
             # crossings are exact on vertical edges, else within a few ulps of ``big``
             unsure[t] = not (
-                y_next < inf and x2 < inf and x2 - x1 > 64.0 * 2.220446049250313e-16 * big
+                y_next < inf and x2 < inf and x2 - x1 > 64.0 * MACHINE_EPS * big
                 and ys > y_min and ys < y_next
             )
     return px_a, py_a, unsure_a

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.tolerances import ISOTROPY
 
 FRAME_NAMES = ("pixel", "world", "geojson")
 _REAL = (int, float, np.integer, np.floating)
@@ -39,7 +40,7 @@ class Frame:
         scale = _pair(self.scale, "scale")
         if scale[0] == 0.0 or scale[1] == 0.0:
             raise CdtError(f"frame scale {scale} has a zero component")
-        if not math.isclose(abs(scale[0]), abs(scale[1]), rel_tol=1e-12):
+        if not math.isclose(abs(scale[0]), abs(scale[1]), rel_tol=ISOTROPY):
             raise CdtError(f"frame scale {scale} is not isotropic (|sx| must equal |sy|)")
         object.__setattr__(self, "origin", origin)
         object.__setattr__(self, "scale", scale)

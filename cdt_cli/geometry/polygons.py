@@ -28,6 +28,7 @@ from shapely.geometry.base import BaseGeometry
 from cdt_cli.errors import CdtError, finite_nonnegative
 from cdt_cli.geometry._polygons import trace
 from cdt_cli.geometry.simplify import simplify_polygons, simplify_ragged
+from cdt_cli.geometry.tolerances import NEGLIGIBLE_RADIUS, RADIUS_REPORT_SLACK
 
 #: Segments per quarter circle of an inflation arc; the radius is scaled by 1/cos(pi/(4*q)).
 QUAD_SEGS = 8
@@ -42,9 +43,6 @@ STAIRCASE_SLACK = 0.5
 #: Raster inflation dilates the blocked pixels while ceil(radius**2) is at most this (radius
 #: up to 12 px, a 25 x 25 kernel); beyond, a distance transform is cheaper.
 DILATE_MAX_SQUARED = 144
-#: A radius at or below this (pixels; for geometry, times its extent) is no inflation: it is
-#: below the precision of the map's coordinates, and GEOS offsets such radii to nothing.
-NEGLIGIBLE_RADIUS = 1e-9
 #: GeoJSON offsets are snapped to a grid of 2**-SNAP_BITS of the map's extent.
 SNAP_BITS = 30
 #: Below this, squared lattice distances are told apart exactly by cv2's float32 distances.
@@ -133,7 +131,7 @@ def _largest_fit(free: np.ndarray) -> float:
         ).max()
     )
     n = round(best * best)
-    exact = math.sqrt(n) if n < _EXACT_SQUARES else best * (1 - 1e-6)
+    exact = math.sqrt(n) if n < _EXACT_SQUARES else best * (1 - RADIUS_REPORT_SLACK)
     return math.floor(exact * 1e4) / 1e4
 
 

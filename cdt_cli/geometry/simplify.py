@@ -31,6 +31,7 @@ from cdt_cli.geometry._simplify import (
     keep_rings,
     ring_areas2,
 )
+from cdt_cli.geometry.tolerances import MIN_BUCKET
 
 #: Halvings of the tolerance tried for a polygon whose result fails a check before keeping it.
 MAX_HALVINGS = 4
@@ -45,7 +46,7 @@ def _edge_grid(x: np.ndarray, y: np.ndarray, ring_off: np.ndarray, poly_of: np.n
     nxt[ring_off[1:] - 1] = ring_off[:-1]
     x0, y0 = float(x.min()), float(y.min())
     w, h = float(x.max()) - x0, float(y.max()) - y0
-    size = max(math.sqrt(max(w * h, w * w / n, h * h / n, 1e-300) / n), 1e-300)
+    size = max(math.sqrt(max(w * h, w * w / n, h * h / n, MIN_BUCKET) / n), MIN_BUCKET)
     ncx, ncy = int(w / size) + 1, int(h / size) + 1
     start, edges = bucket_edges(x, y, nxt, x0, y0, size, ncx, ncy)
     return (

@@ -10,6 +10,9 @@ from libc.math cimport atan2, fabs, floor, fmod, INFINITY
 
 from cdt_cli.geometry._predicates cimport orient
 
+from cdt_cli.geometry import tolerances as _tol
+
+cdef double CUT_ANGLE = _tol.CUT_ANGLE
 cdef double TWO_PI = 6.283185307179586  # 2 * numpy.pi, rounded as numpy rounds it
 
 
@@ -279,7 +282,7 @@ def wedge_candidates(
 
     Angles are measured counter-clockwise from c's outgoing wall.
     """
-    cdef double eps = 1e-12
+    cdef double eps = CUT_ANGLE
     cdef double px = xy[c, 0], py = xy[c, 1]
     cdef double e1x = xy[nxt[c], 0] - px, e1y = xy[nxt[c], 1] - py
     cdef double dx, dy, ang, qx, qy

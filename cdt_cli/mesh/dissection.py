@@ -26,6 +26,7 @@ import shapely
 
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
+from cdt_cli.geometry.tolerances import MACHINE_EPS
 from cdt_cli.mesh import _dissection as _k
 from cdt_cli.mesh.topology import Topology
 
@@ -93,7 +94,7 @@ def _area_signs(xy: np.ndarray, rid: np.ndarray, n_rings: int) -> np.ndarray:
     left, right = xy[:, 0] * xy[nxt, 1], xy[nxt, 0] * xy[:, 1]
     area2 = np.bincount(rid, left - right, n_rings)
     size = np.bincount(rid, minlength=n_rings)
-    bound = (size + 2) * 2.0**-52 * np.bincount(rid, np.abs(left) + np.abs(right), n_rings)
+    bound = (size + 2) * MACHINE_EPS * np.bincount(rid, np.abs(left) + np.abs(right), n_rings)
     signs = np.sign(area2)
     for j in np.flatnonzero(np.abs(area2) <= bound):
         ring = xy[rid == j].tolist()

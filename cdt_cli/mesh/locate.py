@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cdt_cli.geometry.tolerances import BUCKET_GROWTH, LOCATE_BUCKET_MARGIN
 from cdt_cli.mesh._locate import Cells
 from cdt_cli.mesh.topology import Topology
 
@@ -100,13 +101,13 @@ class Locator:
         length = float((hi - lo).sum()) / extent if extent > 0 else 0.0
         if length * n > BOUNDARY_BUCKETS * len(edges):
             n = max(1, int(BOUNDARY_BUCKETS * len(edges) / length))
-        size = extent / n * (1 + 1e-9) if extent > 0 else 1.0
+        size = extent / n * (1 + BUCKET_GROWTH) if extent > 0 else 1.0
         nx = int(np.floor((bmax[0] - bmin[0]) / size)) + 1
         ny = int(np.floor((bmax[1] - bmin[1]) / size)) + 1
         # every float step below errs by far less than this margin, so a point of a cell is in
         # the widened range of its bucket row, and floor((x - origin) / size), monotone in x,
         # puts it in a listed bucket whatever its rounding
-        margin = 1e-6 * size + 16 * float(np.spacing(np.abs(edges).max()))
+        margin = LOCATE_BUCKET_MARGIN * size + 16 * float(np.spacing(np.abs(edges).max()))
         grid = (bmin, size, nx, ny, margin)
         row0 = _index(lo[:, 1] - margin, bmin[1], size, ny)
         rows = _index(hi[:, 1] + margin, bmin[1], size, ny) - row0 + 1

@@ -22,9 +22,14 @@ import numpy as np
 
 from libc.math cimport copysign, fabs, hypot, isfinite, sqrt, INFINITY
 
+from cdt_cli.geometry import tolerances as _tol
+
 # A new root must beat the envelope by this relative margin to replace it: ties are pruned,
 # which is exact (a tied point is reached at least as well by the piece already there).
-cdef double REL_TOL = 1e-12
+cdef double REL_TOL = _tol.ENVELOPE_REL_TOL
+cdef double NEWTON_STEP = _tol.NEWTON_STEP
+cdef double QUADRATIC_DEGENERATE = _tol.QUADRATIC_DEGENERATE
+cdef double DISCRIMINANT_SLACK = _tol.DISCRIMINANT_SLACK
 
 
 cdef double dist(const double* line, double t, double x, double y) noexcept nogil:
@@ -59,7 +64,7 @@ cdef double polish(
             break
         step = (gr + dr - gq - dq) / dh
         t -= step
-        if fabs(step) < 1e-16:
+        if fabs(step) < NEWTON_STEP:
             break
     return t
 
@@ -95,7 +100,7 @@ cdef int crossings(
         qa = m * m - k4 * a
         qb = 2.0 * m * n - k4 * bq
         qc = n * n - k4 * cq
-        if fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc)):
+        if fabs(qa) <= QUADRATIC_DEGENERATE * (fabs(qb) + fabs(qc)):
             if qb != 0.0:
                 cand[0] = -qc / qb
                 nc = 1
@@ -111,7 +116,7 @@ cdef int crossings(
                 else:
                     cand[0] = 0.0
                     nc = 1
-            elif disc > -1e-12 * qb * qb:
+            elif disc > -DISCRIMINANT_SLACK * qb * qb:
                 cand[0] = -qb / (2.0 * qa)
                 nc = 1
     span = hi - lo

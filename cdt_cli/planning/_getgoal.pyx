@@ -7,6 +7,7 @@ every goal, single or batched, and every pixel of the distance field, goes throu
 
 from libc.math cimport INFINITY, NAN, isfinite, sqrt
 
+from cdt_cli.geometry import tolerances as _tol
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
@@ -14,7 +15,7 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 # segment crosses its J wins: a bend at an interval's end that only rounding separates from a
 # straight path (a ray grazing an occluding corner, two pieces meeting where the ray crosses)
 # would put the returned path a rounding error off the true one.
-cdef double CLAMP = 1.0 + 1e-12
+cdef double CLAMP = 1.0 + _tol.CLAMP_PENALTY
 
 
 cdef class Planner(Cells):

@@ -16,12 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.tolerances import FIELD_REL_EPS
 from cdt_cli.parallel import for_row_bands
 from cdt_cli.planning._field import fill_rows
 
 # Pixel centres this close to a cell (in pixels, relative to the grid size) are candidates,
 # then decided exactly (``cdt_cli/planning/_field.pyx``).
-REL_EPS = 1e-9
+REL_EPS = FIELD_REL_EPS
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
+from cdt_cli.geometry.tolerances import EXIT_STEP, TURN_SIN
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import root_path
 
@@ -198,7 +199,7 @@ def _is_turn(row, last, goal, via, corners: set) -> bool:
             min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
         )
     cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
-    return abs(cross) > 1e-12 * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
+    return abs(cross) > TURN_SIN * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
 
 
 def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
@@ -223,7 +224,7 @@ def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
             best, best_exit = -1, s
             for c in cells:
                 exit_s = _exit(locator.edge_xy[topo.cell_ptr[c] : topo.cell_ptr[c + 1]], p, d)
-                if exit_s > best_exit + 1e-12:
+                if exit_s > best_exit + EXIT_STEP:
                     best, best_exit = c, exit_s
             if best < 0:
                 break

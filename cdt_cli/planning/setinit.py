@@ -29,15 +29,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.tolerances import MIN_CONE_WIDTH, WINDOW_MARGIN
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._setinit import propagate
 
-# Widening of propagated windows, in cutline parameter units.
-MARGIN = 1e-9
-# Cones narrower than this (relative cross product) are dropped: a zero-width window sees
-# nothing that the corner at its tip does not see once it is a root itself.
-MIN_WIDTH = 1e-14
+# Window widening and the narrowest cone propagated (geometry/tolerances.py says why).
+MARGIN = WINDOW_MARGIN
+MIN_WIDTH = MIN_CONE_WIDTH
 
 
 @dataclass
