@@ -1,7 +1,9 @@
 """Every bundled map: 200+ random goals answered exactly and collision-free on the raster.
 
-For each map in maps/tasks.json and the bundled real maps: the lengths equal the oracle's (on
-the same conservative polygons), every path starts at the start and ends at the goal, its
+For each map in maps/tasks.json and the bundled real maps: goals drawn in the raster's free
+pixels; on maps small enough for the oracle (fed the raster's free pixels, never the product's
+topology), the pixel-exact lengths equal its lengths and the simplified ones are never shorter;
+every path starts at the start and ends at the goal, its
 segments add up to the reported length, and it crosses no blocked pixel of the source raster.
 """
 
@@ -13,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import oracle
 import pytest
+import shapely
 from raster_check import path_crosses_blocked
 
 import cdt_cli
@@ -26,36 +29,29 @@ REAL = [
     "real/aws_small_house/map.yaml",
     "real/authors_thpp/MESS.png",
 ]
-# the brute-force oracle is quadratic in reflex vertices: skip it above this many
-ORACLE_MAX_REFLEX = 1500
+# the brute-force oracle is quadratic in reflex vertices: skip it on pixel-exact free space of
+# more vertices than this (about half of them reflex)
+ORACLE_MAX_VERTICES = 3000
 
 
-def random_free(m: cdt_cli.Map, n: int, seed: int) -> np.ndarray:
-    b = np.asarray(m.user_bounds)
+def random_free(m: cdt_cli.Map, occupied: np.ndarray, n: int, seed: int) -> np.ndarray:
+    """Random points of the raster's free pixels (read off the raster, not located by the
+    product), in the map's frame."""
     rng = np.random.default_rng(seed)
-    pts = rng.uniform(b[:2], b[2:], (n * 200, 2))
-    return pts[m.locate(pts) >= 0][:n]
+    rc = np.argwhere(~occupied)
+    pick = rc[rng.integers(0, len(rc), n)]
+    return m.to_user(pick[:, ::-1] + rng.uniform(0, 1, (n, 2)))
 
 
-def polygons_of(m: cdt_cli.Map):
-    import shapely
-
-    t = m.topology
-    polys = []
-    for k in range(t.n_components):
-        rings = [t.corners[t.ring(j)] for j in np.flatnonzero(t.ring_component == k)]
-        shells = [
-            r
-            for j, r in zip(np.flatnonzero(t.ring_component == k), rings, strict=True)
-            if not t.ring_is_hole[j]
-        ]
-        holes = [
-            r
-            for j, r in zip(np.flatnonzero(t.ring_component == k), rings, strict=True)
-            if t.ring_is_hole[j]
-        ]
-        polys.append(shapely.Polygon(shells[0], holes))
-    return polys
+def oracle_polygons(occupied: np.ndarray) -> list | None:
+    """The raster's free pixels as the oracle's polygons, or None where the oracle would take
+    too long (its cost is quadratic in reflex vertices)."""
+    runs = np.count_nonzero(np.diff(np.pad(~occupied, ((0, 0), (1, 1))).astype(np.int8), axis=1))
+    if runs > 2 * ORACLE_MAX_VERTICES:
+        return None
+    free = oracle.pixel_polygons(occupied)
+    simple = [shapely.simplify(p, 0) for p in free]
+    return free if shapely.get_num_coordinates(simple).sum() <= ORACLE_MAX_VERTICES else None
 
 
 def cases():
@@ -71,7 +67,7 @@ def cases():
 def test_bundled_map_paths(path, start, goals):
     m = cdt_cli.build_map(path)
     src = read_source(path)
-    pts = random_free(m, 201, seed=7)
+    pts = random_free(m, src.occupied, 201, seed=7)
     if start is None:
         start, pts = tuple(pts[0]), pts[1:]
     goals = np.vstack([np.asarray(goals, dtype=float).reshape(-1, 2), pts])
@@ -92,14 +88,20 @@ def test_bundled_map_paths(path, start, goals):
         # is that path converted once
         assert np.array_equal(m.to_user(r.local_path)[:-1], r.path[:-1])
         assert not path_crosses_blocked(src.occupied, r.local_path), (g.tolist(), r.path.tolist())
-    if int(m.topology.corner_reflex.sum()) <= ORACLE_MAX_REFLEX:
-        local = [tuple(p) for p in m.to_local(goals)]
-        want = oracle.shortest_lengths(polygons_of(m), tuple(m.to_local(start)), local)
-        want = want * m.unit
-        reach = np.isfinite(want)
-        assert np.array_equal(np.isfinite(d), reach)
-        assert np.all(d[reach] <= want[reach] * (1 + 1e-9))
-        np.testing.assert_allclose(d[reach], want[reach], rtol=1e-9)
+    # the oracle's free space: the raster's free pixels, exactly (``oracle.pixel_polygons``)
+    free = oracle_polygons(src.occupied)
+    if free is None:
+        return
+    # pixel-exact, the map's free space is the oracle's: the same lengths; simplified, it is a
+    # part of it (conservative): never shorter, and nothing reached that the oracle cannot reach
+    exact = cdt_cli.build_map(path, simplify=0).set_init(start).distances(goals)
+    local = [tuple(p) for p in m.to_local(goals)]
+    want = oracle.shortest_lengths(free, tuple(m.to_local(start)), local) * m.unit
+    reach = np.isfinite(want)
+    assert np.array_equal(np.isfinite(exact), reach)
+    np.testing.assert_allclose(exact[reach], want[reach], rtol=1e-9)
+    assert not np.any(np.isfinite(d) & ~reach)
+    assert np.all(d[reach & np.isfinite(d)] >= want[reach & np.isfinite(d)] * (1 - 1e-9))
 
 
 @pytest.mark.parametrize("name", ["cluttered", "trap"])

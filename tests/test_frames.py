@@ -101,7 +101,8 @@ def test_moved_and_scaled_polygon_maps_give_the_same_answers(tmp_path_factory, d
     moved = cdt_cli.build_map(write_free(tmp / "b.geojson", polys, s, shift))
     assert not move_rounds(polys, s, shift)
     to = lambda p: (p[0] * s + shift[0], p[1] * s + shift[1])  # noqa: E731
-    if base.locate([start])[0] < 0:  # the start rounded into an obstacle: in every frame
+    if not any(q.covers(shapely.Point(start)) for q in polys):  # rounded into an obstacle:
+        assert base.locate([start])[0] < 0  # so in every frame
         assert moved.locate([to(start)])[0] < 0
         return
     d0, reach0 = answers(base, start, goals)

@@ -22,19 +22,24 @@ REL = 1e-9
 
 
 def grid_map(seed: int, shape: tuple[int, int] = (80, 80)):
-    """A pixel-exact grid with 2% of its pixels blocked at random, and its polygons: many
-    small obstacles in the open, so many homotopy classes per cutline."""
+    """A pixel-exact map of a grid with 2% of its pixels blocked at random (many small obstacles
+    in the open, so many homotopy classes per cutline), the oracle's polygons of the grid's
+    free pixels, and the grid."""
     grid = np.random.default_rng(seed).random(shape) < 0.02
-    polys = free_space_from_mask(grid, simplify=0)
     h, w = shape
-    return Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity()), polys
+    m = Map(
+        topology=dissect(free_space_from_mask(grid, simplify=0), (0, 0, w, h)),
+        frame=Frame.identity(),
+    )
+    return m, oracle.pixel_polygons(grid), grid
 
 
-def free_corner_points(m: Map, n: int, seed: int) -> list[tuple[float, float]]:
-    """Random pixel centres in free space."""
-    b = np.asarray(m.user_bounds)
-    pts = np.floor(np.random.default_rng(seed).uniform(b[:2], b[2:], (50 * n, 2))) + 0.5
-    return [tuple(p) for p in pts[m.locate(pts) >= 0][:n]]
+def free_corner_points(grid: np.ndarray, n: int, seed: int) -> list[tuple[float, float]]:
+    """Random centres of free pixels (read off the grid, not located by the product)."""
+    h, w = grid.shape
+    rc = np.random.default_rng(seed).integers(0, [h, w], (50 * n, 2))
+    rc = rc[~grid[rc[:, 0], rc[:, 1]]][:n]
+    return [(c + 0.5, r + 0.5) for r, c in rc.tolist()]
 
 
 def envelope_points(m: Map, init, every: int) -> tuple[np.ndarray, np.ndarray]:
@@ -55,8 +60,8 @@ def envelope_points(m: Map, init, every: int) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_envelope_pieces_are_real_paths_and_answers_are_the_oracles(seed):
-    m, polys = grid_map(seed)
-    start = free_corner_points(m, 1, seed)[0]
+    m, polys, grid = grid_map(seed)
+    start = free_corner_points(grid, 1, seed)[0]
     init = m.set_init(start)
     a = init.arrays
     n_cut = len(m.topology.cutlines)
@@ -76,9 +81,9 @@ def test_envelope_pieces_are_real_paths_and_answers_are_the_oracles(seed):
 
 
 def test_several_starts_give_the_minimum_of_single_starts():
-    m, _ = grid_map(2)
-    starts = free_corner_points(m, 3, seed=5)
-    goals = np.asarray(free_corner_points(m, 300, seed=6))
+    m, _, grid = grid_map(2)
+    starts = free_corner_points(grid, 3, seed=5)
+    goals = np.asarray(free_corner_points(grid, 300, seed=6))
     many = m.set_init_sources(starts)
     singles = np.min([m.set_init(s).distances(goals) for s in starts], axis=0)
     np.testing.assert_allclose(many.distances(goals), singles, rtol=1e-12)
