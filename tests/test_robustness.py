@@ -26,7 +26,6 @@ from raster_check import path_crosses_blocked
 from cdt_cli.api import build_map, load_init, load_map
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.occupancy import close_blocked
-from cdt_cli.geometry.polygons import free_space_from_mask
 from cdt_cli.io import cdtinit, cdtmap
 from cdt_cli.io.container import Document, encode_document
 from cdt_cli.io.readers import read_source
@@ -107,14 +106,15 @@ def test_closed_map_plans_conservatively_on_the_original_raster(tmp_path):
 
 def test_speckle_without_close_matches_the_oracle(tmp_path):
     png = _png(tmp_path / "speckle.png", _speckle(48, 3, density=0.04))
-    m = build_map(png)
-    polys = free_space_from_mask(read_source(png).occupied, simplify=1.0)
+    m = build_map(png, simplify=0)
+    # the oracle's free space is the raster's free pixels, and the points are drawn in it
+    polys = oracle.pixel_polygons(read_source(png).occupied)
     big = max(polys, key=lambda p: p.area)
     rng = np.random.default_rng(5)
     pts = []
     while len(pts) < 6:
         p = rng.uniform(0, 48, 2)
-        if big.contains(shapely.Point(p)) and m.locate(p[None])[0] >= 0:
+        if big.contains(shapely.Point(p)):
             pts.append(tuple(p))
     init = m.set_init(pts[0])
     want = oracle.shortest_lengths(polys, pts[0], pts[1:])
