@@ -38,7 +38,7 @@ cdef extern from *:
        the largest is about 2^500: then no product overflows, and none of the error terms
        underflows unless a nonzero input is below 2^-485 after scaling (some 290 orders of
        magnitude under the largest); for those it answers 2 (not decided). */
-    static int cdt_orient_exact(double ax, double ay, double bx, double by, double px,
+    static __attribute__((noinline)) int cdt_orient_exact(double ax, double ay, double bx, double by, double px,
                                 double py) {
         double v[6] = {ax, ay, bx, by, px, py};
         double big = 0.0;
@@ -124,6 +124,21 @@ cdef inline int orient(
     double ax, double ay, double bx, double by, double px, double py
 ) noexcept nogil:
     """Exact sign of (a - p) x (b - p): +1 p left of a -> b, -1 right, 0 on the line."""
+    cdef double left = (ax - px) * (by - py)
+    cdef double right = (ay - py) * (bx - px)
+    cdef double det = left - right
+    cdef double bound = ERRBOUND * (fabs(left) + fabs(right))
+    if det > bound:  # the float filter decides nearly every call: keep that path small
+        return 1
+    if det < -bound:
+        return -1
+    return orient_unsure(ax, ay, bx, by, px, py)
+
+
+cdef inline int orient_unsure(
+    double ax, double ay, double bx, double by, double px, double py
+) noexcept nogil:
+    """``orient`` where the float filter cannot tell."""
     cdef int s = orient_filter(ax, ay, bx, by, px, py)
     if s != UNSURE:
         return s

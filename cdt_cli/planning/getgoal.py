@@ -137,22 +137,18 @@ def _on_cutline(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def _cell_sides(topo: Topology) -> np.ndarray:
-    """(E, 2) int8: the side of cutline a -> b that each of its two cells lies on, exactly (the
-    orientation of a cell's corners off the line: in a convex cell they all agree)."""
-    a = topo.corners[topo.cutlines[:, 0]]
-    b = topo.corners[topo.cutlines[:, 1]]
+    """(E, 2) int8: the side of cutline a -> b that each of its two cells lies on (+1 left),
+    from the topology alone, so exactly: a cell is counter-clockwise, so it lies left of the
+    cutline when its boundary runs a -> b along it, right when b -> a."""
     counts = np.diff(topo.cell_ptr)
+    edge = np.flatnonzero(topo.cell_edge_cutline >= 0)
+    cut = topo.cell_edge_cutline[edge]
+    cell = np.repeat(np.arange(topo.n_cells), counts)[edge]
+    starts_at_a = np.all(
+        topo.corners[topo.cell_corners[edge]] == topo.corners[topo.cutlines[cut, 0]], axis=1
+    )
     out = np.zeros(topo.cutline_cells.shape, np.int8)
-    for k in (0, 1):
-        cell = topo.cutline_cells[:, k]
-        n = counts[cell]
-        first = np.cumsum(n) - n
-        cut = np.repeat(np.arange(len(cell)), n)
-        v = topo.corners[
-            topo.cell_corners[np.repeat(topo.cell_ptr[cell] - first, n) + np.arange(n.sum())]
-        ]
-        s = orient_signs(a[cut, 0], a[cut, 1], b[cut, 0], b[cut, 1], v[:, 0], v[:, 1])
-        out[:, k] = np.maximum.reduceat(s, first) + np.minimum.reduceat(s, first)
+    out[cut, (topo.cutline_cells[cut, 1] == cell).astype(np.intp)] = np.where(starts_at_a, 1, -1)
     return out
 
 
