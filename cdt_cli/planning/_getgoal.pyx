@@ -10,6 +10,7 @@ from libc.math cimport INFINITY, NAN, isfinite, sqrt
 from cpython.exc cimport PyErr_CheckSignals
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry import tolerances as _tol
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
@@ -21,7 +22,7 @@ cdef enum:
 # segment crosses its J wins: a bend at an interval's end that only rounding separates from a
 # straight path (a ray grazing an occluding corner, two pieces meeting where the ray crosses)
 # would put the returned path a rounding error off the true one.
-cdef double CLAMP = 1.0 + 1e-12
+cdef double CLAMP = 1.0 + _tol.CLAMP_PENALTY
 
 
 cdef class Planner(Cells):

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
+from cdt_cli.geometry.tolerances import EXIT_STEP, TURN_SIN
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import root_path
 
@@ -84,18 +85,15 @@ def build_candidates(
     cut_of = np.repeat(np.arange(topo.n_cutlines), counts)
     a = topo.corners[topo.cutlines[cut_of, 0]]
     b = topo.corners[topo.cutlines[cut_of, 1]]
-    d = b - a
     pa, pb = _on_cutline(a, b, piece_t[:, :1]), _on_cutline(a, b, piece_t[:, 1:2])
     rxy = root_xy[piece_root]
     # which side of its cutline a root is on, exactly: a root a hair off the cutline's line
     # (a start 1e-20 from a corner) is still strictly on one side
     side_r = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], rxy[:, 0], rxy[:, 1])
-    cell_mid = _cell_centroids(topo)
+    cell_side = _cell_sides(topo)
     for k in (0, 1):
         cell = topo.cutline_cells[cut_of, k]
-        m = cell_mid[cell]
-        side_c = np.sign(d[:, 0] * (m[:, 1] - a[:, 1]) - d[:, 1] * (m[:, 0] - a[:, 0]))
-        far = side_r * side_c < 0
+        far = side_r * cell_side[cut_of, k] < 0
         rows_cell.append(cell[far])
         rows.append(np.column_stack([rxy[far], g[piece_root[far]], pa[far], pb[far]]))
         roots.append(piece_root[far])
@@ -138,13 +136,20 @@ def _on_cutline(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.where((1 - t) * reach <= ulps, b, p)
 
 
-def _cell_centroids(topo: Topology) -> np.ndarray:
-    """A point strictly inside each convex cell (vertex mean)."""
+def _cell_sides(topo: Topology) -> np.ndarray:
+    """(E, 2) int8: the side of cutline a -> b that each of its two cells lies on (+1 left),
+    from the topology alone, so exactly: a cell is counter-clockwise, so it lies left of the
+    cutline when its boundary runs a -> b along it, right when b -> a."""
     counts = np.diff(topo.cell_ptr)
-    cell_of = np.repeat(np.arange(topo.n_cells), counts)
-    s = np.zeros((topo.n_cells, 2))
-    np.add.at(s, cell_of, topo.corners[topo.cell_corners])
-    return s / counts[:, None]
+    edge = np.flatnonzero(topo.cell_edge_cutline >= 0)
+    cut = topo.cell_edge_cutline[edge]
+    cell = np.repeat(np.arange(topo.n_cells), counts)[edge]
+    starts_at_a = np.all(
+        topo.corners[topo.cell_corners[edge]] == topo.corners[topo.cutlines[cut, 0]], axis=1
+    )
+    out = np.zeros(topo.cutline_cells.shape, np.int8)
+    out[cut, (topo.cutline_cells[cut, 1] == cell).astype(np.intp)] = np.where(starts_at_a, 1, -1)
+    return out
 
 
 def trace_path(
@@ -190,7 +195,7 @@ def _is_turn(row, last, goal, via, corners: set) -> bool:
             min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
         )
     cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
-    return abs(cross) > 1e-12 * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
+    return abs(cross) > TURN_SIN * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
 
 
 def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
@@ -215,7 +220,7 @@ def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
             best, best_exit = -1, s
             for c in cells:
                 exit_s = _exit(locator.edge_xy[topo.cell_ptr[c] : topo.cell_ptr[c + 1]], p, d)
-                if exit_s > best_exit + 1e-12:
+                if exit_s > best_exit + EXIT_STEP:
                     best, best_exit = c, exit_s
             if best < 0:
                 break
