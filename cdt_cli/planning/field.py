@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.frame import Frame
 from cdt_cli.parallel import for_row_bands
 from cdt_cli.planning._field import fill_rows
 
@@ -27,11 +28,25 @@ REL_EPS = 1e-9
 @dataclass(frozen=True)
 class Grid:
     """Pixel centres ``origin + (c + 0.5, r + 0.5) * step`` in the map's local frame (a
-    raster's pixel frame)."""
+    raster's pixel frame).
+
+    With ``frame`` (the map's), the grid is documented in the map's frame instead: its outer
+    corner is ``frame.to_frame(origin)`` and its step ``frame.scale * step``, each rounded
+    once, and the centres are that documented centre taken into the local frame as a goal
+    is (``Frame.to_pixel``), so a pixel's value is ``get_goal`` at its documented centre bit
+    for bit."""
 
     origin: tuple[float, float]
     step: float  # source pixels per grid pixel
     shape: tuple[int, int]  # (rows, cols)
+    frame: Frame | None = None
+
+    def corner_and_step(self) -> tuple[np.ndarray, np.ndarray]:
+        """The map-frame corner of pixel [0, 0] and the signed map units per column and row."""
+        if self.frame is None:
+            return np.asarray(self.origin, np.float64), np.full(2, float(self.step))
+        corner = self.frame.to_frame(np.asarray(self.origin, np.float64))
+        return corner, np.asarray(self.frame.scale, np.float64) * self.step
 
 
 def map_grid(m, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> Grid:
@@ -55,7 +70,7 @@ def map_grid(m, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> 
     rows, cols = max(1, round(h * scale)), max(1, round(w * scale))
     if rows * cols > 2**31:
         raise CdtError(f"a {rows} x {cols} field is too large (lower --scale)")
-    return Grid(origin, step, (rows, cols))
+    return Grid(origin, step, (rows, cols), m.frame)
 
 
 def distance_field(
@@ -77,22 +92,26 @@ def field_georef(m, grid: Grid) -> dict:
     ``origin``: the map-frame point of pixel [0, 0]'s outer corner; ``step``: signed map units
     per column (x) and per row (y; negative in a world frame, whose y points up).
     """
-    o = np.asarray(grid.origin, np.float64)
-    corner, right, down = m.to_user(np.array([o, o + (grid.step, 0.0), o + (0.0, grid.step)]))
+    corner, step = grid.corner_and_step()
     return {
         "origin": corner.tolist(),
-        "step": [float(right[0] - corner[0]), float(down[1] - corner[1])],
+        "step": step.tolist(),
         "shape": list(grid.shape),
         "frame": m.frame.to_dict(),
     }
 
 
 def grid_centres(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """Local-frame x of every grid column and y of every grid row."""
+    """Local-frame x of every grid column and y of every grid row (of the documented centres
+    when the grid has a frame)."""
     rows, cols = grid.shape
-    u = grid.origin[0] + (np.arange(cols) + 0.5) * grid.step
-    v = grid.origin[1] + (np.arange(rows) + 0.5) * grid.step
-    return u, v
+    corner, step = grid.corner_and_step()
+    u = corner[0] + (np.arange(cols) + 0.5) * step[0]
+    v = corner[1] + (np.arange(rows) + 0.5) * step[1]
+    if grid.frame is None:
+        return u, v
+    fo, fs = grid.frame.origin, grid.frame.scale
+    return (u - fo[0]) / fs[0], (v - fo[1]) / fs[1]  # Frame.to_pixel, axis by axis
 
 
 def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
