@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from cdt_cli.budget import DEFAULT_MAX_VERTICES
-from cdt_cli.errors import CdtError, FileFormatError
+from cdt_cli.errors import CdtError, FileFormatError, point_text
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.io import cdtinit
 from cdt_cli.io.cdtmap import check_map_meta, load_locator_arrays
@@ -95,13 +95,40 @@ class Map:
             self._locator = Locator.build(self.topology)
         return self._locator
 
+    @property
+    def crs(self):
+        """The map's CRS (``cdt_cli.io.crs.MapCrs``), or None for plane coordinates."""
+        from cdt_cli.io.crs import map_crs
+
+        return map_crs(self.meta.get("crs"))
+
+    @property
+    def _projection(self):
+        """The map's CRS when it is geographic (planned in a local projection), else None."""
+        if "planning" not in (self.meta.get("crs") or {}):
+            return None
+        return self.crs
+
     def to_local(self, points) -> np.ndarray:
         """Map-frame points (N, 2) -> the local frame the topology is stored and planned in."""
-        return self.frame.to_pixel(points)
+        proj = self._projection
+        return self.frame.to_pixel(points if proj is None else proj.forward(points))
 
     def to_user(self, points) -> np.ndarray:
         """Local-frame points (N, 2) (topology coordinates) -> the map's frame."""
-        return self.frame.to_frame(points)
+        proj = self._projection
+        return (
+            self.frame.to_frame(points)
+            if proj is None
+            else proj.inverse(self.frame.to_frame(points))
+        )
+
+    def point_to_local(self, x: float, y: float) -> tuple[float, float]:
+        """``to_local`` of one point (in plain Python where the map has no projection)."""
+        if self._projection is None:
+            return self.frame.point_to_pixel(x, y)
+        lx, ly = self.to_local(np.array([x, y], np.float64)).tolist()
+        return lx, ly
 
     @property
     def unit(self) -> float:
@@ -109,9 +136,17 @@ class Map:
         return abs(self.frame.scale[0])
 
     @property
+    def units(self) -> str:
+        """What the map's lengths are in: "px", "m", a projected CRS's unit, or "map units"."""
+        if self.crs is not None:
+            return self.crs.unit
+        return {"world": "m", "geojson": "map units"}.get(self.frame.name, "px")
+
+    @property
     def user_bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) of the map domain in the map's frame."""
-        b = self.to_user(np.asarray(self.topology.bounds, np.float64).reshape(2, 2))
+        x0, y0, x1, y1 = self.topology.bounds
+        b = self.to_user(np.array([[x0, y0], [x1, y1], [x0, y1], [x1, y0]], np.float64))
         lo, hi = b.min(axis=0), b.max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
@@ -167,7 +202,7 @@ class Map:
             x, y = self.to_user(q + (centre - q) * 2.0**-k)
             if self.locate([(x, y)])[0] >= 0:
                 return float(x), float(y)
-        raise CdtError(f"no free point found near ({point[0]:g}, {point[1]:g})")
+        raise CdtError(f"no free point found near {point_text(point)}")
 
     def describe_point(self, point: tuple[float, float]) -> str | None:
         """Why a point is not free ("outside the map", "inside an obstacle"), or None."""
@@ -178,7 +213,10 @@ class Map:
             return None
         xmin, ymin, xmax, ymax = self.user_bounds
         if not (xmin <= x <= xmax and ymin <= y <= ymax):
-            return f"outside the map (x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}])"
+            return (
+                f"outside the map (x in [{xmin:.12g}, {xmax:.12g}], "
+                f"y in [{ymin:.12g}, {ymax:.12g}])"
+            )
         return "inside an obstacle"
 
     def set_init(self, start, *, snap: bool = False) -> Init:
@@ -195,7 +233,7 @@ class Map:
         why = self.describe_point(start)
         if why is not None:
             if not snap or why == "not a finite point":
-                raise CdtError(f"start ({start[0]:g}, {start[1]:g}) is {why}")
+                raise CdtError(f"start {point_text(start)} is {why}")
             moved, start = start, self.snap(start)
         if self._graph is None:
             self._graph = CellGraph.build(self.topology)
@@ -235,7 +273,7 @@ class Map:
         for k, p in enumerate(given):
             why = self.describe_point(p)
             if why is not None and (not snap or why == "not a finite point"):
-                raise CdtError(f"start {k} ({p[0]:g}, {p[1]:g}) is {why}")
+                raise CdtError(f"start {k} {point_text(p)} is {why}")
             points.append(p if why is None else self.snap(p))
             if why is not None:
                 moved[k] = list(p)
@@ -407,7 +445,7 @@ class Init:
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
         """GetGoal: the globally optimal path to one goal."""
         goal = _point(goal, "goal")
-        x, y = self.map.frame.point_to_pixel(*goal)
+        x, y = self.map.point_to_local(*goal)
         length, row, qx, qy = self.planner.answer_one(x, y)
         if row < 0:
             if not self.map.locator.locate_one(x, y):
@@ -453,7 +491,7 @@ class Init:
                 pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
                 local[i] = self.map.to_local(pts[i])
             else:
-                errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
+                errors[i] = f"goal {point_text(pts[i])} is {why}"
         length, row, via = self._answer(local)
         length *= self.map.unit
         out = []
@@ -508,13 +546,16 @@ def build_map(
     close: int = 0,
     max_pixels: int = DEFAULT_MAX_PIXELS,
     max_vertices: int = DEFAULT_MAX_VERTICES,
+    crs: str | None = None,
     progress=None,
 ) -> Map:
     """build-map: read a map file and build its convex-dissection topology graph.
 
     ``close``: closing radius in pixels that merges speckle (rasters only); ``max_pixels``:
     rasters with more pixels are refused before they are decoded; ``max_vertices``: maps whose
-    free space has more vertices are refused once they are counted (``cdt_cli.budget``).
+    free space has more vertices are refused once they are counted (``cdt_cli.budget``);
+    ``crs``: a GeoJSON map's CRS ("EPSG:32629", "lonlat", "planar", ...; default the file's
+    ``crs`` member, else plane coordinates), see ``cdt_cli.io.crs``.
     """
     from cdt_cli.build import build_topology, summary
     from cdt_cli.io.readers import read_source
@@ -533,6 +574,7 @@ def build_map(
         frame=frame,
         close=close,
         max_pixels=max_pixels,
+        crs=crs,
     )
     t_read = time.perf_counter() - t0
     method = method or DEFAULT_METHOD
@@ -562,6 +604,10 @@ def build_map(
         "seconds": times,
         "raster_shape": list(src.occupied.shape) if src.occupied is not None else None,
     }
+    if src.crs is not None:
+        meta["crs"] = src.crs
+    if src.notes:
+        meta["notes"] = list(src.notes)
     return Map(topology=topo, frame=local, meta=meta, _locator=loc)
 
 
@@ -575,6 +621,9 @@ def load_map(path: str | os.PathLike) -> Map:
     try:
         frame = Frame.from_dict(meta.get("frame", {}))
         check_map_meta(frame.origin + frame.scale, meta.get("raster_shape"))
+        from cdt_cli.io.crs import map_crs
+
+        map_crs(meta.get("crs"))
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
     locator = Locator.from_arrays(stored, topo) if stored is not None else None

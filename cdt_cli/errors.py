@@ -44,3 +44,9 @@ def shown(name: object, limit: int = 120) -> str:
         return text
     half = (limit - 5) // 2
     return f"{text[:half]}[...]{text[-half:]}"
+
+
+def point_text(p) -> str:
+    """A point for a message or legend: 12 significant digits, enough to tell two points a
+    hundredth of a millimetre apart at UTM (5e6 m) or 1e-6 m apart in lon/lat."""
+    return f"({p[0]:.12g}, {p[1]:.12g})"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -40,12 +41,27 @@ def build_map(
         "write": time.perf_counter() - t1,
         "total": time.perf_counter() - t0,
     }
+    for note in m.meta.get("notes", ()):
+        if not quiet:
+            print(f"cdt: note: {note}", file=sys.stderr)
+    units = m.units
+    params = m.meta["params"]
     if json_out:
         print_json(
-            {"output": str(output), **m.meta["summary"], "seconds": seconds, "frame": m.frame.name}
+            {
+                "output": str(output),
+                **m.meta["summary"],
+                "seconds": seconds,
+                "frame": m.frame.name,
+                "crs": m.crs.name if m.crs else None,
+                "units": units,
+                "inflate": params["inflate"],
+                "simplify": params["simplify"],
+            }
         )
         return
     s = m.meta["summary"]
+    simplify_units = "px" if m.meta.get("raster_shape") else units
     print_table(
         f"{output}: {s['cells']} convex cells, {s['cutlines']} cutlines",
         [
@@ -54,6 +70,9 @@ def build_map(
             ("vertices", s["vertices"]),
             ("reflex vertices", s["reflex_vertices"]),
             ("frame", m.frame.name),
+            *((("crs", m.crs.describe()),) if m.crs else ()),
+            ("inflate (robot radius)", f"{params['inflate']:.12g} {units}"),
+            ("simplify", f"{params['simplify']:.12g} {simplify_units}"),
             *((f"time {k} (ms)", round(v * 1e3, 1)) for k, v in seconds.items()),
         ],
     )

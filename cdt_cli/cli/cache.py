@@ -10,6 +10,7 @@ import typer
 
 from cdt_cli.cli.options import print_json
 from cdt_cli.cli.params import JSON, CdtCommand, CdtGroup
+from cdt_cli.errors import point_text
 
 CACHE_DIR = typer.Option(
     None,
@@ -65,7 +66,7 @@ def cache_list(cache_dir: Path | None = CACHE_DIR, json_out: bool = JSON) -> Non
     print(f"{root}: {_maps(len(entries))}, {human_size(total)}")
     for e in entries:
         name = Path(e["input"]).name if e["input"] else "?"
-        starts = ", ".join(f"({s[0]:g}, {s[1]:g})" for s in e["starts"] if s) or "none"
+        starts = ", ".join(point_text(s) for s in e["starts"] if s) or "none"
         print(
             f"  {name}  [{_options_text(e['options'])}]  {human_size(e['size_bytes'])}  "
             f"built {human_age(e['age_seconds'])}, last used {human_age(e['last_used_seconds'])}"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from cdt_cli.errors import point_text
+
 
 def write_classes(init, goals, in_class: str | None, alternatives: int | None, writer, outcome):
     """Write the class paths for each goal, noting each answer in ``outcome`` (exit code).
@@ -23,9 +25,7 @@ def write_classes(init, goals, in_class: str | None, alternatives: int | None, w
     for goal in goals:
         why = init.map.describe_point(goal)
         if why is not None:
-            rows = [
-                GoalResult(goal, False, math.inf, None, f"goal ({goal[0]:g}, {goal[1]:g}) is {why}")
-            ]
+            rows = [GoalResult(goal, False, math.inf, None, f"goal {point_text(goal)} is {why}")]
         elif walk is not None:
             rows = [init.map.shortest_in_class(init.start, goal, walk)]
         else:

@@ -8,6 +8,7 @@ import typer
 
 from cdt_cli.cli.options import print_json, print_table
 from cdt_cli.cli.params import JSON
+from cdt_cli.errors import point_text
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.io.cdtmap import VERSION
 
@@ -35,7 +36,7 @@ def info(
             "candidates": len(a["cand_table"]),
             "stats": doc.meta.get("stats", {}),
         }
-        title = f"{file}: SetInit for start ({d['start'][0]:g}, {d['start'][1]:g})"
+        title = f"{file}: SetInit for start {point_text(d['start'])}"
     else:
         from cdt_cli.api import load_map
 

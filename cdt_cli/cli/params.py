@@ -302,6 +302,16 @@ BUILD_OPTIONS: dict[str, tuple[type, object]] = {
         FrameName | None,
         typer.Option(None, help="Coordinates of a ROS map: world (default) or pixel."),
     ),
+    "crs": (
+        str | None,
+        typer.Option(
+            None,
+            metavar="CRS",
+            help="CRS of a GeoJSON map's coordinates: EPSG:32629, lonlat (RFC 7946 WGS84), "
+            "any CRS PROJ knows, or planar (default: the file's crs member, else planar). "
+            "Lon/lat is planned in metres.",
+        ),
+    ),
     "method": (
         Method | None,
         typer.Option(

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cdt_cli import __version__
-from cdt_cli.errors import CdtError, FileFormatError, shown
+from cdt_cli.errors import CdtError, FileFormatError, point_text, shown
 from cdt_cli.io import cdtinit, cdtmap
 from cdt_cli.io.container import atomic_write_bytes
 
@@ -292,10 +292,10 @@ def fill(
         if m is None:
             _say(progress, f"building the map of {Path(source).name} (not in the cache)")
             m = api.build_map(source, progress=progress, **options)
-        _say(progress, f"SetInit for start ({start[0]:g}, {start[1]:g}) (not in the cache)")
+        _say(progress, f"SetInit for start {point_text(start)} (not in the cache)")
         init = m.set_init(start, snap=snap)
         if "snapped_from" in init.stats:
-            _say(progress, f"start is not free; snapped to ({init.start[0]:g}, {init.start[1]:g})")
+            _say(progress, f"start is not free; snapped to {point_text(init.start)}")
         if m.path != str(entry.map_file):
             m.save(entry.map_file)
             _private(entry.map_file)

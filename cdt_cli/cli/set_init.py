@@ -14,6 +14,7 @@ import typer
 
 from cdt_cli.cli.options import output_path, print_json, print_table, progress_printer
 from cdt_cli.cli.params import JSON, QUIET, flag, output_option, point_option
+from cdt_cli.errors import point_text
 
 
 def set_init(
@@ -67,7 +68,7 @@ def set_init(
     if json_out:
         print_json(summary)
         return
-    where = ", ".join(f"({x:g}, {y:g})" for x, y in starts)
+    where = ", ".join(point_text(p) for p in starts)
     print_table(
         f"{output}: {'start' if len(starts) == 1 else f'{len(starts)} sources'} {where}",
         [
@@ -88,5 +89,6 @@ def _say_snapped(moved, init) -> None:
     for k, (x, y) in items:
         nx, ny = init.starts[int(k)].tolist()
         print(
-            f"cdt: start ({x:g}, {y:g}) is not free; snapped to ({nx:g}, {ny:g})", file=sys.stderr
+            f"cdt: start {point_text((x, y))} is not free; snapped to {point_text((nx, ny))}",
+            file=sys.stderr,
         )

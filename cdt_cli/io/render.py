@@ -17,12 +17,12 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
+from cdt_cli.errors import point_text
 from cdt_cli.io.container import atomic_write_bytes
 from cdt_cli.mesh.topology import Topology
 
 if TYPE_CHECKING:
     from cdt_cli.api import GoalResult, Init
-    from cdt_cli.geometry.frame import Frame
 
 Colour = tuple[int, int, int]  # BGR
 
@@ -382,12 +382,6 @@ def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> n
     return np.vstack([image, strip])
 
 
-def frame_units(frame: Frame | None) -> str:
-    """What a map-frame length is measured in, for captions."""
-    name = getattr(frame, "name", "pixel")
-    return {"world": "m", "geojson": "map units"}.get(name, "pixels")
-
-
 def add_legend(image: np.ndarray, entries: Sequence[tuple[str, Colour | None]]) -> np.ndarray:
     """A copy of ``image`` with a light strip below it: a swatch (if any) and text per entry."""
     w = image.shape[1]
@@ -516,16 +510,12 @@ def plan_canvas(
     )
 
 
-def _point_text(xy: Sequence[float]) -> str:
-    return f"({xy[0]:.4g}, {xy[1]:.4g})"
-
-
 def _start_text(init: Init) -> str:
     """The legend's start entry: the start, or the sources of a several-start init."""
     starts = init.starts
     if len(starts) == 1:
-        return f"start {_point_text(init.start)}"
-    shown = ", ".join(_point_text(p) for p in starts[:3].tolist())
+        return f"start {point_text(init.start)}"
+    shown = ", ".join(point_text(p) for p in starts[:3].tolist())
     return f"{len(starts)} sources {shown}{', ...' if len(starts) > 3 else ''}"
 
 
@@ -565,21 +555,21 @@ def render_plan(
         draw_start(canvas, start)
     if plain:
         image = canvas.image
-        return image if bar is None else add_colour_bar(image, *bar, frame_units(init.map.frame))
+        return image if bar is None else add_colour_bar(image, *bar, init.map.units)
     entries += [
         (_start_text(init), START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
     ]
     for r in goals[:6]:
         what = f"length {r.length:.6g}" if r.reachable else "unreachable"
-        entries.append((f"goal {_point_text(r.goal)}: {what}", GOAL))
+        entries.append((f"goal {point_text(r.goal)}: {what}", GOAL))
     if len(goals) > 6:
         entries.append((f"... and {len(goals) - 6} more goals", None))
     if unreached:
         entries.append(("free, not reachable", FREE))
     image = add_legend(canvas.image, entries)
     if bar is not None:
-        image = add_colour_bar(image, *bar, frame_units(init.map.frame))
+        image = add_colour_bar(image, *bar, init.map.units)
     return image
 
 
@@ -605,7 +595,7 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))
     image = add_legend(canvas.image, entries)
-    return add_colour_bar(image, *bar, frame_units(m.frame))
+    return add_colour_bar(image, *bar, m.units)
 
 
 def write_png(path: str | Path, image: np.ndarray) -> None:

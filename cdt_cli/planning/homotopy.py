@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, point_text
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 
@@ -282,7 +282,7 @@ def map_shortest_in_class(m, start: Point, goal: Point, encoding) -> ClassPath:
     for what, p in (("start", start), ("goal", goal)):
         why = m.describe_point(p)
         if why is not None:
-            raise CdtError(f"{what} ({p[0]:g}, {p[1]:g}) is {why}")
+            raise CdtError(f"{what} {point_text(p)} is {why}")
     _, path, red = shortest_in_class(
         graph_of(m), m.locator, _local(m, start), _local(m, goal), walk
     )
@@ -293,7 +293,7 @@ def map_alternatives(m, start: Point, goal: Point, k: int) -> list[ClassPath]:
     """``Init.alternatives``: the k shortest classes from ``start`` to ``goal`` (map frame)."""
     why = m.describe_point(goal)
     if why is not None:
-        raise CdtError(f"goal ({goal[0]:g}, {goal[1]:g}) is {why}")
+        raise CdtError(f"goal {point_text(goal)} is {why}")
     found = alternatives(
         graph_of(m),
         m.locator,

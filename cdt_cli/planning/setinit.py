@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, point_text
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._setinit import propagate
@@ -131,7 +131,7 @@ def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts)
             raise CdtError(f"start ({sx}, {sy}) is not a finite point")
         found = locator.cells_at((sx, sy))
         if not found:
-            raise CdtError(f"start ({sx:g}, {sy:g}) is not in free space")
+            raise CdtError(f"start {point_text((sx, sy))} is not in free space")
         cells.append(list(found))
     xy = np.vstack([graph.xy[:-1], pts])
     start_ptr = np.cumsum([0] + [len(c) for c in cells]).astype(np.int64)

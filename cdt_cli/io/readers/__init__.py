@@ -56,6 +56,8 @@ class Source:
     params: dict  # resolved options that change the result
     path: str
     kind: str  # "image" | "ros" | "movingai" | "geojson"
+    crs: dict | None = None  # ``cdt_cli.io.crs.MapCrs.to_dict()``; free_space is then planned
+    notes: tuple[str, ...] = ()  # one-line remarks for the user (Z coordinates dropped, ...)
 
 
 def read_source(
@@ -68,6 +70,7 @@ def read_source(
     frame: str | None = None,
     close: int = 0,
     max_pixels: int = DEFAULT_MAX_PIXELS,
+    crs: str | None = None,
 ) -> Source:
     """Read any supported map. Options left as None take the file's (or the default) values.
 
@@ -75,6 +78,7 @@ def read_source(
     (ROS maps; world is their default), a GeoJSON map is always in its own coordinates.
     ``close`` (pixels, rasters only) closes the blocked mask with a disc to merge speckle;
     a raster above ``max_pixels`` pixels is refused before its pixels are decoded.
+    ``crs`` names a GeoJSON map's CRS (``cdt_cli.io.crs``), over the file's ``crs`` member.
     """
     from cdt_cli.geometry.occupancy import check_close
     from cdt_cli.io.readers.image import check_max_pixels
@@ -101,8 +105,10 @@ def read_source(
         kind = detect_kind(p, data)
         if close and kind == "geojson":
             raise CdtError("--close applies to raster maps, not to GeoJSON maps")
+        if crs is not None and kind != "geojson":
+            raise CdtError("--crs applies to GeoJSON maps (a raster's frame is its own)")
         options = {"occupied_thresh": occupied_thresh, "free_thresh": free_thresh, "negate": negate}
-        source = _read_kind(kind, p, data, unknown, frame, max_pixels, options)
+        source = _read_kind(kind, p, data, unknown, frame, max_pixels, options, crs)
         if close:
             source = _closed(source, close)
     except CdtError as e:
@@ -182,6 +188,7 @@ def _read_kind(
     frame: str | None,
     max_pixels: int,
     options: dict,
+    crs: str | None = None,
 ) -> Source:
     if kind == "image":
         from cdt_cli.io.readers.image import read_image
@@ -200,7 +207,7 @@ def _read_kind(
         return read_movingai(p, data, unknown=unknown, frame=frame, max_pixels=max_pixels)
     from cdt_cli.io.readers.geojson import read_geojson
 
-    return read_geojson(p, data, frame=frame)
+    return read_geojson(p, data, frame=frame, crs=crs)
 
 
 def _closed(source: Source, radius: int) -> Source:

@@ -173,7 +173,19 @@ def free_space_of(doc: Any) -> MultiPolygon:
     return result
 
 
-def read_geojson(path: Path, data: bytes, *, frame: str | None) -> Source:
+def _has_z(doc: Any) -> bool:
+    """Whether the first position of some feature carries a third (altitude) coordinate."""
+    for f in doc.get("features") or ():
+        geometry = f.get("geometry") if isinstance(f, dict) else None
+        coords = geometry.get("coordinates") if isinstance(geometry, dict) else None
+        while isinstance(coords, list) and coords and isinstance(coords[0], list):
+            coords = coords[0]
+        if isinstance(coords, list) and len(coords) > 2:
+            return True
+    return False
+
+
+def read_geojson(path: Path, data: bytes, *, frame: str | None, crs: str | None = None) -> Source:
     if frame not in (None, "geojson"):
         raise CdtError(f"frame {frame!r} is not available: a GeoJSON map uses its own coordinates")
     try:
@@ -184,13 +196,20 @@ def read_geojson(path: Path, data: bytes, *, frame: str | None) -> Source:
         raise CdtError(f"not valid JSON ({e})") from None
     except RecursionError:
         raise CdtError("not a GeoJSON map (nested too deeply)") from None
+    from cdt_cli.io.crs import planned_free_space
+
+    free, map_crs = planned_free_space(free_space_of(doc), doc, crs)
     fr = Frame.identity("geojson")
+    params = {"frame": fr.name} if map_crs is None else {"frame": fr.name, "crs": map_crs["name"]}
+    notes = ("Z coordinates (altitudes) dropped: cdt plans in 2D",) if _has_z(doc) else ()
     return Source(
         occupied=None,
-        free_space=free_space_of(doc),
+        free_space=free,
         frame=fr,
         sha256=hashlib.sha256(data).hexdigest(),
-        params={"frame": fr.name},
+        params=params,
         path=str(path),
         kind="geojson",
+        crs=map_crs,
+        notes=notes,
     )
