@@ -387,21 +387,35 @@ class Init:
         return map_alternatives(self.map, self.start, _point(goal, "goal"), k)
 
     def distance_field(
-        self, *, shape: tuple[int, int] | None = None, scale: float = 1.0, dtype=np.float32
+        self,
+        *,
+        shape: tuple[int, int] | None = None,
+        scale: float = 1.0,
+        resolution: float | None = None,
+        dtype=np.float32,
     ) -> np.ndarray:
         """The exact distance at every pixel centre of the map's raster (rows x cols; inf where
-        blocked or unreachable); ``scale`` times finer; ``field_grid`` says where pixels are."""
+        blocked or unreachable); ``scale`` times finer; a vector map's grid has cells of
+        ``resolution`` map units (default 1), north up; ``field_grid`` says where pixels are."""
         from cdt_cli.planning.field import distance_field
 
-        return distance_field(self, shape=shape, scale=scale, dtype=dtype)
+        return distance_field(self, shape=shape, scale=scale, resolution=resolution, dtype=dtype)
 
-    def field_grid(self, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> dict:
+    def field_grid(
+        self,
+        *,
+        shape: tuple[int, int] | None = None,
+        scale: float = 1.0,
+        resolution: float | None = None,
+    ) -> dict:
         """Where ``distance_field``'s pixels lie in the map's frame: ``origin`` (the outer
-        corner of pixel [0, 0]), ``step`` (signed map units per column and per row), ``shape``
-        and the map's ``frame``; pixel [r, c] is the point origin + (c + 0.5, r + 0.5) * step."""
+        corner of pixel [0, 0]), ``step`` (signed map units per column and per row: the frame's
+        scale times the grid step), ``shape``, the map's ``frame`` and ``crs`` when it has one;
+        pixel [r, c] is the point origin + (c + 0.5, r + 0.5) * step."""
         from cdt_cli.planning.field import field_georef, map_grid
 
-        return field_georef(self.map, map_grid(self.map, shape=shape, scale=scale))
+        grid = map_grid(self.map, shape=shape, scale=scale, resolution=resolution)
+        return field_georef(self.map, grid)
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the .cdtinit file atomically; it refers to the map file by path and id."""

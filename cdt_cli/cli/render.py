@@ -76,7 +76,7 @@ def draw(
     ``view``: None (the whole map), "crop" (the free space's box) or (x0, y0, x1, y1).
     """
     from cdt_cli.api import load_init, load_map
-    from cdt_cli.io.render import render_plan, render_topology, write_png
+    from cdt_cli.io.render import is_north_up, render_plan, render_topology, write_png
 
     output_path(output, ".png", inputs=(file, init_file))
     if not 16 <= max_size <= MAX_PICTURE_SIDE:  # a 100000-pixel side would need ~30 GB
@@ -87,7 +87,13 @@ def draw(
         m = load_map(file)
         shape = m.meta.get("raster_shape")
         image = render_topology(
-            m.topology, raster_shape=shape, max_size=max_size, window=_window(m, view), style=style
+            m.topology,
+            raster_shape=shape,
+            max_size=max_size,
+            window=_window(m, view),
+            style=style,
+            north_up=is_north_up(m.frame),
+            scale_bar=None if m.frame.name == "pixel" else (m.unit, m.units),
         )
     else:
         init = load_init(init_file, map_path=file)

@@ -98,12 +98,18 @@ class MapCanvas:
     frame) to image pixels.
 
     Image coordinates follow cv2: the centre of pixel (row r, column c) is (c, r), so a map
-    point at source-pixel position p lands at ``(p - origin) * scale - 0.5``.
+    point at source-pixel position p lands at ``(p - origin) * scale - 0.5``. ``north_up``
+    (a vector map, whose local y points up) mirrors rows: y grows toward the top.
     """
 
     image: np.ndarray  # (h, w, 3) BGR uint8
     scale: float  # image pixels per local unit (a raster pixel)
     origin: tuple[float, float]  # local coordinates of the image's top-left corner
+    north_up: bool = False
+
+    @property
+    def _sign(self) -> np.ndarray:
+        return np.array([1.0, -1.0 if self.north_up else 1.0])
 
     @classmethod
     def fit(
@@ -113,6 +119,7 @@ class MapCanvas:
         raster_shape: tuple[int, int] | None = None,
         max_size: int = 2000,
         min_size: int = 600,
+        north_up: bool = False,
     ) -> MapCanvas:
         """A blank canvas covering the raster (if given) or the map bounds.
 
@@ -130,7 +137,7 @@ class MapCanvas:
         w, h = (max(1, round(float(s) * scale)) for s in span)
         image = np.empty((h, w, 3), np.uint8)
         image[:] = OBSTACLE
-        return cls(image, scale, (float(lo[0]), float(lo[1])))
+        return cls(image, scale, (float(lo[0]), float(hi[1] if north_up else lo[1])), north_up)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -139,11 +146,15 @@ class MapCanvas:
 
     def to_image(self, xy: np.ndarray) -> np.ndarray:
         """Local-frame points (..., 2) -> image coordinates (float, cv2 convention)."""
-        return (np.asarray(xy, np.float64) - np.asarray(self.origin)) * self.scale - 0.5
+        return (
+            np.asarray(xy, np.float64) - np.asarray(self.origin)
+        ) * self._sign * self.scale - 0.5
 
     def to_map(self, ij: np.ndarray) -> np.ndarray:
         """Image coordinates (..., 2) -> local-frame points: e.g. every pixel centre."""
-        return (np.asarray(ij, np.float64) + 0.5) / self.scale + np.asarray(self.origin)
+        return (np.asarray(ij, np.float64) + 0.5) / self.scale * self._sign + np.asarray(
+            self.origin
+        )
 
     def pixel_centres(self) -> np.ndarray:
         """(h, w, 2) local-frame coordinates of the centre of every image pixel."""
@@ -288,7 +299,7 @@ def canvas_field(canvas: MapCanvas, init: Init) -> np.ndarray:
     """The exact distance from the start at every pixel centre of the canvas (float64)."""
     from cdt_cli.planning.field import Grid, distance_on_grid
 
-    grid = Grid(canvas.origin, 1.0 / canvas.scale, canvas.image.shape[:2])
+    grid = Grid(canvas.origin, 1.0 / canvas.scale, canvas.image.shape[:2], north_up=canvas.north_up)
     return distance_on_grid(init, grid, dtype=np.float64)
 
 
@@ -356,6 +367,22 @@ def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult], to_local) -> No
             for sx in (-1, 1):
                 seg = np.array([[x - k, y - sx * k], [x + k, y + sx * k]])
                 draw_polyline(canvas.image, seg, GOAL, thickness=canvas.line)
+
+
+def draw_scale_bar(canvas: MapCanvas, unit: float, units: str) -> None:
+    """A scale bar in the picture's lower-left corner: a round length (about a fifth of the
+    width) in the map's units, ``unit`` map units a local unit."""
+    w, h = canvas.size
+    per_px = unit / canvas.scale
+    length = nice_step(w * per_px / 5, 1)
+    bar = max(1, round(length / per_px))
+    label = f"{length:g} {units}"
+    font, font_scale = cv2.FONT_HERSHEY_SIMPLEX, 0.45
+    tw = cv2.getTextSize(label, font, font_scale, 1)[0][0]
+    x0, y0 = 10, h - 10
+    cv2.rectangle(canvas.image, (x0 - 5, y0 - 20), (x0 + max(bar, tw) + 5, y0 + 5), START, -1)
+    cv2.rectangle(canvas.image, (x0, y0 - 3), (x0 + bar, y0), TEXT, -1)
+    cv2.putText(canvas.image, label, (x0, y0 - 7), font, font_scale, TEXT, 1, cv2.LINE_AA)
 
 
 def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> np.ndarray:
@@ -435,13 +462,16 @@ def topology_canvas(
     max_size: int = 2000,
     window: Sequence[float] | None = None,
     style: str = "full",
+    north_up: bool = False,
+    scale_bar: tuple[float, str] | None = None,
 ) -> MapCanvas:
     """The base picture without legend: background, cells, walls and cutlines.
 
     The topology is in its local frame: a raster's pixel frame, so ``occupied`` (that raster)
     or ``raster_shape`` set the picture's area; without either the bounds are fitted to it.
     ``window`` (x0, y0, x1, y1, local frame) shows that box only (drawn from the polygons, not
-    the raster); ``style="plain"`` leaves out the cells and cutlines.
+    the raster); ``style="plain"`` leaves out the cells and cutlines; ``north_up`` draws local
+    y upward (``is_north_up``); ``scale_bar`` (map units a local unit, their name) adds one.
     """
     if window is not None and occupied is not None:
         raise ValueError("a window is drawn from the polygons, not from a raster")
@@ -452,6 +482,7 @@ def topology_canvas(
         topology.bounds if window is None else window,
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size,
+        north_up=north_up,
     )
     if occupied is None:
         draw_free_space(canvas, topology)
@@ -462,6 +493,8 @@ def topology_canvas(
     draw_walls(canvas, topology)
     if style != "plain":
         draw_cutlines(canvas, topology)
+    if scale_bar is not None:
+        draw_scale_bar(canvas, *scale_bar)
     return canvas
 
 
@@ -473,6 +506,8 @@ def render_topology(
     max_size: int = 2000,
     window: Sequence[float] | None = None,
     style: str = "full",
+    north_up: bool = False,
+    scale_bar: tuple[float, str] | None = None,
 ) -> np.ndarray:
     """BGR uint8 picture of the topology with a legend strip below the map area (none when
     ``style="plain"``)."""
@@ -483,6 +518,8 @@ def render_topology(
         max_size=max_size,
         window=window,
         style=style,
+        north_up=north_up,
+        scale_bar=scale_bar,
     )
     if style == "plain":
         return canvas.image
@@ -507,7 +544,20 @@ def plan_canvas(
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size if size is None else size,
         min_size=low,
+        north_up=is_north_up(m.frame),
     )
+
+
+def map_scale_bar(canvas: MapCanvas, m) -> None:
+    """A scale bar on a picture of a map in a world frame (a raster in pixels needs none)."""
+    if m.frame.name != "pixel":
+        draw_scale_bar(canvas, m.unit, m.units)
+
+
+def is_north_up(frame) -> bool:
+    """Whether a map's local y points up in its own frame (a GeoJSON map): then pictures mirror
+    rows so that north is at the top. A ROS map's local frame is its image, already north up."""
+    return frame.name != "pixel" and frame.scale[1] > 0
 
 
 def _start_text(init: Init) -> str:
@@ -553,6 +603,7 @@ def render_plan(
     draw_paths(canvas, goals, init.map.to_local)
     for start in init._local_starts():
         draw_start(canvas, start)
+    map_scale_bar(canvas, init.map)
     if plain:
         image = canvas.image
         return image if bar is None else add_colour_bar(image, *bar, init.map.units)
@@ -591,6 +642,7 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
     draw_walls(canvas, m.topology)
     for start in init._local_starts():
         draw_start(canvas, start)
+    map_scale_bar(canvas, m)
     entries = [(_start_text(init), START), ("obstacle", OBSTACLE)]
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))

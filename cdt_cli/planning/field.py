@@ -28,7 +28,9 @@ REL_EPS = 1e-9
 @dataclass(frozen=True)
 class Grid:
     """Pixel centres ``origin + (c + 0.5, r + 0.5) * step`` in the map's local frame (a
-    raster's pixel frame).
+    raster's pixel frame); ``north_up``: rows run toward lower y, ``origin`` is the top-left
+    corner and centres are ``origin + (c + 0.5, -(r + 0.5)) * step`` (a vector map whose y
+    points up, drawn and written as GIS tools show it).
 
     With ``frame`` (the map's), the grid is documented in the map's frame instead: its outer
     corner is ``frame.to_frame(origin)`` and its step ``frame.scale * step``, each rounded
@@ -40,20 +42,36 @@ class Grid:
     step: float  # source pixels per grid pixel
     shape: tuple[int, int]  # (rows, cols)
     frame: Frame | None = None
+    north_up: bool = False
+
+    @property
+    def steps(self) -> np.ndarray:
+        """Signed local units per column and per row."""
+        return np.array([self.step, -self.step if self.north_up else self.step], np.float64)
 
     def corner_and_step(self) -> tuple[np.ndarray, np.ndarray]:
         """The map-frame corner of pixel [0, 0] and the signed map units per column and row."""
         if self.frame is None:
-            return np.asarray(self.origin, np.float64), np.full(2, float(self.step))
+            return np.asarray(self.origin, np.float64), self.steps
         corner = self.frame.to_frame(np.asarray(self.origin, np.float64))
-        return corner, np.asarray(self.frame.scale, np.float64) * self.step
+        return corner, np.asarray(self.frame.scale, np.float64) * self.steps
 
 
-def map_grid(m, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> Grid:
+def map_grid(
+    m,
+    *,
+    shape: tuple[int, int] | None = None,
+    scale: float = 1.0,
+    resolution: float | None = None,
+) -> Grid:
     """The map's raster grid (``shape`` rows x cols, else the one it was built from), ``scale``
-    times finer; a map without a raster (GeoJSON) uses one cell per unit over its bounds."""
+    times finer; a map without a raster (GeoJSON) uses square cells of ``resolution`` map
+    units (default 1; metres for a lon/lat map) on multiples of it over its bounds, north up.
+    """
     if not (np.isfinite(scale) and scale > 0):
         raise CdtError(f"scale must be a positive number, got {scale}")
+    if resolution is not None and not (np.isfinite(resolution) and resolution > 0):
+        raise CdtError(f"resolution must be a positive number, got {resolution}")
     raster = shape if shape is not None else m.meta.get("raster_shape")
     if raster:
         h, w = (int(v) for v in raster)
@@ -61,29 +79,40 @@ def map_grid(m, *, shape: tuple[int, int] | None = None, scale: float = 1.0) -> 
             raise CdtError(f"grid shape must be positive, got {h} x {w}")
         origin = (0.0, 0.0)
         step = 1.0 / scale
-    else:  # one grid cell per map unit, on whole map units
-        b = np.asarray(m.user_bounds, np.float64)
-        lo, hi = np.floor(b[:2]), np.ceil(b[2:])
-        origin = tuple(float(v) for v in m.to_local(lo))
-        w, h = (max(1, int(v)) for v in hi - lo)
-        step = 1.0 / scale / m.unit
+        north_up = False
+    else:  # cells of `resolution` planning units, on its multiples
+        res = 1.0 if resolution is None else float(resolution)
+        b = m.frame.to_frame(np.asarray(m.topology.bounds, np.float64).reshape(2, 2))
+        lo, hi = np.floor(b.min(axis=0) / res) * res, np.ceil(b.max(axis=0) / res) * res
+        north_up = m.frame.scale[1] > 0
+        top_left = (lo[0], hi[1] if north_up else lo[1])
+        origin = tuple(float(v) for v in m.frame.to_pixel(np.asarray(top_left)))
+        w, h = (max(1, round(float(v))) for v in (hi - lo) / res)
+        step = res / scale / m.unit
     rows, cols = max(1, round(h * scale)), max(1, round(w * scale))
     if rows * cols > 2**31:
-        raise CdtError(f"a {rows} x {cols} field is too large (lower --scale)")
-    return Grid(origin, step, (rows, cols), m.frame)
+        raise CdtError(f"a {rows} x {cols} field is too large (lower --scale or --resolution)")
+    return Grid(origin, step, (rows, cols), m.frame, north_up)
 
 
 def distance_field(
-    init, *, shape: tuple[int, int] | None = None, scale: float = 1.0, dtype=np.float32
+    init,
+    *,
+    shape: tuple[int, int] | None = None,
+    scale: float = 1.0,
+    resolution: float | None = None,
+    dtype=np.float32,
 ) -> np.ndarray:
     """Geodesic distance from the start at every pixel centre of the map's raster grid.
 
     ``shape`` (rows, cols) overrides the raster the map was built from; ``scale`` makes the grid
-    that many times finer (or coarser, below 1). float32, inf in obstacles and in components the
+    that many times finer (or coarser, below 1); ``resolution``: a vector map's cell size in
+    map units (``map_grid``). float32, inf in obstacles and in components the
     start cannot reach; each value equals ``init.get_goal(centre).length`` (computed in float64;
     ``dtype=np.float64`` keeps every digit).
     """
-    return distance_on_grid(init, map_grid(init.map, shape=shape, scale=scale), dtype=dtype)
+    grid = map_grid(init.map, shape=shape, scale=scale, resolution=resolution)
+    return distance_on_grid(init, grid, dtype=dtype)
 
 
 def field_georef(m, grid: Grid) -> dict:
@@ -98,7 +127,17 @@ def field_georef(m, grid: Grid) -> dict:
         "step": step.tolist(),
         "shape": list(grid.shape),
         "frame": m.frame.to_dict(),
+        **({"crs": grid_crs(m)} if m.crs is not None else {}),
     }
+
+
+def grid_crs(m) -> dict:
+    """The CRS a field's grid is in: the map's, or for a lon/lat map its local projection
+    (``epsg`` None then; ``wkt`` names it)."""
+    c = m.crs
+    if c.planning is not None:
+        return {"name": "local azimuthal equidistant", "epsg": None, "wkt": c.planning}
+    return {"name": c.name, "epsg": c.epsg}
 
 
 def grid_centres(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
@@ -141,8 +180,8 @@ def distance_on_grid(init, grid: Grid, *, dtype=np.float32) -> np.ndarray:
 
 def _grid_affine(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     """(scale, shift) with grid = local * scale + shift: pixel centre (r, c) sits at (c, r)."""
-    scale = np.full(2, 1.0 / grid.step)
-    shift = -np.asarray(grid.origin) / grid.step - 0.5
+    scale = 1.0 / grid.steps
+    shift = -np.asarray(grid.origin) * scale - 0.5
     return scale, shift
 
 
