@@ -23,58 +23,79 @@ def distance_field(
     scale: float = typer.Option(
         1.0, metavar="S", help="Grid pixels per raster pixel (2: twice as fine, 0.5: half as fine)."
     ),
+    resolution: float | None = typer.Option(
+        None,
+        metavar="R",
+        help="A vector (GeoJSON) map's cell size in map units (metres for lon/lat); default "
+        "a round number near the map's extent / 1000.",
+    ),
     map_file: Path | None = MAP_FILE,
 ) -> None:
-    """Write the exact distance from the start at every pixel centre of the map's raster.
+    """Write the exact distance from the start at every pixel centre of the map's grid.
 
-    .npy (with a .npy.json sidecar: origin, step, frame), .tiff: float32 in map units, inf
-    where blocked or unreachable; a world-frame map gives a GeoTIFF. .png: a heatmap.
+    .npy (with a .npy.json sidecar: origin, step, frame, crs), .tiff: float32 in map units,
+    inf where blocked or unreachable; a map in a world frame or a CRS gives a GeoTIFF (tie
+    point, pixel scale, the CRS's EPSG code, GDAL_NODATA). .png: a heatmap of the same grid.
     """
-    suffix = output.suffix.lower()
     output_path(output, tuple(FORMATS), inputs=(init_file, map_file))
     if not (math.isfinite(scale) and scale > 0):
         raise CdtError(f"--scale must be a positive number, got {scale:g}")
+    if resolution is not None and not (math.isfinite(resolution) and resolution > 0):
+        raise CdtError(f"--resolution must be a positive number, got {resolution:g}")
     from cdt_cli.api import load_init
+    from cdt_cli.planning.field import distance_on_grid, field_georef, map_grid
 
     init = load_init(init_file, map_path=map_file)
-    check_field_size(init.map, scale)
+    if init.map.meta.get("raster_shape"):
+        if resolution is not None:
+            raise CdtError("--resolution applies to vector maps; a raster's grid is its pixels")
+    elif resolution is None:
+        resolution = default_resolution(init.map)
+    grid = map_grid(init.map, scale=scale, resolution=resolution)
+    check_field_size(grid.shape, "--scale" if resolution is None else "--resolution")
     t0 = time.perf_counter()
-    if suffix == ".png":
+    if output.suffix.lower() == ".png":
         from cdt_cli.io.render import render_distance_field, write_png
 
-        image = render_distance_field(init, scale=scale)
+        vector = not init.map.meta.get("raster_shape")
+        image = render_distance_field(init, scale=scale, grid=grid if vector else None)
         write_png(output, image)
         what = f"{image.shape[1]}x{image.shape[0]} heatmap"
     else:
-        from cdt_cli.planning.field import distance_on_grid, field_georef, map_grid
-
-        grid = map_grid(init.map, scale=scale)
         field = distance_on_grid(init, grid)
         write_field(output, field, field_georef(init.map, grid))
         what = f"{field.shape[1]}x{field.shape[0]} float32 field"
     print(f"{output}: {what} in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
 
 
-def check_field_size(m, scale: float) -> None:
+def default_resolution(m) -> float:
+    """A round cell size (1, 2 or 5 times a power of ten) near the map's extent / 1000."""
+    x0, y0, x1, y1 = m.topology.bounds
+    extent = max(x1 - x0, y1 - y0) * m.unit
+    power = 10.0 ** math.floor(math.log10(extent / 1000))
+    return max(k * power for k in (1, 2, 5) if k * power <= extent / 1000 * 1.0000001)
+
+
+def check_field_size(shape: tuple[int, int], option: str) -> None:
     """Refuse a field above the pixel budget before allocating it (``--scale 1000``)."""
     from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
-    from cdt_cli.planning.field import map_grid
 
-    rows, cols = map_grid(m, scale=scale).shape
+    rows, cols = shape
     if rows * cols > DEFAULT_MAX_PIXELS:
         raise CdtError(
-            f"--scale {scale:g} makes a {rows} x {cols} field, more than "
-            f"{DEFAULT_MAX_PIXELS:,} pixels (lower --scale)"
+            f"{option} makes a {rows} x {cols} field, more than "
+            f"{DEFAULT_MAX_PIXELS:,} pixels (lower {option})"
         )
 
 
 # GeoTIFF tags (GeoTIFF 1.0): pixel size, the tie of pixel (0, 0)'s corner to the map, keys.
 MODEL_PIXEL_SCALE, MODEL_TIEPOINT, GEO_KEY_DIRECTORY = 33550, 33922, 34735
+GEO_DOUBLE_PARAMS, GDAL_NODATA = 34736, 42113
 
 
 def write_field(path: Path, field, georef: dict) -> None:
     """A float32 field written atomically: .npy with a ``.npy.json`` sidecar holding its grid,
-    or TIFF (GeoTIFF tags when the map is in a world frame, whose y points up)."""
+    or TIFF (GeoTIFF tags when the grid is north up in a world frame or a CRS)."""
     import json
 
     import numpy as np
@@ -102,17 +123,52 @@ def sidecar_path(path: Path) -> Path:
 
 
 def geotiff_tags(georef: dict) -> list[tuple]:
-    """tifffile extratags georeferencing a north-up field (a world frame); none otherwise.
+    """tifffile extratags georeferencing a north-up field (a world frame or a map with a
+    CRS); none otherwise. GDAL_NODATA says that inf marks cells without a distance.
 
-    Keys: a projected model (GTModelType 1) of a user-defined CRS (32767), pixels as areas
-    (GTRasterType 1), linear unit metre (9001: a ROS map's unit).
+    Keys: a projected model (GTModelType 1), pixels as areas (GTRasterType 1), the CRS's EPSG
+    code in ProjectedCSTypeGeoKey; without one (a ROS map, plane coordinates, a lon/lat map's
+    local projection) a user-defined CRS (32767) in metres (9001), the local projection also
+    spelled out in GeoDoubleParams (``_aeqd_keys``).
     """
     (ox, oy), (sx, sy) = georef["origin"], georef["step"]
-    if georef["frame"]["name"] != "world" or not (sx > 0 > sy):
+    crs = georef.get("crs") or {}
+    if georef["frame"]["name"] == "pixel" or not (sx > 0 > sy):
         return []
-    keys = (1, 1, 0, 4, 1024, 0, 1, 1, 1025, 0, 1, 1, 3072, 0, 1, 32767, 3076, 0, 1, 9001)
-    return [
+    keys = {1024: (0, 1), 1025: (0, 1), 3072: (0, crs.get("epsg") or 32767)}
+    doubles: list[float] = []
+    if not crs.get("epsg"):
+        keys[3076] = (0, 9001)
+        if crs.get("wkt"):
+            doubles = _aeqd_keys(crs["wkt"], keys)
+    directory = [1, 1, 0, len(keys)]
+    for key in sorted(keys):  # GeoTIFF wants the keys in ascending order
+        where, value = keys[key]
+        directory += [key, where, 1, value]
+    tags = [
         (MODEL_PIXEL_SCALE, "d", 3, (sx, -sy, 0.0), False),
         (MODEL_TIEPOINT, "d", 6, (0.0, 0.0, 0.0, ox, oy, 0.0), False),
-        (GEO_KEY_DIRECTORY, "H", len(keys), keys, False),
+        (GEO_KEY_DIRECTORY, "H", len(directory), tuple(directory), False),
+        (GDAL_NODATA, "s", 0, "inf", False),
     ]
+    if doubles:
+        tags.append((GEO_DOUBLE_PARAMS, "d", len(doubles), tuple(doubles), False))
+    return tags
+
+
+def _aeqd_keys(wkt: str, keys: dict) -> list[float]:
+    """GeoKeys of a lon/lat map's local azimuthal equidistant projection (user-defined,
+    CT_AzimuthalEquidistant = 12, on the geographic CRS's EPSG code when it has one): added
+    to ``keys``; returns the GeoDoubleParams they index."""
+    from pyproj import CRS
+
+    crs = CRS.from_wkt(wkt)
+    params = {p.name: p.value for p in crs.coordinate_operation.params}
+    keys[2048] = (0, crs.geodetic_crs.to_epsg() or 32767)  # GeographicTypeGeoKey
+    keys[3074] = (0, 32767)  # ProjectionGeoKey: user-defined
+    keys[3075] = (0, 12)  # ProjCoordTransGeoKey
+    for k, key in enumerate((3082, 3083, 3088, 3089)):  # false E/N, centre lon/lat
+        keys[key] = (GEO_DOUBLE_PARAMS, k)
+    lon0 = float(params.get("Longitude of natural origin", 0.0))
+    lat0 = float(params.get("Latitude of natural origin", 0.0))
+    return [0.0, 0.0, lon0, lat0]

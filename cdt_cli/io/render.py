@@ -624,20 +624,26 @@ def render_plan(
     return image
 
 
-def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
+def render_distance_field(init: Init, *, scale: float = 1.0, grid=None) -> np.ndarray:
     """A heatmap of the exact distance field for people: viridis, iso-distance lines at a
     round interval, obstacles dark, unreachable free space light, the start marked, a colour
-    bar with units. The picture is the raster times ``scale`` (at least 600 pixels across)."""
+    bar with units. The picture is the raster times ``scale`` (at least 600 pixels across),
+    or one picture pixel per cell of ``grid`` (a vector map's ``map_grid``: the same grid as
+    its .npy and GeoTIFF)."""
+    from cdt_cli.planning.field import distance_on_grid
+
     m = init.map
     shape = m.meta.get("raster_shape")
-    if shape:
-        long_side = max(shape) * scale
+    if grid is not None:
+        image = np.full((*grid.shape, 3), OBSTACLE, np.uint8)
+        canvas = MapCanvas(image, 1.0 / grid.step, grid.origin, grid.north_up)
+    elif shape:
+        canvas = plan_canvas(init, size=max(600, round(max(shape) * scale)))
     else:
         box = np.asarray(m.topology.bounds, np.float64).reshape(2, 2)
-        long_side = float(np.ptp(box, axis=0).max()) * scale
-    canvas = plan_canvas(init, size=max(600, round(long_side)))
+        canvas = plan_canvas(init, size=max(600, round(float(np.ptp(box, axis=0).max()) * scale)))
     draw_free_space(canvas, m.topology)
-    field = canvas_field(canvas, init)
+    field = canvas_field(canvas, init) if grid is None else distance_on_grid(init, grid)
     bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
     for start in init._local_starts():
