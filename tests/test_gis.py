@@ -61,3 +61,225 @@ def test_utm_ros_field_step_is_the_frame_scale(utm_ros, tmp_path):
         tags = {t.code: t.value for t in tif.pages[0].tags.values()}
     assert tags[33550][:2] == (0.1, 0.1)
     assert tags[33922][3:5] == tuple(g["origin"])
+
+
+def _ring(x0, y0, x1, y1):
+    return [[[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]]
+
+
+def _write_map(path, boundary, obstacles, crs=None, z=False):
+    def poly(c):
+        return [[[*p, 12.5] if z else p for p in r] for r in c]
+
+    features = [("boundary", boundary), *(("obstacle", o) for o in obstacles)]
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "properties": {"role": role},
+                "geometry": {"type": "Polygon", "coordinates": poly(c)},
+            }
+            for role, c in features
+        ],
+    }
+    if crs is not None:
+        doc["crs"] = {"type": "name", "properties": {"name": crs}}
+    path.write_text(json.dumps(doc))
+    return path
+
+
+LON0, LAT0, D = -8.62, 41.14, 0.012  # about 1 km by 1.3 km in Porto
+LONLAT_OBSTACLES = [
+    _ring(LON0 + 0.004, LAT0 + 0.002, LON0 + 0.006, LAT0 + 0.010),
+    _ring(LON0 + 0.008, LAT0 + 0.000, LON0 + 0.009, LAT0 + 0.007),
+]
+
+
+@pytest.fixture(scope="module", params=["member", "option"])
+def lonlat(request, tmp_path_factory):
+    """A lon/lat map, its CRS named by the file's crs member or by ``crs=``."""
+    d = tmp_path_factory.mktemp("ll")
+    member = "urn:ogc:def:crs:OGC:1.3:CRS84" if request.param == "member" else None
+    src = _write_map(
+        d / "ll.geojson", _ring(LON0, LAT0, LON0 + D, LAT0 + D), LONLAT_OBSTACLES, member
+    )
+    m = cdt_cli.build_map(src, crs=None if member else "lonlat")
+    return m, m.set_init((LON0 + 0.001, LAT0 + 0.006))
+
+
+def test_lonlat_lengths_are_geodesic_metres(lonlat):
+    from pyproj import Geod
+
+    m, init = lonlat
+    geod = Geod(ellps="WGS84")
+    assert m.crs.geographic and m.units == "m" and m.crs.distortion < 1e-6
+    rng = np.random.default_rng(3)
+    goals = np.column_stack([LON0 + rng.uniform(0, D, 200), LAT0 + rng.uniform(0, D, 200)])
+    checked = straight = 0
+    for res in init.get_goals(goals):
+        if not res.reachable:
+            continue
+        path = np.asarray(res.path)
+        # in lon/lat: starts at the start, ends at the goal as given, inside the map's box
+        assert np.array_equal(path[-1], res.goal)
+        assert np.allclose(path[0], init.start, rtol=0, atol=1e-12)
+        assert (path[:, 0] >= LON0 - 1e-9).all() and (path[:, 0] <= LON0 + D + 1e-9).all()
+        assert (path[:, 1] >= LAT0 - 1e-9).all() and (path[:, 1] <= LAT0 + D + 1e-9).all()
+        # every segment crosses no obstacle: its length is the geodesic's within 0.1 %
+        _, _, seg = geod.inv(path[:-1, 0], path[:-1, 1], path[1:, 0], path[1:, 1])
+        assert res.length == pytest.approx(float(np.sum(seg)), rel=1e-3)
+        assert res.length == pytest.approx(float(np.sum(seg)), rel=10 * m.crs.distortion + 1e-9)
+        straight += len(path) == 2
+        checked += 1
+    assert checked > 150 and straight > 20
+
+
+def test_lonlat_paths_are_exact_in_the_planning_frame(lonlat):
+    """Turns sit exactly on the topology's corners, and every segment lies in one of the cells
+    it crosses (exact orientation tests in the local frame)."""
+    from fractions import Fraction
+
+    m, init = lonlat
+    t = m.topology
+    corners = {tuple(c) for c in t.corners.tolist()}
+    rng = np.random.default_rng(4)
+    goals = np.column_stack([LON0 + rng.uniform(0, D, 60), LAT0 + rng.uniform(0, D, 60)])
+    rings = [t.corners[t.ring(j)].tolist() for j in range(len(t.ring_ptr) - 1)]
+    holes = [r for j, r in enumerate(rings) if t.ring_is_hole[j]]
+
+    def strictly_inside(p, ring) -> bool:  # exact crossing number on the floats
+        x, y = Fraction(p[0]), Fraction(p[1])
+        inside = False
+        for (ax, ay), (bx, by) in zip(ring, ring[1:] + ring[:1], strict=True):
+            ax, ay, bx, by = map(Fraction, (ax, ay, bx, by))
+            on_line = (bx - ax) * (y - ay) == (by - ay) * (x - ax)
+            if on_line and min(ax, bx) <= x <= max(ax, bx) and min(ay, by) <= y <= max(ay, by):
+                return False  # on the wall: free
+            if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+                inside = not inside
+        return inside
+
+    for res in init.get_goals(goals):
+        if not res.reachable:
+            continue
+        local = res.local_path
+        assert all(tuple(p) in corners for p in local[1:-1].tolist())
+        for a, b in zip(local[:-1], local[1:], strict=True):
+            mid = [(Fraction(u) + Fraction(v)) / 2 for u, v in zip(a, b, strict=True)]
+            assert not any(strictly_inside(mid, h) for h in holes)
+
+
+def test_geographic_crs_other_than_wgs84(tmp_path):
+    from pyproj import Geod
+
+    src = _write_map(tmp_path / "etrs.geojson", _ring(LON0, LAT0, LON0 + D, LAT0 + D), [])
+    m = cdt_cli.build_map(src, crs="EPSG:4258")  # ETRS89 (GRS80 ellipsoid)
+    a, b = (LON0 + 0.001, LAT0 + 0.001), (LON0 + 0.011, LAT0 + 0.01)
+    res = m.set_init(a).get_goal(b)
+    want = Geod(ellps="GRS80").inv(*a, *b)[2]
+    assert res.length == pytest.approx(want, rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def utm_geojson(tmp_path_factory):
+    d = tmp_path_factory.mktemp("utmgj")
+    e, n = 500000.0, 4600000.0
+    src = _write_map(
+        d / "campus.geojson",
+        _ring(e, n, e + 200, n + 150),
+        [_ring(e + 80, n + 20, e + 120, n + 150)],
+        "urn:ogc:def:crs:EPSG::32629",
+    )
+    assert run_cli("build-map", src, "-o", d / "c.cdtmap", "-q")[0] == 0
+    code, _, err = run_cli(
+        "set-init", d / "c.cdtmap", "--start", e + 10, n + 10, "-o", d / "c.cdtinit"
+    )
+    assert code == 0, err
+    return d, cdt_cli.load_init(d / "c.cdtinit")
+
+
+def test_utm_geotiff_has_the_epsg_code_and_exact_centres(utm_geojson):
+    d, init = utm_geojson
+    for name in ("f.tif", "f.npy", "f.png"):
+        code, out, err = run_cli(
+            "distance-field", d / "c.cdtinit", "-o", d / name, "--resolution", "0.5"
+        )
+        assert code == 0, err
+    with tifffile.TiffFile(d / "f.tif") as tif:
+        page = tif.pages[0]
+        values = page.asarray()
+        tags = {t.code: t.value for t in page.tags.values()}
+    keys = tags[34735]
+    entries = {keys[i]: keys[i + 3] for i in range(4, len(keys), 4)}
+    assert entries[3072] == 32629 and entries[1024] == 1
+    assert tags[42113] == "inf"
+    npy = np.load(d / "f.npy")
+    assert np.array_equal(values, npy) and values.shape == (300, 400)
+    side = json.loads((d / "f.npy.json").read_text())
+    assert side["crs"]["epsg"] == 32629 and side["step"] == [0.5, -0.5]
+    png = cv2.imread(str(d / "f.png"))
+    assert png.shape[1] == 400  # the same grid
+    sx, sy = tags[33550][:2]
+    tx, ty = tags[33922][3:5]
+    assert (tx, ty) == (500000.0, 4600150.0)
+    rows, cols = np.indices(values.shape)[:, ::13, ::17].reshape(2, -1)
+    field64 = init.distance_field(resolution=0.5, dtype=np.float64)
+    _centres_equal_get_goal(init, field64, (tx, ty), (sx, -sy), rows, cols)
+    assert np.array_equal(field64.astype(np.float32), values)
+    # north up: row 0 is the northern edge, where the obstacle reaches the boundary
+    assert not np.isfinite(values[0, 200]) and np.isfinite(values[-1, 200])
+
+
+def test_lonlat_geotiff_names_its_local_projection(lonlat, tmp_path):
+    m, init = lonlat
+    m.save(tmp_path / "ll.cdtmap")
+    init.save(tmp_path / "ll.cdtinit")
+    code, _, err = run_cli("distance-field", tmp_path / "ll.cdtinit", "-o", tmp_path / "f.tif")
+    assert code == 0, err
+    with tifffile.TiffFile(tmp_path / "f.tif") as tif:
+        tags = {t.code: t.value for t in tif.pages[0].tags.values()}
+    keys = tags[34735]
+    entries = {keys[i]: keys[i + 3] for i in range(4, len(keys), 4)}
+    assert entries[2048] == 4326 and entries[3075] == 12 and entries[3072] == 32767
+    ids = [keys[i] for i in range(4, len(keys), 4)]
+    assert ids == sorted(ids)
+    lon0, lat0 = tags[34736][2:4]
+    assert lon0 == pytest.approx(LON0 + D / 2, abs=1e-6) and lat0 == pytest.approx(
+        LAT0 + D / 2, abs=1e-6
+    )
+
+
+def test_render_puts_the_north_edge_at_the_top(utm_geojson, tmp_path):
+    d, _ = utm_geojson
+    for args in (("render", d / "c.cdtmap"), ("render", d / "c.cdtmap", "--init", d / "c.cdtinit")):
+        code, _, err = run_cli(*args, "-o", tmp_path / "r.png", "--style", "plain")
+        assert code == 0, err
+        img = cv2.imread(str(tmp_path / "r.png")).astype(int)
+        h, w = img.shape[:2]
+        # the obstacle spans x 80..120 of 200 and y 20..150 of 150: dark at the top middle
+        top, bottom = img[h // 20, w // 2], img[int(h * 0.95), w // 2]
+        assert top.sum() < 300 and bottom.sum() > 300
+
+
+def test_bad_crs_and_out_of_range_lonlat_are_one_line_errors(tmp_path):
+    src = _write_map(tmp_path / "p.geojson", _ring(0, 0, 500, 400), [])
+    for crs, words in (("EPSG:999999", "unknown CRS"), ("lonlat", "not longitudes")):
+        code, _, err = run_cli("build-map", src, "--crs", crs, "-o", tmp_path / "p.cdtmap")
+        assert code == 2 and words in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "p.cdtmap").exists()
+
+
+def test_planar_files_stay_planar_and_z_is_noted(tmp_path):
+    src = _write_map(tmp_path / "z.geojson", _ring(0, 0, 10, 10), [], z=True)
+    code, out, err = run_cli("build-map", src, "-o", tmp_path / "z.cdtmap")
+    assert code == 0 and "Z coordinates" in err and len(err.strip().splitlines()) == 1
+    m = cdt_cli.load_map(tmp_path / "z.cdtmap")
+    assert m.crs is None and m.units == "map units"
+    assert m.set_init((1, 1)).get_goal((9, 9)).length == pytest.approx(8 * 2**0.5, rel=1e-15)
+
+
+def test_messages_tell_millimetres_apart_at_utm(utm_geojson):
+    d, _ = utm_geojson
+    code, _, err = run_cli("get-goal", d / "c.cdtinit", "--goal", "500100.0014", "4600100.0021")
+    assert code == 4 and "(500100.0014, 4600100.0021)" in err

@@ -156,6 +156,18 @@ def geotiff_tags(georef: dict) -> list[tuple]:
     return tags
 
 
+def _geographic_epsg(geo) -> int:
+    """A geographic CRS's EPSG code, axis order aside (OGC:CRS84 is EPSG:4326 lon first)."""
+    from pyproj import CRS
+
+    if geo.to_epsg():
+        return geo.to_epsg()
+    for code in (4326, 4269, 4267):  # the OGC CRS84, CRS83 and CRS27
+        if CRS.from_epsg(code).equals(geo, ignore_axis_order=True):
+            return code
+    return 32767
+
+
 def _aeqd_keys(wkt: str, keys: dict) -> list[float]:
     """GeoKeys of a lon/lat map's local azimuthal equidistant projection (user-defined,
     CT_AzimuthalEquidistant = 12, on the geographic CRS's EPSG code when it has one): added
@@ -164,7 +176,7 @@ def _aeqd_keys(wkt: str, keys: dict) -> list[float]:
 
     crs = CRS.from_wkt(wkt)
     params = {p.name: p.value for p in crs.coordinate_operation.params}
-    keys[2048] = (0, crs.geodetic_crs.to_epsg() or 32767)  # GeographicTypeGeoKey
+    keys[2048] = (0, _geographic_epsg(crs.geodetic_crs))  # GeographicTypeGeoKey
     keys[3074] = (0, 32767)  # ProjectionGeoKey: user-defined
     keys[3075] = (0, 12)  # ProjCoordTransGeoKey
     for k, key in enumerate((3082, 3083, 3088, 3089)):  # false E/N, centre lon/lat
