@@ -98,9 +98,11 @@ class Map:
     @property
     def crs(self):
         """The map's CRS (``cdt_cli.io.crs.MapCrs``), or None for plane coordinates."""
+        if self.meta.get("crs") is None:
+            return None
         from cdt_cli.io.crs import map_crs
 
-        return map_crs(self.meta.get("crs"))
+        return map_crs(self.meta["crs"])
 
     @property
     def _projection(self):
@@ -392,14 +394,18 @@ class Init:
         shape: tuple[int, int] | None = None,
         scale: float = 1.0,
         resolution: float | None = None,
+        north_up: bool = False,
         dtype=np.float32,
     ) -> np.ndarray:
         """The exact distance at every pixel centre of the map's raster (rows x cols; inf where
         blocked or unreachable); ``scale`` times finer; a vector map's grid has cells of
-        ``resolution`` map units (default 1), north up; ``field_grid`` says where pixels are."""
+        ``resolution`` map units (default 1), rows from the top with ``north_up``;
+        ``field_grid`` says where pixels are."""
         from cdt_cli.planning.field import distance_field
 
-        return distance_field(self, shape=shape, scale=scale, resolution=resolution, dtype=dtype)
+        return distance_field(
+            self, shape=shape, scale=scale, resolution=resolution, north_up=north_up, dtype=dtype
+        )
 
     def field_grid(
         self,
@@ -407,6 +413,7 @@ class Init:
         shape: tuple[int, int] | None = None,
         scale: float = 1.0,
         resolution: float | None = None,
+        north_up: bool = False,
     ) -> dict:
         """Where ``distance_field``'s pixels lie in the map's frame: ``origin`` (the outer
         corner of pixel [0, 0]), ``step`` (signed map units per column and per row: the frame's
@@ -414,7 +421,9 @@ class Init:
         pixel [r, c] is the point origin + (c + 0.5, r + 0.5) * step."""
         from cdt_cli.planning.field import field_georef, map_grid
 
-        grid = map_grid(self.map, shape=shape, scale=scale, resolution=resolution)
+        grid = map_grid(
+            self.map, shape=shape, scale=scale, resolution=resolution, north_up=north_up
+        )
         return field_georef(self.map, grid)
 
     def save(self, path: str | os.PathLike) -> None:
@@ -635,9 +644,10 @@ def load_map(path: str | os.PathLike) -> Map:
     try:
         frame = Frame.from_dict(meta.get("frame", {}))
         check_map_meta(frame.origin + frame.scale, meta.get("raster_shape"))
-        from cdt_cli.io.crs import map_crs
+        if meta.get("crs") is not None:
+            from cdt_cli.io.crs import map_crs
 
-        map_crs(meta.get("crs"))
+            map_crs(meta["crs"])
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
     locator = Locator.from_arrays(stored, topo) if stored is not None else None

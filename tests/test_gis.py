@@ -224,7 +224,7 @@ def test_utm_geotiff_has_the_epsg_code_and_exact_centres(utm_geojson):
     tx, ty = tags[33922][3:5]
     assert (tx, ty) == (500000.0, 4600150.0)
     rows, cols = np.indices(values.shape)[:, ::13, ::17].reshape(2, -1)
-    field64 = init.distance_field(resolution=0.5, dtype=np.float64)
+    field64 = init.distance_field(resolution=0.5, north_up=True, dtype=np.float64)
     _centres_equal_get_goal(init, field64, (tx, ty), (sx, -sy), rows, cols)
     assert np.array_equal(field64.astype(np.float32), values)
     # north up: row 0 is the northern edge, where the obstacle reaches the boundary

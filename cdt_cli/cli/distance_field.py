@@ -51,7 +51,7 @@ def distance_field(
             raise CdtError("--resolution applies to vector maps; a raster's grid is its pixels")
     elif resolution is None:
         resolution = default_resolution(init.map)
-    grid = map_grid(init.map, scale=scale, resolution=resolution)
+    grid = map_grid(init.map, scale=scale, resolution=resolution, north_up=True)
     check_field_size(grid.shape, "--scale" if resolution is None else "--resolution")
     t0 = time.perf_counter()
     if output.suffix.lower() == ".png":

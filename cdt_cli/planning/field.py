@@ -63,10 +63,13 @@ def map_grid(
     shape: tuple[int, int] | None = None,
     scale: float = 1.0,
     resolution: float | None = None,
+    north_up: bool = False,
 ) -> Grid:
     """The map's raster grid (``shape`` rows x cols, else the one it was built from), ``scale``
     times finer; a map without a raster (GeoJSON) uses square cells of ``resolution`` map
-    units (default 1; metres for a lon/lat map) on multiples of it over its bounds, north up.
+    units (default 1; metres for a lon/lat map) on multiples of it over its bounds, rows
+    toward higher y, or with ``north_up`` (what GeoTIFF and ``cdt distance-field`` use) from
+    the top (highest y) down.
     """
     if not (np.isfinite(scale) and scale > 0):
         raise CdtError(f"scale must be a positive number, got {scale}")
@@ -84,7 +87,7 @@ def map_grid(
         res = 1.0 if resolution is None else float(resolution)
         b = m.frame.to_frame(np.asarray(m.topology.bounds, np.float64).reshape(2, 2))
         lo, hi = np.floor(b.min(axis=0) / res) * res, np.ceil(b.max(axis=0) / res) * res
-        north_up = m.frame.scale[1] > 0
+        north_up = north_up and m.frame.scale[1] > 0
         top_left = (lo[0], hi[1] if north_up else lo[1])
         origin = tuple(float(v) for v in m.frame.to_pixel(np.asarray(top_left)))
         w, h = (max(1, round(float(v))) for v in (hi - lo) / res)
@@ -101,6 +104,7 @@ def distance_field(
     shape: tuple[int, int] | None = None,
     scale: float = 1.0,
     resolution: float | None = None,
+    north_up: bool = False,
     dtype=np.float32,
 ) -> np.ndarray:
     """Geodesic distance from the start at every pixel centre of the map's raster grid.
@@ -111,7 +115,7 @@ def distance_field(
     start cannot reach; each value equals ``init.get_goal(centre).length`` (computed in float64;
     ``dtype=np.float64`` keeps every digit).
     """
-    grid = map_grid(init.map, shape=shape, scale=scale, resolution=resolution)
+    grid = map_grid(init.map, shape=shape, scale=scale, resolution=resolution, north_up=north_up)
     return distance_on_grid(init, grid, dtype=dtype)
 
 
