@@ -629,8 +629,14 @@ def build_map(
     }
     if src.crs is not None:
         meta["crs"] = src.crs
-    if src.notes:
-        meta["notes"] = list(src.notes)
+    notes = list(src.notes)
+    if src.pixel_metres is not None and inflate > 0:
+        notes.append(
+            f"--inflate {inflate:.12g} is in pixels (pixel frame): "
+            f"{inflate * src.pixel_metres:.12g} m at the map's resolution {src.pixel_metres:g} m"
+        )
+    if notes:
+        meta["notes"] = notes
     return Map(topology=topo, frame=local, meta=meta, _locator=loc)
 
 

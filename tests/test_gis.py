@@ -283,3 +283,45 @@ def test_messages_tell_millimetres_apart_at_utm(utm_geojson):
     d, _ = utm_geojson
     code, _, err = run_cli("get-goal", d / "c.cdtinit", "--goal", "500100.0014", "4600100.0021")
     assert code == 4 and "(500100.0014, 4600100.0021)" in err
+
+
+def test_export_is_in_the_input_crs_and_reads_back(lonlat, tmp_path):
+    import shapely.geometry as sg
+
+    m, init = lonlat
+    m.save(tmp_path / "ll.cdtmap")
+    assert run_cli("export", tmp_path / "ll.cdtmap", "-o", tmp_path / "x.geojson")[0] == 0
+    doc = json.loads((tmp_path / "x.geojson").read_text())
+    assert doc["crs"]["properties"]["name"] == "urn:ogc:def:crs:OGC:1.3:CRS84"
+    for f in doc["features"]:
+        g = sg.shape(f["geometry"])
+        assert g.is_valid
+        x0, y0, x1, y1 = g.bounds
+        assert LON0 - 1e-9 <= x0 <= x1 <= LON0 + D + 1e-9
+        assert LAT0 - 1e-9 <= y0 <= y1 <= LAT0 + D + 1e-9
+    back = cdt_cli.build_map(tmp_path / "x.geojson")
+    assert back.crs.name == m.crs.name
+    goal = (LON0 + 0.011, LAT0 + 0.011)
+    a, b = init.get_goal(goal), back.set_init(init.start).get_goal(goal)
+    assert b.length == pytest.approx(a.length, rel=1e-9)
+
+
+def test_utm_export_names_its_epsg_code(utm_geojson, tmp_path):
+    d, _ = utm_geojson
+    assert run_cli("export", d / "c.cdtmap", "-o", tmp_path / "x.geojson")[0] == 0
+    doc = json.loads((tmp_path / "x.geojson").read_text())
+    assert doc["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32629"
+    assert doc["bbox"] == [500000.0, 4600000.0, 500200.0, 4600150.0]
+
+
+def test_pixel_frame_inflate_says_its_metres(utm_ros, tmp_path):
+    d, _ = utm_ros
+    args = ("build-map", d / "u.yaml", "--frame", "pixel", "--inflate", "3")
+    code, out, err = run_cli(*args, "-o", tmp_path / "p.cdtmap")
+    assert code == 0 and f"{3 * 0.1:.12g} m" in err and "3 px" in out
+    code, out, _ = run_cli(
+        "build-map", d / "u.yaml", "--inflate", "0.3", "-o", tmp_path / "w.cdtmap"
+    )
+    assert code == 0 and "0.3 m" in out and "1 px" in out  # simplify stays in pixels
+    code, out, _ = run_cli("build-map", "--help")
+    assert "metres for a ROS map" in " ".join(out.split())

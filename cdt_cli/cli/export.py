@@ -15,13 +15,14 @@ def export(
     file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap file."),
     output: Path = output_option("The .geojson file to write."),
 ) -> None:
-    """Write the free space (role "free"), cells ("cell") and cutlines ("cutline") as GeoJSON."""
+    """Write the free space (role "free"), cells ("cell") and cutlines ("cutline") as GeoJSON,
+    in the map's CRS (lon/lat for a lon/lat map, with a crs member naming it)."""
     from cdt_cli.api import load_map
     from cdt_cli.io.container import atomic_write_bytes
     from cdt_cli.io.geojson_export import topology_to_geojson
 
     output_path(output, (".geojson", ".json"), inputs=(file,))
     m = load_map(file)
-    data = json.dumps(topology_to_geojson(m.topology, m.frame)).encode()
+    data = json.dumps(topology_to_geojson(m.topology, m.frame, m.crs)).encode()
     atomic_write_bytes(output, data)
     print(f"{output}: {m.topology.n_cells} cells, {m.topology.n_cutlines} cutlines")

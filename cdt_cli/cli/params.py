@@ -286,7 +286,9 @@ BUILD_OPTIONS: dict[str, tuple[type, object]] = {
         typer.Option(
             0.0,
             metavar="R",
-            help="Robot radius R: grow obstacles by a disc of radius R, in the map's units.",
+            help="Robot radius R: grow obstacles by a disc of radius R, in the map's units: "
+            "metres for a ROS map (pixels with --frame pixel), pixels for an image, the "
+            "CRS's unit for GeoJSON (metres for lon/lat).",
         ),
     ),
     "simplify": (
@@ -294,8 +296,8 @@ BUILD_OPTIONS: dict[str, tuple[type, object]] = {
         typer.Option(
             None,
             metavar="EPS",
-            help="Simplification tolerance EPS in pixels (default 1 for images, 0 for "
-            "GeoJSON); 0 = pixel-exact.",
+            help="Simplification tolerance EPS: pixels for rasters (default 1; 0 = "
+            "pixel-exact), the map's units for GeoJSON (default 0; metres for lon/lat).",
         ),
     ),
     "frame": (

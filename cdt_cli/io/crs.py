@@ -88,6 +88,19 @@ class MapCrs:
             raise CdtError("crs distortion must be a number")
         return cls(d["name"], epsg, str(d.get("unit", "m")), planning, float(distortion))
 
+    def member(self) -> dict | None:
+        """The legacy GeoJSON ``crs`` member naming this CRS (None when it has no authority
+        code), so that an exported file reads back in the same CRS."""
+        auth, _, code = self.name.partition(":")
+        if not code or not auth.isalpha():
+            return None
+        urn = (
+            "urn:ogc:def:crs:OGC:1.3:CRS84"
+            if self.name == LONLAT
+            else f"urn:ogc:def:crs:{auth}::{code}"
+        )
+        return {"type": "name", "properties": {"name": urn}}
+
     def describe(self) -> str:
         """One line for the build summary."""
         if self.planning is None:
@@ -191,6 +204,19 @@ def planned_free_space(free, doc: Any, option: str | None):
     if map_crs.geographic:
         free = _projected(free, map_crs)
     return free, map_crs.to_dict()
+
+
+def lonlat_hint(bounds: tuple[float, float, float, float]) -> str | None:
+    """A note for a file without a CRS whose coordinates look like lon/lat (within range,
+    away from 0, spanning at most a degree): it is read as plane coordinates all the same."""
+    xmin, ymin, xmax, ymax = bounds
+    fits = -180 <= xmin <= xmax <= 180 and -90 <= ymin <= ymax <= 90
+    if fits and max(xmax - xmin, ymax - ymin) <= 1 and max(map(abs, bounds)) >= 1:
+        return (
+            "no CRS named: read as plane coordinates; if they are WGS84 lon/lat (RFC 7946), "
+            "pass --crs lonlat to plan in metres"
+        )
+    return None
 
 
 def _projected(free, map_crs: MapCrs):

@@ -93,13 +93,18 @@ def _feature(geometry: dict, properties: dict) -> dict:
     return {"type": "Feature", "properties": properties, "geometry": geometry}
 
 
-def topology_to_geojson(topology: Topology, frame: Frame | None = None) -> dict:
+def topology_to_geojson(topology: Topology, frame: Frame | None = None, crs=None) -> dict:
     """A FeatureCollection with ``free`` (per component), ``cell`` and ``cutline`` features, in
-    the map's frame: ``frame`` maps the topology's local coordinates to it (None: as stored)."""
+    the map's frame: ``frame`` maps the topology's local coordinates to it (None: as stored);
+    ``crs`` (the map's ``MapCrs``) takes them back to lon/lat for a geographic CRS and names
+    the CRS in a ``crs`` member."""
     t = topology
     xy = t.corners if frame is None else frame.to_frame(t.corners)
     box = np.asarray(t.bounds, np.float64).reshape(2, 2)
     box = box if frame is None else frame.to_frame(box)
+    if crs is not None and crs.geographic:
+        xy = crs.inverse(xy)
+        box = np.array([xy.min(axis=0), xy.max(axis=0)])
     points = xy.tolist()
     features = []
     for k in range(t.n_components):
@@ -119,8 +124,10 @@ def topology_to_geojson(topology: Topology, frame: Frame | None = None) -> dict:
     for e in range(t.n_cutlines):
         geometry = {"type": "LineString", "coordinates": ends[e]}
         features.append(_feature(geometry, {"role": "cutline", "cutline": e, "cells": cells[e]}))
-    return {
+    doc = {
         "type": "FeatureCollection",
         "bbox": [*box.min(axis=0).tolist(), *box.max(axis=0).tolist()],
         "features": features,
     }
+    member = None if crs is None else crs.member()
+    return doc if member is None else {"type": doc["type"], "crs": member, **doc}

@@ -58,6 +58,7 @@ class Source:
     kind: str  # "image" | "ros" | "movingai" | "geojson"
     crs: dict | None = None  # ``cdt_cli.io.crs.MapCrs.to_dict()``; free_space is then planned
     notes: tuple[str, ...] = ()  # one-line remarks for the user (Z coordinates dropped, ...)
+    pixel_metres: float | None = None  # a ROS map read in its pixel frame: metres a pixel
 
 
 def read_source(

@@ -196,12 +196,17 @@ def read_geojson(path: Path, data: bytes, *, frame: str | None, crs: str | None 
         raise CdtError(f"not valid JSON ({e})") from None
     except RecursionError:
         raise CdtError("not a GeoJSON map (nested too deeply)") from None
-    from cdt_cli.io.crs import planned_free_space
+    from cdt_cli.io.crs import lonlat_hint, planned_free_space
 
-    free, map_crs = planned_free_space(free_space_of(doc), doc, crs)
+    given = free_space_of(doc)
+    free, map_crs = planned_free_space(given, doc, crs)
     fr = Frame.identity("geojson")
     params = {"frame": fr.name} if map_crs is None else {"frame": fr.name, "crs": map_crs["name"]}
-    notes = ("Z coordinates (altitudes) dropped: cdt plans in 2D",) if _has_z(doc) else ()
+    hint = lonlat_hint(tuple(given.bounds)) if map_crs is None and crs is None else None
+    notes = (
+        *(("Z coordinates (altitudes) dropped: cdt plans in 2D",) if _has_z(doc) else ()),
+        *((hint,) if hint else ()),
+    )
     return Source(
         occupied=None,
         free_space=free,

@@ -157,4 +157,5 @@ def read_ros_yaml(
         params={**params, "frame": fr.name},
         path=str(path),
         kind="ros",
+        pixel_metres=float(cfg["resolution"]) if frame == "pixel" else None,
     )
