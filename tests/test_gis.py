@@ -325,3 +325,58 @@ def test_pixel_frame_inflate_says_its_metres(utm_ros, tmp_path):
     assert code == 0 and "0.3 m" in out and "1 px" in out  # simplify stays in pixels
     code, out, _ = run_cli("build-map", "--help")
     assert "metres for a ROS map" in " ".join(out.split())
+
+
+def _geotiff(path, band, *, tie=(0, 0, 0, 500000.0, 4600000.0, 0), res=0.5, epsg=32629, **kw):
+    keys = (1, 1, 0, 3, 1024, 0, 1, 1, 1025, 0, 1, kw.get("raster_type", 1), 3072, 0, 1, epsg)
+    extratags = [
+        (33550, "d", 3, (res, res, 0.0), False),
+        (33922, "d", 6, tie, False),
+        (34735, "H", len(keys), keys, False),
+    ]
+    if "nodata" in kw:
+        extratags.append((42113, "s", 0, str(kw["nodata"]), False))
+    tifffile.imwrite(path, band, extratags=extratags)
+    return path
+
+
+@pytest.mark.parametrize("kind", ["mask", "grey", "float"])
+def test_geotiff_occupancy_is_placed_in_its_crs(tmp_path, kind):
+    blocked = np.zeros((40, 60), bool)
+    blocked[5:35, 30] = True
+    band = {
+        "mask": blocked.astype(np.uint8),
+        "grey": np.where(blocked, 0, 254).astype(np.uint8),
+        "float": blocked.astype(np.float32),
+    }[kind]
+    src = _geotiff(tmp_path / "occ.tif", band)
+    m = cdt_cli.build_map(src, simplify=0)
+    assert m.frame.name == "world" and m.crs.epsg == 32629 and m.units == "m"
+    assert m.frame.origin == (500000.0, 4600000.0) and m.frame.scale == (0.5, -0.5)
+    ref = cdt_cli.build_map(blocked, simplify=0)  # the same pixels in the pixel frame
+    a, b = (5.0, 20.0), (55.0, 20.0)
+    want = ref.set_init(a).get_goal(b).length * 0.5
+    world = [tuple(m.frame.to_frame(np.array(p))) for p in (a, b)]
+    got = m.set_init(world[0]).get_goal(world[1]).length
+    assert got == pytest.approx(want, rel=1e-12)
+    m.save(tmp_path / "m.cdtmap")
+    m.set_init(world[0]).save(tmp_path / "m.cdtinit")
+    assert run_cli("distance-field", tmp_path / "m.cdtinit", "-o", tmp_path / "f.tif")[0] == 0
+    with tifffile.TiffFile(tmp_path / "f.tif") as tif:
+        tags = {t.code: t.value for t in tif.pages[0].tags.values()}
+    assert tags[33922][3:5] == (500000.0, 4600000.0) and tags[34735][-1] == 32629
+
+
+def test_geotiff_pixel_is_point_nodata_and_refusals(tmp_path):
+    band = np.zeros((20, 30), np.uint8)
+    band[:, 15] = 1
+    band[0:3, 0:3] = 9  # nodata: unknown, so blocked by default
+    src = _geotiff(tmp_path / "p.tif", band, raster_type=2, nodata=9)
+    m = cdt_cli.build_map(src, simplify=0)
+    assert m.frame.origin == (500000.0 - 0.25, 4600000.0 + 0.25)
+    assert m.describe_point(tuple(m.frame.to_frame(np.array([1.5, 1.5])))) is not None
+    assert m.describe_point(tuple(m.frame.to_frame(np.array([5.5, 5.5])))) is None
+    code, _, err = run_cli(
+        "build-map", _geotiff(tmp_path / "g.tif", band, epsg=4326), "-o", tmp_path / "g.cdtmap"
+    )
+    assert code == 2 and "projected CRS" in err and len(err.strip().splitlines()) == 1

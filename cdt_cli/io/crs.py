@@ -134,20 +134,13 @@ def json_text(value: Any) -> str:
 
 def resolve_crs(name: str, bounds: tuple[float, float, float, float]) -> MapCrs | None:
     """The MapCrs of a CRS name (``EPSG:32629``, ``urn:ogc:def:crs:EPSG::4326``, ``lonlat``,
-    ...) for a map whose coordinates span ``bounds``; None for ``planar``."""
+    ...) for a map whose coordinates span ``bounds`` (a geographic CRS's local projection is
+    centred on them); None for ``planar``."""
     if name == PLANAR:
         return None
-    from pyproj import CRS
-    from pyproj.exceptions import CRSError
-
-    try:
-        crs = CRS.from_user_input(LONLAT if name == "lonlat" else name)
-    except CRSError:
-        raise CdtError(f"unknown CRS {shown(name, 80)!r} (PROJ does not know it)") from None
-    ident = crs.to_string() if crs.to_authority() else crs.to_wkt()
-    epsg = crs.to_epsg()
+    crs = _parsed(name)
     if crs.is_projected:
-        return MapCrs(ident, epsg, _unit(crs))
+        return _projected_crs(crs)
     if not crs.is_geographic:
         raise CdtError(f"CRS {shown(name, 80)!r} is neither geographic nor projected")
     xmin, ymin, xmax, ymax = bounds
@@ -159,7 +152,37 @@ def resolve_crs(name: str, bounds: tuple[float, float, float, float]) -> MapCrs 
         )
     lon0, lat0 = round((xmin + xmax) / 2, 6), round((ymin + ymax) / 2, 6)
     planning = _local_projection(crs, lon0, lat0)
-    return MapCrs(ident, epsg, "m", planning.to_wkt(), _distortion(planning, bounds))
+    return MapCrs(_ident(crs), crs.to_epsg(), "m", planning.to_wkt(), _distortion(planning, bounds))
+
+
+def projected_crs(name: str) -> MapCrs:
+    """The MapCrs of a projected CRS (a georeferenced raster's); a geographic one is refused,
+    its pixels are not square on the ground."""
+    crs = _parsed(name)
+    if not crs.is_projected:
+        raise CdtError(
+            f"{shown(name, 80)} is not a projected CRS: a raster in degrees has no square "
+            "pixels on the ground (reproject it, e.g. gdalwarp -t_srs EPSG:...)"
+        )
+    return _projected_crs(crs)
+
+
+def _parsed(name: str):
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    try:
+        return CRS.from_user_input(LONLAT if name == "lonlat" else name)
+    except CRSError:
+        raise CdtError(f"unknown CRS {shown(name, 80)!r} (PROJ does not know it)") from None
+
+
+def _ident(crs) -> str:
+    return crs.to_string() if crs.to_authority() else crs.to_wkt()
+
+
+def _projected_crs(crs) -> MapCrs:
+    return MapCrs(_ident(crs), crs.to_epsg(), _unit(crs))
 
 
 def _unit(crs) -> str:
