@@ -146,9 +146,12 @@ class Map:
 
     @property
     def user_bounds(self) -> tuple[float, float, float, float]:
-        """(xmin, ymin, xmax, ymax) of the map domain in the map's frame."""
-        x0, y0, x1, y1 = self.topology.bounds
-        b = self.to_user(np.array([[x0, y0], [x1, y1], [x0, y1], [x1, y0]], np.float64))
+        """(xmin, ymin, xmax, ymax) of the map domain in the map's frame (of its vertices, for
+        a map planned in a projection, where a box does not stay a box)."""
+        if self._projection is not None:
+            b = self.to_user(self.topology.corners)
+        else:
+            b = self.to_user(np.asarray(self.topology.bounds, np.float64).reshape(2, 2))
         lo, hi = b.min(axis=0), b.max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
@@ -440,6 +443,7 @@ class Init:
             "map_path_abs": str(map_abs),
             "map_id": self.map.map_id,
             "frame": self.map.frame.to_dict(),
+            **({"crs": self.map.meta["crs"]} if self.map.meta.get("crs") else {}),
             "stats": self.stats,
         }
         cdtinit.save_init(

@@ -51,8 +51,9 @@ def _chunks(it: Iterator, size: int, waiting: Callable[[], bool] | None = None) 
 
 
 def _fmt(v: float) -> str:
-    """A number for people to read (text output): 10 significant digits."""
-    return f"{v:.10g}"
+    """A number for people to read (text output): 12 significant digits, a hundredth of a
+    millimetre at UTM (as ``errors.point_text``)."""
+    return f"{v:.12g}"
 
 
 def _exact(v: float) -> str:

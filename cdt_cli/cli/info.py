@@ -51,6 +51,7 @@ def info(
             "source": meta.get("source"),
             "params": meta.get("params"),
             "frame": m.frame.to_dict(),
+            **({"crs": m.crs.describe()} if m.crs else {}),
             "bounds": list(m.user_bounds),
             **meta.get("summary", {}),
         }
@@ -64,4 +65,9 @@ def info(
 
 def _init_start(doc) -> list[float]:
     """The init's start in its map's frame (the file stores it in the map's local frame)."""
-    return Frame.from_dict(doc.meta.get("frame", {})).to_frame(doc.arrays["start"]).tolist()
+    xy = Frame.from_dict(doc.meta.get("frame", {})).to_frame(doc.arrays["start"])
+    if doc.meta.get("crs"):
+        from cdt_cli.io.crs import map_crs
+
+        xy = map_crs(doc.meta["crs"]).inverse(xy)
+    return xy.tolist()
