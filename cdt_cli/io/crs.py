@@ -202,16 +202,16 @@ def _local_projection(crs, lon0: float, lat0: float):
 
 
 def _distortion(planning, bounds) -> float:
-    """Largest |scale - 1| (either principal scale) at the corners and edge midpoints of the
-    map's box: for this projection the scale error grows with the distance from the centre,
-    so the box's outline bounds it over the whole map."""
+    """Largest |scale - 1| of either principal scale (Tissot's semi-axes) at the corners and
+    edge midpoints of the map's box: for this projection the scale error grows with the
+    distance from the centre, largest at the box's corners, so this bounds it over the map."""
     from pyproj import Proj
 
     xmin, ymin, xmax, ymax = bounds
     xs = np.array([xmin, xmax, xmin, xmax, (xmin + xmax) / 2, (xmin + xmax) / 2, xmin, xmax])
     ys = np.array([ymin, ymin, ymax, ymax, ymin, ymax, (ymin + ymax) / 2, (ymin + ymax) / 2])
     f = Proj(planning).get_factors(xs, ys)
-    scales = np.concatenate([f.meridional_scale, f.parallel_scale])
+    scales = np.concatenate([f.tissot_semimajor, f.tissot_semiminor])  # principal scales
     return float(np.max(np.abs(scales - 1.0)))
 
 
