@@ -250,6 +250,8 @@ class Map:
         )
         elapsed = time.perf_counter() - t0
         stats = {**enc.stats, "seconds": elapsed}
+        if self._projection is not None:  # the start as given: projecting back rounds it
+            stats["start"] = [float(start[0]), float(start[1])]
         if moved is not None:
             stats["snapped_from"] = list(moved)
         arrays = {
@@ -337,7 +339,10 @@ class Init:
 
     @property
     def start(self) -> tuple[float, float]:
-        """The start, in the map's frame."""
+        """The start, in the map's frame (as given, on a map planned in a projection)."""
+        given = self.stats.get("start") if isinstance(self.stats, dict) else None
+        if self.map._projection is not None and _is_point(given):
+            return float(given[0]), float(given[1])
         s = self.map.to_user(self.arrays["start"])
         return float(s[0]), float(s[1])
 
@@ -537,6 +542,15 @@ class Init:
                 path = self._user_path(goal, local_path)
                 out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
         return out
+
+
+def _is_point(p) -> bool:
+    """Two finite floats (a point recorded in a file's stats)."""
+    return (
+        isinstance(p, list)
+        and len(p) == 2
+        and all(isinstance(v, float) and math.isfinite(v) for v in p)
+    )
 
 
 def _point(p, what: str) -> tuple[float, float]:

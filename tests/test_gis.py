@@ -268,6 +268,13 @@ def test_bad_crs_and_out_of_range_lonlat_are_one_line_errors(tmp_path):
         code, _, err = run_cli("build-map", src, "--crs", crs, "-o", tmp_path / "p.cdtmap")
         assert code == 2 and words in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "p.cdtmap").exists()
+    for member in (5, {"type": "link", "properties": {"href": "x"}}, {"type": "name"}):
+        doc = json.loads(src.read_text())
+        doc["crs"] = member
+        bad = tmp_path / "bad.geojson"
+        bad.write_text(json.dumps(doc))
+        code, _, err = run_cli("build-map", bad, "-o", tmp_path / "b.cdtmap")
+        assert code == 2 and '"crs" member' in err and len(err.strip().splitlines()) == 1
 
 
 def test_planar_files_stay_planar_and_z_is_noted(tmp_path):
@@ -380,3 +387,25 @@ def test_geotiff_pixel_is_point_nodata_and_refusals(tmp_path):
         "build-map", _geotiff(tmp_path / "g.tif", band, epsg=4326), "-o", tmp_path / "g.cdtmap"
     )
     assert code == 2 and "projected CRS" in err and len(err.strip().splitlines()) == 1
+
+
+def test_plan_caches_a_lonlat_map(tmp_path):
+    src = _write_map(
+        tmp_path / "ll.geojson", _ring(LON0, LAT0, LON0 + D, LAT0 + D), LONLAT_OBSTACLES
+    )
+    args = ("plan", src, "--crs", "lonlat", "--start", LON0 + 0.001, LAT0 + 0.006)
+    args += (
+        "--goal",
+        LON0 + 0.011,
+        LAT0 + 0.006,
+        "--cache-dir",
+        tmp_path / "cache",
+        "--format",
+        "json",
+    )
+    first = run_cli(*args)
+    again = run_cli(*args)
+    assert first[0] == again[0] == 0 and first[1] == again[1]
+    assert "not in the cache" not in again[2] and "from the cache" in again[2]
+    length = json.loads(first[1])[0]["length"]
+    assert 900 < length < 1300  # metres, not degrees

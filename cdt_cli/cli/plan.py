@@ -66,7 +66,7 @@ def plan(
     get_goal.check_goals(goals)  # bad goals are refused before any build
     max_bytes = max_bytes_from(cache_max)
     options = build_kwargs(build)
-    unset_values = {"method": None}
+    unset_values = {"method": None, "crs": None}
     unset_values.update({k: BUILD_OPTIONS[k][1].default for k in ("max_pixels", "max_vertices")})
     for name, unset in unset_values.items():
         if options[name] == unset:  # options plan gained later key the cache only when given

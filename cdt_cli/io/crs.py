@@ -16,6 +16,7 @@ map and answering queries never imports it.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -118,18 +119,12 @@ def member_crs_name(doc: Any) -> str | None:
     member = doc["crs"]
     props = member.get("properties") if isinstance(member, dict) else None
     name = props.get("name") if isinstance(props, dict) else None
-    if member.get("type") != "name" or not isinstance(name, str):
+    if not isinstance(member, dict) or member.get("type") != "name" or not isinstance(name, str):
         raise CdtError(
             'the "crs" member must be {"type": "name", "properties": {"name": ...}} '
-            f"(linked CRSs are not read), got {shown(json_text(member), 80)}"
+            f"(linked CRSs are not read), got {shown(json.dumps(member), 80)}"
         )
     return name
-
-
-def json_text(value: Any) -> str:
-    import json
-
-    return json.dumps(value)
 
 
 def resolve_crs(name: str, bounds: tuple[float, float, float, float]) -> MapCrs | None:
@@ -261,7 +256,7 @@ def map_crs(d: dict | None) -> MapCrs | None:
     that its PROJ transformers are built once."""
     if d is None:
         return None
-    key = json_text(d)
+    key = json.dumps(d, sort_keys=True)
     if key not in _LOADED:
         _LOADED[key] = MapCrs.from_dict(d)
     return _LOADED[key]

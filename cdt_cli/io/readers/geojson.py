@@ -201,7 +201,9 @@ def read_geojson(path: Path, data: bytes, *, frame: str | None, crs: str | None 
     given = free_space_of(doc)
     free, map_crs = planned_free_space(given, doc, crs)
     fr = Frame.identity("geojson")
-    params = {"frame": fr.name} if map_crs is None else {"frame": fr.name, "crs": map_crs["name"]}
+    params = {"frame": fr.name}
+    if map_crs is not None:  # the option as given (the plan cache compares it), else the file's
+        params["crs"] = crs if crs is not None else map_crs["name"]
     hint = lonlat_hint(tuple(given.bounds)) if map_crs is None and crs is None else None
     notes = (
         *(("Z coordinates (altitudes) dropped: cdt plans in 2D",) if _has_z(doc) else ()),
