@@ -369,20 +369,21 @@ def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult], to_local) -> No
                 draw_polyline(canvas.image, seg, GOAL, thickness=canvas.line)
 
 
-def draw_scale_bar(canvas: MapCanvas, unit: float, units: str) -> None:
-    """A scale bar in the picture's lower-left corner: a round length (about a fifth of the
-    width) in the map's units, ``unit`` map units a local unit."""
-    w, h = canvas.size
-    per_px = unit / canvas.scale
+def add_scale_bar(image: np.ndarray, per_px: float, units: str) -> np.ndarray:
+    """A copy of ``image`` with a strip below it holding a scale bar: a round length (about a
+    fifth of the width) in the map's units, ``per_px`` of them an image pixel. Below the map,
+    so that it hides nothing on it."""
+    w = image.shape[1]
     length = nice_step(w * per_px / 5, 1)
     bar = max(1, round(length / per_px))
-    label = f"{length:g} {units}"
     font, font_scale = cv2.FONT_HERSHEY_SIMPLEX, 0.45
-    tw = cv2.getTextSize(label, font, font_scale, 1)[0][0]
-    x0, y0 = 10, h - 10
-    cv2.rectangle(canvas.image, (x0 - 5, y0 - 20), (x0 + max(bar, tw) + 5, y0 + 5), START, -1)
-    cv2.rectangle(canvas.image, (x0, y0 - 3), (x0 + bar, y0), TEXT, -1)
-    cv2.putText(canvas.image, label, (x0, y0 - 7), font, font_scale, TEXT, 1, cv2.LINE_AA)
+    strip = np.full((30, w, 3), 255, np.uint8)
+    cv2.rectangle(strip, (10, 18), (10 + bar, 21), TEXT, -1)
+    for x in (10, 10 + bar):
+        cv2.line(strip, (x, 14), (x, 21), TEXT, 1)
+    label = f"{length:g} {units}"
+    cv2.putText(strip, label, (18 + bar, 23), font, font_scale, TEXT, 1, cv2.LINE_AA)
+    return np.vstack([image, strip])
 
 
 def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> np.ndarray:
@@ -463,7 +464,6 @@ def topology_canvas(
     window: Sequence[float] | None = None,
     style: str = "full",
     north_up: bool = False,
-    scale_bar: tuple[float, str] | None = None,
 ) -> MapCanvas:
     """The base picture without legend: background, cells, walls and cutlines.
 
@@ -471,7 +471,7 @@ def topology_canvas(
     or ``raster_shape`` set the picture's area; without either the bounds are fitted to it.
     ``window`` (x0, y0, x1, y1, local frame) shows that box only (drawn from the polygons, not
     the raster); ``style="plain"`` leaves out the cells and cutlines; ``north_up`` draws local
-    y upward (``is_north_up``); ``scale_bar`` (map units a local unit, their name) adds one.
+    y upward (``is_north_up``).
     """
     if window is not None and occupied is not None:
         raise ValueError("a window is drawn from the polygons, not from a raster")
@@ -493,8 +493,6 @@ def topology_canvas(
     draw_walls(canvas, topology)
     if style != "plain":
         draw_cutlines(canvas, topology)
-    if scale_bar is not None:
-        draw_scale_bar(canvas, *scale_bar)
     return canvas
 
 
@@ -510,7 +508,7 @@ def render_topology(
     scale_bar: tuple[float, str] | None = None,
 ) -> np.ndarray:
     """BGR uint8 picture of the topology with a legend strip below the map area (none when
-    ``style="plain"``)."""
+    ``style="plain"``); ``scale_bar`` (map units a local unit, their name) adds one below."""
     canvas = topology_canvas(
         topology,
         occupied=occupied,
@@ -519,11 +517,13 @@ def render_topology(
         window=window,
         style=style,
         north_up=north_up,
-        scale_bar=scale_bar,
     )
+    image = canvas.image
+    if scale_bar is not None:
+        image = add_scale_bar(image, scale_bar[0] / canvas.scale, scale_bar[1])
     if style == "plain":
-        return canvas.image
-    return add_legend(canvas.image, topology_legend(topology))
+        return image
+    return add_legend(image, topology_legend(topology))
 
 
 def plan_canvas(
@@ -548,10 +548,12 @@ def plan_canvas(
     )
 
 
-def map_scale_bar(canvas: MapCanvas, m) -> None:
-    """A scale bar on a picture of a map in a world frame (a raster in pixels needs none)."""
-    if m.frame.name != "pixel":
-        draw_scale_bar(canvas, m.unit, m.units)
+def with_scale_bar(canvas: MapCanvas, m) -> np.ndarray:
+    """The canvas's picture with a scale bar below it for a map in a world frame (a raster in
+    its pixel frame needs none)."""
+    if m.frame.name == "pixel":
+        return canvas.image
+    return add_scale_bar(canvas.image, m.unit / canvas.scale, m.units)
 
 
 def is_north_up(frame) -> bool:
@@ -603,9 +605,8 @@ def render_plan(
     draw_paths(canvas, goals, init.map.to_local)
     for start in init._local_starts():
         draw_start(canvas, start)
-    map_scale_bar(canvas, init.map)
+    image = with_scale_bar(canvas, init.map)
     if plain:
-        image = canvas.image
         return image if bar is None else add_colour_bar(image, *bar, init.map.units)
     entries += [
         (_start_text(init), START),
@@ -618,7 +619,7 @@ def render_plan(
         entries.append((f"... and {len(goals) - 6} more goals", None))
     if unreached:
         entries.append(("free, not reachable", FREE))
-    image = add_legend(canvas.image, entries)
+    image = add_legend(image, entries)
     if bar is not None:
         image = add_colour_bar(image, *bar, init.map.units)
     return image
@@ -628,31 +629,34 @@ def render_distance_field(init: Init, *, scale: float = 1.0, grid=None) -> np.nd
     """A heatmap of the exact distance field for people: viridis, iso-distance lines at a
     round interval, obstacles dark, unreachable free space light, the start marked, a colour
     bar with units. The picture is the raster times ``scale`` (at least 600 pixels across),
-    or one picture pixel per cell of ``grid`` (a vector map's ``map_grid``: the same grid as
-    its .npy and GeoTIFF)."""
+    or the cells of ``grid`` (a vector map's ``map_grid``: the same grid and values as its
+    .npy and GeoTIFF), each drawn as k x k pixels, k the least that makes 600 across."""
     from cdt_cli.planning.field import distance_on_grid
 
     m = init.map
     shape = m.meta.get("raster_shape")
-    if grid is not None:
-        image = np.full((*grid.shape, 3), OBSTACLE, np.uint8)
-        canvas = MapCanvas(image, 1.0 / grid.step, grid.origin, grid.north_up)
+    if grid is not None:  # each cell k x k picture pixels, k enough to be readable
+        k = max(1, -(-600 // max(grid.shape)))
+        image = np.full((grid.shape[0] * k, grid.shape[1] * k, 3), OBSTACLE, np.uint8)
+        canvas = MapCanvas(image, k / grid.step, grid.origin, grid.north_up)
     elif shape:
         canvas = plan_canvas(init, size=max(600, round(max(shape) * scale)))
     else:
         box = np.asarray(m.topology.bounds, np.float64).reshape(2, 2)
         canvas = plan_canvas(init, size=max(600, round(float(np.ptp(box, axis=0).max()) * scale)))
     draw_free_space(canvas, m.topology)
-    field = canvas_field(canvas, init) if grid is None else distance_on_grid(init, grid)
+    if grid is None:
+        field = canvas_field(canvas, init)
+    else:
+        field = np.kron(distance_on_grid(init, grid), np.ones((k, k)))
     bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
     for start in init._local_starts():
         draw_start(canvas, start)
-    map_scale_bar(canvas, m)
     entries = [(_start_text(init), START), ("obstacle", OBSTACLE)]
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))
-    image = add_legend(canvas.image, entries)
+    image = add_legend(with_scale_bar(canvas, m), entries)
     return add_colour_bar(image, *bar, m.units)
 
 
