@@ -219,7 +219,7 @@ def test_utm_geotiff_has_the_epsg_code_and_exact_centres(utm_geojson):
     side = json.loads((d / "f.npy.json").read_text())
     assert side["crs"]["epsg"] == 32629 and side["step"] == [0.5, -0.5]
     png = cv2.imread(str(d / "f.png"))
-    assert png.shape[1] == 400  # the same grid
+    assert png.shape[1] == 2 * 400  # the same grid, each cell 2 x 2 pixels (600 px at least)
     sx, sy = tags[33550][:2]
     tx, ty = tags[33922][3:5]
     assert (tx, ty) == (500000.0, 4600150.0)
