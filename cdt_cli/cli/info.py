@@ -8,6 +8,7 @@ import typer
 
 from cdt_cli.cli.options import print_json, print_table
 from cdt_cli.cli.params import JSON
+from cdt_cli.errors import point_text
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.io.cdtmap import VERSION
 
@@ -35,7 +36,7 @@ def info(
             "candidates": len(a["cand_table"]),
             "stats": doc.meta.get("stats", {}),
         }
-        title = f"{file}: SetInit for start ({d['start'][0]:g}, {d['start'][1]:g})"
+        title = f"{file}: SetInit for start {point_text(d['start'])}"
     else:
         from cdt_cli.api import load_map
 
@@ -50,6 +51,7 @@ def info(
             "source": meta.get("source"),
             "params": meta.get("params"),
             "frame": m.frame.to_dict(),
+            **({"crs": m.crs.describe()} if m.crs else {}),
             "bounds": list(m.user_bounds),
             **meta.get("summary", {}),
         }
@@ -63,4 +65,9 @@ def info(
 
 def _init_start(doc) -> list[float]:
     """The init's start in its map's frame (the file stores it in the map's local frame)."""
-    return Frame.from_dict(doc.meta.get("frame", {})).to_frame(doc.arrays["start"]).tolist()
+    xy = Frame.from_dict(doc.meta.get("frame", {})).to_frame(doc.arrays["start"])
+    if doc.meta.get("crs"):
+        from cdt_cli.io.crs import map_crs
+
+        xy = map_crs(doc.meta["crs"]).inverse(xy)
+    return xy.tolist()

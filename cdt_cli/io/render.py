@@ -17,12 +17,12 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
+from cdt_cli.errors import point_text
 from cdt_cli.io.container import atomic_write_bytes
 from cdt_cli.mesh.topology import Topology
 
 if TYPE_CHECKING:
     from cdt_cli.api import GoalResult, Init
-    from cdt_cli.geometry.frame import Frame
 
 Colour = tuple[int, int, int]  # BGR
 
@@ -98,12 +98,18 @@ class MapCanvas:
     frame) to image pixels.
 
     Image coordinates follow cv2: the centre of pixel (row r, column c) is (c, r), so a map
-    point at source-pixel position p lands at ``(p - origin) * scale - 0.5``.
+    point at source-pixel position p lands at ``(p - origin) * scale - 0.5``. ``north_up``
+    (a vector map, whose local y points up) mirrors rows: y grows toward the top.
     """
 
     image: np.ndarray  # (h, w, 3) BGR uint8
     scale: float  # image pixels per local unit (a raster pixel)
     origin: tuple[float, float]  # local coordinates of the image's top-left corner
+    north_up: bool = False
+
+    @property
+    def _sign(self) -> np.ndarray:
+        return np.array([1.0, -1.0 if self.north_up else 1.0])
 
     @classmethod
     def fit(
@@ -113,6 +119,7 @@ class MapCanvas:
         raster_shape: tuple[int, int] | None = None,
         max_size: int = 2000,
         min_size: int = 600,
+        north_up: bool = False,
     ) -> MapCanvas:
         """A blank canvas covering the raster (if given) or the map bounds.
 
@@ -130,7 +137,7 @@ class MapCanvas:
         w, h = (max(1, round(float(s) * scale)) for s in span)
         image = np.empty((h, w, 3), np.uint8)
         image[:] = OBSTACLE
-        return cls(image, scale, (float(lo[0]), float(lo[1])))
+        return cls(image, scale, (float(lo[0]), float(hi[1] if north_up else lo[1])), north_up)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -139,11 +146,15 @@ class MapCanvas:
 
     def to_image(self, xy: np.ndarray) -> np.ndarray:
         """Local-frame points (..., 2) -> image coordinates (float, cv2 convention)."""
-        return (np.asarray(xy, np.float64) - np.asarray(self.origin)) * self.scale - 0.5
+        return (
+            np.asarray(xy, np.float64) - np.asarray(self.origin)
+        ) * self._sign * self.scale - 0.5
 
     def to_map(self, ij: np.ndarray) -> np.ndarray:
         """Image coordinates (..., 2) -> local-frame points: e.g. every pixel centre."""
-        return (np.asarray(ij, np.float64) + 0.5) / self.scale + np.asarray(self.origin)
+        return (np.asarray(ij, np.float64) + 0.5) / self.scale * self._sign + np.asarray(
+            self.origin
+        )
 
     def pixel_centres(self) -> np.ndarray:
         """(h, w, 2) local-frame coordinates of the centre of every image pixel."""
@@ -288,7 +299,7 @@ def canvas_field(canvas: MapCanvas, init: Init) -> np.ndarray:
     """The exact distance from the start at every pixel centre of the canvas (float64)."""
     from cdt_cli.planning.field import Grid, distance_on_grid
 
-    grid = Grid(canvas.origin, 1.0 / canvas.scale, canvas.image.shape[:2])
+    grid = Grid(canvas.origin, 1.0 / canvas.scale, canvas.image.shape[:2], north_up=canvas.north_up)
     return distance_on_grid(init, grid, dtype=np.float64)
 
 
@@ -358,6 +369,23 @@ def draw_paths(canvas: MapCanvas, results: Sequence[GoalResult], to_local) -> No
                 draw_polyline(canvas.image, seg, GOAL, thickness=canvas.line)
 
 
+def add_scale_bar(image: np.ndarray, per_px: float, units: str) -> np.ndarray:
+    """A copy of ``image`` with a strip below it holding a scale bar: a round length (about a
+    fifth of the width) in the map's units, ``per_px`` of them an image pixel. Below the map,
+    so that it hides nothing on it."""
+    w = image.shape[1]
+    length = nice_step(w * per_px / 5, 1)
+    bar = max(1, round(length / per_px))
+    font, font_scale = cv2.FONT_HERSHEY_SIMPLEX, 0.45
+    strip = np.full((30, w, 3), 255, np.uint8)
+    cv2.rectangle(strip, (10, 18), (10 + bar, 21), TEXT, -1)
+    for x in (10, 10 + bar):
+        cv2.line(strip, (x, 14), (x, 21), TEXT, 1)
+    label = f"{length:g} {units}"
+    cv2.putText(strip, label, (18 + bar, 23), font, font_scale, TEXT, 1, cv2.LINE_AA)
+    return np.vstack([image, strip])
+
+
 def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> np.ndarray:
     """A copy of ``image`` with a horizontal viridis bar below it, ticks every ``step``."""
     w = image.shape[1]
@@ -380,12 +408,6 @@ def add_colour_bar(image: np.ndarray, vmax: float, step: float, units: str) -> n
     caption = f"distance from the start ({units}); lines every {step:g}"
     cv2.putText(strip, caption, (x0, y1 + 37), font, font_scale, TEXT, 1, cv2.LINE_AA)
     return np.vstack([image, strip])
-
-
-def frame_units(frame: Frame | None) -> str:
-    """What a map-frame length is measured in, for captions."""
-    name = getattr(frame, "name", "pixel")
-    return {"world": "m", "geojson": "map units"}.get(name, "pixels")
 
 
 def add_legend(image: np.ndarray, entries: Sequence[tuple[str, Colour | None]]) -> np.ndarray:
@@ -441,13 +463,15 @@ def topology_canvas(
     max_size: int = 2000,
     window: Sequence[float] | None = None,
     style: str = "full",
+    north_up: bool = False,
 ) -> MapCanvas:
     """The base picture without legend: background, cells, walls and cutlines.
 
     The topology is in its local frame: a raster's pixel frame, so ``occupied`` (that raster)
     or ``raster_shape`` set the picture's area; without either the bounds are fitted to it.
     ``window`` (x0, y0, x1, y1, local frame) shows that box only (drawn from the polygons, not
-    the raster); ``style="plain"`` leaves out the cells and cutlines.
+    the raster); ``style="plain"`` leaves out the cells and cutlines; ``north_up`` draws local
+    y upward (``is_north_up``).
     """
     if window is not None and occupied is not None:
         raise ValueError("a window is drawn from the polygons, not from a raster")
@@ -458,6 +482,7 @@ def topology_canvas(
         topology.bounds if window is None else window,
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size,
+        north_up=north_up,
     )
     if occupied is None:
         draw_free_space(canvas, topology)
@@ -479,9 +504,11 @@ def render_topology(
     max_size: int = 2000,
     window: Sequence[float] | None = None,
     style: str = "full",
+    north_up: bool = False,
+    scale_bar: tuple[float, str] | None = None,
 ) -> np.ndarray:
     """BGR uint8 picture of the topology with a legend strip below the map area (none when
-    ``style="plain"``)."""
+    ``style="plain"``); ``scale_bar`` (map units a local unit, their name) adds one below."""
     canvas = topology_canvas(
         topology,
         occupied=occupied,
@@ -489,10 +516,14 @@ def render_topology(
         max_size=max_size,
         window=window,
         style=style,
+        north_up=north_up,
     )
+    image = canvas.image
+    if scale_bar is not None:
+        image = add_scale_bar(image, scale_bar[0] / canvas.scale, scale_bar[1])
     if style == "plain":
-        return canvas.image
-    return add_legend(canvas.image, topology_legend(topology))
+        return image
+    return add_legend(image, topology_legend(topology))
 
 
 def plan_canvas(
@@ -513,19 +544,30 @@ def plan_canvas(
         raster_shape=tuple(shape) if shape else None,
         max_size=max_size if size is None else size,
         min_size=low,
+        north_up=is_north_up(m.frame),
     )
 
 
-def _point_text(xy: Sequence[float]) -> str:
-    return f"({xy[0]:.4g}, {xy[1]:.4g})"
+def with_scale_bar(canvas: MapCanvas, m) -> np.ndarray:
+    """The canvas's picture with a scale bar below it for a map in a world frame (a raster in
+    its pixel frame needs none)."""
+    if m.frame.name == "pixel":
+        return canvas.image
+    return add_scale_bar(canvas.image, m.unit / canvas.scale, m.units)
+
+
+def is_north_up(frame) -> bool:
+    """Whether a map's local y points up in its own frame (a GeoJSON map): then pictures mirror
+    rows so that north is at the top. A ROS map's local frame is its image, already north up."""
+    return frame.name != "pixel" and frame.scale[1] > 0
 
 
 def _start_text(init: Init) -> str:
     """The legend's start entry: the start, or the sources of a several-start init."""
     starts = init.starts
     if len(starts) == 1:
-        return f"start {_point_text(init.start)}"
-    shown = ", ".join(_point_text(p) for p in starts[:3].tolist())
+        return f"start {point_text(init.start)}"
+    shown = ", ".join(point_text(p) for p in starts[:3].tolist())
     return f"{len(starts)} sources {shown}{', ...' if len(starts) > 3 else ''}"
 
 
@@ -563,40 +605,50 @@ def render_plan(
     draw_paths(canvas, goals, init.map.to_local)
     for start in init._local_starts():
         draw_start(canvas, start)
+    image = with_scale_bar(canvas, init.map)
     if plain:
-        image = canvas.image
-        return image if bar is None else add_colour_bar(image, *bar, frame_units(init.map.frame))
+        return image if bar is None else add_colour_bar(image, *bar, init.map.units)
     entries += [
         (_start_text(init), START),
         (f"encoding-set pieces: {len(init.arrays['piece_root'])} from {n_roots} roots", None),
     ]
     for r in goals[:6]:
         what = f"length {r.length:.6g}" if r.reachable else "unreachable"
-        entries.append((f"goal {_point_text(r.goal)}: {what}", GOAL))
+        entries.append((f"goal {point_text(r.goal)}: {what}", GOAL))
     if len(goals) > 6:
         entries.append((f"... and {len(goals) - 6} more goals", None))
     if unreached:
         entries.append(("free, not reachable", FREE))
-    image = add_legend(canvas.image, entries)
+    image = add_legend(image, entries)
     if bar is not None:
-        image = add_colour_bar(image, *bar, frame_units(init.map.frame))
+        image = add_colour_bar(image, *bar, init.map.units)
     return image
 
 
-def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
+def render_distance_field(init: Init, *, scale: float = 1.0, grid=None) -> np.ndarray:
     """A heatmap of the exact distance field for people: viridis, iso-distance lines at a
     round interval, obstacles dark, unreachable free space light, the start marked, a colour
-    bar with units. The picture is the raster times ``scale`` (at least 600 pixels across)."""
+    bar with units. The picture is the raster times ``scale`` (at least 600 pixels across),
+    or the cells of ``grid`` (a vector map's ``map_grid``: the same grid and values as its
+    .npy and GeoTIFF), each drawn as k x k pixels, k the least that makes 600 across."""
+    from cdt_cli.planning.field import distance_on_grid
+
     m = init.map
     shape = m.meta.get("raster_shape")
-    if shape:
-        long_side = max(shape) * scale
+    if grid is not None:  # each cell k x k picture pixels, k enough to be readable
+        k = max(1, -(-600 // max(grid.shape)))
+        image = np.full((grid.shape[0] * k, grid.shape[1] * k, 3), OBSTACLE, np.uint8)
+        canvas = MapCanvas(image, k / grid.step, grid.origin, grid.north_up)
+    elif shape:
+        canvas = plan_canvas(init, size=max(600, round(max(shape) * scale)))
     else:
         box = np.asarray(m.topology.bounds, np.float64).reshape(2, 2)
-        long_side = float(np.ptp(box, axis=0).max()) * scale
-    canvas = plan_canvas(init, size=max(600, round(long_side)))
+        canvas = plan_canvas(init, size=max(600, round(float(np.ptp(box, axis=0).max()) * scale)))
     draw_free_space(canvas, m.topology)
-    field = canvas_field(canvas, init)
+    if grid is None:
+        field = canvas_field(canvas, init)
+    else:
+        field = np.kron(distance_on_grid(init, grid), np.ones((k, k)))
     bar = draw_distance(canvas, field)
     draw_walls(canvas, m.topology)
     for start in init._local_starts():
@@ -604,8 +656,8 @@ def render_distance_field(init: Init, *, scale: float = 1.0) -> np.ndarray:
     entries = [(_start_text(init), START), ("obstacle", OBSTACLE)]
     if unreached_free(canvas, init, field):
         entries.append(("free, not reachable from the start", FREE))
-    image = add_legend(canvas.image, entries)
-    return add_colour_bar(image, *bar, frame_units(m.frame))
+    image = add_legend(with_scale_bar(canvas, m), entries)
+    return add_colour_bar(image, *bar, m.units)
 
 
 def write_png(path: str | Path, image: np.ndarray) -> None:
