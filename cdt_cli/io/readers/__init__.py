@@ -88,8 +88,14 @@ def _read_kind(
     crs: str | None = None,
 ) -> Source:
     if kind == "image":
+        from cdt_cli.io.readers.geotiff import read_geotiff
         from cdt_cli.io.readers.image import read_image
 
+        georeferenced = read_geotiff(
+            p, data, unknown=unknown, frame=frame, max_pixels=max_pixels, **options
+        )
+        if georeferenced is not None:  # a GeoTIFF with a georeference; else any image
+            return georeferenced
         return read_image(p, data, unknown=unknown, frame=frame, max_pixels=max_pixels, **options)
     if kind == "ros":
         from cdt_cli.io.readers.ros_yaml import read_ros_yaml

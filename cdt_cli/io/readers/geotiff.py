@@ -26,7 +26,7 @@ import numpy as np
 
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
-from cdt_cli.io.readers import Source
+from cdt_cli.io.readers.source import Source
 
 MODEL_PIXEL_SCALE, MODEL_TIEPOINT, MODEL_TRANSFORMATION = 33550, 33922, 34264
 GEO_KEY_DIRECTORY, GDAL_NODATA = 34735, 42113

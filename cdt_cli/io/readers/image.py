@@ -346,20 +346,6 @@ def read_image(
         "mode": "trinary",
         "unknown": unknown,
     }
-    from cdt_cli.io.readers.geotiff import read_geotiff
-
-    georeferenced = read_geotiff(
-        path,
-        data,
-        occupied_thresh=occupied_thresh,
-        free_thresh=free_thresh,
-        negate=negate,
-        unknown=unknown,
-        frame=frame,
-        max_pixels=max_pixels,
-    )
-    if georeferenced is not None:
-        return georeferenced
     check_options(params["occupied_thresh"], params["free_thresh"], "trinary", unknown)
     fr = pixel_frame(frame, "an image without a ROS YAML")
     blocked = blocked_mask(decode_image(data, max_pixels), **params)
