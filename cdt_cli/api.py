@@ -346,7 +346,18 @@ class Init:
 
         if len(self.starts) > 1:
             raise CdtError("alternatives need an init from one start")
-        return map_alternatives(self.map, self.start, _point(goal, "goal"), k)
+        return map_alternatives(self, _point(goal, "goal"), k)
+
+    def shortest_in_class(self, goal, encoding):
+        """``Map.shortest_in_class`` from this init's start; the class of ``get_goal``'s path
+        (the encoding ``encoding()`` gives) is answered with that very path and length."""
+        from cdt_cli.planning.homotopy import map_shortest_in_class
+
+        if len(self.starts) > 1:
+            raise CdtError("--in-class needs an init from one start")
+        return map_shortest_in_class(
+            self.map, self.start, _point(goal, "goal"), encoding, init=self
+        )
 
     def distance_field(
         self, *, shape: tuple[int, int] | None = None, scale: float = 1.0, dtype=np.float32
@@ -432,7 +443,7 @@ class Init:
 
     def encoding(self, result: GoalResult) -> list[int]:
         """The CDT encoding (cell sequence) of an answered goal's path; [] when unreachable."""
-        from cdt_cli.planning.getgoal import cell_sequence
+        from cdt_cli.planning.homotopy import cell_sequence
 
         if result.local_path is None:
             return []

@@ -27,7 +27,7 @@ def write_classes(init, goals, in_class: str | None, alternatives: int | None, w
                 GoalResult(goal, False, math.inf, None, f"goal ({goal[0]:g}, {goal[1]:g}) is {why}")
             ]
         elif walk is not None:
-            rows = [init.map.shortest_in_class(init.start, goal, walk)]
+            rows = [init.shortest_in_class(goal, walk)]
         else:
             rows = init.alternatives(goal, alternatives) or [
                 GoalResult(goal, False, math.inf, None)

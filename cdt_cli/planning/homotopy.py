@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.predicates import orient_sign
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 
@@ -110,30 +111,44 @@ def _portals(graph: CellGraph, walk: list[int]) -> list[tuple[Point, Point]]:
     return [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
 
 
-def _area2(a: Point, b: Point, c: Point) -> float:
-    """Twice the signed area of (a, b, c): > 0 when c is right of a -> b (clockwise)."""
-    return (c[0] - a[0]) * (b[1] - a[1]) - (b[0] - a[0]) * (c[1] - a[1])
+def _orient(a: Point, b: Point, c: Point) -> int:
+    """+1 when c is left of a -> b, -1 right, 0 on the line (exact)."""
+    return orient_sign(a[0], a[1], b[0], b[1], c[0], c[1])
 
 
-def funnel(start: Point, goal: Point, portals: list[tuple[Point, Point]]) -> list[Point]:
-    """The taut string from ``start`` to ``goal`` through ``portals`` (left, right) in order,
-    where consecutive portals bound one convex cell: the shortest such path (its turns are
-    portal ends)."""
-    gates = [(start, start), *portals, (goal, goal)]
-    path = [start]
-    apex = left = right = start
-    apex_i = left_i = right_i = 0
-    i = 1
+# The funnel's state after some gates: (turns so far, start first and the apex last; the
+# apex's gate index; the left end and its gate index; the right end and its gate index; the
+# next gate to read). A state is never changed in place: walks that share a prefix share it.
+Funnel = tuple[tuple[Point, ...], int, Point, int, Point, int, int]
+
+
+def _start_funnel(start: Point) -> Funnel:
+    return (start,), 0, start, 0, start, 0, 1
+
+
+def _advance(gates: list[tuple[Point, Point]], state: Funnel) -> Funnel:
+    """Read ``gates[state.i:]`` (left, right) into the funnel (``gates[0]`` is the start's).
+
+    Every test is an exact orientation. A side still at the apex (after a turn, or when the
+    apex is a portal's end) has no direction: a new end is then tested only against the
+    other side. A new end exactly on a side's ray does not widen the funnel; one exactly on
+    the opposite side's ray is a turn there only when it lies beyond it (else the string
+    passes straight through it), so a portal end collinear with the apex never makes a turn
+    that wraps nothing.
+    """
+    turns, apex_i, left, left_i, right, right_i, i = state
+    path = list(turns)
+    apex = path[-1]
     while i < len(gates):
         pl, pr = gates[i]
-        turn = None  # the funnel side that the new portal crosses over: its end is a turn
-        if _area2(apex, right, pr) <= 0.0:  # pr does not widen the funnel on the right
-            if apex == right or _area2(apex, left, pr) > 0.0:
+        turn = None
+        if _orient(apex, right, pr) >= 0:  # pr does not widen the funnel on the right
+            if _inside(apex, left, pr, -1):
                 right, right_i = pr, i
-            else:
+            else:  # pr crosses the left side: the string turns at its end
                 turn = left, left_i
-        if turn is None and _area2(apex, left, pl) >= 0.0:  # nor pl on the left
-            if apex == left or _area2(apex, right, pl) < 0.0:
+        if turn is None and _orient(apex, left, pl) <= 0:  # nor pl on the left
+            if _inside(apex, right, pl, 1):
                 left, left_i = pl, i
             else:
                 turn = right, right_i
@@ -141,18 +156,92 @@ def funnel(start: Point, goal: Point, portals: list[tuple[Point, Point]]) -> lis
             i += 1
             continue
         apex, apex_i = turn
-        if apex != path[-1]:
-            path.append(apex)
+        path.append(apex)
         left = right = apex
         left_i = right_i = apex_i
         i = apex_i + 1
-    if path[-1] != goal or len(path) == 1:
-        path.append(goal)
-    return path
+    return tuple(path), apex_i, left, left_i, right, right_i, i
 
 
-def path_length(path: list[Point]) -> float:
-    return sum(math.dist(p, q) for p, q in zip(path[:-1], path[1:], strict=True))
+def _inside(apex: Point, side: Point, p: Point, sign: int) -> bool:
+    """Whether p does not cross the funnel's ``side`` (sign -1: p must be right of the
+    left side's ray, +1: left of the right side's ray); on the ray, only short of ``side``."""
+    if side == apex or p == apex:
+        return True
+    s = _orient(apex, side, p)
+    if s != 0:
+        return s == sign
+    # on the line: beyond side along the ray crosses it, anything nearer does not
+    k = 0 if side[0] != apex[0] else 1
+    forward = side[k] > apex[k]
+    return (p[k] <= side[k]) if forward else (p[k] >= side[k])
+
+
+def funnel(start: Point, goal: Point, portals: list[tuple[Point, Point]]) -> list[Point]:
+    """The taut string from ``start`` to ``goal`` through ``portals`` (left, right) in order,
+    where consecutive portals bound one convex cell: the shortest such path. Its turns are
+    portal ends where it truly bends (no waypoint lies straight between its neighbours)."""
+    gates = [(start, start), *portals, (goal, goal)]
+    return _straighten([*_advance(gates, _start_funnel(start))[0], goal])
+
+
+def _straighten(path: list[Point]) -> list[Point]:
+    """Drop repeated points and points exactly on the straight segment between their
+    neighbours (a collinear portal end is no turn)."""
+    out: list[Point] = []
+    for p in path:
+        if out and out[-1] == p:
+            continue
+        while len(out) >= 2 and _orient(out[-2], out[-1], p) == 0 and _between(out[-2], out[-1], p):
+            out.pop()
+        out.append(p)
+    return out if len(out) >= 2 else [path[0], path[-1]]
+
+
+def _between(a: Point, b: Point, c: Point) -> bool:
+    """For collinear a, b, c: b lies on the closed segment a c."""
+    return min(a[0], c[0]) <= b[0] <= max(a[0], c[0]) and min(a[1], c[1]) <= b[1] <= max(a[1], c[1])
+
+
+def path_length(path) -> float:
+    """Length of a polyline: segment lengths sqrt(dx^2 + dy^2) summed from the start, the
+    formula of SetInit's root distances and GetGoal's closed form (so equal paths have equal
+    lengths, bit for bit)."""
+    total = 0.0
+    pts = path.tolist() if isinstance(path, np.ndarray) else path
+    for (ax, ay), (bx, by) in zip(pts[:-1], pts[1:], strict=True):
+        dx, dy = bx - ax, by - ay
+        total += math.sqrt(dx * dx + dy * dy)
+    return total
+
+
+def _around(graph: CellGraph, cells: list[int], cell: int) -> list[int]:
+    """Cells from the least cell reachable from ``cell`` through cutlines among ``cells``
+    (the cells holding one point), to ``cell``: the walk round that point to the canonical
+    end of an encoding (a start or goal on a cutline or corner lies in several cells)."""
+    allowed = set(cells)
+    back = {cell: -1}
+    queue = [cell]
+    for cur in queue:
+        for nb in graph.portals[cur]:
+            if nb in allowed and nb not in back:
+                back[nb] = cur
+                queue.append(nb)
+    out = [min(back)]
+    while back[out[-1]] >= 0:
+        out.append(back[out[-1]])
+    return out
+
+
+def canonical_walk(
+    graph: CellGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
+) -> list[int]:
+    """The one reduced encoding of a class: from the least cell holding the start (that the
+    walk's first cell reaches round the start) to the least holding the goal. Two walks name
+    the same class exactly when their canonical walks are equal."""
+    head = _around(graph, locator.cells_at(start), walk[0])
+    tail = _around(graph, locator.cells_at(goal), walk[-1])[::-1]
+    return reduce_walk([*head[:-1], *walk, *tail[1:]])
 
 
 def shortest_in_class(
@@ -166,22 +255,6 @@ def shortest_in_class(
     return path_length(path), np.array(path, dtype=np.float64), red
 
 
-def _bound(start: Point, goal: Point, prefix: list[tuple[Point, Point]], gate) -> float:
-    """A lower bound on every path crossing ``prefix`` then ``gate`` and ending at the goal.
-
-    h(x) = geodesic(start -> x through the prefix) + |x - goal| is 2-Lipschitz along the gate,
-    so with samples ``d`` apart, h >= min(samples) - d everywhere on it.
-    """
-    (lx, ly), (rx, ry) = gate
-    best = math.inf
-    n = BOUND_SAMPLES
-    for j in range(n):
-        t = j / (n - 1)
-        x = (lx + t * (rx - lx), ly + t * (ry - ly))
-        best = min(best, path_length(funnel(start, x, prefix)) + math.dist(x, goal))
-    return best - math.dist(gate[0], gate[1]) / (n - 1)
-
-
 def alternatives(
     graph: CellGraph,
     locator: Locator,
@@ -189,47 +262,198 @@ def alternatives(
     goal: Point,
     k: int,
     *,
+    first: tuple[float, np.ndarray, list[int]] | None = None,
+    to_goal=None,
     component: np.ndarray | None = None,
     max_expansions: int = MAX_EXPANSIONS,
 ) -> list[tuple[float, np.ndarray, list[int]]]:
     """Up to ``k`` pairwise non-homotopic shortest paths, shortest first, each as
-    (length, path, reduced encoding from the start's cell to the goal's cell).
+    (length, path, canonical encoding).
 
-    ``component``: the connected component of each cell (to answer "none" at once when the goal
-    cannot be reached); ``max_expansions`` bounds the search on huge maps (fewer are returned).
+    ``first``: the optimum when it is already known (GetGoal's answer, with its canonical
+    walk): it is returned as is, and a K of 1 costs nothing more. ``to_goal``: the exact
+    distance to the goal of (N, 2) points (GetGoal from the goal): walks are ranked by the
+    geodesic to a point of their last portal plus that distance, a far tighter bound than the
+    straight line, so the search expands little more than the walks of the classes it returns.
+    ``component``: each cell's connected component (an unreachable goal has no class at once);
+    ``max_expansions`` bounds the search on huge maps (fewer classes are returned).
     """
     if k < 1:
         raise CdtError(f"the number of alternatives must be at least 1, got {k}")
     s_cells, g_cells = locator.cells_at(start), locator.cells_at(goal)
     if not s_cells or not g_cells:
         raise CdtError("the start and the goal must be in free space")
-    first, target = s_cells[0], g_cells[0]
-    if component is not None and component[first] != component[target]:
+    origin, target = min(s_cells), min(g_cells)
+    if component is not None and component[origin] != component[target]:
         return []  # unreachable: no class at all
-    straight = math.dist(start, goal)
-    heap: list[tuple[float, int, tuple[int, ...], bool]] = [(straight, 0, (first,), False)]
-    found: list[tuple[float, np.ndarray, list[int]]] = []
+    found = [first] if first is not None else []
+    if len(found) >= k:
+        return found
+    skip = {tuple(first[2])} if first is not None else set()
+    if to_goal is None:
+        to_goal = lambda pts: np.sqrt(((pts - np.asarray(goal)) ** 2).sum(axis=1))  # noqa: E731
+    gates0 = ((start, start),)
+    heap: list = [(0.0, 0, (origin,), gates0, _start_funnel(start), False)]
     counter = expansions = 0
+    n = BOUND_SAMPLES
     while heap and len(found) < k and expansions < max_expansions:
-        value, _, walk, done = heapq.heappop(heap)
+        value, _, walk, gates, state, done = heapq.heappop(heap)
         if done:
-            found.append(
-                (value, np.array(funnel(start, goal, _portals(graph, list(walk)))), list(walk))
-            )
+            if walk not in skip:
+                found.append((value, np.array(state, dtype=np.float64), list(walk)))
             continue
         expansions += 1
-        prefix = _portals(graph, list(walk))
         if walk[-1] == target:
-            exact = path_length(funnel(start, goal, prefix))
+            path = _straighten([*_advance([*gates, (goal, goal)], state)[0], goal])
             counter += 1
-            heapq.heappush(heap, (exact, counter, walk, True))
-        for nb, gate in graph.portals[walk[-1]].items():
-            if len(walk) >= 2 and nb == walk[-2]:
-                continue  # a backtrack: not a reduced walk
-            lb = max(value, _bound(start, goal, prefix, gate))
+            heapq.heappush(heap, (path_length(path), counter, walk, gates, path, True))
+        children = [
+            (nb, gate)
+            for nb, gate in graph.portals[walk[-1]].items()
+            if len(walk) < 2 or nb != walk[-2]  # a backtrack: not a reduced walk
+        ]
+        if not children:
+            continue
+        samples = [
+            (lx + j / (n - 1) * (rx - lx), ly + j / (n - 1) * (ry - ly))
+            for _, ((lx, ly), (rx, ry)) in children
+            for j in range(n)
+        ]
+        rest = to_goal(np.array(samples, dtype=np.float64)).tolist()
+        for c, (nb, gate) in enumerate(children):
+            child_gates = (*gates, gate)
+            child = _advance(list(child_gates), state)
+            best = math.inf
+            for j in range(n):
+                x = samples[c * n + j]
+                turns = _advance([*child_gates, (x, x)], child)[0]
+                best = min(best, path_length([*turns, x]) + rest[c * n + j])
+            spacing = path_length(list(gate)) / (n - 1)
             counter += 1
-            heapq.heappush(heap, (lb, counter, (*walk, nb), False))
+            lb = max(value, best - spacing)
+            heapq.heappush(heap, (lb, counter, (*walk, nb), child_gates, child, False))
     return found
+
+
+def cell_sequence(topo: Topology, locator: Locator, path: np.ndarray) -> list[int]:
+    """The cells a local-frame path visits in order: its CDT encoding (the paper's Gamma).
+
+    Every decision is an exact orientation test on the path's own floats (no exit point is
+    ever computed): in a convex cell a segment leaves where the cell's boundary crosses the
+    segment's line from its right to its left, through an edge's interior (into the cell
+    across that cutline) or through a corner on the line (the forward-most one). At a point
+    on several cells (a corner, a turn, a start on a cutline) the walk goes round that point
+    through the cells holding it, nearest first, to the first cell that holds the next piece
+    of the path: every cell listed is one the path could be pushed into, so the sequence
+    names the path's class.
+    """
+    pts = [(float(x), float(y)) for x, y in np.asarray(path, dtype=np.float64).tolist()]
+    walker = _Walker(topo, locator)
+    seq: list[int] = []
+    for p, q in zip(pts[:-1], pts[1:], strict=True):
+        if p == q:
+            continue
+        if not seq:
+            first = [c for c in locator.cells_at(p) if walker.holds_start(c, p, q)]
+            if not first:
+                return []
+            seq.append(min(first))
+        else:
+            seq.extend(walker.round_point(seq[-1], p, q))
+        walker.through(seq, p, q)
+    if not seq and pts:
+        seq = sorted(locator.cells_at(pts[0]))[:1]
+    return seq
+
+
+class _Walker:
+    """Exact tests of one segment against the convex cells (see ``cell_sequence``)."""
+
+    def __init__(self, topo: Topology, locator: Locator) -> None:
+        self.topo = topo
+        self.edges = locator.edge_xy
+        self._cells: dict[int, list[tuple[float, float, float, float, int]]] = {}
+
+    def cell(self, c: int) -> list[tuple[float, float, float, float, int]]:
+        """Cell c's ccw edges (ax, ay, bx, by, the cell across, -1 for a wall)."""
+        got = self._cells.get(c)
+        if got is None:
+            t = self.topo
+            lo, hi = int(t.cell_ptr[c]), int(t.cell_ptr[c + 1])
+            cuts = t.cell_edge_cutline[lo:hi].tolist()
+            got = []
+            for (ax, ay, bx, by), cut in zip(self.edges[lo:hi].tolist(), cuts, strict=True):
+                other = -1
+                if cut >= 0:
+                    c0, c1 = t.cutline_cells[cut].tolist()
+                    other = c1 if c0 == c else c0
+                got.append((ax, ay, bx, by, other))
+            self._cells[c] = got
+        return got
+
+    def contains(self, c: int, p: Point) -> bool:
+        return all(orient_sign(ax, ay, bx, by, *p) >= 0 for ax, ay, bx, by, _ in self.cell(c))
+
+    def holds_start(self, c: int, p: Point, q: Point) -> bool:
+        """Whether closed cell c holds p and the segment's first stretch from p toward q."""
+        for ax, ay, bx, by, _ in self.cell(c):
+            s = orient_sign(ax, ay, bx, by, *p)
+            # p on the edge's line: q - p points into the cell, or along the edge
+            if s < 0 or (s == 0 and orient_sign(ax, ay, bx, by, *q) < 0):
+                return False
+        return True
+
+    def round_point(self, c: int, p: Point, q: Point) -> list[int]:
+        """From cell c (holding p) to the nearest cell holding the stretch p -> q, going round
+        p through cells that hold it (breadth first over cutlines): the cells entered."""
+        if self.holds_start(c, p, q):
+            return []
+        back = {c: -1}
+        queue = [c]
+        for cur in queue:
+            for *_, nb in self.cell(cur):
+                if nb < 0 or nb in back or not self.contains(nb, p):
+                    continue
+                back[nb] = cur
+                if self.holds_start(nb, p, q):
+                    out = [nb]
+                    while back[out[-1]] != c:
+                        out.append(back[out[-1]])
+                    return out[::-1]
+                queue.append(nb)
+        raise CdtError(f"the path leaves the free space at ({p[0]:g}, {p[1]:g})")
+
+    def through(self, seq: list[int], p: Point, q: Point) -> None:
+        """Append the cells that segment p -> q enters after ``seq[-1]`` (which holds its
+        stretch from p) up to the first cell holding q."""
+        px, py = p
+        qx, qy = q
+        along = (
+            (lambda v: v[0] if qx > px else -v[0])
+            if qx != px
+            else (lambda v: v[1] if qy > py else -v[1])
+        )  # order of points of the segment's line, forward (exact: no arithmetic)
+        for _ in range(4 * self.topo.n_cells + 4):
+            c = seq[-1]
+            edges = self.cell(c)
+            if all(orient_sign(ax, ay, bx, by, qx, qy) >= 0 for ax, ay, bx, by, _ in edges):
+                return
+            side = [orient_sign(px, py, qx, qy, ax, ay) for ax, ay, *_ in edges]
+            n = len(edges)
+            # leaving through an edge's interior: its start right of the line, its end left
+            out = [k for k in range(n) if side[k] < 0 and side[(k + 1) % n] > 0]
+            if out:
+                nb = edges[out[0]][4]
+                if nb < 0:
+                    raise CdtError("the path crosses a wall")
+                seq.append(nb)
+                continue
+            on_line = [(edges[k][0], edges[k][1]) for k in range(n) if side[k] == 0]
+            if not on_line:
+                raise CdtError("the path leaves its cell")
+            corner = max(on_line, key=along)  # leaving through the forward-most corner
+            seq.extend(self.round_point(c, corner, q))
+        raise CdtError("the path's cell walk does not end")
 
 
 @dataclass
@@ -265,10 +489,11 @@ def graph_of(m) -> CellGraph:
 
 
 def _class_path(m, start: Point, goal: Point, local_path: np.ndarray, walk) -> ClassPath:
+    """A local-frame class path in the map's frame: its length is the local one times the
+    frame's unit (a power of two), as GetGoal's, and its ends are the points as given."""
     path = m.to_user(local_path)
-    path[0], path[-1] = start, goal  # the ends exactly as given
-    length = float(np.hypot(*np.diff(path, axis=0).T).sum())
-    return ClassPath(start, goal, length, path, list(walk))
+    path[0], path[-1] = start, goal
+    return ClassPath(start, goal, path_length(local_path) * m.unit, path, list(walk))
 
 
 def _local(m, p: Point) -> Point:
@@ -276,30 +501,61 @@ def _local(m, p: Point) -> Point:
     return x, y
 
 
-def map_shortest_in_class(m, start: Point, goal: Point, encoding) -> ClassPath:
-    """``Map.shortest_in_class``: points in the map's frame, encoding a list or "3,7,12"."""
-    walk = parse_encoding(encoding) if isinstance(encoding, str) else [int(c) for c in encoding]
-    for what, p in (("start", start), ("goal", goal)):
+def _check_free(m, **points: Point) -> None:
+    for what, p in points.items():
         why = m.describe_point(p)
         if why is not None:
             raise CdtError(f"{what} ({p[0]:g}, {p[1]:g}) is {why}")
-    _, path, red = shortest_in_class(
-        graph_of(m), m.locator, _local(m, start), _local(m, goal), walk
-    )
+
+
+def map_shortest_in_class(m, start: Point, goal: Point, encoding, init=None) -> ClassPath:
+    """``Map.shortest_in_class``: points in the map's frame, encoding a list or "3,7,12".
+
+    With ``init`` (SetInit from this start), the class of GetGoal's path is answered by
+    GetGoal itself, so the encoding that ``get-goal --encoding`` prints gives its very path
+    and length back, bit for bit."""
+    walk = parse_encoding(encoding) if isinstance(encoding, str) else [int(c) for c in encoding]
+    _check_free(m, start=start, goal=goal)
+    graph, locator = graph_of(m), m.locator
+    s, g = _local(m, start), _local(m, goal)
+    check_walk(graph, locator, s, g, walk)
+    red = reduce_walk(walk)
+    if init is not None:
+        best = init.get_goal(goal)
+        if best.local_path is not None and canonical_walk(
+            graph, locator, s, g, red
+        ) == canonical_walk(graph, locator, s, g, init.encoding(best)):
+            return ClassPath(start, goal, best.length, best.path, red)
+    _, path, red = shortest_in_class(graph, locator, s, g, red)
     return _class_path(m, start, goal, path, red)
 
 
-def map_alternatives(m, start: Point, goal: Point, k: int) -> list[ClassPath]:
-    """``Init.alternatives``: the k shortest classes from ``start`` to ``goal`` (map frame)."""
-    why = m.describe_point(goal)
-    if why is not None:
-        raise CdtError(f"goal ({goal[0]:g}, {goal[1]:g}) is {why}")
+def map_alternatives(init, goal: Point, k: int) -> list[ClassPath]:
+    """``Init.alternatives``: the k shortest classes from the init's start to ``goal`` (map
+    frame). The first is GetGoal's own answer; for more, GetGoal from the goal ranks walks."""
+    if k < 1:
+        raise CdtError(f"the number of alternatives must be at least 1, got {k}")
+    m = init.map
+    _check_free(m, goal=goal)
+    graph, locator = graph_of(m), m.locator
+    start = init.start
+    s, g = _local(m, start), _local(m, goal)
+    best = init.get_goal(goal)
+    if best.local_path is None:
+        return []
+    walk = canonical_walk(graph, locator, s, g, init.encoding(best))
+    first = ClassPath(start, goal, best.length, best.path, walk)
+    if k <= 1:
+        return [first]
+    back = m.set_init(goal)
     found = alternatives(
-        graph_of(m),
-        m.locator,
-        _local(m, start),
-        _local(m, goal),
+        graph,
+        locator,
+        s,
+        g,
         k,
+        first=(best.length, best.local_path, walk),
+        to_goal=lambda pts: back._answer(pts)[0],
         component=m.topology.cell_component,
     )
-    return [_class_path(m, start, goal, path, walk) for _, path, walk in found]
+    return [first] + [_class_path(m, start, goal, p, w) for _, p, w in found[1:]]
