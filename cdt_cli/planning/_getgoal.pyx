@@ -37,13 +37,14 @@ cdef class Planner(Cells):
         at an end of J is ranked CLAMP behind (``key`` = length x penalty)."""
         cdef Py_ssize_t k
         cdef double ux, uy, xa, ya, sx, kk, rax, ray, wx, wy, den, t, px, py, pen
-        cdef double ex, ey, fx, fy, v
+        cdef double ex, ey, fx, fy, v, straight
         cdef const double* c
         for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
             c = &self.c[k, 0]  # a pointer, not a memoryview: no reference counting per call
             ux = x - c[0]
             uy = y - c[1]
-            if c[2] + sqrt(ux * ux + uy * uy) >= key[0]:
+            straight = c[2] + sqrt(ux * ux + uy * uy)
+            if straight >= key[0]:
                 continue
             xa = x - c[3]
             ya = y - c[4]
@@ -66,11 +67,17 @@ cdef class Planner(Cells):
                 px, py, pen = c[3], c[4], CLAMP
             else:
                 px, py, pen = c[5], c[6], CLAMP
-            ex = px - c[0]
-            ey = py - c[1]
-            fx = x - px
-            fy = y - py
-            v = c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
+            if pen == 1.0 and kk == 0.0:
+                # straight from the root through J: g + |r - x|, which does not depend on
+                # where J was cut (so several sources give the minimum of single ones, bit
+                # for bit) and is the traced path's own length (g sums its segments alike)
+                v = straight
+            else:
+                ex = px - c[0]
+                ey = py - c[1]
+                fx = x - px
+                fy = y - py
+                v = c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
             if v * pen < key[0]:
                 key[0] = v * pen
                 length[0] = v

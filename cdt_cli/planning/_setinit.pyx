@@ -7,7 +7,7 @@ heap of Python's heapq, entries (g, root) ordered as tuples, so roots settle in 
 
 import numpy as np
 
-from libc.math cimport INFINITY, fabs, hypot
+from libc.math cimport INFINITY, fabs, hypot, sqrt
 
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 
@@ -96,8 +96,10 @@ cdef class Roots:
         return 0
 
     cdef int relax(self, long long v, long long r, double d) except -1 nogil:
-        """Offer corner v the distance d + |r - v| through root r."""
-        cdef double nd = d + hypot(self.xy[v, 0] - self.xy[r, 0], self.xy[v, 1] - self.xy[r, 1])
+        """Offer corner v the distance d + |r - v| through root r (a segment's length is
+        sqrt(dx^2 + dy^2) everywhere a length is reported: GetGoal, homotopy.path_length)."""
+        cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
+        cdef double nd = d + sqrt(dx * dx + dy * dy)
         if nd < self.g[v] and not self.done[v]:
             self.g[v] = nd
             self.parent[v] = r
