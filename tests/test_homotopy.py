@@ -117,7 +117,8 @@ def test_alternatives_against_brute_force(tmp_path, kind, depth):
         assert got == pytest.approx([b[0] for b in brute[:k]], rel=1e-9, abs=1e-9)
         assert got == sorted(got)
         assert len({tuple(a.encoding) for a in alts}) == k
-        assert got[0] == pytest.approx(init.get_goal(g).length, rel=1e-12)
+        best = init.get_goal(g)
+        assert got[0] == best.length and np.array_equal(alts[0].path, best.path)
         for a in alts:
             assert a.path[0].tolist() == list(s) and a.path[-1].tolist() == list(g)
             assert np.hypot(*np.diff(a.path, axis=0).T).sum() == pytest.approx(a.length)
@@ -155,7 +156,7 @@ def test_cli_in_class_and_alternatives(tmp_path):
     code, out, err = run_cli("get-goal", init_file, *goal, "--in-class", enc, "--format", "jsonl")
     assert code == 0, err
     row = json.loads(out)
-    assert row["length"] == pytest.approx(best["length"], rel=1e-12)
+    assert row["length"] == best["length"] and row["path"] == best["path"]
     assert reduce_walk(best["encoding"]) == row["encoding"]
     code, out, err = run_cli(
         "get-goal", init_file, *goal, "--alternatives", "3", "--format", "jsonl"
@@ -163,7 +164,7 @@ def test_cli_in_class_and_alternatives(tmp_path):
     assert code == 0, err
     rows = [json.loads(x) for x in out.splitlines()]
     assert [r["rank"] for r in rows] == [0, 1, 2]
-    assert rows[0]["length"] == pytest.approx(best["length"], rel=1e-12)
+    assert rows[0]["length"] == best["length"] and rows[0]["path"] == best["path"]
     assert rows[1]["length"] > rows[0]["length"]
     # around the one obstacle the other way: the second class goes round the other side
     other = ",".join(map(str, rows[1]["encoding"]))

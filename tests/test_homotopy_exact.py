@@ -1,0 +1,211 @@
+"""Homotopy decided exactly: the encoding of every answered goal names its class and round-
+trips through --in-class bit for bit, the funnel matches an independent rational reference
+(tests/class_reference.py) with starts on cutlines and collinear portal ends, the first
+alternative is get-goal's answer, and several sources give the minimum of single ones."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from class_reference import k_shortest_classes, sleeve_path
+from cli_run import run_cli
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from raster_check import path_crosses_blocked
+from strategies import free_points, occupancy_grids, polygon_maps
+
+import cdt_cli
+from cdt_cli.api import Map
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.mesh.dissection import dissect
+from cdt_cli.planning.homotopy import canonical_walk, check_walk, graph_of, reduce_walk
+
+MAPS = Path(__file__).resolve().parents[1] / "maps"
+
+
+def slow(n: int):
+    return settings(max_examples=n, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _polygon_map(boxes, size=300.0) -> Map:
+    free = shapely.difference(shapely.box(0, 0, size, size), shapely.union_all(boxes))
+    polys = [p for p in shapely.get_parts(free) if p.area > 0]
+    return Map(topology=dissect(polys, (0, 0, size, size)), frame=Frame.identity("geojson"))
+
+
+def _cells_sampled(m: Map, p, q, n=20000) -> list[int]:
+    """The cells a segment visits, by locating many points along it (no walk)."""
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    cells = m.locate(np.asarray(p) + t * (np.asarray(q) - np.asarray(p)))
+    return [int(c) for i, c in enumerate(cells) if i == 0 or c != cells[i - 1]]
+
+
+def _is_subsequence(small: list[int], big: list[int]) -> bool:
+    it = iter(big)
+    return all(c in it for c in small)
+
+
+def check_round_trip(init, goals) -> None:
+    """For every answered goal: its encoding is a walk of the cell graph from the start to
+    the goal, the funnel of that class is the optimum (so the encoding names the optimum's
+    class), and --in-class gives get-goal's path and length back bit for bit."""
+    m = init.map
+    graph = graph_of(m)
+    s = tuple(m.to_local([init.start])[0].tolist())
+    for r in init.get_goals(goals):
+        if not r.reachable:
+            continue
+        enc = init.encoding(r)
+        g = tuple(m.to_local([r.goal])[0].tolist())
+        check_walk(graph, m.locator, s, g, enc)
+        funnel = m.shortest_in_class(init.start, r.goal, enc)
+        assert funnel.length == pytest.approx(r.length, rel=1e-9, abs=1e-9), (r.goal, enc)
+        back = init.shortest_in_class(r.goal, enc)
+        assert back.length == r.length and np.array_equal(back.path, r.path)
+        first = init.alternatives(r.goal, 1)[0]
+        assert first.length == r.length and np.array_equal(first.path, r.path)
+        assert first.encoding == canonical_walk(graph, m.locator, s, g, enc)
+
+
+def test_encoding_of_a_long_straight_segment_lists_every_cell(tmp_path):
+    """Issue 19 item 4: cluttered, start (500, 500), goal (805, 808) printed [111, 157]."""
+    m = cdt_cli.build_map(MAPS / "cluttered.png")
+    m.save(tmp_path / "c.cdtmap")
+    init = m.set_init((500.0, 500.0))
+    init.save(tmp_path / "c.cdtinit")
+    goal = ("--goal", "805", "808")
+    code, out, err = run_cli(
+        "get-goal", tmp_path / "c.cdtinit", *goal, "--encoding", "--format", "jsonl"
+    )
+    assert code == 0, err
+    best = json.loads(out)
+    assert best["path"] == [[500.0, 500.0], [805.0, 808.0]]
+    sampled = _cells_sampled(m, (500.0, 500.0), (805.0, 808.0))
+    assert len(sampled) > 2 and _is_subsequence(sampled, best["encoding"])
+    enc = ",".join(map(str, best["encoding"]))
+    code, out, err = run_cli(
+        "get-goal", tmp_path / "c.cdtinit", *goal, "--in-class", enc, "--format", "jsonl"
+    )
+    assert code == 0, err
+    row = json.loads(out)
+    assert row["length"] == best["length"] and row["path"] == best["path"]
+    rng = np.random.default_rng(19)
+    pts = rng.uniform(0, 1000, (400, 2))
+    check_round_trip(init, pts[m.locate(pts) >= 0][:60])
+
+
+# Four boxes in [0, 300]^2 whose dissection has the cutline (0, 0)-(50, 50); found by drawing
+# such maps at random, where the float funnel with the start on that cutline answered
+# 379.485 as the optimum (get-goal: 375.928) and missed two of the six best classes.
+FOUR_BOXES = [(50, 50, 82, 106), (107, 221, 138, 249), (145, 132, 183, 164), (138, 65, 151, 88)]
+
+
+def test_alternatives_with_the_start_on_a_cutline_match_the_rational_reference():
+    m = _polygon_map([shapely.box(*b) for b in FOUR_BOXES])
+    t = m.topology
+    ends = [sorted(map(tuple, t.corners[c].tolist())) for c in t.cutlines]
+    assert [(0.0, 0.0), (50.0, 50.0)] in ends
+    s, g = (20.0, 20.0), (280.0, 280.0)
+    init = m.set_init(s)
+    alts = init.alternatives(g, 6)
+    graph = graph_of(m)
+    origin, target = min(m.locator.cells_at(s)), min(m.locator.cells_at(g))
+    ref = k_shortest_classes(graph, origin, target, s, g, 12)
+    assert [a.length for a in alts] == pytest.approx([r[0] for r in ref[:6]], rel=1e-12)
+    assert [a.encoding for a in alts] == [r[1] for r in ref[:6]]
+    best = init.get_goal(g)
+    assert alts[0].length == best.length and np.array_equal(alts[0].path, best.path)
+    for a in alts:
+        assert a.path[0].tolist() == list(s) and a.path[-1].tolist() == list(g)
+
+
+def _small_map(data, hole: bool = False) -> tuple[Map, list, object]:
+    """A random raster or polygon map (identity frame), its free polygons and the grid (or
+    None); ``hole``: a raster has a 2x2 obstacle with free pixels all round it."""
+    if data.draw(st.booleans(), label="raster"):
+        grid = data.draw(occupancy_grids(max_side=14))
+        if hole and min(grid.shape) >= 6:
+            r = data.draw(st.integers(1, grid.shape[0] - 5))
+            c = data.draw(st.integers(1, grid.shape[1] - 5))
+            grid[r : r + 4, c : c + 4] = False
+            grid[r + 1 : r + 3, c + 1 : c + 3] = True
+        polys = free_space_from_mask(grid, simplify=0)
+        h, w = grid.shape
+        bounds = (0, 0, w, h)
+    else:
+        grid = None
+        polys, bounds = data.draw(polygon_maps(max_obstacles=4))
+    if not polys:
+        return None, [], None
+    return Map(topology=dissect(polys, bounds), frame=Frame.identity()), polys, grid
+
+
+@slow(80)
+@given(data=st.data())
+def test_every_answered_goal_round_trips_through_its_encoding(data):
+    m, polys, grid = _small_map(data)
+    if m is None:
+        return
+    pts = [data.draw(free_points(polys)) for _ in range(6)]
+    pts = [p for p in pts if m.locate([p])[0] >= 0]
+    if len(pts) < 2:
+        return
+    init = m.set_init(pts[0])
+    check_round_trip(init, np.array(pts[1:]))
+
+
+@slow(40)
+@given(data=st.data())
+def test_alternatives_are_the_k_shortest_classes_of_a_brute_force_reference(data):
+    m, polys, grid = _small_map(data, hole=True)
+    if m is None or m.topology.n_cells > 40 or not m.topology.component_holes.any():
+        return  # small maps with an obstacle to go round
+    pts = [data.draw(free_points(polys)) for _ in range(2)]
+    if any(m.locate([p])[0] < 0 for p in pts) or pts[0] == pts[1]:
+        return
+    s, g = pts
+    graph = graph_of(m)
+    origin, target = min(m.locator.cells_at(s)), min(m.locator.cells_at(g))
+    if m.topology.cell_component[origin] != m.topology.cell_component[target]:
+        return
+    k = 4
+    alts = m.set_init(s).alternatives(g, k)
+    # the reference enumerates every reduced walk as long as the longest alternative's, so
+    # it sees them all, and any shorter class the search would have missed
+    depth = max(len(a.encoding) for a in alts)
+    assume(depth <= 11)
+    ref = k_shortest_classes(graph, origin, target, s, g, depth)
+    k = min(k, len(ref))
+    assert len(alts) == k
+    assert [a.length for a in alts] == pytest.approx([r[0] for r in ref[:k]], rel=1e-9, abs=1e-9)
+    by_walk = {tuple(w): length for length, w in ref}
+    for a in alts:
+        assert reduce_walk(a.encoding) == a.encoding
+        assert by_walk[tuple(a.encoding)] == pytest.approx(a.length, rel=1e-9, abs=1e-9)
+        portals = [
+            graph.portals[x][y] for x, y in zip(a.encoding[:-1], a.encoding[1:], strict=True)
+        ]
+        assert sleeve_path(s, g, portals)[0] == pytest.approx(a.length, rel=1e-9, abs=1e-9)
+        if grid is not None:
+            assert not path_crosses_blocked(grid, a.path)
+
+
+@slow(40)
+@given(data=st.data())
+def test_several_sources_give_the_minimum_of_single_ones_bit_for_bit(data):
+    m, polys, _ = _small_map(data)
+    if m is None:
+        return
+    pts = [data.draw(free_points(polys)) for _ in range(8)]
+    pts = list(dict.fromkeys(p for p in pts if m.locate([p])[0] >= 0))
+    if len(pts) < 4:
+        return
+    starts, goals = pts[:3], np.array(pts[3:])
+    multi = m.set_init(np.array(starts)).distances(goals)
+    single = np.min([m.set_init(s).distances(goals) for s in starts], axis=0)
+    assert multi.tolist() == single.tolist()
