@@ -15,8 +15,7 @@ from cli_run import error_line, run_cli
 from raster_check import path_crosses_blocked
 
 import cdt_cli
-from cdt_cli.planning.homotopy import cell_sequence
-from cdt_cli.planning.homotopy import graph_of, reduce_walk
+from cdt_cli.planning.homotopy import cell_sequence, graph_of, reduce_walk
 
 
 def _blocked(kind: str) -> np.ndarray:
