@@ -25,7 +25,6 @@ Coordinates here are the topology's (the map's local frame).
 from __future__ import annotations
 
 import heapq
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,10 +33,14 @@ from cdt_cli.errors import CdtError
 from cdt_cli.geometry.predicates import orient_sign
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
+from cdt_cli.planning._funnel import advance as _advance
+from cdt_cli.planning._funnel import polyline_length as path_length
 
 Point = tuple[float, float]
-# Points sampled on a walk's last portal for its lower bound (more: tighter, slower).
-BOUND_SAMPLES = 5
+# Times a walk comes off the queue and goes back with a tighter lower bound (its last portal
+# sampled more finely where the bound is lowest) before it is expanded; more: fewer walks
+# expanded, each dearer.
+REFINE = 3
 # Walks expanded before the search for alternatives gives up (returns what it has).
 MAX_EXPANSIONS = 200_000
 
@@ -116,9 +119,10 @@ def _orient(a: Point, b: Point, c: Point) -> int:
     return orient_sign(a[0], a[1], b[0], b[1], c[0], c[1])
 
 
-# The funnel's state after some gates: (turns so far, start first and the apex last; the
-# apex's gate index; the left end and its gate index; the right end and its gate index; the
-# next gate to read). A state is never changed in place: walks that share a prefix share it.
+# The funnel's state after some gates (``_funnel.advance`` reads more into a new one): (turns
+# so far, start first and the apex last; the apex's gate index; the left end and its gate
+# index; the right end and its gate index; the next gate to read). Walks that share a
+# prefix share its state.
 Funnel = tuple[tuple[Point, ...], int, Point, int, Point, int, int]
 
 
@@ -126,62 +130,11 @@ def _start_funnel(start: Point) -> Funnel:
     return (start,), 0, start, 0, start, 0, 1
 
 
-def _advance(gates: list[tuple[Point, Point]], state: Funnel) -> Funnel:
-    """Read ``gates[state.i:]`` (left, right) into the funnel (``gates[0]`` is the start's).
-
-    Every test is an exact orientation. A side still at the apex (after a turn, or when the
-    apex is a portal's end) has no direction: a new end is then tested only against the
-    other side. A new end exactly on a side's ray does not widen the funnel; one exactly on
-    the opposite side's ray is a turn there only when it lies beyond it (else the string
-    passes straight through it), so a portal end collinear with the apex never makes a turn
-    that wraps nothing.
-    """
-    turns, apex_i, left, left_i, right, right_i, i = state
-    path = list(turns)
-    apex = path[-1]
-    while i < len(gates):
-        pl, pr = gates[i]
-        turn = None
-        if _orient(apex, right, pr) >= 0:  # pr does not widen the funnel on the right
-            if _inside(apex, left, pr, -1):
-                right, right_i = pr, i
-            else:  # pr crosses the left side: the string turns at its end
-                turn = left, left_i
-        if turn is None and _orient(apex, left, pl) <= 0:  # nor pl on the left
-            if _inside(apex, right, pl, 1):
-                left, left_i = pl, i
-            else:
-                turn = right, right_i
-        if turn is None:
-            i += 1
-            continue
-        apex, apex_i = turn
-        path.append(apex)
-        left = right = apex
-        left_i = right_i = apex_i
-        i = apex_i + 1
-    return tuple(path), apex_i, left, left_i, right, right_i, i
-
-
-def _inside(apex: Point, side: Point, p: Point, sign: int) -> bool:
-    """Whether p does not cross the funnel's ``side`` (sign -1: p must be right of the
-    left side's ray, +1: left of the right side's ray); on the ray, only short of ``side``."""
-    if side == apex or p == apex:
-        return True
-    s = _orient(apex, side, p)
-    if s != 0:
-        return s == sign
-    # on the line: beyond side along the ray crosses it, anything nearer does not
-    k = 0 if side[0] != apex[0] else 1
-    forward = side[k] > apex[k]
-    return (p[k] <= side[k]) if forward else (p[k] >= side[k])
-
-
 def funnel(start: Point, goal: Point, portals: list[tuple[Point, Point]]) -> list[Point]:
     """The taut string from ``start`` to ``goal`` through ``portals`` (left, right) in order,
     where consecutive portals bound one convex cell: the shortest such path. Its turns are
     portal ends where it truly bends (no waypoint lies straight between its neighbours)."""
-    gates = [(start, start), *portals, (goal, goal)]
+    gates = ((start, start), *portals, (goal, goal))
     return _straighten([*_advance(gates, _start_funnel(start))[0], goal])
 
 
@@ -201,18 +154,6 @@ def _straighten(path: list[Point]) -> list[Point]:
 def _between(a: Point, b: Point, c: Point) -> bool:
     """For collinear a, b, c: b lies on the closed segment a c."""
     return min(a[0], c[0]) <= b[0] <= max(a[0], c[0]) and min(a[1], c[1]) <= b[1] <= max(a[1], c[1])
-
-
-def path_length(path) -> float:
-    """Length of a polyline: segment lengths sqrt(dx^2 + dy^2) summed from the start, the
-    formula of SetInit's root distances and GetGoal's closed form (so equal paths have equal
-    lengths, bit for bit)."""
-    total = 0.0
-    pts = path.tolist() if isinstance(path, np.ndarray) else path
-    for (ax, ay), (bx, by) in zip(pts[:-1], pts[1:], strict=True):
-        dx, dy = bx - ax, by - ay
-        total += math.sqrt(dx * dx + dy * dy)
-    return total
 
 
 def _around(graph: CellGraph, cells: list[int], cell: int) -> list[int]:
@@ -271,12 +212,15 @@ def alternatives(
     (length, path, canonical encoding).
 
     ``first``: the optimum when it is already known (GetGoal's answer, with its canonical
-    walk): it is returned as is, and a K of 1 costs nothing more. ``to_goal``: the exact
-    distance to the goal of (N, 2) points (GetGoal from the goal): walks are ranked by the
-    geodesic to a point of their last portal plus that distance, a far tighter bound than the
-    straight line, so the search expands little more than the walks of the classes it returns.
-    ``component``: each cell's connected component (an unreachable goal has no class at once);
-    ``max_expansions`` bounds the search on huge maps (fewer classes are returned).
+    walk): it is returned as is, and a K of 1 costs nothing more. ``to_goal(x, y)``: the exact
+    distance to the goal of a point (GetGoal from the goal; the straight line when
+    None). A walk is ranked by a lower bound of h(x) = geodesic to x on its last portal +
+    to_goal(x) over that portal; h is 2-Lipschitz along it, so between two samples h_i, h_j
+    a distance d apart it is at least (h_i + h_j) / 2 - d. A walk comes off the queue with
+    three samples and goes back with more where its bound is lowest, ``REFINE`` times;
+    only then is it expanded, so walks that cannot matter stay coarse and cheap.
+    ``component``: each cell's connected component (an unreachable goal has no class at
+    once); ``max_expansions`` bounds the search on huge maps (fewer classes are returned).
     """
     if k < 1:
         raise CdtError(f"the number of alternatives must be at least 1, got {k}")
@@ -291,48 +235,73 @@ def alternatives(
         return found
     skip = {tuple(first[2])} if first is not None else set()
     if to_goal is None:
-        to_goal = lambda pts: np.sqrt(((pts - np.asarray(goal)) ** 2).sum(axis=1))  # noqa: E731
-    gates0 = ((start, start),)
-    heap: list = [(0.0, 0, (origin,), gates0, _start_funnel(start), False)]
+        to_goal = lambda x, y: path_length([(x, y), goal])  # noqa: E731
+    # (bound, tie, walk, gates, funnel state, samples [(t, h)], rounds, class path once done)
+    heap: list = [(0.0, 0, (origin,), ((start, start),), _start_funnel(start), [], REFINE, None)]
     counter = expansions = 0
-    n = BOUND_SAMPLES
     while heap and len(found) < k and expansions < max_expansions:
-        value, _, walk, gates, state, done = heapq.heappop(heap)
-        if done:
-            if walk not in skip:
-                found.append((value, np.array(state, dtype=np.float64), list(walk)))
+        value, _, walk, gates, state, samples, rounds, done = heapq.heappop(heap)
+        if done is not None:
+            if walk not in skip:  # a finished class: nothing left can beat it
+                found.append((value, np.array(done, dtype=np.float64), list(walk)))
+            continue
+        if rounds < REFINE:
+            samples = _refine(gates, state, samples, to_goal)
+            counter += 1
+            bound = max(value, _lower_bound(gates[-1], samples))
+            heapq.heappush(heap, (bound, counter, walk, gates, state, samples, rounds + 1, None))
             continue
         expansions += 1
         if walk[-1] == target:
-            path = _straighten([*_advance([*gates, (goal, goal)], state)[0], goal])
+            path = _straighten([*_advance(gates, state, ((goal, goal),))[0], goal])
             counter += 1
-            heapq.heappush(heap, (path_length(path), counter, walk, gates, path, True))
-        children = [
-            (nb, gate)
-            for nb, gate in graph.portals[walk[-1]].items()
-            if len(walk) < 2 or nb != walk[-2]  # a backtrack: not a reduced walk
-        ]
-        if not children:
-            continue
-        samples = [
-            (lx + j / (n - 1) * (rx - lx), ly + j / (n - 1) * (ry - ly))
-            for _, ((lx, ly), (rx, ry)) in children
-            for j in range(n)
-        ]
-        rest = to_goal(np.array(samples, dtype=np.float64)).tolist()
-        for c, (nb, gate) in enumerate(children):
+            heapq.heappush(heap, (path_length(path), counter, walk, gates, state, [], 0, path))
+        for nb, gate in graph.portals[walk[-1]].items():
+            if len(walk) >= 2 and nb == walk[-2]:
+                continue  # a backtrack: not a reduced walk
             child_gates = (*gates, gate)
-            child = _advance(list(child_gates), state)
-            best = math.inf
-            for j in range(n):
-                x = samples[c * n + j]
-                turns = _advance([*child_gates, (x, x)], child)[0]
-                best = min(best, path_length([*turns, x]) + rest[c * n + j])
-            spacing = path_length(list(gate)) / (n - 1)
+            child = _advance(child_gates, state)
+            samples = _refine(child_gates, child, [], to_goal)
             counter += 1
-            lb = max(value, best - spacing)
-            heapq.heappush(heap, (lb, counter, (*walk, nb), child_gates, child, False))
+            bound = max(value, _lower_bound(gate, samples))
+            entry = (bound, counter, (*walk, nb), child_gates, child, samples, 0, None)
+            heapq.heappush(heap, entry)
     return found
+
+
+def _refine(gates, state: Funnel, samples: list[tuple[float, float]], to_goal):
+    """More samples (t, h(t)) of the last gate, in order of t: both ends and the middle at
+    first, then the midpoint of every interval whose Lipschitz bound is below the least
+    sample (only those can hold a lower h; the others cannot lower the walk's bound)."""
+    (lx, ly), (rx, ry) = gates[-1]
+    if samples:
+        length = path_length([gates[-1][0], gates[-1][1]])
+        least = min(h for _, h in samples)
+        ts = [
+            (ta + tb) / 2
+            for (ta, ha), (tb, hb) in zip(samples[:-1], samples[1:], strict=True)
+            if (ha + hb) / 2 - (tb - ta) * length < least
+        ]
+    else:
+        ts = [0.0, 0.5, 1.0]
+    if not ts:
+        return samples
+    xs = [(lx + t * (rx - lx), ly + t * (ry - ly)) for t in ts]
+    new = [
+        (t, path_length([*_advance(gates, state, ((x, x),))[0], x]) + to_goal(*x))
+        for t, x in zip(ts, xs, strict=True)
+    ]
+    return sorted(samples + new)
+
+
+def _lower_bound(gate: tuple[Point, Point], samples: list[tuple[float, float]]) -> float:
+    """min over the gate of a 2-Lipschitz h known at ``samples`` (t, h(t)): between two
+    samples h_a, h_b a distance d apart, h >= (h_a + h_b) / 2 - d."""
+    length = path_length([gate[0], gate[1]])
+    return min(
+        (ha + hb) / 2 - (tb - ta) * length
+        for (ta, ha), (tb, hb) in zip(samples[:-1], samples[1:], strict=True)
+    )
 
 
 def cell_sequence(topo: Topology, locator: Locator, path: np.ndarray) -> list[int]:
@@ -493,7 +462,7 @@ def _class_path(m, start: Point, goal: Point, local_path: np.ndarray, walk) -> C
     frame's unit (a power of two), as GetGoal's, and its ends are the points as given."""
     path = m.to_user(local_path)
     path[0], path[-1] = start, goal
-    return ClassPath(start, goal, path_length(local_path) * m.unit, path, list(walk))
+    return ClassPath(start, goal, path_length(local_path.tolist()) * m.unit, path, list(walk))
 
 
 def _local(m, p: Point) -> Point:
@@ -555,7 +524,7 @@ def map_alternatives(init, goal: Point, k: int) -> list[ClassPath]:
         g,
         k,
         first=(best.length, best.local_path, walk),
-        to_goal=lambda pts: back._answer(pts)[0],
+        to_goal=lambda x, y: back.planner.answer_one(x, y)[0],
         component=m.topology.cell_component,
     )
     return [first] + [_class_path(m, start, goal, p, w) for _, p, w in found[1:]]
