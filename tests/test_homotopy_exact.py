@@ -6,6 +6,7 @@ alternative is get-goal's answer, and several sources give the minimum of single
 from __future__ import annotations
 
 import json
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +14,10 @@ import pytest
 import shapely
 from class_reference import k_shortest_classes, sleeve_path
 from cli_run import run_cli
+from data_paths import data_file
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from movingai_scen import load_cases
 from raster_check import path_crosses_blocked
 from strategies import free_points, occupancy_grids, polygon_maps
 
@@ -209,3 +212,31 @@ def test_several_sources_give_the_minimum_of_single_ones_bit_for_bit(data):
     multi = m.set_init(np.array(starts)).distances(goals)
     single = np.min([m.set_init(s).distances(goals) for s in starts], axis=0)
     assert multi.tolist() == single.tolist()
+
+
+def test_movingai_alternatives_1_is_get_goal_and_every_encoding_round_trips():
+    """Issue 19 item 6: --alternatives 1 on a MovingAI map ended "unreachable" for a goal that
+    get-goal reaches. Polyanya's optimum is the independent length."""
+    occupied, cases = load_cases(data_file("movingai-polyanya/dao/brc000d.map"))
+    polys = free_space_from_mask(occupied, simplify=0)
+    h, w = occupied.shape
+    m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+    by_start = defaultdict(list)
+    for s, g, length in cases:
+        if np.isfinite(length):
+            by_start[s].append((g, length))
+    for s, rows in list(by_start.items())[:3]:
+        init = m.set_init(s)
+        for g, length in rows[:12]:
+            (first,) = init.alternatives(g, 1)
+            best = init.get_goal(g)
+            assert first.length == best.length and np.array_equal(first.path, best.path)
+            assert first.length == pytest.approx(length, rel=1e-6)
+        check_round_trip(init, np.array([g for g, _ in rows[:12]]))
+        g = rows[-1][0]
+        alts = init.alternatives(g, 3)
+        assert alts[0].length == init.get_goal(g).length
+        assert [a.length for a in alts] == sorted(a.length for a in alts)
+        assert len({tuple(a.encoding) for a in alts}) == len(alts) == 3
+        for a in alts:
+            assert not path_crosses_blocked(occupied, a.path)
