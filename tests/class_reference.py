@@ -87,19 +87,26 @@ def sleeve_path(start, goal, portals) -> tuple[float, list]:
     return dist[end], out[::-1]
 
 
-def k_shortest_classes(graph, origin: int, target: int, start, goal, max_cells: int):
-    """Every reduced walk origin -> target of at most ``max_cells`` cells with its sleeve
-    length, shortest first."""
-    out = []
+def reduced_walks(graph, origin: int, target: int, max_cells: int):
+    """Every walk origin -> target of the cell graph without backtracks, of at most
+    ``max_cells`` cells (depth first)."""
     stack = [[origin]]
     while stack:
         walk = stack.pop()
         if walk[-1] == target:
-            portals = [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
-            out.append((sleeve_path(start, goal, portals)[0], walk))
+            yield walk
         if len(walk) == max_cells:
             continue
         for nb in graph.portals[walk[-1]]:
             if len(walk) < 2 or nb != walk[-2]:
                 stack.append([*walk, nb])
+
+
+def k_shortest_classes(graph, origin: int, target: int, start, goal, max_cells: int):
+    """Every reduced walk origin -> target of at most ``max_cells`` cells with its sleeve
+    length, shortest first."""
+    out = []
+    for walk in reduced_walks(graph, origin, target, max_cells):
+        portals = [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
+        out.append((sleeve_path(start, goal, portals)[0], walk))
     return sorted(out, key=lambda t: t[0])

@@ -11,6 +11,7 @@ import math
 import cv2
 import numpy as np
 import pytest
+from class_reference import reduced_walks
 from cli_run import error_line, run_cli
 from raster_check import path_crosses_blocked
 
@@ -79,18 +80,8 @@ def brute_force(m, s, g, max_cells: int) -> list[tuple[float, list[int]]]:
     """Every reduced walk from the start's cell to the goal's with at most ``max_cells``
     cells, with its Algorithm-4 length, shortest first."""
     graph = graph_of(m)
-    first, target = m.locator.cells_at(s)[0], m.locator.cells_at(g)[0]
-    out = []
-    stack = [[first]]
-    while stack:
-        walk = stack.pop()
-        if walk[-1] == target:
-            out.append((algorithm4(graph, s, g, walk), walk))
-        if len(walk) == max_cells:
-            continue
-        for nb in graph.portals[walk[-1]]:
-            if len(walk) < 2 or nb != walk[-2]:
-                stack.append([*walk, nb])
+    first, target = min(m.locator.cells_at(s)), min(m.locator.cells_at(g))
+    out = [(algorithm4(graph, s, g, w), w) for w in reduced_walks(graph, first, target, max_cells)]
     return sorted(out, key=lambda t: t[0])
 
 

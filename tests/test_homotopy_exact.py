@@ -148,14 +148,19 @@ def _small_map(data, hole: bool = False) -> tuple[Map, list, object]:
     return Map(topology=dissect(polys, bounds), frame=Frame.identity()), polys, grid
 
 
+def _map_and_points(data, n: int) -> tuple[Map | None, list]:
+    """A random small map and up to n distinct free points drawn on it."""
+    m, polys, _ = _small_map(data)
+    if m is None:
+        return None, []
+    pts = [data.draw(free_points(polys)) for _ in range(n)]
+    return m, list(dict.fromkeys(p for p in pts if m.locate([p])[0] >= 0))
+
+
 @slow(80)
 @given(data=st.data())
 def test_every_answered_goal_round_trips_through_its_encoding(data):
-    m, polys, grid = _small_map(data)
-    if m is None:
-        return
-    pts = [data.draw(free_points(polys)) for _ in range(6)]
-    pts = [p for p in pts if m.locate([p])[0] >= 0]
+    m, pts = _map_and_points(data, 6)
     if len(pts) < 2:
         return
     init = m.set_init(pts[0])
@@ -201,11 +206,7 @@ def test_alternatives_are_the_k_shortest_classes_of_a_brute_force_reference(data
 @slow(40)
 @given(data=st.data())
 def test_several_sources_give_the_minimum_of_single_ones_bit_for_bit(data):
-    m, polys, _ = _small_map(data)
-    if m is None:
-        return
-    pts = [data.draw(free_points(polys)) for _ in range(8)]
-    pts = list(dict.fromkeys(p for p in pts if m.locate([p])[0] >= 0))
+    m, pts = _map_and_points(data, 8)
     if len(pts) < 4:
         return
     starts, goals = pts[:3], np.array(pts[3:])

@@ -14,10 +14,14 @@ exactly by the funnel algorithm over the portals (Lee & Preparata; the "simple s
 of navigation meshes): the lifted chain of cells is a simple polygon, in which the funnel gives
 the geodesic.
 
-The K shortest classes are found best-first over reduced walks from the start's cell: a walk
-is ranked by a lower bound on every path that extends it (the geodesic to its last portal,
-which is 1-Lipschitz along it, plus the straight distance to the goal), and a walk that ends
-in the goal's cell by its exact in-class length. Classes come out shortest first.
+The K shortest classes: the first is GetGoal's own answer; the others are found best-first
+over reduced walks from the start's canonical cell, a walk ranked by a lower bound on every
+path that extends it (the geodesic to a point of its last portal plus GetGoal's distance from
+there to the goal, bounded between samples by Lipschitz continuity), and a walk that ends in
+the goal's canonical cell by its exact in-class length. Classes come out shortest first.
+
+The encoding of a path (``cell_sequence``) and every turn of the funnel are decided by exact
+orientation tests; no crossing point is ever rounded and then located.
 
 Coordinates here are the topology's (the map's local frame).
 """
