@@ -11,12 +11,12 @@ import math
 import cv2
 import numpy as np
 import pytest
+from class_reference import reduced_walks
 from cli_run import error_line, run_cli
 from raster_check import path_crosses_blocked
 
 import cdt_cli
-from cdt_cli.planning.getgoal import cell_sequence
-from cdt_cli.planning.homotopy import graph_of, reduce_walk
+from cdt_cli.planning.homotopy import cell_sequence, graph_of, reduce_walk
 
 
 def _blocked(kind: str) -> np.ndarray:
@@ -80,18 +80,8 @@ def brute_force(m, s, g, max_cells: int) -> list[tuple[float, list[int]]]:
     """Every reduced walk from the start's cell to the goal's with at most ``max_cells``
     cells, with its Algorithm-4 length, shortest first."""
     graph = graph_of(m)
-    first, target = m.locator.cells_at(s)[0], m.locator.cells_at(g)[0]
-    out = []
-    stack = [[first]]
-    while stack:
-        walk = stack.pop()
-        if walk[-1] == target:
-            out.append((algorithm4(graph, s, g, walk), walk))
-        if len(walk) == max_cells:
-            continue
-        for nb in graph.portals[walk[-1]]:
-            if len(walk) < 2 or nb != walk[-2]:
-                stack.append([*walk, nb])
+    first, target = min(m.locator.cells_at(s)), min(m.locator.cells_at(g))
+    out = [(algorithm4(graph, s, g, w), w) for w in reduced_walks(graph, first, target, max_cells)]
     return sorted(out, key=lambda t: t[0])
 
 
@@ -117,7 +107,8 @@ def test_alternatives_against_brute_force(tmp_path, kind, depth):
         assert got == pytest.approx([b[0] for b in brute[:k]], rel=1e-9, abs=1e-9)
         assert got == sorted(got)
         assert len({tuple(a.encoding) for a in alts}) == k
-        assert got[0] == pytest.approx(init.get_goal(g).length, rel=1e-12)
+        best = init.get_goal(g)
+        assert got[0] == best.length and np.array_equal(alts[0].path, best.path)
         for a in alts:
             assert a.path[0].tolist() == list(s) and a.path[-1].tolist() == list(g)
             assert np.hypot(*np.diff(a.path, axis=0).T).sum() == pytest.approx(a.length)
@@ -155,7 +146,7 @@ def test_cli_in_class_and_alternatives(tmp_path):
     code, out, err = run_cli("get-goal", init_file, *goal, "--in-class", enc, "--format", "jsonl")
     assert code == 0, err
     row = json.loads(out)
-    assert row["length"] == pytest.approx(best["length"], rel=1e-12)
+    assert row["length"] == best["length"] and row["path"] == best["path"]
     assert reduce_walk(best["encoding"]) == row["encoding"]
     code, out, err = run_cli(
         "get-goal", init_file, *goal, "--alternatives", "3", "--format", "jsonl"
@@ -163,7 +154,7 @@ def test_cli_in_class_and_alternatives(tmp_path):
     assert code == 0, err
     rows = [json.loads(x) for x in out.splitlines()]
     assert [r["rank"] for r in rows] == [0, 1, 2]
-    assert rows[0]["length"] == pytest.approx(best["length"], rel=1e-12)
+    assert rows[0]["length"] == best["length"] and rows[0]["path"] == best["path"]
     assert rows[1]["length"] > rows[0]["length"]
     # around the one obstacle the other way: the second class goes round the other side
     other = ",".join(map(str, rows[1]["encoding"]))

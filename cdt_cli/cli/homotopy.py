@@ -27,7 +27,7 @@ def write_classes(init, goals, in_class: str | None, alternatives: int | None, w
         if why is not None:
             rows = [GoalResult(goal, False, math.inf, None, f"goal {point_text(goal)} is {why}")]
         elif walk is not None:
-            rows = [init.map.shortest_in_class(init.start, goal, walk)]
+            rows = [init.shortest_in_class(goal, walk)]
         else:
             rows = init.alternatives(goal, alternatives) or [
                 GoalResult(goal, False, math.inf, None)

@@ -39,8 +39,6 @@ CLAMP_PENALTY = 1e-12
 #: A returned path's waypoint inside a cutline (not a corner) whose turn is below this |sin|
 #: is straightened: the exact path is straight there.
 TURN_SIN = 1e-12
-#: Walking a path through the cells, an exit parameter must advance by this much to count.
-EXIT_STEP = 1e-12
 
 # -- Convex dissection (mesh/_dissection.pyx) -------------------------------------------------
 #: A cut from a reflex corner is sought strictly inside its angle by this many radians; the

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
-from cdt_cli.geometry.tolerances import EXIT_STEP, TURN_SIN
+from cdt_cli.geometry.tolerances import TURN_SIN
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import root_path
 
@@ -196,53 +196,3 @@ def _is_turn(row, last, goal, via, corners: set) -> bool:
         )
     cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
     return abs(cross) > TURN_SIN * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
-
-
-def cell_sequence(topo: Topology, locator, path: np.ndarray) -> list[int]:
-    """The cells a local-frame path visits in order: its CDT encoding (the paper's Gamma).
-
-    Walks each segment through the convex cells: in a cell the segment leaves where it first
-    crosses an edge's line outward; the next cell is the one holding the exit point that the
-    segment goes deepest into (corners and cutlines belong to several cells). An exit point
-    rounded off every cell continues into the cells across the current cell's cutlines.
-    """
-    seq: list[int] = []
-    for p, q in zip(path[:-1], path[1:], strict=True):
-        d = q - p
-        if not d.any():
-            continue
-        s, cur = 0.0, -1
-        for _ in range(4 * topo.n_cells + 4):
-            x = p + s * d
-            cells = locator.cells_at((float(x[0]), float(x[1])))
-            if not cells and cur >= 0:
-                cells = _across_cutlines(topo, cur)
-            best, best_exit = -1, s
-            for c in cells:
-                exit_s = _exit(locator.edge_xy[topo.cell_ptr[c] : topo.cell_ptr[c + 1]], p, d)
-                if exit_s > best_exit + EXIT_STEP:
-                    best, best_exit = c, exit_s
-            if best < 0:
-                break
-            if not seq or seq[-1] != best:
-                seq.append(best)
-            if best_exit >= 1.0:
-                break
-            s, cur = best_exit, best
-    return seq
-
-
-def _exit(edges: np.ndarray, p: np.ndarray, d: np.ndarray) -> float:
-    """Parameter s where p + s d leaves the convex cell with these (ax, ay, bx, by) edges."""
-    nx, ny = edges[:, 3] - edges[:, 1], edges[:, 0] - edges[:, 2]  # outward normals (ccw)
-    nd = nx * d[0] + ny * d[1]
-    slack = nx * (edges[:, 0] - p[0]) + ny * (edges[:, 1] - p[1])
-    out = nd > 0
-    return float(np.min(slack[out] / nd[out])) if out.any() else np.inf
-
-
-def _across_cutlines(topo: Topology, cell: int) -> list[int]:
-    """The cells that share a cutline with ``cell``."""
-    cuts = topo.cell_edge_cutline[topo.cell_ptr[cell] : topo.cell_ptr[cell + 1]]
-    pairs = topo.cutline_cells[cuts[cuts >= 0]]
-    return sorted(set(pairs.ravel().tolist()) - {cell})
