@@ -171,3 +171,28 @@ def test_edges_free_one_ulp_inside_not_and_paths_exact(tmp_path_factory, case, w
         assert all(segment_free(exact, p, q) for p, q in zip(ps, ps[1:], strict=False)), ps
         seg = math.fsum(math.dist(p, q) for p, q in zip(ps, ps[1:], strict=False))
         assert r.length == pytest.approx(seg, rel=1e-12)
+
+
+def test_triangle_reproducer_exit_codes(tmp_path):
+    """The same reproducer through the commands: exit 4 for the goal inside the triangle, 0
+    (and the straight segment's length) for the goal on its edge."""
+    from cli_run import run_cli
+
+    geo = write(
+        tmp_path / "tri.geojson",
+        [feature("boundary", square(-100.0, 100.0)), feature("obstacle", TRIANGLE)],
+    )
+    assert run_cli("build-map", "-q", geo, "-o", tmp_path / "tri.cdtmap")[0] == 0
+    init = tmp_path / "tri.cdtinit"
+    assert (
+        run_cli("set-init", "-q", tmp_path / "tri.cdtmap", "--start", "-50", "50", "-o", init)[0]
+        == 0
+    )
+    code, _, _ = run_cli("get-goal", init, "--goal", "11.480411040767295", "5.740205520383647")
+    assert code == 4
+    code, out, _ = run_cli(
+        "get-goal", init, "--goal", "2.984777157489942", "1.492388578744971", "--format", "jsonl"
+    )
+    assert code == 0
+    want = math.hypot(2.984777157489942 + 50.0, 1.492388578744971 - 50.0)
+    assert json.loads(out)["length"] == pytest.approx(want, rel=1e-15)
