@@ -277,19 +277,30 @@ def _prepare(polygons, valid: bool = False) -> _Boundary:
     )
 
 
-def _in_wedge(b: _Boundary, c: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Whether direction ``d`` leaves corner ``c`` strictly into its free-space wedge."""
-    p = b.corners[c]
-    e1 = b.corners[b.nxt[c]] - p
-    e2 = b.corners[b.prv[c]] - p
-    s1 = e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0] > 0
-    s2 = d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0] > 0
-    return np.where(b.reflex[c], s1 | s2, s1 & s2)
+def _in_wedge(b: _Boundary, c: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Whether a triangle at corner ``c``, whose next vertex counter-clockwise is ``q``, lies in
+    c's free-space wedge, decided exactly: its first edge's direction q - p is in the wedge's
+    angular range [e1, e2) counter-clockwise from the outgoing wall e1 to the incoming e2 (the
+    triangle then runs on counter-clockwise inside the wedge; from e2 on it would leave it)."""
+    p, a, z = b.corners[c], b.corners[b.nxt[c]], b.corners[b.prv[c]]
+
+    def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:  # sign of (u - p) x (v - p)
+        return orient_signs(p[:, 0], p[:, 1], u[:, 0], u[:, 1], v[:, 0], v[:, 1]).astype(int)
+
+    def same_way(u: np.ndarray, v: np.ndarray) -> np.ndarray:  # collinear u - p, v - p: aligned
+        return np.all(np.sign(u - p) == np.sign(v - p), axis=1)
+
+    def lower_half(v: np.ndarray) -> np.ndarray:  # angle from e1 in [pi, 2 pi)
+        s = cross(a, v)
+        return (s < 0) | ((s == 0) & ~same_way(a, v))
+
+    hq, hz = lower_half(q), lower_half(z)
+    return np.where(hq != hz, ~hq & hz, cross(q, z) > 0)
 
 
-def _locate_corners(b: _Boundary, pgid: np.ndarray, inward: np.ndarray) -> np.ndarray:
+def _locate_corners(b: _Boundary, pgid: np.ndarray, toward: np.ndarray) -> np.ndarray:
     """Corner id of each point of coordinate id ``pgid``; at a pinch, the copy whose wedge
-    holds ``inward``."""
+    holds the triangle whose next vertex counter-clockwise is ``toward``."""
     cgid = b.corner_vid
     by_group = np.argsort(cgid, kind="stable")
     count = np.bincount(cgid, minlength=len(b.uniq))
@@ -304,7 +315,7 @@ def _locate_corners(b: _Boundary, pgid: np.ndarray, inward: np.ndarray) -> np.nd
         for j in range(int(count[g].max())):
             has = (~found) & (count[g] > j)
             cand = by_group[first[g[has]] + j]
-            ok = _in_wedge(b, cand, inward[multi[has]])
+            ok = _in_wedge(b, cand, toward[multi[has]])
             sel = multi[has][ok]
             out[sel] = cand[ok]
             found[np.flatnonzero(has)[ok]] = True
@@ -405,8 +416,8 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     ccw = orient_signs(p[:, 0], p[:, 1], q[:, 0], q[:, 1], r[:, 0], r[:, 1]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
     tid[~ccw] = tid[~ccw][:, ::-1]
-    inward = xy.mean(axis=1, keepdims=True) - xy  # from each vertex into its triangle
-    ids = _locate_corners(b, tid.ravel(), inward.reshape(-1, 2))
+    toward = xy[:, [1, 2, 0]]  # each vertex's next vertex counter-clockwise in its triangle
+    ids = _locate_corners(b, tid.ravel(), toward.reshape(-1, 2))
     return ids.reshape(-1, 3)
 
 
