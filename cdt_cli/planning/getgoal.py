@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdt_cli.geometry.predicates import orient_sign, orient_signs
+from cdt_cli.geometry.predicates import orient_sign
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import root_path
 
@@ -68,74 +68,40 @@ def build_candidates(
     piece_t: np.ndarray,
     piece_root: np.ndarray,
 ) -> Candidates:
-    """Gather every cell's candidates from the envelopes (pieces CSR per cutline) and roots.
+    """Gather every cell's candidates from the envelopes (pieces CSR per cutline) and roots:
+    each piece offered to the cutline's cell(s) on the far side of its root (decided exactly),
+    every reflex corner of a cell, each start in its own cells. Compiled
+    (``planning._candidates.gather``): the memory is the table, about 60 bytes a candidate.
 
     Several starts: ``start`` is (K, 2) and ``start_cells`` a list of cell lists (roots V + k).
     """
-    n = len(topo.corners)
+    from cdt_cli.planning._candidates import gather
+
     starts = np.asarray(start, dtype=np.float64).reshape(-1, 2)
-    root_xy = np.vstack([topo.corners, starts])
-    rows_cell: list[np.ndarray] = []
-    rows: list[np.ndarray] = []
-    roots: list[np.ndarray] = []
+    per_start = [start_cells] if len(starts) == 1 else start_cells
+    start_ptr = np.cumsum([0] + [len(c) for c in per_start]).astype(np.int64)
+    flat = [int(c) for cs in per_start for c in cs]
 
-    # 1. envelope pieces, each offered to the cutline's cell(s) on the far side of its root
-    counts = np.diff(piece_ptr)
-    cut_of = np.repeat(np.arange(topo.n_cutlines), counts)
-    a = topo.corners[topo.cutlines[cut_of, 0]]
-    b = topo.corners[topo.cutlines[cut_of, 1]]
-    d = b - a
-    pa, pb = _on_cutline(a, b, piece_t[:, :1]), _on_cutline(a, b, piece_t[:, 1:2])
-    rxy = root_xy[piece_root]
-    # which side of its cutline a root is on, exactly: a root a hair off the cutline's line
-    # (a start 1e-20 from a corner) is still strictly on one side
-    side_r = orient_signs(a[:, 0], a[:, 1], b[:, 0], b[:, 1], rxy[:, 0], rxy[:, 1])
-    cell_mid = _cell_centroids(topo)
-    for k in (0, 1):
-        cell = topo.cutline_cells[cut_of, k]
-        m = cell_mid[cell]
-        side_c = np.sign(d[:, 0] * (m[:, 1] - a[:, 1]) - d[:, 1] * (m[:, 0] - a[:, 0]))
-        far = side_r * side_c < 0
-        rows_cell.append(cell[far])
-        rows.append(np.column_stack([rxy[far], g[piece_root[far]], pa[far], pb[far]]))
-        roots.append(piece_root[far])
+    def i32(a):
+        return np.ascontiguousarray(a, dtype=np.int32)
 
-    # 2. reflex corners of each cell, and the start in its own cells
-    cell_of = np.repeat(np.arange(topo.n_cells), np.diff(topo.cell_ptr))
-    corner = topo.cell_corners
-    keep = topo.corner_reflex[corner] & np.isfinite(g[corner])
-    vx = root_xy[corner[keep]]
-    rows_cell.append(cell_of[keep])
-    rows.append(np.column_stack([vx, g[corner[keep]], vx, vx]))
-    roots.append(corner[keep])
-    for k, cells_k in enumerate([start_cells] if len(starts) == 1 else start_cells):
-        sc = np.asarray(cells_k, dtype=np.int64)
-        sxy = np.repeat(root_xy[n + k][None], len(sc), axis=0)
-        rows_cell.append(sc)
-        rows.append(np.column_stack([sxy, np.zeros(len(sc)), sxy, sxy]))
-        roots.append(np.full(len(sc), n + k))
-
-    cells = np.concatenate(rows_cell)
-    order = np.argsort(cells, kind="stable")
-    ptr = np.zeros(topo.n_cells + 1, dtype=np.int64)
-    np.add.at(ptr, cells + 1, 1)
-    return Candidates(
-        ptr=np.cumsum(ptr),
-        table=np.ascontiguousarray(np.concatenate(rows)[order]),
-        root=np.concatenate(roots).astype(np.int32)[order],
+    ptr, table, root = gather(
+        np.ascontiguousarray(topo.corners, dtype=np.float64),
+        i32(topo.cutlines),
+        i32(topo.cutline_cells),
+        _cell_centroids(topo),
+        np.ascontiguousarray(topo.cell_ptr, dtype=np.int64),
+        i32(topo.cell_corners),
+        np.ascontiguousarray(topo.corner_reflex, dtype=bool).view(np.uint8),
+        np.ascontiguousarray(piece_ptr, dtype=np.int64),
+        np.ascontiguousarray(piece_t, dtype=np.float64),
+        i32(piece_root),
+        np.vstack([topo.corners, starts]),
+        np.ascontiguousarray(g, dtype=np.float64),
+        start_ptr,
+        np.asarray(flat, dtype=np.int64),
     )
-
-
-def _on_cutline(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Points a + t (b - a) of cutlines, exactly a (or b) where the computed point could only
-    differ from that end by rounding: a piece end a few ulps from a corner is that corner, so a
-    path turning there turns at the corner itself, not a rounding error beside it."""
-    d = b - a
-    p = a + t * d
-    ulps = 4 * np.spacing(np.maximum(np.abs(a), np.abs(b)).max(axis=1, keepdims=True))
-    reach = np.hypot(d[:, :1], d[:, 1:])
-    p = np.where(t * reach <= ulps, a, p)
-    return np.where((1 - t) * reach <= ulps, b, p)
+    return Candidates(ptr=ptr, table=table, root=root)
 
 
 def _cell_centroids(topo: Topology) -> np.ndarray:
