@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cdt_cli.budget import DEFAULT_MAX_VERTICES
+from cdt_cli.budget import DEFAULT_MAX_PIECES, DEFAULT_MAX_VERTICES
 from cdt_cli.errors import CdtError, FileFormatError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.io import cdtinit
@@ -181,15 +181,17 @@ class Map:
             return f"outside the map (x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}])"
         return "inside an obstacle"
 
-    def set_init(self, start, *, snap: bool = False) -> Init:
+    def set_init(self, start, *, snap: bool = False, max_pieces: int = DEFAULT_MAX_PIECES) -> Init:
         """SetInit: exact encoding sets of every cutline for ``start``.
 
         ``start`` may be a list of points: one init from all of them (see ``set_init_sources``).
+        ``max_pieces``: a CdtError stops an init whose envelopes grow past that many pieces
+        (about ``cdt_cli.budget.BYTES_PER_PIECE`` bytes each), before its memory does.
         """
         from cdt_cli.planning.setinit import CellGraph, set_init
 
         if np.ndim(start) == 2:
-            return self.set_init_sources(start, snap=snap)
+            return self.set_init_sources(start, snap=snap, max_pieces=max_pieces)
         start = _point(start, "start")
         moved = None
         why = self.describe_point(start)
@@ -200,7 +202,8 @@ class Map:
         if self._graph is None:
             self._graph = CellGraph.build(self.topology)
         t0 = time.perf_counter()
-        enc = set_init(self.topology, self._graph, self.locator, tuple(self.to_local(start)))
+        local = tuple(self.to_local(start))
+        enc = set_init(self.topology, self._graph, self.locator, local, max_pieces=max_pieces)
         piece_ptr, piece_t, piece_root = enc.piece_ptr, enc.piece_t, enc.piece_root
         cand = build_candidates(
             self.topology, enc.start, enc.start_cells, enc.g, piece_ptr, piece_t, piece_root
@@ -223,9 +226,12 @@ class Map:
         }
         return Init(map=self, arrays=arrays, stats=stats)
 
-    def set_init_sources(self, starts, *, snap: bool = False) -> Init:
+    def set_init_sources(
+        self, starts, *, snap: bool = False, max_pieces: int = DEFAULT_MAX_PIECES
+    ) -> Init:
         """One SetInit from several starts (a Dijkstra seeded with all of them): every answer
-        is the distance to the nearest start, and ``Init.source_of`` names that start."""
+        is the distance to the nearest start, and ``Init.source_of`` names that start
+        (``max_pieces`` as in ``set_init``)."""
         from cdt_cli.planning.setinit import CellGraph, set_init_sources
 
         given = [_point(p, f"start {k}") for k, p in enumerate(np.asarray(starts, float))]
@@ -243,7 +249,9 @@ class Map:
             self._graph = CellGraph.build(self.topology)
         t0 = time.perf_counter()
         local = self.to_local(points)
-        enc = set_init_sources(self.topology, self._graph, self.locator, local)
+        enc = set_init_sources(
+            self.topology, self._graph, self.locator, local, max_pieces=max_pieces
+        )
         cells = enc.cells_of_starts if len(points) > 1 else enc.start_cells
         cand = build_candidates(
             self.topology, enc.starts, cells, enc.g, enc.piece_ptr, enc.piece_t, enc.piece_root

@@ -1,4 +1,5 @@
-"""The memory budget of a build: bytes per pixel and per vertex, and the vertex limit.
+"""Memory budgets: of a build (bytes per pixel and per vertex, the vertex limit) and of a
+SetInit (bytes per envelope piece, the piece limit).
 
 A build's peak memory is bounded by the input: about 3.5 bytes a raster pixel (reading,
 occupancy, tracing; docs/robustness.md) plus BYTES_PER_VERTEX a free-space vertex (the
@@ -6,6 +7,10 @@ polygons, the dissection, point location and the saved map), both measured. The 
 vertices is known only once the boundaries are traced and simplified (rasters) or the GeoJSON
 is read, so that is where a map over ``max_vertices`` is refused, before the dissection
 allocates by vertices.
+SetInit's memory is about BYTES_PER_PIECE an envelope piece (the propagation's pool, the
+output arrays and GetGoal's candidate table, measured); the pieces are counted while the
+envelopes grow, so an init over ``max_pieces`` stops there with a CdtError, before its memory
+does.
 Only the standard library here: the command line imports this to declare its options.
 """
 
@@ -23,17 +28,38 @@ BYTES_PER_VERTEX = 2500
 DEFAULT_MAX_VERTICES = 2_500_000
 
 
+#: Peak bytes per envelope piece of set-init (traced peak of ``Map.set_init`` over the kept
+#: pieces on stars, circles and speckle, rounded up; docs/profile.md).
+BYTES_PER_PIECE = 200
+#: Default --max-pieces: about 4 GB of SetInit.
+DEFAULT_MAX_PIECES = 20_000_000
+
+
+def check_limit(value: int, option: str) -> int:
+    """``value`` if it is a positive whole number, else a CdtError naming ``option``."""
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        value = operator.index(value)  # int or numpy integer
+    except TypeError:
+        raise CdtError(f"{option} must be a whole number, got {value!r}") from None
+    if value < 1:
+        raise CdtError(f"{option} must be positive, got {value}")
+    return value
+
+
 def check_max_vertices(max_vertices: int) -> int:
     """``max_vertices`` if it is a positive whole number, else a CdtError naming the option."""
-    try:
-        if isinstance(max_vertices, bool):
-            raise TypeError
-        max_vertices = operator.index(max_vertices)  # int or numpy integer
-    except TypeError:
-        raise CdtError(f"--max-vertices must be a whole number, got {max_vertices!r}") from None
-    if max_vertices < 1:
-        raise CdtError(f"--max-vertices must be positive, got {max_vertices}")
-    return max_vertices
+    return check_limit(max_vertices, "--max-vertices")
+
+
+def pieces_error(max_pieces: int) -> CdtError:
+    """The error of a SetInit stopped at ``max_pieces`` envelope pieces."""
+    return CdtError(
+        f"SetInit needs more than --max-pieces {max_pieces:,} envelope pieces (about "
+        f"{BYTES_PER_PIECE} bytes a piece); a larger --max-pieces if the machine has the "
+        "memory, or a coarser map (--simplify)"
+    )
 
 
 def check_vertices(count: int, max_vertices: int, *, raster: bool, when: str) -> None:

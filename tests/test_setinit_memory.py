@@ -54,9 +54,12 @@ def test_peak_per_piece_is_bounded(stars):
 
 
 def test_peak_grows_with_the_pieces_kept(stars):
+    """Bytes per kept piece stay flat as the star grows: within 1.3x for the whole init, and
+    within 2x for the propagation alone, whose peak is the pool at some point of its capacity
+    doubling (between one and two rows a live piece) beside the output arrays."""
     sizes = sorted(stars)
     for a, b in zip(sizes, sizes[1:], strict=False):
         pieces_ratio = stars[b][0] / stars[a][0]
         assert pieces_ratio > 2  # the fan's envelopes do grow faster than the vertices
-        for k in (1, 2):
-            assert stars[b][k] / stars[a][k] <= 1.3 * pieces_ratio, (a, b, stars[a], stars[b])
+        for k, slack in ((1, 1.3), (2, 2.0)):
+            assert stars[b][k] / stars[a][k] <= slack * pieces_ratio, (a, b, stars[a], stars[b])

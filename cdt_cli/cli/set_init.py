@@ -12,6 +12,7 @@ from pathlib import Path
 
 import typer
 
+from cdt_cli.budget import BYTES_PER_PIECE, DEFAULT_MAX_PIECES
 from cdt_cli.cli.options import output_path, print_json, print_table, progress_printer
 from cdt_cli.cli.params import JSON, QUIET, flag, output_option, point_option
 
@@ -26,6 +27,12 @@ def set_init(
     output: Path = output_option("The .cdtinit file to write."),
     snap: bool = flag(
         "--snap", help="Move a start outside free space to the nearest free point (and say so)."
+    ),
+    max_pieces: int = typer.Option(
+        DEFAULT_MAX_PIECES,
+        metavar="N",
+        help=f"Stop with an error once the encoding sets pass N envelope pieces (about "
+        f"{BYTES_PER_PIECE} bytes of memory a piece; see docs/profile.md).",
     ),
     quiet: bool = QUIET,
     json_out: bool = JSON,
@@ -45,7 +52,9 @@ def set_init(
         m = load_map(map_file)
         t_load = time.perf_counter() - t0
         progress(f"SetInit from {len(points)} starts" if len(points) > 1 else "SetInit")
-        init = m.set_init(points[0] if len(points) == 1 else points, snap=snap)
+        init = m.set_init(
+            points[0] if len(points) == 1 else points, snap=snap, max_pieces=max_pieces
+        )
         t1 = time.perf_counter()
         progress(f"writing {output.name}")
         init.save(output)

@@ -25,12 +25,21 @@ cdef class Pool:
     cdef long long[::1] proot
     cdef long long[::1] start, count, cap
     cdef Py_ssize_t used, dead
+    cdef public Py_ssize_t live  # pieces in every envelope
     cdef double[:, ::1] won
 
     cdef Py_ssize_t improve(
         self, Py_ssize_t c, const double* line, double lo, double hi, Py_ssize_t r,
         const double[:, ::1] xy, const double[::1] g,
     ) except -1 nogil
+    cdef Py_ssize_t _trim(
+        self, Py_ssize_t c, const double* line, double rx, double ry, double gr,
+        const double[:, ::1] xy, const double[::1] g, Py_ssize_t nwon,
+    ) noexcept nogil
+    cdef bint _tied(
+        self, Py_ssize_t k, const double* line, double t, double rx, double ry, double gr,
+        const double[:, ::1] xy, const double[::1] g,
+    ) noexcept nogil
     cdef int _grow(self, Py_ssize_t cap) except -1
     cdef int _compact(self) except -1
     cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil

@@ -25,6 +25,10 @@ from libc.math cimport copysign, fabs, hypot, isfinite, sqrt, INFINITY
 # A new root must beat the envelope by this relative margin to replace it: ties are pruned,
 # which is exact (a tied point is reached at least as well by the piece already there).
 cdef double REL_TOL = 1e-12
+# A won interval shorter than this (map units) that fits between two pieces of the envelope,
+# touching both and tied with both at its ends (to REL_TOL), is a rounding sliver of a
+# crossover, not a part of the distance function: it is dropped (see ``Pool._trim``).
+cdef double SLIVER = 1e-9
 
 
 cdef double dist(const double* line, double t, double x, double y) noexcept nogil:
@@ -168,6 +172,7 @@ cdef class Pool:
         self.cap = np.zeros(n_cut, dtype=np.int64)
         self.used = 0
         self.dead = 0
+        self.live = 0
         self.won = np.empty((16, 2))
 
     cdef Py_ssize_t improve(
@@ -232,7 +237,69 @@ cdef class Pool:
             cursor = nb_max(cursor, t1)
         if cursor < hi:
             nwon = add(won, nwon, cursor, hi)
-        return nwon
+        if nwon == 0:
+            return 0
+        return self._trim(c, line, rx, ry, gr, xy, g, nwon)
+
+    cdef Py_ssize_t _trim(
+        self, Py_ssize_t c, const double* line, double rx, double ry, double gr,
+        const double[:, ::1] xy, const double[::1] g, Py_ssize_t nwon,
+    ) noexcept nogil:
+        """Drop the won intervals that are rounding slivers; returns how many are left.
+
+        A won interval [u0, u1] shorter than SLIVER goes when the envelope after the update
+        would have a piece of another root ending exactly at u0 and one starting exactly at
+        u1, each tied with the new root there (within REL_TOL). In exact arithmetic the two
+        pieces meet (a crossover, or two windows' ends on one shadow line) and the new root
+        does not beat them; computed, their ends miss each other by rounding and the new root
+        fills the gap or undercuts the crossover by an ulp. Dropping the sliver keeps every
+        stored piece visible from its root (no piece is stretched over it), changes the
+        distance function by rounding only, and the neighbours' propagated windows, widened
+        by MARGIN, already cover it."""
+        cdef double[:, ::1] won = self.won
+        cdef double eps = SLIVER / sqrt(line[4])
+        cdef Py_ssize_t s = self.start[c], e = s + self.count[c], k = s, j, i, m = 0
+        cdef double u0, u1
+        cdef long long left, right
+        for i in range(nwon):
+            u0 = won[i, 0]
+            u1 = won[i, 1]
+            if (u1 - u0) < eps:
+                # the old pieces that reach u0 from the left and u1 from the right: what
+                # would border the sliver after the update (won intervals never touch)
+                while k < e and self.pt[k, 1] < u0:
+                    k += 1
+                left = -1
+                right = -1
+                if k < e and self.pt[k, 0] < u0 <= self.pt[k, 1]:
+                    left = k
+                j = k
+                while j < e and self.pt[j, 0] < u1:
+                    j += 1
+                if j > s and self.pt[j - 1, 0] < u1 < self.pt[j - 1, 1]:
+                    right = j - 1
+                elif j < e and self.pt[j, 0] == u1:
+                    right = j
+                if (
+                    left >= 0 and right >= 0
+                    and self._tied(left, line, u0, rx, ry, gr, xy, g)
+                    and self._tied(right, line, u1, rx, ry, gr, xy, g)
+                ):
+                    continue
+            won[m, 0] = u0
+            won[m, 1] = u1
+            m += 1
+        return m
+
+    cdef bint _tied(
+        self, Py_ssize_t k, const double* line, double t, double rx, double ry, double gr,
+        const double[:, ::1] xy, const double[::1] g,
+    ) noexcept nogil:
+        """Whether the new root's distance at t is no better than piece k's (to REL_TOL)."""
+        cdef long long q = self.proot[k]
+        cdef double old = g[q] + dist(line, t, xy[q, 0], xy[q, 1])
+        cdef double new = gr + dist(line, t, rx, ry)
+        return new >= old - REL_TOL * old
 
     cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil:
         """Cut the won intervals out of cutline c's envelope and insert them for root ``r``.
@@ -285,6 +352,7 @@ cdef class Pool:
                 out += 1
         out = emit_won(pt, proot, out, won, &w, nwon, INFINITY, r)
         m = out - self.used
+        self.live += m - n
         self.count[c] = m
         if m <= self.cap[c]:
             for k in range(m):

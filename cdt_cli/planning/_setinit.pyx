@@ -188,12 +188,14 @@ def propagate(
     const double[:, ::1] lines,
     double margin,
     double min_width,
+    long long max_pieces,
 ):
     """Dijkstra over roots; settling a root propagates its windows through the cells.
 
     Roots n..n+K-1 are the K starts (start k lies in ``start_cells[start_ptr[k]:...]``).
     Returns g, parent, piece_ptr, piece_t, piece_root and the counts (roots settled, windows,
-    envelope updates).
+    envelope updates); None instead of the envelopes once they hold more than ``max_pieces``
+    pieces (checked at every update, so memory stays bounded by the budget).
     """
     cdef Py_ssize_t n_starts = start_ptr.shape[0] - 1
     cdef Py_ssize_t n = xy.shape[0] - n_starts
@@ -268,6 +270,10 @@ def propagate(
                     continue
                 counts[2] += 1
                 pool.replace(c, r, nwon)
+                if pool.live > max_pieces:
+                    stack.size = 0
+                    roots.size = 0
+                    break
                 for w in range(nwon):
                     u0 = pool.won[w, 0]
                     u1 = pool.won[w, 1]
@@ -308,5 +314,7 @@ def propagate(
                             pq[0] = ab[0]
                             pq[1] = ab[1]
                         stack.push(c2, edge_other[k], ab[0], ab[1], pq[0], pq[1])
+    if pool.live > max_pieces:
+        return None
     piece_ptr, piece_t, piece_root = pool.pieces()
     return g_a, parent_a, piece_ptr, piece_t, piece_root, counts_a

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdt_cli.budget import DEFAULT_MAX_PIECES, check_limit, pieces_error
 from cdt_cli.errors import CdtError
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
@@ -110,18 +111,32 @@ class EncodingSets:
 
 
 def set_init(
-    topo: Topology, graph: CellGraph, locator: Locator, start: tuple[float, float]
+    topo: Topology,
+    graph: CellGraph,
+    locator: Locator,
+    start: tuple[float, float],
+    *,
+    max_pieces: int = DEFAULT_MAX_PIECES,
 ) -> EncodingSets:
     """Run SetInit from ``start`` (a free point of the map, in the topology's frame)."""
-    return set_init_sources(topo, graph, locator, [start])
+    return set_init_sources(topo, graph, locator, [start], max_pieces=max_pieces)
 
 
-def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts) -> EncodingSets:
+def set_init_sources(
+    topo: Topology,
+    graph: CellGraph,
+    locator: Locator,
+    starts,
+    *,
+    max_pieces: int = DEFAULT_MAX_PIECES,
+) -> EncodingSets:
     """SetInit from several starts at once: a Dijkstra seeded with all of them (g = 0 each).
 
     Every envelope then holds the distance to the *nearest* start, and a root chain ends at
-    the start it came from, so each answer names its source.
+    the start it came from, so each answer names its source. A CdtError naming --max-pieces
+    stops it once the envelopes hold more than ``max_pieces`` pieces.
     """
+    max_pieces = check_limit(max_pieces, "--max-pieces")
     pts = np.asarray(starts, dtype=np.float64).reshape(-1, 2)
     if len(pts) == 0:
         raise CdtError("no start given")
@@ -135,7 +150,7 @@ def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts)
         cells.append(list(found))
     xy = np.vstack([graph.xy[:-1], pts])
     start_ptr = np.cumsum([0] + [len(c) for c in cells]).astype(np.int64)
-    g, parent, piece_ptr, piece_t, piece_root, counts = propagate(
+    result = propagate(
         xy,
         start_ptr,
         np.asarray([c for cs in cells for c in cs], dtype=np.int64),
@@ -149,7 +164,11 @@ def set_init_sources(topo: Topology, graph: CellGraph, locator: Locator, starts)
         graph.lines,
         MARGIN,
         MIN_WIDTH,
+        max_pieces,
     )
+    if result is None:
+        raise pieces_error(max_pieces)
+    g, parent, piece_ptr, piece_t, piece_root, counts = result
     stats = {
         "roots_settled": int(counts[0]),
         "windows": int(counts[1]),

@@ -1,0 +1,70 @@
+"""SetInit's pieces budget (``--max-pieces``, ``Map.set_init(max_pieces=)``): an init whose
+envelopes grow past it stops with a one-line error naming the option, and a budget it fits in
+changes nothing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from cli_run import error_line, run_cli
+from scale_maps import star_geojson, write_json
+
+import cdt_cli
+from cdt_cli.errors import CdtError
+
+START = (1.0, 1.0)
+
+
+@pytest.fixture(scope="module")
+def star(tmp_path_factory):
+    """A 400-vertex star (a fan dissection: many pieces for its size), its map file, and the
+    pieces of an unbounded init."""
+    folder = tmp_path_factory.mktemp("budget")
+    m = cdt_cli.build_map(write_json(star_geojson(400), folder / "star.geojson"))
+    m.save(folder / "star.cdtmap")
+    return m, folder / "star.cdtmap", m.set_init(START).stats["pieces"]
+
+
+def test_budget_it_fits_in_changes_nothing(star):
+    m, _, pieces = star
+    full = m.set_init(START)
+    bounded = m.set_init(START, max_pieces=2 * pieces)
+    assert full.arrays.keys() == bounded.arrays.keys()
+    for k, a in full.arrays.items():
+        assert np.array_equal(a, bounded.arrays[k]) and a.dtype == bounded.arrays[k].dtype, k
+
+
+@pytest.mark.parametrize("sources", [1, 2])
+def test_api_stops_at_the_budget(star, sources):
+    m, _, _ = star
+    start = START if sources == 1 else [START, (999.0, 999.0)]
+    pieces = m.set_init(start).stats["pieces"]
+    with pytest.raises(CdtError, match="--max-pieces"):
+        m.set_init(start, max_pieces=pieces // 2)
+
+
+def test_cli_stops_at_the_budget_with_one_line(star, tmp_path):
+    _, path, pieces = star
+    out = tmp_path / "i.cdtinit"
+    code, _, err = run_cli(
+        "set-init", path, "--start", "1", "1", "-o", out, "--max-pieces", pieces // 2
+    )
+    line = error_line(code, err)
+    assert "--max-pieces" in line and f"{pieces // 2:,}" in line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["0", "-3", "x", "1.5"])
+def test_cli_refuses_a_bad_budget(star, tmp_path, value):
+    _, path, _ = star
+    code, _, err = run_cli(
+        "set-init", path, "--start", "1", "1", "-o", tmp_path / "i.cdtinit", "--max-pieces", value
+    )
+    assert "max-pieces" in error_line(code, err)
+
+
+@pytest.mark.parametrize("value", [0, -1, 2.5, True, "10"])
+def test_api_refuses_a_bad_budget(star, value):
+    m, _, _ = star
+    with pytest.raises(CdtError, match="--max-pieces"):
+        m.set_init(START, max_pieces=value)
