@@ -36,6 +36,7 @@ cdef class Pool:
         self, Py_ssize_t c, const double* line, double rx, double ry, double gr,
         const double[:, ::1] xy, const double[::1] g, Py_ssize_t nwon,
     ) noexcept nogil
+    cdef Py_ssize_t ending_after(self, Py_ssize_t s, Py_ssize_t e, double x) noexcept nogil
     cdef bint _tied(
         self, Py_ssize_t k, const double* line, double t, double rx, double ry, double gr,
         const double[:, ::1] xy, const double[::1] g,

@@ -21,6 +21,7 @@ A ``line`` is a cutline's row of five doubles: ax, ay, dx, dy, dx^2 + dy^2.
 import numpy as np
 
 from libc.math cimport copysign, fabs, hypot, isfinite, sqrt, INFINITY
+from libc.string cimport memcpy, memmove
 
 # A new root must beat the envelope by this relative margin to replace it: ties are pruned,
 # which is exact (a tied point is reached at least as well by the piece already there).
@@ -195,7 +196,7 @@ cdef class Pool:
             with gil:
                 self.won = np.empty((3 * self.count[c] + 4, 2))
         cdef double[:, ::1] won = self.won
-        for k in range(s, s + self.count[c]):
+        for k in range(self.ending_after(s, s + self.count[c], lo), s + self.count[c]):
             t0 = self.pt[k, 0]
             t1 = self.pt[k, 1]
             q = self.proot[k]
@@ -265,10 +266,9 @@ cdef class Pool:
             u0 = won[i, 0]
             u1 = won[i, 1]
             if (u1 - u0) < eps:
+                k = self.ending_after(k, e, u0)
                 # the old pieces that reach u0 from the left and u1 from the right: what
                 # would border the sliver after the update (won intervals never touch)
-                while k < e and self.pt[k, 1] < u0:
-                    k += 1
                 left = -1
                 right = -1
                 if k < e and self.pt[k, 0] < u0 <= self.pt[k, 1]:
@@ -291,6 +291,18 @@ cdef class Pool:
             m += 1
         return m
 
+    cdef Py_ssize_t ending_after(self, Py_ssize_t s, Py_ssize_t e, double x) noexcept nogil:
+        """The first row k of s..e-1 with t1 >= x (pieces are sorted and disjoint, so their
+        ends are sorted too): a binary search, so that an update costs the rows it touches."""
+        cdef Py_ssize_t mid
+        while s < e:
+            mid = (s + e) >> 1
+            if self.pt[mid, 1] < x:
+                s = mid + 1
+            else:
+                e = mid
+        return s
+
     cdef bint _tied(
         self, Py_ssize_t k, const double* line, double t, double rx, double ry, double gr,
         const double[:, ::1] xy, const double[::1] g,
@@ -304,14 +316,17 @@ cdef class Pool:
     cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil:
         """Cut the won intervals out of cutline c's envelope and insert them for root ``r``.
 
-        Writes the new list past the last slot (doubling the pool when full), then moves it
-        into the cutline's slot if it fits; compacts the pool when it is mostly dead rows.
-        The pieces are disjoint and so are the won intervals, so a won interval starts inside
-        at most one piece and splits off at most one extra fragment: the new list has at most
-        n + 2 nwon rows.
+        Only the rows that a won interval overlaps change (found by binary search): their new
+        rows are written past the last slot (doubling the pool when full); if the new list
+        fits the cutline's slot the rows after them shift in place (memmove) and the new rows
+        are copied in, else the whole list moves to a new slot there and the old one counts
+        as dead; the pool is compacted when it is mostly dead rows. The pieces are disjoint
+        and so are the won intervals, so a won interval starts inside at most one piece and
+        splits off at most one extra fragment: the new list has at most n + 2 nwon rows.
         """
-        cdef Py_ssize_t s, n = self.count[c], out, w, k, i, m
-        cdef Py_ssize_t need = self.used + n + 2 * nwon + 1
+        cdef Py_ssize_t s, n = self.count[c], out, out0, w, k, i, m, lo_k, hi_k, e, mm, ns
+        # room for the new rows past the last slot, and for the headroom of a new slot there
+        cdef Py_ssize_t need = self.used + 2 * (n + 2 * nwon) + 4
         cdef double t0, t1, cur, u0, u1
         cdef long long q
         if need > self.pt.shape[0]:
@@ -319,23 +334,34 @@ cdef class Pool:
                 # a full pool that is a quarter dead is compacted rather than doubled
                 if 4 * self.dead > self.used and self.dead > self.start.shape[0] + 4096:
                     self._compact()
-                    need = self.used + n + 2 * nwon + 1
+                    need = self.used + 2 * (n + 2 * nwon) + 4
                 if need > self.pt.shape[0]:
                     self._grow(max(2 * self.pt.shape[0], need))
         s = self.start[c]
+        e = s + n
         cdef double[:, ::1] pt = self.pt, won = self.won
         cdef long long[::1] proot = self.proot
-        out = self.used
+        # rows lo_k..hi_k-1 overlap a won interval; those before and after stay as they are
+        lo_k = self.ending_after(s, e, won[0, 0])
+        while lo_k < e and pt[lo_k, 1] <= won[0, 0]:
+            lo_k += 1
+        hi_k = self.ending_after(lo_k, e, won[nwon - 1, 1])
+        if hi_k < e and pt[hi_k, 0] < won[nwon - 1, 1]:
+            hi_k += 1
+        out0 = self.used + (lo_k - s)
+        out = out0
         w = 0  # next won interval to emit (merged in by t0)
-        for k in range(s, s + n):
+        for k in range(lo_k, hi_k):
             t0 = pt[k, 0]
             t1 = pt[k, 1]
             q = proot[k]
             cur = t0
-            for i in range(nwon):
+            for i in range(w, nwon):
                 u0 = won[i, 0]
                 u1 = won[i, 1]
-                if u1 <= cur or u0 >= t1:
+                if u0 >= t1:
+                    break
+                if u1 <= cur:
                     continue
                 if u0 > cur:
                     out = emit_won(pt, proot, out, won, &w, nwon, cur, r)
@@ -351,19 +377,31 @@ cdef class Pool:
                 proot[out] = q
                 out += 1
         out = emit_won(pt, proot, out, won, &w, nwon, INFINITY, r)
-        m = out - self.used
+        mm = out - out0
+        ns = e - hi_k
+        m = (lo_k - s) + mm + ns
         self.live += m - n
         self.count[c] = m
         if m <= self.cap[c]:
-            for k in range(m):
-                pt[s + k, 0] = pt[self.used + k, 0]
-                pt[s + k, 1] = pt[self.used + k, 1]
-                proot[s + k] = proot[self.used + k]
+            if ns and mm != hi_k - lo_k:
+                memmove(&pt[lo_k + mm, 0], &pt[hi_k, 0], ns * 2 * sizeof(double))
+                memmove(&proot[lo_k + mm], &proot[hi_k], ns * sizeof(long long))
+            if mm:
+                memcpy(&pt[lo_k, 0], &pt[out0, 0], mm * 2 * sizeof(double))
+                memcpy(&proot[lo_k], &proot[out0], mm * sizeof(long long))
             return 0
+        if lo_k > s:
+            memcpy(&pt[self.used, 0], &pt[s, 0], (lo_k - s) * 2 * sizeof(double))
+            memcpy(&proot[self.used], &proot[s], (lo_k - s) * sizeof(long long))
+        if ns:
+            memcpy(&pt[out, 0], &pt[hi_k, 0], ns * 2 * sizeof(double))
+            memcpy(&proot[out], &proot[hi_k], ns * sizeof(long long))
         self.dead += self.cap[c]
         self.start[c] = self.used
-        self.cap[c] = m
-        self.used = out
+        # a list that outgrew its slot is likely to grow again: half as much again in
+        # headroom, so a growing list moves O(log) times, not at every update
+        self.cap[c] = m + m // 2 + 2
+        self.used += self.cap[c]
         # compact once the dead rows outnumber the live ones (and the cutlines, so that the
         # sort in _compact is paid for by the rows it frees)
         if self.dead > self.used - self.dead and self.dead > self.start.shape[0] + 4096:
