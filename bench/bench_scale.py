@@ -2,7 +2,9 @@
 
 Run from the repo root: ``python bench/bench_scale.py`` prints issue #12's figures (speckle 30 %
 at 1000^2 and 2000^2: build time, peak RSS, set-init on the 1000^2; a 50k-vertex star
-obstacle: .cdtmap size and build time) next to the issue's targets. ``--profile`` instead
+obstacle: .cdtmap size and build time) next to the issue's targets. ``--set-init`` prints
+issue #24's: set-init on fan-shaped dissections (10k- and 50k-gon circles, a 10k star) and a
+2000^2 speckle map alongside, with the pieces kept and the peak RSS. ``--profile`` instead
 prints the per-stage table of docs/profile.md ("End to end"): speckle 1000^2, stars of 10k,
 20k and 50k vertices and 10k small square obstacles. Every command runs as a fresh
 ``python -m cdt_cli`` process (peak RSS is that process's ru_maxrss), ``--timeout`` seconds at
@@ -26,7 +28,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # a plain folder: site-packages may hold a "tests"
 
-from scale_maps import save_png, speckle, squares_geojson, star_geojson, write_json  # noqa: E402
+from scale_maps import (  # noqa: E402
+    circle_geojson,
+    save_png,
+    speckle,
+    squares_geojson,
+    star_geojson,
+    write_json,
+)
 
 #: Address-space cap of every command (bytes): a run that would take the machine's memory
 #: fails instead (set by --mem-limit).
@@ -105,6 +114,9 @@ def inputs(folder: Path, which: list[str]) -> dict[str, tuple[Path, tuple[float,
             made[name] = (save_png(speckle(n), folder / f"{name}.png"), (n / 2, n / 2))
         elif kind == "star":
             doc = star_geojson(int(size.rstrip("k")) * 1000)
+            made[name] = (write_json(doc, folder / f"{name}.geojson"), (1.0, 1.0))
+        elif kind == "circle":
+            doc = circle_geojson(int(size.rstrip("k")) * 1000)
             made[name] = (write_json(doc, folder / f"{name}.geojson"), (1.0, 1.0))
         elif kind == "squares":
             doc = squares_geojson(int(size.rstrip("k")) * 1000)
@@ -187,22 +199,65 @@ def figures(names: list[str], timeout: float) -> None:
             )
 
 
+#: issue #24: set-init seconds and peak RSS (MiB) at most, None for an input shown alongside
+SETINIT_TARGETS = {
+    "circle-10k": (10.0, 1024),
+    "star-10k": (10.0, 1024),
+    "circle-50k": (60.0, 3 * 1024),
+    "speckle-2000": None,
+}
+
+
+def setinit_figures(names: list[str], timeout: float) -> None:
+    print("| input | vertices | pieces | set-init s (stages) | peak RSS MiB | target | met |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (path, start) in inputs(Path(tmp), names).items():
+            r = build_and_init(path, start, timeout)
+            b, i = r["build"], r["init"]
+            vertices = (b["json"] or {}).get("vertices", "-")
+            target = SETINIT_TARGETS.get(name)
+            want = "-" if target is None else f"<= {target[0]:g} s, <= {target[1]} MiB"
+            if i is None or i["code"] != 0:
+                why = f"build exit {b['code']}" if i is None else f"exit {i['code']}"
+                seconds = b["seconds"] if i is None else i["seconds"]
+                rss = b["rss_mib"] if i is None else i["rss_mib"]
+                print(
+                    f"| {name} | {vertices} | - | {why} after {seconds:.1f} | {rss:.0f} "
+                    f"| {want} | no |"
+                )
+                continue
+            met = "-"
+            if target is not None:
+                met = "yes" if i["seconds"] <= target[0] and i["rss_mib"] <= target[1] else "no"
+            print(
+                f"| {name} | {vertices} | {i['json']['pieces']} | {i['seconds']:.1f} "
+                f"({_stages(i)}) | {i['rss_mib']:.0f} | {want} | {met} |",
+                flush=True,
+            )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--profile", action="store_true", help="the per-stage table instead")
     ap.add_argument(
+        "--set-init", action="store_true", help="issue #24's set-init table on fans instead"
+    )
+    ap.add_argument(
         "--inputs",
         nargs="*",
         default=None,
-        help="inputs (speckle-N, star-Nk, squares-Nk); default: the issue's (with --profile: "
-        "speckle-1000, star-10k, star-20k, star-50k, squares-10k); the figures take those of "
-        "the issue's targets only",
+        help="inputs (speckle-N, star-Nk, circle-Nk, squares-Nk); default: the issue's (with "
+        "--profile: speckle-1000, star-10k, star-20k, star-50k, squares-10k); the figures "
+        "take those of the issue's targets only",
     )
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per command")
     ap.add_argument("--mem-limit", type=float, default=8.0, help="GiB of address space a command")
     a = ap.parse_args()
     MEM_LIMIT[0] = int(a.mem_limit * (1 << 30))
-    if a.profile:
+    if a.set_init:
+        setinit_figures(a.inputs or list(SETINIT_TARGETS), a.timeout)
+    elif a.profile:
         profile(
             a.inputs or ["speckle-1000", "star-10k", "star-20k", "star-50k", "squares-10k"],
             a.timeout,

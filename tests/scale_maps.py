@@ -58,6 +58,18 @@ def star_geojson(vertices: int, r_in: float = 200.0) -> dict:
     }
 
 
+def circle_geojson(vertices: int, radius: float = 300.0) -> dict:
+    """A round pond as CAD and GIS buffers export it: a regular ``vertices``-gon of
+    ``radius`` centred in a 1000 x 1000 square domain (every vertex reflex in free space)."""
+    t = np.arange(vertices) * (2 * math.pi / vertices)
+    xy = np.column_stack([500 + radius * np.cos(t), 500 + radius * np.sin(t)])
+    ring = np.vstack([xy, xy[:1]]).tolist()
+    return {
+        "type": "FeatureCollection",
+        "features": [_feature("boundary", _square(0, 0, 1000, 1000)), _feature("obstacle", ring)],
+    }
+
+
 def squares_geojson(count: int, seed: int = 0) -> dict:
     """``count`` small disjoint squares on a jittered grid inside a square domain."""
     side = math.ceil(math.sqrt(count))
