@@ -28,10 +28,11 @@ BYTES_PER_VERTEX = 2500
 DEFAULT_MAX_VERTICES = 2_500_000
 
 
-#: Peak bytes per envelope piece of set-init (traced peak of ``Map.set_init`` over the kept
-#: pieces on stars, circles and speckle, rounded up; docs/profile.md).
-BYTES_PER_PIECE = 200
-#: Default --max-pieces: about 4 GB of SetInit.
+#: Peak bytes per envelope piece of ``cdt set-init`` (peak RSS over the pieces kept on circles
+#: and stars of 4k-10k vertices, about 210 with the file's encoding; rounded up;
+#: docs/profile.md).
+BYTES_PER_PIECE = 250
+#: Default --max-pieces: about 5 GB of SetInit.
 DEFAULT_MAX_PIECES = 20_000_000
 
 
