@@ -31,6 +31,9 @@ NEWTON_STEP = 1e-16
 QUADRATIC_DEGENERATE = 1e-14
 #: A discriminant this slightly negative (relative to b^2) is a double root, not none.
 DISCRIMINANT_SLACK = 1e-12
+#: A won interval shorter than this (map units) between two envelope pieces it ties at both
+#: ends is a rounding sliver of their crossover and is not stored.
+ENVELOPE_SLIVER = 1e-9
 
 # -- GetGoal (planning/_getgoal.pyx, planning/getgoal.py) -------------------------------------
 #: A candidate entering the goal's cell at an end of its interval ranks as if this much longer
