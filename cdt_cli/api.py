@@ -65,6 +65,21 @@ class GoalResult:
         return d
 
 
+@dataclass
+class Paths:
+    """``Map.paths``'s answers, one entry per pair, as arrays (map frame)."""
+
+    length: np.ndarray  # (N,) inf where not answered
+    status: np.ndarray  # (N,) int8: 0 found, 1 unreachable, 2 start not free, 3 goal not free
+    reachable: np.ndarray  # (N,) bool
+    path_ptr: np.ndarray  # (N + 1,) pair i's waypoints are path_xy[path_ptr[i]:path_ptr[i + 1]]
+    path_xy: np.ndarray  # (M, 2)
+
+    def path(self, i: int) -> np.ndarray | None:
+        """Pair i's waypoints (None when it has no path)."""
+        return self.path_xy[self.path_ptr[i] : self.path_ptr[i + 1]] if self.reachable[i] else None
+
+
 def _map_id(topo: Topology) -> str:
     h = hashlib.sha256()
     for name, a in sorted(topo.arrays().items()):
@@ -85,9 +100,10 @@ class Map:
     topology: Topology
     frame: Frame  # local frame -> the map's frame
     meta: dict = field(default_factory=dict)
-    path: str | None = None
+    file: str | None = None  # the .cdtmap it was saved to or loaded from
     _locator: Locator | None = None
     _graph: object | None = None
+    _p2p: object | None = None
 
     @property
     def locator(self) -> Locator:
@@ -132,7 +148,7 @@ class Map:
             meta=meta,
             locator_arrays=self.locator.arrays(),
         )
-        self.path = str(path)
+        self.file = str(path)
 
     def locate(self, points) -> np.ndarray:
         """Cell of each map-frame point (-1: in an obstacle or outside the map)."""
@@ -180,6 +196,98 @@ class Map:
         if not (xmin <= x <= xmax and ymin <= y <= ymax):
             return f"outside the map (x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}])"
         return "inside an obstacle"
+
+    def _checked_goals(self, goals, snap: bool):
+        """(points, as given, local points, {row: error}) of (N, 2) goals: a goal outside the
+        free space is snapped (``snap``) or named with why it is not answered."""
+        pts = _points(goals)
+        given = pts.copy()
+        cells = self.locate(pts)
+        local = self.to_local(pts)
+        errors: dict[int, str] = {}
+        for i in np.flatnonzero(cells < 0).tolist():
+            why = self.describe_point((float(pts[i, 0]), float(pts[i, 1])))
+            if why is None:
+                continue
+            if snap and why != "not a finite point":
+                pts[i] = self.snap((float(pts[i, 0]), float(pts[i, 1])))
+                local[i] = self.to_local(pts[i])
+            else:
+                errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
+        return pts, given, local, errors
+
+    @property
+    def point_to_point(self):
+        """The point-to-point search's workspace on this map (planning/point_to_point.py)."""
+        if self._p2p is None:
+            from cdt_cli.planning.point_to_point import PointToPoint
+            from cdt_cli.planning.setinit import CellGraph
+
+            if self._graph is None:
+                self._graph = CellGraph.build(self.topology)
+            self._p2p = PointToPoint(self.topology, self._graph, self.locator)
+        return self._p2p
+
+    def _free_start(self, start, snap: bool) -> tuple[tuple[float, float], list | None]:
+        """The start (snapped when asked), and where it was given when snapping moved it."""
+        start = _point(start, "start")
+        why = self.describe_point(start)
+        if why is None:
+            return start, None
+        if not snap or why == "not a finite point":
+            raise CdtError(f"start ({start[0]:g}, {start[1]:g}) is {why}")
+        return self.snap(start), list(start)
+
+    def path(self, start, goal, *, snap: bool = False) -> GoalResult:
+        """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
+        SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
+        return self.path_results(start, [_point(goal, "goal")], snap=snap)[0]
+
+    def path_results(self, start, goals, *, snap: bool = False) -> list[GoalResult]:
+        """``path`` from one start to each of (N, 2) goals, as ``Init.get_goals`` answers."""
+        from cdt_cli.planning.point_to_point import FOUND
+
+        start, _ = self._free_start(start, snap)
+        s = tuple(self.to_local(np.asarray(start, dtype=np.float64)[None])[0].tolist())
+        pts, given, local, errors = self._checked_goals(goals, snap)
+        p2p, out = self.point_to_point, []
+        for i in range(len(pts)):
+            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
+            if i in errors:
+                out.append(GoalResult(goal, False, math.inf, None, errors[i]))
+                continue
+            a = p2p.query(s, (float(local[i, 0]), float(local[i, 1])))
+            if a.status != FOUND:
+                out.append(GoalResult(goal, False, math.inf, None, None, moved))
+                continue
+            path = _user_path(self, goal, a.path)
+            out.append(GoalResult(goal, True, a.length * self.unit, path, None, moved, a.path))
+        return out
+
+    def paths(self, starts, goals) -> Paths:
+        """Point-to-point for every pair (starts[i], goals[i]): (N, 2) arrays in, a ``Paths``
+        of arrays out (lengths, status, and every path in one CSR array)."""
+        from cdt_cli.planning.point_to_point import FOUND
+
+        s = self.to_local(_points(starts))
+        g = self.to_local(_points(goals))
+        if len(s) != len(g):
+            raise CdtError(f"{len(s)} starts but {len(g)} goals: paths need one of each")
+        p2p = self.point_to_point
+        status = np.empty(len(s), dtype=np.int8)
+        length = np.full(len(s), np.inf)
+        counts = np.zeros(len(s) + 1, dtype=np.int64)
+        parts = []
+        user_goals = _points(goals)
+        for i, (a, b) in enumerate(zip(s.tolist(), g.tolist(), strict=True)):
+            ans = p2p.query(a, b)
+            status[i] = ans.status
+            if ans.status == FOUND:
+                length[i] = ans.length * self.unit
+                parts.append(_user_path(self, user_goals[i], ans.path))
+                counts[i + 1] = len(parts[-1])
+        xy = np.concatenate(parts) if parts else np.empty((0, 2))
+        return Paths(length, status, status == FOUND, np.cumsum(counts), xy)
 
     def set_init(self, start, *, snap: bool = False) -> Init:
         """SetInit: exact encoding sets of every cutline for ``start``.
@@ -367,9 +475,9 @@ class Init:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the .cdtinit file atomically; it refers to the map file by path and id."""
-        if self.map.path is None:
+        if self.map.file is None:
             raise CdtError("save the map first: an init file refers to its map file")
-        map_abs = Path(self.map.path).resolve()
+        map_abs = Path(self.map.file).resolve()
         try:
             rel = os.path.relpath(map_abs, Path(path).resolve().parent)
         except ValueError:
@@ -423,12 +531,7 @@ class Init:
         return trace_path(local_goal, via, root, self.candidates.table[row], *self._chain())
 
     def _user_path(self, goal, local: np.ndarray) -> np.ndarray:
-        """A local path in the map's frame, ending at the goal as given (not at its round trip
-        through the local frame)."""
-        path = self.map.to_user(local)
-        if path is not local:  # an identity frame shares the local path, which ends at the goal
-            path[-1] = goal
-        return path
+        return _user_path(self.map, goal, local)
 
     def encoding(self, result: GoalResult) -> list[int]:
         """The CDT encoding (cell sequence) of an answered goal's path; [] when unreachable."""
@@ -440,28 +543,12 @@ class Init:
 
     def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
         """GetGoal for many goals at once (vectorised), with paths."""
-        pts = _points(goals)
-        given = pts.copy()
-        cells = self.map.locate(pts)
-        local = self.map.to_local(pts)
-        errors: dict[int, str] = {}
-        for i in np.flatnonzero(cells < 0).tolist():
-            why = self.map.describe_point((float(pts[i, 0]), float(pts[i, 1])))
-            if why is None:
-                continue
-            if snap and why != "not a finite point":
-                pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
-                local[i] = self.map.to_local(pts[i])
-            else:
-                errors[i] = f"goal ({pts[i, 0]:g}, {pts[i, 1]:g}) is {why}"
+        pts, given, local, errors = self.map._checked_goals(goals, snap)
         length, row, via = self._answer(local)
         length *= self.map.unit
         out = []
         for i in range(len(pts)):
-            goal = (float(pts[i, 0]), float(pts[i, 1]))
-            moved = (
-                tuple(given[i].tolist()) if snap and not np.array_equal(given[i], pts[i]) else None
-            )
+            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
             if i in errors:
                 out.append(GoalResult(goal, False, math.inf, None, errors[i]))
             elif row[i] < 0:
@@ -472,6 +559,25 @@ class Init:
                 path = self._user_path(goal, local_path)
                 out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
         return out
+
+    def get_goals_arrays(self, goals) -> tuple[np.ndarray, np.ndarray]:
+        """(lengths, reachable) of (N, 2) goals as arrays, no paths: one compiled call."""
+        length = self._answer(self.map.to_local(_points(goals)))[0] * self.map.unit
+        return length, np.isfinite(length)
+
+
+def _moved(given: np.ndarray, pt: np.ndarray, snap: bool) -> tuple[float, float] | None:
+    """The goal as given, when snapping moved it."""
+    return tuple(given.tolist()) if snap and not np.array_equal(given, pt) else None
+
+
+def _user_path(m: Map, goal, local: np.ndarray) -> np.ndarray:
+    """A local path in the map's frame, ending at the goal as given (not at its round trip
+    through the local frame)."""
+    path = m.to_user(local)
+    if path is not local:  # an identity frame shares the local path, which ends at the goal
+        path[-1] = goal
+    return path
 
 
 def _point(p, what: str) -> tuple[float, float]:
@@ -578,7 +684,7 @@ def load_map(path: str | os.PathLike) -> Map:
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
     locator = Locator.from_arrays(stored, topo) if stored is not None else None
-    return Map(topology=topo, frame=frame, meta=meta, path=str(path), _locator=locator)
+    return Map(topology=topo, frame=frame, meta=meta, file=str(path), _locator=locator)
 
 
 def load_init(path: str | os.PathLike, *, map_path: str | os.PathLike | None = None) -> Init:

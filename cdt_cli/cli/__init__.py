@@ -21,6 +21,7 @@ COMMANDS = {
     "set-init": ("set_init", "set_init"),
     "info": ("info", "info"),
     "get-goal": ("get_goal", "get_goal"),
+    "path": ("path", "path"),
     "pairs": ("pairs", "pairs"),
     "export": ("export", "export"),
     "render": ("render", "render"),

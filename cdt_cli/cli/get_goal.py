@@ -20,7 +20,7 @@ from cdt_cli.cli.options import GoalLines, parse_goal_line
 from cdt_cli.cli.params import EXIT_CODES, GOAL_OPTIONS, MAP_FILE, Format, usage_error, with_options
 from cdt_cli.errors import CdtError
 
-__all__ = ["Format", "Outcome", "answer", "check_goals", "get_goal"]
+__all__ = ["Format", "Outcome", "answer", "check_goals", "get_goal", "write_answers"]
 
 CHUNK = 65536
 
@@ -274,22 +274,43 @@ def answer(init_file: Path, map_file: Path | None, goals: dict) -> None:
     from cdt_cli.api import load_init
 
     check_goals(goals)
-    goals_file, encoding = goals["goals_file"], goals["encoding"]
     init = load_init(init_file, map_path=map_file)
     several = len(init.starts) > 1  # answers name their nearest start
-    writer = _Writer(Format(goals["fmt"]), lead=("source",) if several else (), encoding=encoding)
+
+    def annotate(r, d: dict) -> None:
+        if several:
+            d["source"] = init.source_of(r)
+        if goals["encoding"] and r.path is not None:
+            d["encoding"] = init.encoding(r)
+
+    write_answers(
+        goals,
+        lambda chunk: init.get_goals(chunk, snap=goals["snap"]),
+        annotate,
+        lead=("source",) if several else (),
+    )
+
+
+def write_answers(
+    goals: dict,
+    answer_chunk: Callable[[list], list],
+    annotate: Callable[[object, dict], None],
+    lead: tuple[str, ...] = (),
+) -> None:
+    """Stream the goals given (GOAL_OPTIONS' values) in chunks through ``answer_chunk``
+    (goals -> GoalResults), each answer's dict completed by ``annotate``, to stdout; then exit
+    with the outcome's code. get-goal and path share it: same formats, messages, exit codes."""
+    goals_file = goals["goals_file"]
+    writer = _Writer(Format(goals["fmt"]), lead=lead, encoding=goals["encoding"])
     lines = GoalLines(goals_file) if goals_file is not None else None
     outcome = Outcome(goals["quiet"])
     complete = False
     try:
         chunks = _chunks(_goals(goals["goal"], lines), CHUNK, lines and lines.waiting)
         for chunk in chunks:
-            for r in init.get_goals(chunk, snap=goals["snap"]):
+            for r in answer_chunk(chunk):
                 d = r.to_json()
-                if several:
-                    d["source"] = init.source_of(r)
-                if encoding and r.path is not None:
-                    d["encoding"] = init.encoding(r)
+                annotate(r, d)
                 outcome.note(r)
                 writer.write(d, r.turns)
             if lines is not None and lines.pipe is not None:

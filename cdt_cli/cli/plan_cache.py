@@ -296,7 +296,7 @@ def fill(
         init = m.set_init(start, snap=snap)
         if "snapped_from" in init.stats:
             _say(progress, f"start is not free; snapped to ({init.start[0]:g}, {init.start[1]:g})")
-        if m.path != str(entry.map_file):
+        if m.file != str(entry.map_file):
             m.save(entry.map_file)
             _private(entry.map_file)
             about = {"input": str(Path(source).resolve()), "options": dict(options)}

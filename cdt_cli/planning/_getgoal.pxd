@@ -1,7 +1,67 @@
 # GetGoal's closed form, compiled: declared here so that other kernels (the distance field)
 # evaluate the very same formula.
 
+from libc.math cimport sqrt
+
 from cdt_cli.mesh._locate cimport Cells
+
+# A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
+# this much longer (relative), so that among candidates tied to rounding the one whose straight
+# segment crosses its J wins: a bend at an interval's end that only rounding separates from a
+# straight path (a ray grazing an occluding corner, two pieces meeting where the ray crosses)
+# would put the returned path a rounding error off the true one.
+cdef extern from *:
+    """
+    #define CDT_CLAMP (1.0 + 1e-12)
+    """
+    const double CLAMP "CDT_CLAMP"
+
+
+cdef inline void fill_row(
+    double* c, double rx, double ry, double g, double ax, double ay, double bx, double by
+) noexcept nogil:
+    """One candidate row (see Candidates.kernel_rows): what does not depend on the goal."""
+    cdef double dx = bx - ax, dy = by - ay
+    cdef double dd = dx * dx + dy * dy
+    c[0], c[1], c[2], c[3], c[4], c[5], c[6] = rx, ry, g, ax, ay, bx, by
+    c[7], c[8] = dx, dy
+    c[9] = 1.0 / dd if dd > 0 else 0.0
+    c[10] = dx * (ry - ay) - dy * (rx - ax)
+
+
+cdef inline double closed_form(
+    const double* c, double x, double y, double* qx, double* qy, double* pen
+) noexcept nogil:
+    """g + min over p in J of |r - p| + |p - x| for candidate row ``c`` and goal (x, y):
+    reflect x across J's line when it is on r's side, intersect r -> x' with the line and
+    clamp to J. Writes the entry point p and the rank penalty (CLAMP at an end of J)."""
+    cdef double xa = x - c[3], ya = y - c[4]
+    cdef double sx = c[7] * ya - c[8] * xa
+    cdef double kk = 2.0 * sx * c[9] if c[10] * sx > 0 else 0.0
+    cdef double rax = c[0] - c[3], ray = c[1] - c[4]
+    cdef double wx = xa + kk * c[8] - rax
+    cdef double wy = ya - kk * c[7] - ray
+    cdef double den = c[7] * wy - c[8] * wx
+    cdef double t, px, py, ex, ey, fx, fy
+    if den != 0.0:
+        t = (rax * wy - ray * wx) / den
+    else:
+        t = (xa * c[7] + ya * c[8]) * c[9]
+    if 0.0 < t < 1.0:
+        px = c[3] + t * c[7]
+        py = c[4] + t * c[8]
+        pen[0] = 1.0
+    elif t <= 0.0:
+        px, py, pen[0] = c[3], c[4], CLAMP
+    else:
+        px, py, pen[0] = c[5], c[6], CLAMP
+    ex = px - c[0]
+    ey = py - c[1]
+    fx = x - px
+    fy = y - py
+    qx[0] = px
+    qy[0] = py
+    return c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
 
 
 cdef class Planner(Cells):

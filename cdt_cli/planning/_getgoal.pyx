@@ -9,13 +9,6 @@ from libc.math cimport INFINITY, NAN, isfinite, sqrt
 
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 
-# A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
-# this much longer (relative), so that among candidates tied to rounding the one whose straight
-# segment crosses its J wins: a bend at an interval's end that only rounding separates from a
-# straight path (a ray grazing an occluding corner, two pieces meeting where the ray crosses)
-# would put the returned path a rounding error off the true one.
-cdef double CLAMP = 1.0 + 1e-12
-
 
 cdef class Planner(Cells):
     def __init__(
@@ -36,8 +29,7 @@ cdef class Planner(Cells):
         A candidate whose lower bound g + |r - x| cannot beat ``key`` is skipped; one entering
         at an end of J is ranked CLAMP behind (``key`` = length x penalty)."""
         cdef Py_ssize_t k
-        cdef double ux, uy, xa, ya, sx, kk, rax, ray, wx, wy, den, t, px, py, pen
-        cdef double ex, ey, fx, fy, v
+        cdef double ux, uy, px, py, pen, v
         cdef const double* c
         for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
             c = &self.c[k, 0]  # a pointer, not a memoryview: no reference counting per call
@@ -45,32 +37,7 @@ cdef class Planner(Cells):
             uy = y - c[1]
             if c[2] + sqrt(ux * ux + uy * uy) >= key[0]:
                 continue
-            xa = x - c[3]
-            ya = y - c[4]
-            sx = c[7] * ya - c[8] * xa
-            kk = 2.0 * sx * c[9] if c[10] * sx > 0 else 0.0
-            rax = c[0] - c[3]
-            ray = c[1] - c[4]
-            wx = xa + kk * c[8] - rax
-            wy = ya - kk * c[7] - ray
-            den = c[7] * wy - c[8] * wx
-            if den != 0.0:
-                t = (rax * wy - ray * wx) / den
-            else:
-                t = (xa * c[7] + ya * c[8]) * c[9]
-            if 0.0 < t < 1.0:
-                px = c[3] + t * c[7]
-                py = c[4] + t * c[8]
-                pen = 1.0
-            elif t <= 0.0:
-                px, py, pen = c[3], c[4], CLAMP
-            else:
-                px, py, pen = c[5], c[6], CLAMP
-            ex = px - c[0]
-            ey = py - c[1]
-            fx = x - px
-            fy = y - py
-            v = c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
+            v = closed_form(c, x, y, &px, &py, &pen)
             if v * pen < key[0]:
                 key[0] = v * pen
                 length[0] = v
@@ -112,6 +79,22 @@ cdef class Planner(Cells):
         cdef Py_ssize_t i
         for i in range(goals.shape[0]):
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
+
+
+def kernel_rows(const double[:, ::1] table):
+    """(M, 11) rows for the closed form from (M, 7) candidate rows (rx, ry, g, ax, ay, bx, by),
+    by ``fill_row``: the one formula the point-to-point search uses too."""
+    import numpy as np
+
+    out = np.empty((table.shape[0], 11))
+    cdef double[:, ::1] o = out
+    cdef Py_ssize_t k
+    for k in range(table.shape[0]):
+        fill_row(
+            &o[k, 0], table[k, 0], table[k, 1], table[k, 2], table[k, 3], table[k, 4],
+            table[k, 5], table[k, 6],
+        )
+    return out
 
 
 def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):

@@ -25,7 +25,7 @@ import numpy as np
 
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
 from cdt_cli.mesh.topology import Topology
-from cdt_cli.planning._getgoal import root_path
+from cdt_cli.planning._getgoal import kernel_rows, root_path
 
 # candidate columns
 RX, RY, G, AX, AY, BX, BY = range(7)
@@ -46,16 +46,7 @@ class Candidates:
         depend on the goal precomputed: rx, ry, g, ax, ay, bx, by, dx, dy, 1 / |d|^2 (0 for a
         point interval) and the root's side of J's line, (b - a) x (r - a)."""
         if self._rows is None:
-            t = self.table
-            rx, ry, g, ax, ay, bx, by = (t[:, k] for k in (RX, RY, G, AX, AY, BX, BY))
-            dx = bx - ax
-            dy = by - ay
-            dd = dx * dx + dy * dy
-            inv = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0)
-            side = dx * (ry - ay) - dy * (rx - ax)
-            self._rows = np.ascontiguousarray(
-                np.column_stack([rx, ry, g, ax, ay, bx, by, dx, dy, inv, side])
-            )
+            self._rows = kernel_rows(np.ascontiguousarray(self.table, dtype=np.float64))
         return self._rows
 
 

@@ -1,0 +1,616 @@
+"""The point-to-point search, compiled: SetInit made goal-directed and lazy, stopped early.
+
+SetInit (``_setinit.pyx``) settles roots in order of g and, on settling one, pushes its
+visibility windows through the whole map at once. Here roots *and* windows are events of one
+priority queue, keyed by a lower bound on any path to the goal through them (an A*):
+
+- a root r: g(r) + |r - x| (x the goal);
+- a window of root r on an interval J of a cutline: g(r) + min over p in J of |r - p| + |p - x|,
+  GetGoal's closed form (``_getgoal.pxd``), so a window toward the goal comes first and one
+  leading away waits, usually for ever.
+
+Both bounds are consistent (a window's children and the corners it relaxes never have a smaller
+key), so a root pops with its final g, and the envelope pruning of SetInit holds in any order
+(a piece pruned at a cutline is reached at least as well through the envelope there). Every
+candidate GetGoal would use for the goal's cells (a piece on one of their cutlines, a reflex
+corner, the start) is ranked as GetGoal ranks it (length x CLAMP at an end of J) on arrival;
+the search stops when the queue's smallest key reaches the best rank, since nothing still
+queued can beat it. The answer is then GetGoal's closed form over the goal cells' candidates,
+gathered in GetGoal's order. A goal in another component of the free space than the start is
+answered before any search.
+
+All arrays live in the ``Search`` workspace: each query resets only what the last one touched.
+"""
+
+import numpy as np
+
+from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
+
+from cdt_cli.geometry._predicates cimport orient
+from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
+from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
+from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row
+from cdt_cli.planning._setinit cimport clip
+
+cdef enum:
+    # how many cells may hold one point (a corner shared by many cells)
+    MAX_CELLS = 64
+
+cdef enum:
+    # query outcomes
+    FOUND = 0
+    UNREACHABLE = 1
+    START_NOT_FREE = 2
+    GOAL_NOT_FREE = 3
+
+
+cdef inline bint before(double ka, long long ia, double kb, long long ib) noexcept nogil:
+    if ka != kb:
+        return ka < kb
+    return ia < ib
+
+
+cdef class Search(Cells):
+    """The reusable workspace of point-to-point queries on one map."""
+    # the map (CellGraph's arrays, plus what GetGoal's candidates need)
+    cdef double[:, ::1] xy  # (V + 1, 2): corners, then the query's start
+    cdef const long long[::1] reflex_ptr, reflex_ids, edge_ptr, edge_cut, edge_other
+    cdef const long long[::1] fan_ptr, fan_cells
+    cdef const double[:, ::1] lines
+    cdef const double[:, ::1] cut_ab  # (E, 4) the cutlines' end corners
+    cdef const int[::1] cell_corners, cell_edge_cut, cutline_cells, component
+    cdef const unsigned char[::1] reflex
+    cdef double margin, min_width
+    cdef Py_ssize_t n
+    # roots
+    cdef double[::1] g
+    cdef int[::1] parent
+    cdef unsigned char[::1] done
+    cdef long long[::1] touched
+    cdef Py_ssize_t n_touched
+    # the event heap: key, event (>= 0 a window, < 0 root -1 - id)
+    cdef double[::1] hkey
+    cdef long long[::1] hev
+    cdef Py_ssize_t hsize
+    # windows: (cutline, cell entered, root), (lo, hi, plo, phi)
+    cdef long long[:, ::1] wi
+    cdef double[:, ::1] wf
+    cdef Py_ssize_t nwin
+    # envelopes and the cutlines they were written on
+    cdef Pool pool
+    cdef long long[::1] cut_touched
+    cdef unsigned char[::1] cut_mark
+    cdef Py_ssize_t n_cut_touched
+    # the query
+    cdef double gx, gy, best
+    cdef long long[MAX_CELLS] s_cells
+    cdef long long[MAX_CELLS] g_cells
+    cdef Py_ssize_t n_s, n_g
+    cdef unsigned char[::1] goal_cell  # per cell: 1 for the goal's cells
+    cdef unsigned char[::1] goal_corner  # per corner: 1 for the goal cells' reflex corners
+    # the answer: its candidate row (rx, ry, g, ax, ay, bx, by, ...), root, entry point
+    cdef double[::1] row
+    cdef public long long root
+    cdef public double length, via_x, via_y
+    cdef public long long settled, windows, pushed, relaxed
+
+    def __init__(
+        self, cells_args, graph, topo, double margin, double min_width,
+    ):
+        Cells.__init__(self, *cells_args)
+        self.n = len(topo.corners)
+        self.xy = np.vstack([graph.xy[: self.n], np.zeros((1, 2))])
+        self.reflex_ptr, self.reflex_ids = graph.reflex_ptr, graph.reflex_ids
+        self.edge_ptr, self.edge_cut, self.edge_other = graph.edge_ptr, graph.edge_cut, graph.edge_other
+        self.fan_ptr, self.fan_cells = graph.fan_ptr, graph.fan_cells
+        self.lines = graph.lines
+        ends = np.asarray(topo.cutlines, dtype=np.int64)
+        self.cut_ab = np.ascontiguousarray(
+            np.hstack([topo.corners[ends[:, 0]], topo.corners[ends[:, 1]]]), dtype=np.float64
+        )
+        self.cell_corners = np.ascontiguousarray(topo.cell_corners, dtype=np.int32)
+        self.cell_edge_cut = np.ascontiguousarray(topo.cell_edge_cutline, dtype=np.int32)
+        self.cutline_cells = np.ascontiguousarray(topo.cutline_cells, dtype=np.int32).reshape(-1)
+        self.component = np.ascontiguousarray(topo.cell_component, dtype=np.int32)
+        self.reflex = np.ascontiguousarray(topo.corner_reflex, dtype=np.uint8)
+        self.margin, self.min_width = margin, min_width
+        self.g = np.full(self.n + 1, np.inf)
+        self.parent = np.full(self.n + 1, -1, dtype=np.int32)
+        self.done = np.zeros(self.n + 1, dtype=np.uint8)
+        self.touched = np.empty(self.n + 1, dtype=np.int64)
+        self.n_touched = 0
+        self.hkey = np.empty(256)
+        self.hev = np.empty(256, dtype=np.int64)
+        self.wi = np.empty((256, 3), dtype=np.int64)
+        self.wf = np.empty((256, 4))
+        n_cut = len(graph.lines)
+        self.pool = Pool(n_cut)
+        self.cut_touched = np.empty(max(n_cut, 1), dtype=np.int64)
+        self.cut_mark = np.zeros(max(n_cut, 1), dtype=np.uint8)
+        self.goal_cell = np.zeros(topo.n_cells, dtype=np.uint8)
+        self.goal_corner = np.zeros(self.n, dtype=np.uint8)
+        self.row = np.zeros(11)
+        self.root = -1
+
+    @property
+    def g_array(self):
+        """Root distances of the last query (only its settled chain is meaningful)."""
+        return np.asarray(self.g)
+
+    @property
+    def parent_array(self):
+        return np.asarray(self.parent)
+
+    @property
+    def xy_array(self):
+        return np.asarray(self.xy)
+
+    @property
+    def answer_row(self):
+        """The answer's candidate row: rx, ry, g, ax, ay, bx, by (as Candidates.table)."""
+        return np.asarray(self.row[:7]).copy()
+
+    # -- the heap (heapq's sift-up / sift-down on (key, event) tuples) --------------------
+
+    cdef int push(self, double k, long long ev) except -1 nogil:
+        cdef Py_ssize_t pos, up
+        self.pushed += 1
+        if self.hsize == self.hkey.shape[0]:
+            with gil:
+                self._grow_heap()
+        pos = self.hsize
+        self.hsize += 1
+        while pos > 0:
+            up = (pos - 1) >> 1
+            if before(k, ev, self.hkey[up], self.hev[up]):
+                self.hkey[pos] = self.hkey[up]
+                self.hev[pos] = self.hev[up]
+                pos = up
+                continue
+            break
+        self.hkey[pos] = k
+        self.hev[pos] = ev
+        return 0
+
+    cdef void pop(self, double* k, long long* ev) noexcept nogil:
+        cdef Py_ssize_t pos = 0, child, end, up
+        cdef double lk
+        cdef long long le
+        k[0], ev[0] = self.hkey[0], self.hev[0]
+        self.hsize -= 1
+        end = self.hsize
+        if end == 0:
+            return
+        lk, le = self.hkey[end], self.hev[end]
+        child = 1
+        while child < end:
+            if child + 1 < end and not before(
+                self.hkey[child], self.hev[child], self.hkey[child + 1], self.hev[child + 1]
+            ):
+                child += 1
+            self.hkey[pos] = self.hkey[child]
+            self.hev[pos] = self.hev[child]
+            pos = child
+            child = 2 * pos + 1
+        while pos > 0:
+            up = (pos - 1) >> 1
+            if before(lk, le, self.hkey[up], self.hev[up]):
+                self.hkey[pos] = self.hkey[up]
+                self.hev[pos] = self.hev[up]
+                pos = up
+                continue
+            break
+        self.hkey[pos] = lk
+        self.hev[pos] = le
+
+    cdef int _grow_heap(self) except -1:
+        n = self.hkey.shape[0]
+        key = np.empty(2 * n)
+        ev = np.empty(2 * n, dtype=np.int64)
+        key[:n] = self.hkey
+        ev[:n] = self.hev
+        self.hkey, self.hev = key, ev
+        return 0
+
+    cdef int _grow_windows(self) except -1:
+        n = self.wi.shape[0]
+        wi = np.empty((2 * n, 3), dtype=np.int64)
+        wf = np.empty((2 * n, 4))
+        wi[:n] = self.wi
+        wf[:n] = self.wf
+        self.wi, self.wf = wi, wf
+        return 0
+
+    # -- candidates and events ------------------------------------------------------------
+
+    cdef inline double rank(
+        self, double rx, double ry, double g, double ax, double ay, double bx, double by,
+        double* length, double* qx, double* qy,
+    ) noexcept nogil:
+        """GetGoal's rank (length x penalty) of candidate (r, J = [a, b]) for the goal."""
+        cdef double c[11]
+        cdef double pen
+        fill_row(c, rx, ry, g, ax, ay, bx, by)
+        length[0] = closed_form(c, self.gx, self.gy, qx, qy, &pen)
+        return length[0] * pen
+
+    cdef inline void offer(
+        self, double rx, double ry, double g, double ax, double ay, double bx, double by
+    ) noexcept nogil:
+        """Lower the best rank with a candidate of the goal's cells."""
+        cdef double length, qx, qy
+        cdef double k = self.rank(rx, ry, g, ax, ay, bx, by, &length, &qx, &qy)
+        if k < self.best:
+            self.best = k
+
+    cdef int relax(self, long long v, long long r, double d) except -1 nogil:
+        """Offer corner v the distance d + |r - v| through root r."""
+        cdef double nd = d + hypot(self.xy[v, 0] - self.xy[r, 0], self.xy[v, 1] - self.xy[r, 1])
+        cdef double k
+        cdef int q
+        self.relaxed += 1
+        if self.done[v]:
+            return 0
+        if nd == self.g[v]:
+            # a tie keeps the parent SetInit keeps: the first to settle (roots settle there in
+            # (g, id) order and only a strictly shorter offer replaces a parent)
+            q = self.parent[v]
+            if before(d, r, self.g[q], q):
+                self.parent[v] = <int>r
+            return 0
+        if nd < self.g[v]:
+            if not isfinite(self.g[v]):
+                self.touched[self.n_touched] = v
+                self.n_touched += 1
+            self.g[v] = nd
+            self.parent[v] = <int>r
+            if self.goal_corner[v]:
+                self.offer(self.xy[v, 0], self.xy[v, 1], nd, self.xy[v, 0], self.xy[v, 1],
+                           self.xy[v, 0], self.xy[v, 1])
+            k = nd + sqrt((self.xy[v, 0] - self.gx) ** 2 + (self.xy[v, 1] - self.gy) ** 2)
+            if k < self.best:
+                self.push(k, -1 - v)
+        return 0
+
+    cdef int window(
+        self, long long c, long long cell, long long r, double lo, double hi, double plo,
+        double phi,
+    ) except -1 nogil:
+        """Queue root r's window [lo, hi] (propagated as [plo, phi]) on cutline c into
+        ``cell``, keyed by the shortest path to the goal through it."""
+        cdef const double* line = &self.lines[c, 0]
+        cdef double length, qx, qy, k
+        k = self.rank(
+            self.xy[r, 0], self.xy[r, 1], self.g[r], line[0] + lo * line[2],
+            line[1] + lo * line[3], line[0] + hi * line[2], line[1] + hi * line[3],
+            &length, &qx, &qy,
+        )
+        if length >= self.best:
+            return 0
+        if self.nwin == self.wi.shape[0]:
+            with gil:
+                self._grow_windows()
+        self.wi[self.nwin, 0] = c
+        self.wi[self.nwin, 1] = cell
+        self.wi[self.nwin, 2] = r
+        self.wf[self.nwin, 0] = lo
+        self.wf[self.nwin, 1] = hi
+        self.wf[self.nwin, 2] = plo
+        self.wf[self.nwin, 3] = phi
+        self.push(length, self.nwin)
+        self.nwin += 1
+        return 0
+
+    cdef int settle(self, long long r) except -1 nogil:
+        """SetInit's settling of root r: its fan's reflex corners, then its first windows."""
+        cdef Py_ssize_t f0, f1, f, k, j
+        cdef const long long* fan
+        cdef long long cell, other
+        cdef bint inside
+        cdef double d = self.g[r]
+        self.done[r] = True
+        self.settled += 1
+        if r == self.n:
+            f0, f1, fan = 0, self.n_s, &self.s_cells[0]
+        else:
+            f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
+        for f in range(f0, f1):
+            cell = fan[f]
+            for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
+                if self.reflex_ids[k] != r:
+                    self.relax(self.reflex_ids[k], r, d)
+        for f in range(f0, f1):
+            cell = fan[f]
+            for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
+                other = self.edge_other[k]
+                inside = False
+                for j in range(f0, f1):
+                    if fan[j] == other:
+                        inside = True
+                if not inside:
+                    self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
+        return 0
+
+    cdef int spread(self, Py_ssize_t w) except -1 nogil:
+        """SetInit's step for one window: improve the cutline's envelope, relax the reflex
+        corners in the cone, queue the cone's parts on the cell's other cutlines."""
+        cdef long long c = self.wi[w, 0], cell = self.wi[w, 1], r = self.wi[w, 2]
+        cdef double lo = self.wf[w, 0], hi = self.wf[w, 1], plo = self.wf[w, 2]
+        cdef double phi = self.wf[w, 3]
+        cdef const double* line = &self.lines[c, 0]
+        cdef const double* l2
+        cdef double rx = self.xy[r, 0], ry = self.xy[r, 1], d = self.g[r]
+        cdef double u0, u1, w0, w1, ex0, ey0, ex1, ey1, px0, py0, px1, py1
+        cdef double width, scale, sg, tol, vx, vy
+        cdef double ab[2]
+        cdef double pq[2]
+        cdef Py_ssize_t nwon, i, k
+        cdef long long v, c2
+        self.windows += 1
+        nwon = self.pool.improve(c, line, lo, hi, r, self.xy, self.g)
+        if nwon == 0:
+            return 0
+        if not self.cut_mark[c]:
+            self.cut_mark[c] = 1
+            self.cut_touched[self.n_cut_touched] = c
+            self.n_cut_touched += 1
+        self.pool.replace(c, r, nwon)
+        for i in range(nwon):
+            u0 = self.pool.won[i, 0]
+            u1 = self.pool.won[i, 1]
+            if self.goal_cell[cell]:
+                self.offer(rx, ry, d, line[0] + u0 * line[2], line[1] + u0 * line[3],
+                           line[0] + u1 * line[2], line[1] + u1 * line[3])
+            w0 = nb_max(plo, u0 - self.margin)
+            w1 = nb_min(phi, u1 + self.margin)
+            ex0 = line[0] + u0 * line[2] - rx
+            ey0 = line[1] + u0 * line[3] - ry
+            ex1 = line[0] + u1 * line[2] - rx
+            ey1 = line[1] + u1 * line[3] - ry
+            px0 = line[0] + w0 * line[2] - rx
+            py0 = line[1] + w0 * line[3] - ry
+            px1 = line[0] + w1 * line[2] - rx
+            py1 = line[1] + w1 * line[3] - ry
+            width = px0 * py1 - py0 * px1
+            scale = hypot(px0, py0) * hypot(px1, py1)
+            if fabs(width) <= self.min_width * scale:
+                continue
+            sg = 1.0 if width > 0 else -1.0
+            tol = 1e-12 * scale
+            for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
+                v = self.reflex_ids[k]
+                vx = self.xy[v, 0] - rx
+                vy = self.xy[v, 1] - ry
+                if sg * (px0 * vy - py0 * vx) >= -tol and sg * (vx * py1 - vy * px1) >= -tol:
+                    self.relax(v, r, d)
+            for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
+                c2 = self.edge_cut[k]
+                if c2 == c:
+                    continue
+                l2 = &self.lines[c2, 0]
+                if not clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg, ab):
+                    continue
+                if not clip(l2, rx, ry, px0, py0, px1, py1, sg, pq):
+                    pq[0] = ab[0]
+                    pq[1] = ab[1]
+                self.window(c2, self.edge_other[k], r, ab[0], ab[1], pq[0], pq[1])
+        return 0
+
+    # -- one query ------------------------------------------------------------------------
+
+    cdef void reset(self) noexcept nogil:
+        cdef Py_ssize_t i, c, k
+        for i in range(self.n_touched):
+            self.g[self.touched[i]] = INFINITY
+            self.parent[self.touched[i]] = -1
+            self.done[self.touched[i]] = 0
+        self.n_touched = 0
+        for i in range(self.n_cut_touched):
+            c = self.cut_touched[i]
+            self.cut_mark[c] = 0
+            self.pool.start[c] = 0
+            self.pool.count[c] = 0
+            self.pool.cap[c] = 0
+        self.n_cut_touched = 0
+        self.pool.used = 0
+        self.pool.dead = 0
+        for i in range(self.n_g):
+            c = self.g_cells[i]
+            self.goal_cell[c] = 0
+            for k in range(self.cell_ptr[c], self.cell_ptr[c + 1]):
+                self.goal_corner[self.cell_corners[k]] = 0
+        self.hsize = 0
+        self.nwin = 0
+        self.settled = 0
+        self.windows = 0
+        self.pushed = 0
+        self.relaxed = 0
+        self.root = -1
+        self.length = INFINITY
+        self.via_x = NAN
+        self.via_y = NAN
+
+    cdef Py_ssize_t cells_of(self, double x, double y, long long* out) noexcept nogil:
+        """The cells holding (x, y), in GetGoal's order (bucket order, up to the first that
+        holds it strictly inside)."""
+        cdef Py_ssize_t b, kb, n = 0
+        cdef int where
+        if not (isfinite(x) and isfinite(y)):
+            return 0
+        b = self.bucket(x, y)
+        for kb in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
+            where = self.holds(self.bucket_cells[kb], x, y)
+            if where != OUTSIDE and n < MAX_CELLS:
+                out[n] = self.bucket_cells[kb]
+                n += 1
+                if where == INSIDE:
+                    break
+        return n
+
+    cdef bint connected(self) noexcept nogil:
+        cdef Py_ssize_t i, j
+        for i in range(self.n_s):
+            for j in range(self.n_g):
+                if self.component[self.s_cells[i]] == self.component[self.g_cells[j]]:
+                    return True
+        return False
+
+    def query(self, double sx, double sy, double gx, double gy) -> int:
+        """Search from (sx, sy) to (gx, gy) (local frame): FOUND (``length``, ``root``,
+        ``via_x/y``, ``answer_row`` set), UNREACHABLE, START_NOT_FREE or GOAL_NOT_FREE."""
+        cdef int status
+        with nogil:
+            status = self.run(sx, sy, gx, gy)
+        return status
+
+    cdef int run(self, double sx, double sy, double gx, double gy) except -1 nogil:
+        cdef Py_ssize_t i, k
+        cdef double key
+        cdef long long ev
+        self.reset()
+        self.n_s = self.cells_of(sx, sy, &self.s_cells[0])
+        if self.n_s == 0:
+            return START_NOT_FREE
+        # the start's cells in id order, as SetInit's locator gives them
+        self._sort(&self.s_cells[0], self.n_s)
+        self.n_g = self.cells_of(gx, gy, &self.g_cells[0])
+        if self.n_g == 0:
+            return GOAL_NOT_FREE
+        if not self.connected():
+            self.n_g = 0
+            return UNREACHABLE
+        self.gx, self.gy = gx, gy
+        self.best = INFINITY
+        for i in range(self.n_g):
+            self.goal_cell[self.g_cells[i]] = 1
+            for k in range(self.cell_ptr[self.g_cells[i]], self.cell_ptr[self.g_cells[i] + 1]):
+                if self.reflex[self.cell_corners[k]]:
+                    self.goal_corner[self.cell_corners[k]] = 1
+            for k in range(self.n_s):
+                if self.s_cells[k] == self.g_cells[i]:
+                    self.offer(sx, sy, 0.0, sx, sy, sx, sy)
+        self.xy[self.n, 0] = sx
+        self.xy[self.n, 1] = sy
+        self.g[self.n] = 0.0
+        self.touched[0] = self.n
+        self.n_touched = 1
+        self.push(hypot(sx - gx, sy - gy), -1 - self.n)
+        while self.hsize > 0:
+            self.pop(&key, &ev)
+            if key >= self.best:
+                break
+            if ev < 0:
+                if not self.done[-1 - ev]:
+                    self.settle(-1 - ev)
+            else:
+                self.spread(ev)
+        self.answer()
+        return FOUND if self.root >= 0 else UNREACHABLE
+
+    cdef void _sort(self, long long* a, Py_ssize_t n) noexcept nogil:
+        cdef Py_ssize_t i, j
+        cdef long long t
+        for i in range(1, n):
+            t = a[i]
+            j = i - 1
+            while j >= 0 and a[j] > t:
+                a[j + 1] = a[j]
+                j -= 1
+            a[j + 1] = t
+
+    cdef void answer(self) noexcept nogil:
+        """GetGoal's closed form over the goal cells' candidates, in GetGoal's order (per
+        cell: envelope pieces by side and cutline id, then reflex corners, then the start)."""
+        cdef double key = INFINITY
+        cdef Py_ssize_t i, side, e, k, s, ne, j
+        cdef long long cell, c, q, v
+        cdef long long cuts[MAX_CELLS]
+        cdef long long edges[MAX_CELLS]
+        cdef const double* line
+        cdef double pa[2]
+        cdef double pb[2]
+        for i in range(self.n_g):
+            cell = self.g_cells[i]
+            for side in range(2):
+                ne = 0
+                for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+                    c = self.cell_edge_cut[e]
+                    if c >= 0 and self.cutline_cells[2 * c + side] == cell and ne < MAX_CELLS:
+                        cuts[ne] = c
+                        edges[ne] = e
+                        ne += 1
+                self._sort_by(cuts, edges, ne)
+                for j in range(ne):
+                    c, e = cuts[j], edges[j]
+                    line = &self.lines[c, 0]
+                    s = self.pool.start[c]
+                    for k in range(s, s + self.pool.count[c]):
+                        q = self.pool.proot[k]
+                        if orient(
+                            self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2],
+                            self.edge_xy[e, 3], self.xy[q, 0], self.xy[q, 1],
+                        ) >= 0:
+                            continue  # the root is not strictly beyond the cutline
+                        on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 0], pa)
+                        on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 1], pb)
+                        self.consider(&key, q, pa[0], pa[1], pb[0], pb[1])
+            for k in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+                v = self.cell_corners[k]
+                if self.reflex[v] and isfinite(self.g[v]):
+                    self.consider(&key, v, self.xy[v, 0], self.xy[v, 1], self.xy[v, 0], self.xy[v, 1])
+            for k in range(self.n_s):
+                if self.s_cells[k] == cell:
+                    self.consider(&key, self.n, self.xy[self.n, 0], self.xy[self.n, 1],
+                                  self.xy[self.n, 0], self.xy[self.n, 1])
+
+    cdef inline void consider(
+        self, double* key, long long q, double ax, double ay, double bx, double by
+    ) noexcept nogil:
+        cdef double c[11]
+        cdef double pen, qx, qy, v, ux, uy
+        cdef Py_ssize_t k
+        ux = self.gx - self.xy[q, 0]
+        uy = self.gy - self.xy[q, 1]
+        if self.g[q] + hypot(ux, uy) >= key[0]:
+            return
+        fill_row(c, self.xy[q, 0], self.xy[q, 1], self.g[q], ax, ay, bx, by)
+        v = closed_form(c, self.gx, self.gy, &qx, &qy, &pen)
+        if v * pen < key[0]:
+            key[0] = v * pen
+            self.length = v
+            self.root = q
+            self.via_x = qx
+            self.via_y = qy
+            for k in range(11):
+                self.row[k] = c[k]
+
+    cdef void _sort_by(self, long long* a, long long* b, Py_ssize_t n) noexcept nogil:
+        cdef Py_ssize_t i, j
+        cdef long long t, u
+        for i in range(1, n):
+            t, u = a[i], b[i]
+            j = i - 1
+            while j >= 0 and a[j] > t:
+                a[j + 1], b[j + 1] = a[j], b[j]
+                j -= 1
+            a[j + 1], b[j + 1] = t, u
+
+
+cdef inline void on_cutline(const double* ab, double t, double* p) noexcept nogil:
+    """getgoal._on_cutline for one point of cutline ab = (ax, ay, bx, by): the end itself
+    within 4 ulps of it."""
+    cdef double ax = ab[0], ay = ab[1], bx = ab[2], by = ab[3]
+    cdef double dx = bx - ax, dy = by - ay
+    cdef double m = nb_max(nb_max(fabs(ax), fabs(bx)), nb_max(fabs(ay), fabs(by)))
+    cdef double ulps = 4 * spacing(m)
+    cdef double reach = hypot(dx, dy)
+    p[0] = ax + t * dx
+    p[1] = ay + t * dy
+    if t * reach <= ulps:
+        p[0], p[1] = ax, ay
+    if (1 - t) * reach <= ulps:
+        p[0], p[1] = bx, by
+
+
+cdef inline double spacing(double x) noexcept nogil:
+    return nextafter(x, INFINITY) - x

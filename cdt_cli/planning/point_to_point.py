@@ -1,0 +1,73 @@
+"""Point-to-point: the optimal path from one start to one goal, without a whole SetInit.
+
+The convex cells are a navigation mesh and the cutlines its portals. The search
+(``_point_to_point.pyx``) is SetInit made goal-directed: roots and their visibility windows are
+events of one priority queue keyed by a lower bound on the path to the goal through them
+(g + the Euclidean distance, or GetGoal's closed form over a window's interval), and it stops
+once nothing still queued can beat the best candidate of the goal's cells. The answer is
+GetGoal's closed form over those candidates, so it equals ``Init.get_goal`` from a full SetInit
+(docs/point_to_point.md has the method, the alternative measured and the figures).
+
+A ``PointToPoint`` holds one reusable workspace per map: a query allocates nothing in the
+kernel; only the path it returns is a new array.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cdt_cli.mesh.locate import Locator
+from cdt_cli.mesh.topology import Topology
+from cdt_cli.planning._point_to_point import Search
+from cdt_cli.planning.getgoal import trace_path
+from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
+
+# what Search.query returns
+FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE = range(4)
+
+
+@dataclass
+class Answer:
+    """One query's answer in the local frame: ``status`` (FOUND, UNREACHABLE, START_NOT_FREE or
+    GOAL_NOT_FREE), the length (inf unless FOUND) and the waypoints (None unless FOUND)."""
+
+    status: int
+    length: float
+    path: np.ndarray | None
+    settled: int = 0  # roots settled (the search's work)
+    windows: int = 0  # windows spread
+
+
+class PointToPoint:
+    """Point-to-point queries on one map's topology (local frame)."""
+
+    def __init__(self, topo: Topology, graph: CellGraph, locator: Locator) -> None:
+        self.search = Search(locator.kernel_args(), graph, topo, MARGIN, MIN_WIDTH)
+        self._corners = set(map(tuple, topo.corners.tolist()))
+
+    def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
+        """(status, length) alone: no path is traced."""
+        s = self.search
+        status = s.query(start[0], start[1], goal[0], goal[1])
+        return status, (s.length if status == FOUND else math.inf)
+
+    def query(self, start: tuple[float, float], goal: tuple[float, float]) -> Answer:
+        """The optimal path from ``start`` to ``goal``, traced as GetGoal traces it."""
+        s = self.search
+        status = s.query(start[0], start[1], goal[0], goal[1])
+        if status != FOUND:
+            return Answer(status, math.inf, None, s.settled, s.windows)
+        goal = (float(goal[0]), float(goal[1]))
+        path = trace_path(
+            goal,
+            (s.via_x, s.via_y),
+            int(s.root),
+            s.answer_row,
+            s.xy_array,
+            s.parent_array,
+            self._corners,
+        )
+        return Answer(status, s.length, path, s.settled, s.windows)
