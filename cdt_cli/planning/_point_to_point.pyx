@@ -60,12 +60,14 @@ cdef class Search(Cells):
     cdef const double[:, ::1] cut_ab  # (E, 4) the cutlines' end corners
     cdef const int[::1] cell_corners, cell_edge_cut, cutline_cells, component
     cdef const unsigned char[::1] reflex
+    cdef const int[::1] ring_prev, ring_next  # each corner's neighbours on its ring
     cdef double margin, min_width
     cdef Py_ssize_t n
     # roots
     cdef double[::1] g
     cdef int[::1] parent
     cdef unsigned char[::1] done
+    cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
     # the event heap: key, event (>= 0 a window, < 0 root -1 - id)
@@ -113,10 +115,12 @@ cdef class Search(Cells):
         self.cutline_cells = np.ascontiguousarray(topo.cutline_cells, dtype=np.int32).reshape(-1)
         self.component = np.ascontiguousarray(topo.cell_component, dtype=np.int32)
         self.reflex = np.ascontiguousarray(topo.corner_reflex, dtype=np.uint8)
+        self.ring_prev, self.ring_next = ring_neighbours(topo)
         self.margin, self.min_width = margin, min_width
         self.g = np.full(self.n + 1, np.inf)
         self.parent = np.full(self.n + 1, -1, dtype=np.int32)
         self.done = np.zeros(self.n + 1, dtype=np.uint8)
+        self.tied = np.zeros(self.n + 1, dtype=np.uint8)
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
         self.hkey = np.empty(256)
@@ -255,10 +259,13 @@ cdef class Search(Cells):
             # a tie keeps the parent SetInit keeps: the first to settle (roots settle there in
             # (g, id) order and only a strictly shorter offer replaces a parent)
             q = self.parent[v]
+            if q != r:
+                self.tied[v] = 1
             if before(d, r, self.g[q], q):
                 self.parent[v] = <int>r
             return 0
         if nd < self.g[v]:
+            self.tied[v] = 0
             if not isfinite(self.g[v]):
                 self.touched[self.n_touched] = v
                 self.n_touched += 1
@@ -302,23 +309,35 @@ cdef class Search(Cells):
         return 0
 
     cdef int settle(self, long long r) except -1 nogil:
-        """SetInit's settling of root r: its fan's reflex corners, then its first windows."""
+        """SetInit's settling of root r: its fan's reflex corners, then its first windows,
+        both only where a path from r's parent can bend around r's obstacle (``taut_side``)."""
         cdef Py_ssize_t f0, f1, f, k, j
         cdef const long long* fan
-        cdef long long cell, other
+        cdef long long cell, other, v, q = -1
         cdef bint inside
         cdef double d = self.g[r]
+        cdef int side = 0
+        cdef double ab[2]
         self.done[r] = True
         self.settled += 1
         if r == self.n:
             f0, f1, fan = 0, self.n_s, &self.s_cells[0]
         else:
             f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
+            if not self.tied[r]:  # two parents, bending two ways: every direction stays
+                q = self.parent[r]
+                side = self.taut_side(q, r)
+                if side == 0:
+                    return 0
         for f in range(f0, f1):
             cell = fan[f]
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
-                if self.reflex_ids[k] != r:
-                    self.relax(self.reflex_ids[k], r, d)
+                v = self.reflex_ids[k]
+                if v != r and (q < 0 or side * orient(
+                    self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1],
+                    self.xy[v, 0], self.xy[v, 1],
+                ) >= 0):
+                    self.relax(v, r, d)
         for f in range(f0, f1):
             cell = fan[f]
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
@@ -327,9 +346,39 @@ cdef class Search(Cells):
                 for j in range(f0, f1):
                     if fan[j] == other:
                         inside = True
-                if not inside:
+                if inside:
+                    continue
+                if q < 0:
                     self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
+                elif self.half_plane(self.edge_cut[k], q, r, side, ab):
+                    self.window(
+                        self.edge_cut[k], other, r, ab[0], ab[1],
+                        nb_max(0.0, ab[0] - self.margin), nb_min(1.0, ab[1] + self.margin),
+                    )
         return 0
+
+    cdef int taut_side(self, long long q, long long r) noexcept nogil:
+        """The side of line q -> r (+1 left, -1 right) on which a path q -> r -> x bends
+        around corner r's obstacle: where both of r's ring neighbours lie (or on the line). A
+        path bending the other way, or at a corner the line enters the obstacle at (0), is
+        shortened by cutting the corner, so r continues only to that side (taut paths)."""
+        cdef long long a = self.ring_prev[r], b = self.ring_next[r]
+        cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
+        cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
+        cdef int sb = orient(qx, qy, rx, ry, self.xy[b, 0], self.xy[b, 1])
+        if sa >= 0 and sb >= 0 and sa + sb > 0:
+            return 1
+        if sa <= 0 and sb <= 0 and sa + sb < 0:
+            return -1
+        return 0
+
+    cdef bint half_plane(
+        self, long long c, long long q, long long r, int side, double* out
+    ) noexcept nogil:
+        """The part of cutline c on the ``side`` of line q -> r (a cone of 180 degrees at r)."""
+        cdef double ex = self.xy[r, 0] - self.xy[q, 0], ey = self.xy[r, 1] - self.xy[q, 1]
+        return clip(&self.lines[c, 0], self.xy[r, 0], self.xy[r, 1], ex, ey, -ex, -ey,
+                    <double>side, out)
 
     cdef int spread(self, Py_ssize_t w) except -1 nogil:
         """SetInit's step for one window: improve the cutline's envelope, relax the reflex
@@ -404,6 +453,7 @@ cdef class Search(Cells):
             self.g[self.touched[i]] = INFINITY
             self.parent[self.touched[i]] = -1
             self.done[self.touched[i]] = 0
+            self.tied[self.touched[i]] = 0
         self.n_touched = 0
         for i in range(self.n_cut_touched):
             c = self.cut_touched[i]
@@ -614,3 +664,18 @@ cdef inline void on_cutline(const double* ab, double t, double* p) noexcept nogi
 
 cdef inline double spacing(double x) noexcept nogil:
     return nextafter(x, INFINITY) - x
+
+
+def ring_neighbours(topo):
+    """(prev, next) corner of every corner along its free-space boundary ring."""
+    ptr = np.asarray(topo.ring_ptr, dtype=np.int64)
+    ids = np.asarray(topo.ring_corners, dtype=np.int64)
+    k = np.arange(len(ids))
+    ring = np.repeat(np.arange(len(ptr) - 1), np.diff(ptr))
+    size = np.diff(ptr)[ring]
+    pos = k - ptr[ring]
+    prev = np.empty(len(topo.corners), dtype=np.int32)
+    nxt = np.empty(len(topo.corners), dtype=np.int32)
+    prev[ids] = ids[ptr[ring] + (pos - 1) % size]
+    nxt[ids] = ids[ptr[ring] + (pos + 1) % size]
+    return prev, nxt
