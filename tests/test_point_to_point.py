@@ -1,0 +1,184 @@
+"""The point-to-point search against a whole SetInit, Polyanya's lengths and the oracle.
+
+- every MovingAI scenario line: the search's length equals Polyanya's (to its printed digits)
+  and, on a sample, get_goal's from a full SetInit to 1e-12 relative, with a path that stays
+  off the blocked pixels and adds up to its length;
+- random polygon maps and grids (hypothesis): starts and goals inside, on edges, on vertices
+  (cutline ends, pinches), in other components: the same answers as SetInit + GetGoal and the
+  independent oracle's lengths;
+- ``cdt path`` writes the very bytes ``cdt get-goal`` writes from a SetInit, and
+  ``Map.paths`` equals ``Map.path`` pair by pair.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import oracle
+import pytest
+import shapely
+from cli_run import run_cli
+from data_paths import data_file
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from movingai_scen import load_cases
+from raster_check import path_crosses_blocked
+from strategies import free_points, occupancy_grids, polygon_maps
+
+from cdt_cli.api import Map, build_map
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.mesh.dissection import dissect
+from cdt_cli.planning.point_to_point import FOUND, UNREACHABLE
+
+SCENARIO_MAPS = ["dao/den403d", "dao/lak519d", "da2/ht_store", "da2/lt_gallowsprison_n"]
+
+
+def grid_map(occupied: np.ndarray) -> Map:
+    h, w = occupied.shape
+    polys = free_space_from_mask(occupied, simplify=0)
+    return Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+
+
+def check_like_setinit(m: Map, start, goals) -> None:
+    """The search answers each goal as SetInit + GetGoal does: reachability, length to
+    1e-12 relative, and a path from the start to the goal whose segments add up to it."""
+    init = m.set_init(start)
+    for r in init.get_goals(goals):
+        got = m.path(start, r.goal)
+        assert got.reachable == r.reachable, (start, r.goal)
+        assert (got.error is None) == (r.error is None)
+        if not r.reachable:
+            assert got.path is None
+            continue
+        assert got.length == pytest.approx(r.length, rel=1e-12, abs=1e-12)
+        assert got.path[0].tolist() == list(start) and got.path[-1].tolist() == list(r.goal)
+        seg = np.hypot(*np.diff(got.path, axis=0).T).sum()
+        assert seg == pytest.approx(got.length, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", SCENARIO_MAPS)
+def test_every_scenario_line_has_polyanyas_length(name):
+    occupied, cases = load_cases(data_file(f"movingai-polyanya/{name}.map"))
+    m = grid_map(occupied)
+    p2p = m.point_to_point
+    for s, g, want in cases:
+        status, got = p2p.length(s, g)
+        if np.isinf(want):
+            assert status == UNREACHABLE, (s, g)
+        else:
+            assert status == FOUND and got == pytest.approx(want, rel=1e-6), (s, g, got, want)
+    # a sample (the longest buckets last) against a whole SetInit, paths off blocked pixels
+    for s, g, _ in cases[-15:]:
+        check_like_setinit(m, s, [g])
+        r = m.path(s, g)
+        if r.reachable:
+            assert not path_crosses_blocked(occupied, r.path)
+
+
+def check_against_oracle(polys, bounds, start, goals) -> None:
+    m = Map(topology=dissect(polys, bounds), frame=Frame.identity("geojson"))
+    check_like_setinit(m, start, goals)
+    want = oracle.shortest_lengths(polys, start, goals)
+    for g, w in zip(goals, want, strict=True):
+        r = m.path(start, g)
+        if np.isinf(w):
+            # the oracle puts a point a rounding error outside the free space out of it
+            near = min(shapely.distance(p, shapely.Point(g)) for p in polys) < 1e-9
+            assert not r.reachable or near, (start, g, r.length)
+            continue
+        assert r.reachable, (start, g, w)
+        assert r.length <= w * (1 + 1e-9) + 1e-12, (start, g, r.length, w)
+        if r.length < w * (1 - 1e-9):
+            assert oracle.path_is_valid(polys, [tuple(p) for p in r.path]), (g, r.length, w)
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_random_polygon_maps_like_setinit_and_the_oracle(data):
+    # obstacles may touch at corners (pinches) and split the free space into components
+    polys, bounds = data.draw(polygon_maps())
+    start = data.draw(free_points(polys))
+    goals = [data.draw(free_points(polys)) for _ in range(data.draw(st.integers(1, 5)))]
+    check_against_oracle(polys, bounds, start, goals)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(grid=occupancy_grids(), data=st.data())
+def test_random_grids_on_pixel_corners_like_setinit(grid, data):
+    # pixel corners: cutline ends, reflex corners and the pinches of diagonal touches
+    polys = free_space_from_mask(grid, simplify=0)
+    if not polys:
+        return
+    h, w = grid.shape
+    corners = [(float(x), float(y)) for x in range(w + 1) for y in range(h + 1)]
+    pts = data.draw(st.lists(st.sampled_from(corners), min_size=2, max_size=6))
+    free = [p for p in pts if any(q.covers(shapely.Point(p)) for q in polys)]
+    if len(free) < 2:
+        return
+    m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+    check_like_setinit(m, free[0], free[1:])
+    for r in m.path_results(free[0], free[1:]):
+        if r.reachable:
+            assert not path_crosses_blocked(grid, r.path)
+
+
+def test_goal_in_another_component_is_unreachable_without_a_search():
+    occupied = np.zeros((20, 40), bool)
+    occupied[:, 19:21] = True  # a wall from top to bottom: two components
+    m = grid_map(occupied)
+    p2p = m.point_to_point
+    assert p2p.query((2.0, 2.0), (35.0, 15.0)).status == UNREACHABLE
+    assert p2p.search.settled == 0  # answered from the components, before any search
+    assert p2p.query((2.0, 2.0), (15.0, 15.0)).status == FOUND
+    assert not m.path((2.0, 2.0), (35.0, 15.0)).reachable
+
+
+def test_map_paths_equal_map_path_pair_by_pair():
+    occupied, cases = load_cases(data_file("movingai-polyanya/da2/ht_store.map"))
+    m = grid_map(occupied)
+    cases = cases[-30:] + [(cases[0][0], (0.0, 0.0), np.inf)]  # the last goal is blocked
+    starts = np.array([s for s, _, _ in cases])
+    goals = np.array([g for _, g, _ in cases])
+    out = m.paths(starts, goals)
+    assert out.length.shape == out.status.shape == (len(cases),)
+    for i, (s, g) in enumerate(zip(starts.tolist(), goals.tolist(), strict=True)):
+        r = m.path(s, g)
+        assert bool(out.reachable[i]) == r.reachable
+        if r.reachable:
+            assert out.length[i] == r.length
+            assert np.array_equal(out.path(i), r.path)
+        else:
+            assert out.path(i) is None and np.isinf(out.length[i])
+    assert out.status[-1] == 3  # goal not free
+
+
+def test_cdt_path_writes_the_bytes_get_goal_writes(tmp_path):
+    src = data_file("movingai-polyanya/da2/ht_store.map")
+    _, cases = load_cases(src)
+    built, init = tmp_path / "m.cdtmap", tmp_path / "m.cdtinit"
+    build_map(src, simplify=0).save(built)
+    start = cases[-1][0]
+    goals = [g for s, g, _ in cases if s == start] + [g for _, g, _ in cases[-12:]]
+    goal_args = [a for g in goals for a in ("--goal", str(g[0]), str(g[1]))]
+    goal_args += ["--goal", "0", "0"]  # in an obstacle: the same message and exit code
+    code, _, _ = run_cli("set-init", built, "--start", *map(str, start), "-o", init, "-q")
+    assert code == 0
+    for fmt in ("jsonl", "csv", "text"):
+        want = run_cli("get-goal", init, *goal_args, "--format", fmt)
+        got = run_cli("path", built, "--start", *map(str, start), *goal_args, "--format", fmt)
+        assert got == want, fmt
+        assert got[0] == 4
+    lines = [json.loads(x) for x in run_cli("path", built, "--start", *map(str, start),
+                                            *goal_args, "--format", "jsonl")[1].splitlines()]
+    assert sum(x["reachable"] for x in lines) == len(goals)
+
+
+def test_cdt_path_refuses_a_start_in_an_obstacle(tmp_path):
+    src = data_file("movingai-polyanya/da2/ht_store.map")
+    built = tmp_path / "m.cdtmap"
+    build_map(src, simplify=0).save(built)
+    code, out, err = run_cli("path", built, "--start", "0", "0", "--goal", "5", "5")
+    assert code == 2 and out == ""
+    assert err.strip().splitlines()[-1].startswith("cdt: error: start (0, 0) is")
