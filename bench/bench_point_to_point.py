@@ -60,8 +60,9 @@ def best_of(fn, repeat: int) -> float:
 
 
 def bench_map(name: str, lines: int, repeat: int) -> dict:
-    import cdt_cli
     from movingai_scen import load_cases
+
+    import cdt_cli
 
     map_path = find_map(name)
     m = cdt_cli.build_map(map_path, simplify=0)

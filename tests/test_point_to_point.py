@@ -170,8 +170,12 @@ def test_cdt_path_writes_the_bytes_get_goal_writes(tmp_path):
         got = run_cli("path", built, "--start", *map(str, start), *goal_args, "--format", fmt)
         assert got == want, fmt
         assert got[0] == 4
-    lines = [json.loads(x) for x in run_cli("path", built, "--start", *map(str, start),
-                                            *goal_args, "--format", "jsonl")[1].splitlines()]
+    lines = [
+        json.loads(x)
+        for x in run_cli(
+            "path", built, "--start", *map(str, start), *goal_args, "--format", "jsonl"
+        )[1].splitlines()
+    ]
     assert sum(x["reachable"] for x in lines) == len(goals)
 
 
