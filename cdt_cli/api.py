@@ -381,12 +381,22 @@ class Map:
 
         return map_shortest_in_class(self, _point(start, "start"), _point(goal, "goal"), encoding)
 
-    def pairs(self, starts, goals, *, jobs: int | None = None, scheduler: str | None = None):
-        """Answer (starts[i], goals[i]) for every i: one SetInit per distinct start, in
-        parallel over ``jobs`` processes (default: every core) or a Dask ``scheduler``."""
+    def pairs(
+        self,
+        starts,
+        goals,
+        *,
+        jobs: int | None = None,
+        scheduler: str | None = None,
+        method: str = "auto",
+    ):
+        """Answer (starts[i], goals[i]) for every i, grouped by start: point-to-point searches
+        for a start with few goals, one SetInit for one with many (``method`` "auto"; or
+        "setinit", "p2p"), in parallel over ``jobs`` processes (default: every core) or a Dask
+        ``scheduler``."""
         from cdt_cli.planning.pairs import pairs
 
-        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler)
+        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler, method=method)
 
 
 @dataclass(eq=False)

@@ -63,10 +63,13 @@ def _exact(v: float) -> str:
 class _Writer:
     """Writes results in one format, streaming (json and geojson wrap them in one document)."""
 
-    def __init__(self, fmt: Format, lead: tuple[str, ...] = (), *, encoding: bool = False) -> None:
+    def __init__(
+        self, fmt: Format, lead: tuple[str, ...] = (), *, encoding: bool = False, out=None
+    ) -> None:
         """``lead``: fields written before the goal: "start" (a point), "source" (an index),
-        "rank"; ``encoding``: a CSV column for the cells of each path."""
-        out = sys.stdout
+        "rank"; ``encoding``: a CSV column for the cells of each path; ``out``: the text
+        stream written to (standard output by default)."""
+        out = sys.stdout if out is None else out
         self.fmt, self.out, self.n, self.lead = fmt, out, 0, lead
         self.encoding = encoding
         if fmt is Format.csv:

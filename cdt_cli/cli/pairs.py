@@ -1,12 +1,22 @@
-"""cdt pairs: optimal paths for many (start, goal) pairs, one SetInit per distinct start.
+"""cdt pairs: optimal paths for many (start, goal) pairs, grouped by start.
 
 Pairs come from a file of ``sx,sy,gx,gy`` lines (or stdin) or from a MovingAI scenario
-(``.scen``, whose coordinates are cell corners of the pixel frame). Rows come out in input
-order, each with its start; exit codes as get-goal (3: some unreachable, 4: some not free).
+(``.scen``, whose coordinates are cell corners of the pixel frame, and whose map name and size
+must be the map's unless ``--force``). They are read and answered in chunks of ``CHUNK`` rows
+(memory stays flat however many there are; a start whose rows fall in two chunks is answered
+in each); a start with few goals in a chunk gets point-to-point searches, one with many a
+SetInit (planning/pairs.py). Rows come out in input order, each with its start; progress (rows,
+rate, time left) goes to stderr on runs over a second; exit codes as get-goal (3: some
+unreachable, 4: some not free).
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
 from enum import Enum
 from pathlib import Path
 
@@ -14,34 +24,49 @@ import numpy as np
 import typer
 
 from cdt_cli.cli.get_goal import Format, Outcome, _Writer
-from cdt_cli.cli.options import goal_lines, parse_point
+from cdt_cli.cli.options import goal_lines, output_path, parse_point
 from cdt_cli.cli.params import EXIT_CODES, QUIET_GOALS, usage_error
 from cdt_cli.errors import CdtError
 
-HELP = f"""Answer many (start, goal) pairs: one SetInit per distinct start, in parallel.
+HELP = f"""Answer many (start, goal) pairs: per start, point-to-point searches or one SetInit.
 
 {EXIT_CODES.replace("goal", "pair")}"""
+
+#: pairs read, answered and written at a time
+CHUNK = 16384
+
+Pair = tuple[tuple[float, float], tuple[float, float]]
 
 
 def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
     """(starts, goals) from ``sx,sy,gx,gy`` lines (commas or spaces; '#' comments)."""
-    starts, goals = [], []
+    return _arrays(list(iter_pairs(source)))
+
+
+def iter_pairs(source: str) -> Iterator[Pair]:
+    """The pairs of ``sx,sy,gx,gy`` lines, one at a time."""
     for where, n, text in goal_lines(source):
         parts = text.replace(",", " ").split()
         if len(parts) != 4:
             raise CdtError(f"{where}:{n}: expected 'sx,sy,gx,gy', got {text!r}")
-        starts.append(parse_point(parts[:2], f"{where}:{n}: start"))
-        goals.append(parse_point(parts[2:], f"{where}:{n}: goal"))
-    return _arrays(starts, goals)
+        yield (
+            parse_point(parts[:2], f"{where}:{n}: start"),
+            parse_point(parts[2:], f"{where}:{n}: goal"),
+        )
 
 
-def read_scen(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """(starts, goals) of a MovingAI scenario, in the pixel frame (x y taken as a corner).
+def read_scen(path: str, expect: tuple[str | None, int, int] | None = None):
+    """(starts, goals) of a MovingAI scenario, in the pixel frame (x y taken as a corner)."""
+    return _arrays(list(iter_scen(path, expect)))
+
+
+def iter_scen(path: str, expect: tuple[str | None, int, int] | None = None) -> Iterator[Pair]:
+    """The pairs of a MovingAI scenario, one at a time.
 
     A line is ``bucket map width height sx sy gx gy optimal`` (tab-separated); an optional
-    ``version`` line heads the file.
+    ``version`` line heads the file. ``expect`` = (map file name or None, width, height): a
+    line made for another map (another name, or another size) is an error.
     """
-    starts, goals = [], []
     for where, n, text in goal_lines(path):
         if n == 1 and text.split()[0].lower() == "version":
             continue
@@ -51,15 +76,104 @@ def read_scen(path: str) -> tuple[np.ndarray, np.ndarray]:
                 f"{where}:{n}: a scenario line has 9 fields "
                 f"(bucket map width height sx sy gx gy optimal), got {len(fields)}"
             )
-        starts.append(parse_point(fields[4:6], f"{where}:{n}: start"))
-        goals.append(parse_point(fields[6:8], f"{where}:{n}: goal"))
-    return _arrays(starts, goals)
+        if expect is not None:
+            _check_scen_line(where, n, fields, expect)
+        yield (
+            parse_point(fields[4:6], f"{where}:{n}: start"),
+            parse_point(fields[6:8], f"{where}:{n}: goal"),
+        )
 
 
-def _arrays(starts: list, goals: list) -> tuple[np.ndarray, np.ndarray]:
-    if not starts:
+def _check_scen_line(where: str, n: int, fields: list[str], expect) -> None:
+    name, width, height = expect
+    given = Path(fields[1].replace("\\", "/")).name
+    if name is not None and given != name:
+        raise CdtError(
+            f"{where}:{n}: the scenario is for map {given}, not {name} (--force to use it anyway)"
+        )
+    if fields[2:4] != [str(width), str(height)]:
+        raise CdtError(
+            f"{where}:{n}: the scenario is for a {fields[2]}x{fields[3]} map, this map is "
+            f"{width}x{height} (--force to use it anyway)"
+        )
+
+
+def scen_expect(m) -> tuple[str | None, int, int]:
+    """What a scenario line must say of map ``m``: its source's file name (when it was a
+    MovingAI map) and its raster's width and height."""
+    shape = m.meta.get("raster_shape")
+    if not shape:
+        raise CdtError("a .scen needs a map built from a raster (--force to use it anyway)")
+    source = m.meta.get("source", {})
+    name = Path(source["path"]).name if source.get("kind") == "movingai" else None
+    return name, int(shape[1]), int(shape[0])
+
+
+def _arrays(pairs: list) -> tuple[np.ndarray, np.ndarray]:
+    if not pairs:
         raise CdtError("no pairs given")
-    return np.array(starts, dtype=np.float64), np.array(goals, dtype=np.float64)
+    return (
+        np.array([s for s, _ in pairs], dtype=np.float64),
+        np.array([g for _, g in pairs], dtype=np.float64),
+    )
+
+
+class RowProgress:
+    """Rows done, rate and time left on stderr, at most once a second, once the run has taken
+    a second (a live line in a terminal, plain lines every 10 s otherwise)."""
+
+    def __init__(self, total: int | None, enabled: bool) -> None:
+        self.total, self.enabled = total, enabled
+        self.t0 = self.last = time.perf_counter()
+        self.live = sys.stderr.isatty()
+        self.shown = False
+
+    def update(self, done: int) -> None:
+        now = time.perf_counter()
+        gap = 1.0 if self.live else 10.0
+        if not self.enabled or now - self.t0 < 1.0 or (self.shown and now - self.last < gap):
+            return
+        rate = done / (now - self.t0)
+        text = f"cdt: pairs: {done:,} rows"
+        if self.total:
+            text += f" of {self.total:,}"
+        text += f", {rate:,.0f} rows/s"
+        if self.total and rate > 0 and done < self.total:
+            text += f", about {_duration((self.total - done) / rate)} left"
+        print(
+            ("\r" + text) if self.live else text,
+            end="" if self.live else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+        self.shown, self.last = True, now
+
+    def done(self, done: int) -> None:
+        if self.shown:
+            self.last = 0.0
+            self.update(done)
+            if self.live:
+                print(file=sys.stderr)
+
+
+def _duration(seconds: float) -> str:
+    seconds = int(seconds + 0.5)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds // 60 % 60:02d} min"
+
+
+def count_lines(source: str) -> int | None:
+    """Lines of a regular file (an upper bound on its rows), None for stdin or a pipe."""
+    if source == "-" or not Path(source).is_file():
+        return None
+    n = 0
+    with open(source, "rb") as f:
+        while block := f.read(1 << 20):
+            n += block.count(b"\n")
+    return n
 
 
 class PairsFormat(str, Enum):
@@ -101,13 +215,35 @@ def pairs(
         metavar="ADDRESS",
         help="Run the SetInits on a Dask cluster (e.g. tcp://host:8786); needs cdt-cli[dask].",
     ),
+    method: str = typer.Option(
+        "auto",
+        "--method",
+        metavar="auto|setinit|p2p",
+        help="auto: point-to-point searches for a start with few goals, a SetInit for one with "
+        "many; or always one of them. The answers are the same.",
+    ),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", metavar="FILE", help="Write the rows to FILE (atomically)."
+    ),
+    force: bool = typer.Option(
+        False,
+        "--force",
+        show_default=False,
+        help="Use a .scen made for another map name or size.",
+    ),
     quiet: bool = QUIET_GOALS,
 ) -> None:
     if (pairs_file is None) == (scen_file is None):
         raise usage_error("give one of --pairs FILE or --scen FILE.scen")
     if jobs is not None and jobs < 1:
         raise CdtError(f"--jobs must be at least 1, got {jobs}")
-    run_pairs(map_file, pairs_file, scen_file, fmt.value, jobs, scheduler, quiet)
+    if method not in ("auto", "setinit", "p2p"):
+        raise usage_error(f"--method must be auto, setinit or p2p, got {method!r}")
+    if output is not None:
+        output_path(output, inputs=(map_file, pairs_file, scen_file))
+    run_pairs(
+        map_file, pairs_file, scen_file, fmt.value, jobs, scheduler, quiet, method, output, force
+    )
 
 
 pairs.__doc__ = HELP
@@ -121,23 +257,61 @@ def run_pairs(
     jobs: int | None,
     scheduler: str | None,
     quiet: bool = False,
+    method: str = "auto",
+    output: Path | None = None,
+    force: bool = False,
 ) -> None:
-    """Read the pairs, answer them all, write the rows in input order."""
+    """Read the pairs chunk by chunk, answer each chunk, write its rows in input order."""
     from cdt_cli.api import load_map
 
     m = load_map(map_file)
     if scen_file is not None:
-        starts, goals = read_scen(scen_file)
-        starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
+        rows = iter_scen(scen_file, None if force else scen_expect(m))
+        source = scen_file
     else:
-        starts, goals = read_pairs(pairs_file)
-    results = m.pairs(starts, goals, jobs=jobs, scheduler=scheduler)
-    writer = _Writer(Format(fmt), lead=("start",))
+        rows = iter_pairs(pairs_file)
+        source = pairs_file
+    progress = RowProgress(count_lines(source), not quiet)
+    out = None
+    if output is not None:
+        folder = output.parent if str(output.parent) else Path(".")
+        out = tempfile.NamedTemporaryFile(  # noqa: SIM115 (closed and renamed at the end)
+            "w", dir=folder, prefix=f".{output.name}.", suffix=".tmp", delete=False
+        )
+    writer = _Writer(Format(fmt), lead=("start",), out=out)
     outcome = Outcome(quiet)
+    done, complete = 0, False
     try:
-        for r in results:
-            outcome.note(r)
-            writer.write(r.to_json(), r.turns)
+        for chunk in _chunks(rows, CHUNK):
+            starts, goals = _arrays(chunk)
+            if scen_file is not None:
+                starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
+            for r in m.pairs(starts, goals, jobs=jobs, scheduler=scheduler, method=method):
+                outcome.note(r)
+                writer.write(r.to_json(), r.turns)
+            done += len(chunk)
+            progress.update(done)
+        if done == 0:
+            raise CdtError("no pairs given")
+        complete = True
     finally:
-        writer.close()
+        writer.close(complete)
+        progress.done(done)
+        if out is not None:
+            out.close()
+            if complete:
+                os.replace(out.name, output)
+            else:
+                os.unlink(out.name)
     outcome.exit()
+
+
+def _chunks(rows: Iterator[Pair], size: int) -> Iterator[list[Pair]]:
+    chunk: list[Pair] = []
+    for row in rows:
+        chunk.append(row)
+        if len(chunk) == size:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk

@@ -7,6 +7,7 @@ every goal, single or batched, and every pixel of the distance field, goes throu
 
 from libc.math cimport INFINITY, NAN, isfinite, sqrt
 
+from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 
 
@@ -99,10 +100,16 @@ def kernel_rows(const double[:, ::1] table):
 
 def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):
     """The waypoints start -> ... -> ``root`` (following ``parent``), then the points of
-    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path)."""
+    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path).
+
+    A waypoint exactly on the segment between its neighbours (the exact orientation test says
+    collinear, and it lies between them) is dropped: which of several corners along one wall
+    line a root chain passes through is a tie that rounding decides, and the path is the same
+    without them, so SetInit and the point-to-point search give the same waypoints.
+    """
     import numpy as np
 
-    cdef Py_ssize_t n = 0, r = root, i
+    cdef Py_ssize_t n = 0, r = root, i, k
     while r >= 0:
         n += 1
         r = parent[r]
@@ -114,4 +121,23 @@ def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t ro
         r = parent[r]
     for i in range(len(tail)):
         o[n + i, 0], o[n + i, 1] = tail[i][0], tail[i][1]
-    return out
+    k = 1
+    for i in range(1, o.shape[0] - 1):
+        if not on_segment(o[k - 1, 0], o[k - 1, 1], o[i, 0], o[i, 1], o[i + 1, 0], o[i + 1, 1]):
+            o[k, 0], o[k, 1] = o[i, 0], o[i, 1]
+            k += 1
+    if o.shape[0] > 1:
+        o[k, 0], o[k, 1] = o[o.shape[0] - 1, 0], o[o.shape[0] - 1, 1]
+        k += 1
+    return out[:k].copy() if k < o.shape[0] else out
+
+
+cdef bint on_segment(
+    double ax, double ay, double px, double py, double bx, double by
+) noexcept:
+    """Whether p lies on the closed segment a-b (exactly), a and b distinct."""
+    if ax == bx and ay == by:
+        return False
+    if orient(ax, ay, bx, by, px, py) != 0:
+        return False
+    return min(ax, bx) <= px <= max(ax, bx) and min(ay, by) <= py <= max(ay, by)

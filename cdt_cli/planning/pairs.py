@@ -1,11 +1,14 @@
-"""Many (start, goal) pairs in one call: one SetInit per distinct start, run in parallel.
+"""Many (start, goal) pairs in one call: per distinct start, point-to-point searches or one
+SetInit, run in parallel.
 
 A benchmark scenario (MovingAI ``.scen``) or a fleet's job list gives pairs, and nearly every
 pair can have its own start. SetInit is the expensive step (per start), GetGoal is cheap (per
-goal), so pairs are grouped by start: each distinct start gets one SetInit, answering all its
-goals at once. The groups are independent, so they run on ``jobs`` local processes or on a
-Dask cluster; either way rows come back in input order and equal the serial answer exactly
-(each group is computed the same way wherever it runs).
+goal), and the point-to-point search (``planning/point_to_point.py``) answers one goal without
+a SetInit, so pairs are grouped by start: a start with at most ``P2P_MAX_GOALS`` goals gets
+one search per goal, any other one SetInit answering all its goals at once (``method`` forces
+either). Both give the same answers. The groups are independent, so they run on ``jobs``
+local processes or on a Dask cluster; either way rows come back in input order and equal the
+serial answer exactly (each group is computed the same way wherever it runs).
 
 Only the public API is used (``Map.set_init``, ``Init.get_goals``), so coordinates and lengths
 are in the map's frame here as everywhere.
@@ -20,6 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.errors import CdtError
+
+# A start with at most this many goals is answered by point-to-point searches, one with more by
+# one SetInit: the SetInit + GetGoal time of one start over one Map.path, measured on MovingAI
+# maps of three suites (bench/bench_point_to_point.py, docs/point_to_point.md), is 4-26.
+P2P_MAX_GOALS = 8
+METHODS = ("auto", "setinit", "p2p")
 
 # Groups per task sent to a worker: enough to keep every worker busy to the end, few enough
 # that sending a task costs little next to its SetInits.
@@ -81,23 +90,28 @@ def group_by_start(starts: np.ndarray, goals: np.ndarray) -> list[Group]:
     return groups
 
 
-def answer_group(m, start: tuple[float, float], goals: list[tuple[float, float]]) -> list:
-    """One SetInit from ``start``, GetGoal for each of its goals (GoalResults, in order).
+def answer_group(
+    m, start: tuple[float, float], goals: list[tuple[float, float]], method: str = "auto"
+) -> list:
+    """The GoalResults of one start's goals, in order: point-to-point searches for a few goals
+    (``method`` "auto", or "p2p"), else one SetInit and GetGoal for each.
 
     A start that is not free is not an error of the whole call: its rows say why.
     """
     from cdt_cli.api import GoalResult
 
     try:
+        if method == "p2p" or (method == "auto" and len(goals) <= P2P_MAX_GOALS):
+            return m.path_results(start, goals)
         init = m.set_init(start)
     except CdtError as e:
         return [GoalResult(g, False, math.inf, None, str(e)) for g in goals]
     return init.get_goals(goals)
 
 
-def answer_groups(m, groups: list[Group]) -> list[list]:
+def answer_groups(m, groups: list[Group], method: str = "auto") -> list[list]:
     """``answer_group`` for several groups (one task of a worker)."""
-    return [answer_group(m, start, goals) for start, _, goals in groups]
+    return [answer_group(m, start, goals, method) for start, _, goals in groups]
 
 
 def default_jobs() -> int:
@@ -115,12 +129,16 @@ def pairs(
     *,
     jobs: int | None = None,
     scheduler: str | None = None,
+    method: str = "auto",
 ) -> list[PairResult]:
-    """Answer every pair (starts[i], goals[i]); one SetInit per distinct start.
+    """Answer every pair (starts[i], goals[i]), grouped by start.
 
     ``jobs``: local worker processes (default: every core; 1 runs in this process);
-    ``scheduler``: the address of a Dask scheduler to run the groups on instead.
+    ``scheduler``: the address of a Dask scheduler to run the groups on instead; ``method``:
+    "auto" (point-to-point for a start with few goals, else SetInit), "setinit" or "p2p".
     """
+    if method not in METHODS:
+        raise CdtError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     s = _pairs_array(starts, "starts")
     g = _pairs_array(goals, "goals")
     if len(s) != len(g):
@@ -129,9 +147,9 @@ def pairs(
         raise CdtError(f"jobs must be at least 1, got {jobs}")
     groups = group_by_start(s, g)
     if scheduler is not None:
-        answers = _run_dask(m, groups, scheduler)
+        answers = _run_dask(m, groups, scheduler, method)
     else:
-        answers = _run_local(m, groups, jobs or default_jobs())
+        answers = _run_local(m, groups, jobs or default_jobs(), method)
     out: list[PairResult | None] = [None] * len(s)
     for (start, rows, _), results in zip(groups, answers, strict=True):
         for i, r in zip(rows, results, strict=True):
@@ -154,18 +172,19 @@ def _tasks(groups: list[Group], workers: int) -> list[list[Group]]:
 
 
 _WORKER_MAP = None
+_WORKER_METHOD = "auto"
 
 
-def _init_worker(m) -> None:
-    global _WORKER_MAP
-    _WORKER_MAP = m
+def _init_worker(m, method: str = "auto") -> None:
+    global _WORKER_MAP, _WORKER_METHOD
+    _WORKER_MAP, _WORKER_METHOD = m, method
 
 
 def _worker_task(groups: list[Group]) -> list[list]:
-    return answer_groups(_WORKER_MAP, groups)
+    return answer_groups(_WORKER_MAP, groups, _WORKER_METHOD)
 
 
-def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
+def _run_local(m, groups: list[Group], jobs: int, method: str = "auto") -> list[list]:
     """Groups on ``jobs`` processes (the map is sent once per process, not per task).
 
     The first group is answered here before the workers start: that loads the compiled
@@ -173,24 +192,24 @@ def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
     """
     jobs = min(jobs, len(groups))
     if jobs <= 1:
-        return answer_groups(m, groups)
+        return answer_groups(m, groups, method)
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    first = answer_groups(m, groups[:1])
+    first = answer_groups(m, groups[:1], method)
     jobs = min(jobs, len(groups) - 1)
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     with ProcessPoolExecutor(
         max_workers=jobs,
         mp_context=mp.get_context(method),
         initializer=_init_worker,
-        initargs=(m,),
+        initargs=(m, method),
     ) as pool:
         parts = list(pool.map(_worker_task, _tasks(groups[1:], jobs)))
     return first + [answer for part in parts for answer in part]
 
 
-def _run_dask(m, groups: list[Group], address: str) -> list[list]:
+def _run_dask(m, groups: list[Group], address: str, method: str = "auto") -> list[list]:
     """Groups as tasks on a Dask cluster; the map is broadcast to every worker once."""
     try:
         from distributed import Client
@@ -204,6 +223,8 @@ def _run_dask(m, groups: list[Group], address: str) -> list[list]:
         workers = max(len(client.scheduler_info().get("workers", {})), 1)
         shared = client.scatter(m, broadcast=True)
         tasks = _tasks(groups, workers)
-        futures = client.map(answer_groups, [shared] * len(tasks), tasks, pure=False)
+        futures = client.map(
+            answer_groups, [shared] * len(tasks), tasks, [method] * len(tasks), pure=False
+        )
         parts = client.gather(futures)
     return [answer for part in parts for answer in part]
