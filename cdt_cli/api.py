@@ -245,18 +245,34 @@ class Map:
 
     def path_results(self, start, goals, *, snap: bool = False) -> list[GoalResult]:
         """``path`` from one start to each of (N, 2) goals, as ``Init.get_goals`` answers."""
+        start, _ = self._free_start(start, snap)
+        pts = _points(goals)
+        return self.pair_results(np.repeat([start], len(pts), axis=0), pts, snap=snap)
+
+    def pair_results(self, starts, goals, *, snap: bool = False) -> list[GoalResult]:
+        """``path`` for each pair (starts[i], goals[i]) of (N, 2) arrays, checked in one
+        vectorised pass; a start that is not free fails its own row (``error`` says why)."""
         from cdt_cli.planning.point_to_point import FOUND
 
-        start, _ = self._free_start(start, snap)
-        s = tuple(self.to_local(np.asarray(start, dtype=np.float64)[None])[0].tolist())
+        s_user = _points(starts)
+        s_local = self.to_local(s_user).tolist()
+        s_free = self.locate(s_user) >= 0
         pts, given, local, errors = self._checked_goals(goals, snap)
+        g_local = local.tolist()
         p2p, out = self.point_to_point, []
         for i in range(len(pts)):
             goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
+            if not s_free[i]:
+                sx, sy = float(s_user[i, 0]), float(s_user[i, 1])
+                why = self.describe_point((sx, sy))
+                if why is not None:
+                    error = f"start ({sx:g}, {sy:g}) is {why}"
+                    out.append(GoalResult(goal, False, math.inf, None, error))
+                    continue
             if i in errors:
                 out.append(GoalResult(goal, False, math.inf, None, errors[i]))
                 continue
-            a = p2p.query(s, (float(local[i, 0]), float(local[i, 1])))
+            a = p2p.query(s_local[i], g_local[i])
             if a.status != FOUND:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
                 continue

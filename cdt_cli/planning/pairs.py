@@ -110,8 +110,19 @@ def answer_group(
 
 
 def answer_groups(m, groups: list[Group], method: str = "auto") -> list[list]:
-    """``answer_group`` for several groups (one task of a worker)."""
-    return [answer_group(m, start, goals, method) for start, _, goals in groups]
+    """``answer_group`` for several groups (one task of a worker); the point-to-point groups
+    are answered together, their starts and goals checked in one vectorised pass."""
+    few = [
+        method == "p2p" or (method == "auto" and len(goals) <= P2P_MAX_GOALS)
+        for _, _, goals in groups
+    ]
+    starts = [start for (start, _, goals), f in zip(groups, few, strict=True) if f for _ in goals]
+    goals = [g for (_, _, gs), f in zip(groups, few, strict=True) if f for g in gs]
+    searched = iter(m.pair_results(starts, goals) if goals else [])
+    return [
+        [next(searched) for _ in group[2]] if f else answer_group(m, group[0], group[2], "setinit")
+        for group, f in zip(groups, few, strict=True)
+    ]
 
 
 def default_jobs() -> int:
