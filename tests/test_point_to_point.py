@@ -186,3 +186,19 @@ def test_cdt_path_refuses_a_start_in_an_obstacle(tmp_path):
     code, out, err = run_cli("path", built, "--start", "0", "0", "--goal", "5", "5")
     assert code == 2 and out == ""
     assert err.strip().splitlines()[-1].startswith("cdt: error: start (0, 0) is")
+
+
+def test_plan_with_one_goal_and_no_cached_init_searches_point_to_point(tmp_path):
+    src = data_file("movingai-polyanya/da2/ht_store.map")
+    _, cases = load_cases(src)
+    (s, g, _), (_, g2, _) = cases[-1], cases[-2]
+    base = ("plan", src, "--simplify", "0", "--cache-dir", tmp_path / "c", "--format", "jsonl")
+    start = ("--start", str(s[0]), str(s[1]))
+    one = ("--goal", str(g[0]), str(g[1]))
+    searched = run_cli(*base, *start, *one, "-q")
+    assert searched[0] == 0 and not list(tmp_path.rglob("*.cdtinit"))  # no SetInit was made
+    both = run_cli(*base, *start, *one, "--goal", str(g2[0]), str(g2[1]), "-q")
+    assert len(list(tmp_path.rglob("*.cdtinit"))) == 1
+    from_init = run_cli(*base, *start, *one, "-q")  # now answered from the cached SetInit
+    assert searched == from_init
+    assert both[1].splitlines()[0] == searched[1].strip()

@@ -29,13 +29,18 @@ def path(
     *,
     goals: dict,
 ) -> None:
+    answer(map_file, start, goals)
+
+
+def answer(map_file: Path, start, goals: dict) -> None:
+    """The search from ``start`` (the --start option's value) to every goal given
+    (GOAL_OPTIONS' values), written as get-goal writes."""
     from cdt_cli.api import load_map
     from cdt_cli.cli.options import parse_point
 
     get_goal.check_goals(goals)
     m = load_map(map_file)
-    origin = parse_point(start, "--start")
-    origin, _ = m._free_start(origin, goals["snap"])
+    origin, _ = m._free_start(parse_point(start, "--start"), goals["snap"])
 
     def annotate(r, d: dict) -> None:
         if goals["encoding"] and r.local_path is not None:

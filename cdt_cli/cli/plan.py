@@ -1,7 +1,9 @@
 """cdt plan: map + start + goals -> paths in one command, reusing cached builds and SetInits.
 
 The map and the SetInit are looked up in the cache (cli.plan_cache) by the input's content, the
-build options and the start; only what is missing or damaged is computed. The answer is written
+build options and the start; only what is missing or damaged is computed. One goal from a start
+with no SetInit cached is answered by the point-to-point search (cli.path) instead, which
+needs the map alone. The answer is written
 by get-goal itself, so formats, messages and exit codes are exactly get-goal's.
 """
 
@@ -12,7 +14,7 @@ from pathlib import Path
 
 import typer
 
-from cdt_cli.cli import get_goal
+from cdt_cli.cli import get_goal, path
 from cdt_cli.cli.params import (
     BUILD_OPTIONS,
     EXIT_CODES,
@@ -73,11 +75,25 @@ def plan(
             del options[name]
     entry = entry_for(source, start, options, snap=goals["snap"], root=cache_dir)
     progress = None if goals["quiet"] else _report
-    fill(entry, source, start, options, snap=goals["snap"], progress=progress)
+    # one goal and no SetInit cached for this start: a point-to-point search answers it
+    one_goal = len(goals["goal"]) == 1 and goals["goals_file"] is None
+    point_to_point = one_goal and not entry.is_filled()
+    fill(
+        entry,
+        source,
+        start,
+        options,
+        snap=goals["snap"],
+        progress=progress,
+        with_init=not point_to_point,
+    )
     removed = evict(entry.root, max_bytes, keep=entry.map_key)
     if removed and progress is not None:
         progress(f"cache over {max_bytes:,} bytes: removed {len(removed)} least recently used")
-    get_goal.answer(entry.init_file, entry.map_file, goals)
+    if point_to_point:
+        path.answer(entry.map_file, start, goals)
+    else:
+        get_goal.answer(entry.init_file, entry.map_file, goals)
 
 
 plan.__doc__ = HELP

@@ -266,10 +266,12 @@ def fill(
     *,
     snap: bool = False,
     progress: Progress = None,
+    with_init: bool = True,
 ) -> None:
     """Make ``entry`` hold a valid map and init: reuse what verifies, build what is missing,
     damaged or mismatched (replaced, never trusted). Only what was verified or built is left
-    in the entry; if building fails, a folder this call created is removed again."""
+    in the entry; if building fails, a folder this call created is removed again. Without
+    ``with_init`` only the map is made (a goal answered point to point needs no SetInit)."""
     from cdt_cli import api
 
     problems: list[str] = []
@@ -292,15 +294,16 @@ def fill(
         if m is None:
             _say(progress, f"building the map of {Path(source).name} (not in the cache)")
             m = api.build_map(source, progress=progress, **options)
+        if m.file != str(entry.map_file) and not with_init:
+            _save_map(m, entry, source, options)
+        if not with_init:
+            return
         _say(progress, f"SetInit for start ({start[0]:g}, {start[1]:g}) (not in the cache)")
         init = m.set_init(start, snap=snap)
         if "snapped_from" in init.stats:
             _say(progress, f"start is not free; snapped to ({init.start[0]:g}, {init.start[1]:g})")
         if m.file != str(entry.map_file):
-            m.save(entry.map_file)
-            _private(entry.map_file)
-            about = {"input": str(Path(source).resolve()), "options": dict(options)}
-            _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": __version__})
+            _save_map(m, entry, source, options)
         init.save(entry.init_file)
         _private(entry.init_file)
         _write_json(entry.init_file.with_suffix(".json"), {"start": list(init.start), "snap": snap})
@@ -308,6 +311,13 @@ def fill(
         if created:
             _remove_entry(entry.root, entry.map_key)
         raise
+
+
+def _save_map(m, entry: Entry, source, options: Mapping[str, object]) -> None:
+    m.save(entry.map_file)
+    _private(entry.map_file)
+    about = {"input": str(Path(source).resolve()), "options": dict(options)}
+    _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": __version__})
 
 
 def _cached_map(entry: Entry, options: Mapping[str, object], problems: list[str]):
