@@ -1,6 +1,13 @@
 """Time cdt's point-to-point search on MovingAI scenarios, line by line, beside Polyanya.
 
-Usage: python bench/bench_point_to_point.py [--maps da2/ht_keep ...] [--lines N] [--repeat R]
+Usage: python bench/bench_point_to_point.py [--polyanya-src DIR] [--maps da2/ht_keep ...]
+       [--lines N] [--repeat R]
+
+``--polyanya-src DIR``: a checkout of the EHL repository (github goldi1027/EHL, which holds
+Polyanya's MIT C++ and the authors' merged meshes under dataset/merged-mesh/<suite>/); its
+sources and bench/peers/polyanya_driver.cpp are compiled with ``g++ -O3`` into a temporary
+folder (nothing of Polyanya's is kept here), and Polyanya then runs on the same scenario lines
+in the same run, best of ``--repeat`` per line, its lengths compared with cdt's.
 
 For each map (``<suite>/<name>`` under tests/data/movingai-polyanya or
 ../shared/maps/real/movingai-polyanya, built pixel-exact with ``--simplify 0``, not timed), on
@@ -10,9 +17,10 @@ the last ``--lines`` scenario lines (the longest buckets):
 - ``Map.path(s, g)``: the public call, with the traced path in the map's frame;
 - ``Map.set_init(s).get_goal(g)``: a whole SetInit per line (what ``Map.pairs`` did), on the
   first 20 lines only;
-- Polyanya's per-query time as published beside the scenario (the ``Time`` column of
-  ``<map>.polyanya.csv``, microseconds on its authors' machine: not this machine, not this
-  run), and the largest relative difference of cdt's lengths from Polyanya's.
+- Polyanya built from ``--polyanya-src`` (this machine, this run), and Polyanya's per-query
+  time as published beside the scenario (the ``Time`` column of ``<map>.polyanya.csv``,
+  microseconds on its authors' machine), and the largest relative difference of cdt's lengths
+  from Polyanya's (from this run's Polyanya when built, else the published ones).
 
 Prints one row per map (medians, microseconds) and the ratio cdt / Polyanya.
 """
@@ -22,7 +30,9 @@ from __future__ import annotations
 import argparse
 import csv
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -44,6 +54,29 @@ def find_map(name: str) -> Path:
     sys.exit(f"bench_point_to_point: {name}.map not found")
 
 
+def build_polyanya(src: Path, tmp: Path) -> Path:
+    """Compile Polyanya from the checkout ``src`` with the driver, into ``tmp``."""
+    units = ["search/searchinstance.cpp", "search/expansion.cpp", "structs/mesh.cpp"]
+    units += ["structs/graph.cpp", "helpers/geometry.cpp", "helpers/timer.cpp"]
+    include = ["structs", "search", "helpers", "hub_label_structs", "boost_1_64_0"]
+    exe = tmp / "polyanya_driver"
+    cmd = ["g++", "-O3", "-std=c++17", *(f"-I{src / d}" for d in include)]
+    cmd += [str(ROOT / "bench" / "peers" / "polyanya_driver.cpp"), *(str(src / u) for u in units)]
+    subprocess.run([*cmd, "-o", str(exe)], check=True)
+    return exe
+
+
+def run_polyanya(exe: Path, mesh: Path, cases, repeat: int) -> tuple[list[float], list[float]]:
+    """(lengths, microseconds) of Polyanya on the cases (inf where it finds no path)."""
+    queries = "".join(f"{s[0]} {s[1]} {g[0]} {g[1]}\n" for s, g, _ in cases)
+    out = subprocess.run(
+        [str(exe), str(mesh), str(repeat)], input=queries, capture_output=True, text=True,
+        check=True,
+    ).stdout.split()  # fmt: skip
+    lengths = [float(v) if float(v) >= 0 else float("inf") for v in out[0::2]]
+    return lengths, [float(v) for v in out[1::2]]
+
+
 def published_times(map_path: Path) -> list[float]:
     stem = map_path.name.removesuffix(".map")
     with open(map_path.with_name(stem + ".polyanya.csv"), newline="") as f:
@@ -59,7 +92,7 @@ def best_of(fn, repeat: int) -> float:
     return best
 
 
-def bench_map(name: str, lines: int, repeat: int) -> dict:
+def bench_map(name: str, lines: int, repeat: int, polyanya: tuple | None) -> dict:
     from movingai_scen import load_cases
 
     import cdt_cli
@@ -71,6 +104,13 @@ def bench_map(name: str, lines: int, repeat: int) -> dict:
     cases = cases[-lines:]
     p2p = m.point_to_point
     m.path(cases[0][0], cases[0][1])  # build the workspace before timing
+    measured = None
+    if polyanya is not None:
+        exe, src = polyanya
+        suite, stem = name.split("/")
+        mesh = src / "dataset" / "merged-mesh" / suite / f"{stem}-merged.mesh"
+        measured = run_polyanya(exe, mesh, cases, repeat)
+        cases = [(s, g, w) for (s, g, _), w in zip(cases, measured[0], strict=True)]
     kernel, public, worst = [], [], 0.0
     for s, g, want in cases:
         kernel.append(best_of(lambda s=s, g=g: p2p.length(s, g), repeat))
@@ -87,30 +127,39 @@ def bench_map(name: str, lines: int, repeat: int) -> dict:
         "kernel": 1e6 * statistics.median(kernel),
         "path": 1e6 * statistics.median(public),
         "setinit": 1e6 * statistics.median(setinit),
-        "polyanya": statistics.median(poly_us),
+        "published": statistics.median(poly_us),
+        "polyanya": statistics.median(measured[1]) if measured else None,
         "worst": worst,
     }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--polyanya-src", type=Path, help="a checkout of github goldi1027/EHL")
     ap.add_argument("--maps", nargs="+", default=list(DEFAULT_MAPS))
     ap.add_argument("--lines", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    print(
-        "| map | lines | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
-        "Polyanya µs (published) | search / Polyanya | max rel. diff |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
-    for name in args.maps:
-        r = bench_map(name, args.lines, args.repeat)
+    with tempfile.TemporaryDirectory() as tmp:
+        polyanya = None
+        if args.polyanya_src is not None:
+            polyanya = (build_polyanya(args.polyanya_src.resolve(), Path(tmp)), args.polyanya_src)
         print(
-            f"| {r['map']} | {r['lines']} | {r['kernel']:.1f} | {r['path']:.1f} | "
-            f"{r['setinit']:,.0f} | {r['polyanya']:.1f} | {r['kernel'] / r['polyanya']:.1f}x | "
-            f"{r['worst']:.1e} |",
-            flush=True,
+            "| map | lines | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
+            "Polyanya µs (this run) | Polyanya µs (published) | search / Polyanya | "
+            "max rel. diff |"
         )
+        print("|---|---|---|---|---|---|---|---|---|")
+        for name in args.maps:
+            r = bench_map(name, args.lines, args.repeat, polyanya)
+            peer = r["polyanya"] if r["polyanya"] is not None else r["published"]
+            here = f"{r['polyanya']:.1f}" if r["polyanya"] is not None else "-"
+            print(
+                f"| {r['map']} | {r['lines']} | {r['kernel']:.1f} | {r['path']:.1f} | "
+                f"{r['setinit']:,.0f} | {here} | {r['published']:.1f} | "
+                f"{r['kernel'] / peer:.1f}x | {r['worst']:.1e} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -48,7 +48,9 @@ def load_cases(map_path: Path) -> tuple[np.ndarray, list[Case]]:
     map_path = Path(map_path)
     occupied = read_map(map_path)
     scen = map_path.with_name(map_path.name + ".scen").read_text().splitlines()
-    queries = [line.split("\t") for line in scen[1:] if line.strip()]
+    queries = [
+        line.split("\t") if "\t" in line else line.split() for line in scen[1:] if line.strip()
+    ]
     stem = map_path.name.removesuffix(".map")
     with open(map_path.with_name(stem + ".polyanya.csv"), newline="") as f:
         rows = list(csv.DictReader(f))
