@@ -30,6 +30,7 @@ from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row
+from cdt_cli.planning._heap cimport Heap, before
 from cdt_cli.planning._setinit cimport clip
 
 cdef enum:
@@ -42,12 +43,6 @@ cdef enum:
     UNREACHABLE = 1
     START_NOT_FREE = 2
     GOAL_NOT_FREE = 3
-
-
-cdef inline bint before(double ka, long long ia, double kb, long long ib) noexcept nogil:
-    if ka != kb:
-        return ka < kb
-    return ia < ib
 
 
 cdef class Search(Cells):
@@ -70,10 +65,8 @@ cdef class Search(Cells):
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
-    # the event heap: key, event (>= 0 a window, < 0 root -1 - id)
-    cdef double[::1] hkey
-    cdef long long[::1] hev
-    cdef Py_ssize_t hsize
+    # the event heap: (key, event), event >= 0 a window, < 0 root -1 - id
+    cdef Heap heap
     # windows: (cutline, cell entered, root), (lo, hi, plo, phi)
     cdef long long[:, ::1] wi
     cdef double[:, ::1] wf
@@ -123,8 +116,7 @@ cdef class Search(Cells):
         self.tied = np.zeros(self.n + 1, dtype=np.uint8)
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
-        self.hkey = np.empty(256)
-        self.hev = np.empty(256, dtype=np.int64)
+        self.heap = Heap(256)
         self.wi = np.empty((256, 3), dtype=np.int64)
         self.wf = np.empty((256, 4))
         n_cut = len(graph.lines)
@@ -154,67 +146,9 @@ cdef class Search(Cells):
         """The answer's candidate row: rx, ry, g, ax, ay, bx, by (as Candidates.table)."""
         return np.asarray(self.row[:7]).copy()
 
-    # -- the heap (heapq's sift-up / sift-down on (key, event) tuples) --------------------
-
     cdef int push(self, double k, long long ev) except -1 nogil:
-        cdef Py_ssize_t pos, up
         self.pushed += 1
-        if self.hsize == self.hkey.shape[0]:
-            with gil:
-                self._grow_heap()
-        pos = self.hsize
-        self.hsize += 1
-        while pos > 0:
-            up = (pos - 1) >> 1
-            if before(k, ev, self.hkey[up], self.hev[up]):
-                self.hkey[pos] = self.hkey[up]
-                self.hev[pos] = self.hev[up]
-                pos = up
-                continue
-            break
-        self.hkey[pos] = k
-        self.hev[pos] = ev
-        return 0
-
-    cdef void pop(self, double* k, long long* ev) noexcept nogil:
-        cdef Py_ssize_t pos = 0, child, end, up
-        cdef double lk
-        cdef long long le
-        k[0], ev[0] = self.hkey[0], self.hev[0]
-        self.hsize -= 1
-        end = self.hsize
-        if end == 0:
-            return
-        lk, le = self.hkey[end], self.hev[end]
-        child = 1
-        while child < end:
-            if child + 1 < end and not before(
-                self.hkey[child], self.hev[child], self.hkey[child + 1], self.hev[child + 1]
-            ):
-                child += 1
-            self.hkey[pos] = self.hkey[child]
-            self.hev[pos] = self.hev[child]
-            pos = child
-            child = 2 * pos + 1
-        while pos > 0:
-            up = (pos - 1) >> 1
-            if before(lk, le, self.hkey[up], self.hev[up]):
-                self.hkey[pos] = self.hkey[up]
-                self.hev[pos] = self.hev[up]
-                pos = up
-                continue
-            break
-        self.hkey[pos] = lk
-        self.hev[pos] = le
-
-    cdef int _grow_heap(self) except -1:
-        n = self.hkey.shape[0]
-        key = np.empty(2 * n)
-        ev = np.empty(2 * n, dtype=np.int64)
-        key[:n] = self.hkey
-        ev[:n] = self.hev
-        self.hkey, self.hev = key, ev
-        return 0
+        return self.heap.push(k, ev)
 
     cdef int _grow_windows(self) except -1:
         n = self.wi.shape[0]
@@ -469,7 +403,7 @@ cdef class Search(Cells):
             self.goal_cell[c] = 0
             for k in range(self.cell_ptr[c], self.cell_ptr[c + 1]):
                 self.goal_corner[self.cell_corners[k]] = 0
-        self.hsize = 0
+        self.heap.size = 0
         self.nwin = 0
         self.settled = 0
         self.windows = 0
@@ -545,8 +479,8 @@ cdef class Search(Cells):
         self.touched[0] = self.n
         self.n_touched = 1
         self.push(hypot(sx - gx, sy - gy), -1 - self.n)
-        while self.hsize > 0:
-            self.pop(&key, &ev)
+        while self.heap.size > 0:
+            self.heap.pop(&key, &ev)
             if key >= self.best:
                 break
             if ev < 0:

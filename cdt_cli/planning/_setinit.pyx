@@ -1,7 +1,7 @@
 """SetInit's propagation: a Dijkstra over roots whose settling sends windows through the cells
 (see cdt_cli/planning/setinit.py for the method, cdt_cli/planning/_envelope.pyx for the envelopes it fills).
 
-The root heap and the window stack are arrays grown here by doubling; the heap is the binary
+The window stack is an array grown here by doubling; the root heap (``_heap.pyx``) is the binary
 heap of Python's heapq, entries (g, root) ordered as tuples, so roots settle in the same order.
 """
 
@@ -10,13 +10,7 @@ import numpy as np
 from libc.math cimport INFINITY, fabs, hypot
 
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
-
-
-cdef inline bint before(double ka, long long ia, double kb, long long ib) noexcept nogil:
-    """(ka, ia) < (kb, ib) as tuples."""
-    if ka != kb:
-        return ka < kb
-    return ia < ib
+from cdt_cli.planning._heap cimport Heap
 
 
 cdef class Roots:
@@ -25,75 +19,12 @@ cdef class Roots:
     cdef double[::1] g
     cdef long long[::1] parent
     cdef unsigned char[::1] done
-    cdef double[::1] key
-    cdef long long[::1] ids
-    cdef Py_ssize_t size
+    cdef Heap heap
 
     def __init__(self, const double[:, ::1] xy, double[::1] g, long long[::1] parent):
         self.xy, self.g, self.parent = xy, g, parent
         self.done = np.zeros(len(g), dtype=np.uint8)
-        self.key = np.empty(max(16, len(g)))
-        self.ids = np.empty(max(16, len(g)), dtype=np.int64)
-        self.size = 0
-
-    cdef int push(self, double k, long long v) except -1 nogil:
-        """heapq.heappush: append, then sift the new entry up."""
-        if self.size == self.key.shape[0]:
-            with gil:
-                self._grow()
-        self.size += 1
-        self.rise(self.size - 1, k, v)
-        return 0
-
-    cdef void rise(self, Py_ssize_t pos, double k, long long v) noexcept nogil:
-        """heapq's _siftdown: place entry (k, v), free slot ``pos``, on its way to the top."""
-        cdef Py_ssize_t parentpos
-        while pos > 0:
-            parentpos = (pos - 1) >> 1
-            if before(k, v, self.key[parentpos], self.ids[parentpos]):
-                self.key[pos] = self.key[parentpos]
-                self.ids[pos] = self.ids[parentpos]
-                pos = parentpos
-                continue
-            break
-        self.key[pos] = k
-        self.ids[pos] = v
-
-    cdef void pop(self, double* k, long long* v) noexcept nogil:
-        """heapq.heappop (the heap is not empty): the last entry replaces the top and sifts
-        down to a leaf, then up."""
-        cdef double lastk
-        cdef long long lastv
-        cdef Py_ssize_t pos = 0, childpos, rightpos, endpos
-        self.size -= 1
-        lastk = self.key[self.size]
-        lastv = self.ids[self.size]
-        if self.size == 0:
-            k[0], v[0] = lastk, lastv
-            return
-        k[0], v[0] = self.key[0], self.ids[0]
-        endpos = self.size
-        childpos = 1
-        while childpos < endpos:
-            rightpos = childpos + 1
-            if rightpos < endpos and not before(
-                self.key[childpos], self.ids[childpos], self.key[rightpos], self.ids[rightpos]
-            ):
-                childpos = rightpos
-            self.key[pos] = self.key[childpos]
-            self.ids[pos] = self.ids[childpos]
-            pos = childpos
-            childpos = 2 * pos + 1
-        self.rise(pos, lastk, lastv)
-
-    cdef int _grow(self) except -1:
-        n = self.key.shape[0]
-        key = np.empty(2 * n)
-        ids = np.empty(2 * n, dtype=np.int64)
-        key[:n] = self.key
-        ids[:n] = self.ids
-        self.key, self.ids = key, ids
-        return 0
+        self.heap = Heap(len(g))
 
     cdef int relax(self, long long v, long long r, double d) except -1 nogil:
         """Offer corner v the distance d + |r - v| through root r."""
@@ -101,7 +32,7 @@ cdef class Roots:
         if nd < self.g[v] and not self.done[v]:
             self.g[v] = nd
             self.parent[v] = r
-            self.push(nd, v)
+            self.heap.push(nd, v)
         return 0
 
 
@@ -217,10 +148,10 @@ def propagate(
     cdef Py_ssize_t nwon, w, k, j, f, sp, f0, f1
     cdef bint inside
     for j in range(n_starts):
-        roots.push(0.0, n + j)
+        roots.heap.push(0.0, n + j)
     with nogil:
-        while roots.size > 0:
-            roots.pop(&d, &r)
+        while roots.heap.size > 0:
+            roots.heap.pop(&d, &r)
             if roots.done[r] or d > roots.g[r]:
                 continue
             roots.done[r] = True
