@@ -31,7 +31,7 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row
 from cdt_cli.planning._heap cimport Heap, before
-from cdt_cli.planning._setinit cimport clip
+from cdt_cli.planning._setinit cimport Cone, clip, cone_of, in_cone, project
 
 cdef enum:
     # how many cells may hold one point (a corner shared by many cells)
@@ -321,10 +321,9 @@ cdef class Search(Cells):
         cdef double lo = self.wf[w, 0], hi = self.wf[w, 1], plo = self.wf[w, 2]
         cdef double phi = self.wf[w, 3]
         cdef const double* line = &self.lines[c, 0]
-        cdef const double* l2
         cdef double rx = self.xy[r, 0], ry = self.xy[r, 1], d = self.g[r]
-        cdef double u0, u1, w0, w1, ex0, ey0, ex1, ey1, px0, py0, px1, py1
-        cdef double width, scale, sg, tol, vx, vy
+        cdef double u0, u1
+        cdef Cone cone
         cdef double ab[2]
         cdef double pq[2]
         cdef Py_ssize_t nwon, i, k
@@ -344,38 +343,18 @@ cdef class Search(Cells):
             if self.goal_cell[cell]:
                 self.offer(rx, ry, d, line[0] + u0 * line[2], line[1] + u0 * line[3],
                            line[0] + u1 * line[2], line[1] + u1 * line[3])
-            w0 = nb_max(plo, u0 - self.margin)
-            w1 = nb_min(phi, u1 + self.margin)
-            ex0 = line[0] + u0 * line[2] - rx
-            ey0 = line[1] + u0 * line[3] - ry
-            ex1 = line[0] + u1 * line[2] - rx
-            ey1 = line[1] + u1 * line[3] - ry
-            px0 = line[0] + w0 * line[2] - rx
-            py0 = line[1] + w0 * line[3] - ry
-            px1 = line[0] + w1 * line[2] - rx
-            py1 = line[1] + w1 * line[3] - ry
-            width = px0 * py1 - py0 * px1
-            scale = hypot(px0, py0) * hypot(px1, py1)
-            if fabs(width) <= self.min_width * scale:
+            if not cone_of(line, rx, ry, u0, u1, plo, phi, self.margin, self.min_width, &cone):
                 continue
-            sg = 1.0 if width > 0 else -1.0
-            tol = 1e-12 * scale
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                vx = self.xy[v, 0] - rx
-                vy = self.xy[v, 1] - ry
-                if sg * (px0 * vy - py0 * vx) >= -tol and sg * (vx * py1 - vy * px1) >= -tol:
+                if in_cone(&cone, self.xy[v, 0] - rx, self.xy[v, 1] - ry):
                     self.relax(v, r, d)
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 c2 = self.edge_cut[k]
                 if c2 == c:
                     continue
-                l2 = &self.lines[c2, 0]
-                if not clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg, ab):
+                if not project(&self.lines[c2, 0], rx, ry, &cone, ab, pq):
                     continue
-                if not clip(l2, rx, ry, px0, py0, px1, py1, sg, pq):
-                    pq[0] = ab[0]
-                    pq[1] = ab[1]
                 self.window(c2, self.edge_other[k], r, ab[0], ab[1], pq[0], pq[1])
         return 0
 

@@ -1,7 +1,92 @@
-# SetInit's cone clip, declared here so that the point-to-point search (_point_to_point.pyx)
-# narrows its windows with the very same formula.
+# SetInit's window step, declared here so that the point-to-point search (_point_to_point.pyx)
+# narrows its windows with the very same formulas: the cone a root sees through the part of a
+# cutline it won, the reflex corners in it, and its projection onto the next cutlines.
 
-cdef bint clip(
+from libc.math cimport fabs, hypot
+
+from cdt_cli.planning._envelope cimport nb_max, nb_min
+
+
+cdef struct Cone:
+    double ex0, ey0, ex1, ey1  # exact edges: the won interval's ends, relative to the root
+    double px0, py0, px1, py1  # widened edges, for propagation
+    double sg, tol  # orientation of the cone, tolerance of the in-cone test
+
+
+cdef inline bint clip(
     const double* line, double rx, double ry, double e0x, double e0y, double e1x, double e1y,
     double sg, double* out,
-) noexcept nogil
+) noexcept nogil:
+    """Part [u0, u1] of cutline ``line`` inside the cone from (rx, ry) between rays e0, e1."""
+    cdef double u0 = 0.0, u1 = 1.0
+    cdef double qx = line[0] - rx, qy = line[1] - ry
+    cdef double ex = qx + line[2], ey = qy + line[3]
+    cdef double f[4]
+    cdef double f0, f1
+    cdef int j
+    # f(u) = sg * cross(e0, X(u) - R) >= 0 and sg * cross(X(u) - R, e1) >= 0, linear in u
+    f[0] = sg * (e0x * qy - e0y * qx)
+    f[1] = sg * (e0x * ey - e0y * ex)
+    f[2] = sg * (qx * e1y - qy * e1x)
+    f[3] = sg * (ex * e1y - ey * e1x)
+    for j in range(2):
+        f0 = f[2 * j]
+        f1 = f[2 * j + 1]
+        if f0 < 0.0 and f1 < 0.0:
+            return False
+        if f0 < 0.0:
+            u0 = nb_max(u0, f0 / (f0 - f1))
+        elif f1 < 0.0:
+            u1 = nb_min(u1, f0 / (f0 - f1))
+    if u1 <= u0:
+        return False
+    out[0] = u0
+    out[1] = u1
+    return True
+
+
+cdef inline bint cone_of(
+    const double* line, double rx, double ry, double u0, double u1, double plo, double phi,
+    double margin, double min_width, Cone* k,
+) noexcept nogil:
+    """The cone from root (rx, ry) through [u0, u1] of ``line``, widened by ``margin`` within
+    [plo, phi]; False when it is too narrow to see anything its tip does not."""
+    cdef double w0 = nb_max(plo, u0 - margin)
+    cdef double w1 = nb_min(phi, u1 + margin)
+    cdef double width, scale
+    k.ex0 = line[0] + u0 * line[2] - rx
+    k.ey0 = line[1] + u0 * line[3] - ry
+    k.ex1 = line[0] + u1 * line[2] - rx
+    k.ey1 = line[1] + u1 * line[3] - ry
+    k.px0 = line[0] + w0 * line[2] - rx
+    k.py0 = line[1] + w0 * line[3] - ry
+    k.px1 = line[0] + w1 * line[2] - rx
+    k.py1 = line[1] + w1 * line[3] - ry
+    width = k.px0 * k.py1 - k.py0 * k.px1
+    scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
+    if fabs(width) <= min_width * scale:
+        return False
+    k.sg = 1.0 if width > 0 else -1.0
+    k.tol = 1e-12 * scale
+    return True
+
+
+cdef inline bint in_cone(const Cone* k, double vx, double vy) noexcept nogil:
+    """Whether the point (vx, vy) relative to the root is in the widened cone."""
+    return (
+        k.sg * (k.px0 * vy - k.py0 * vx) >= -k.tol
+        and k.sg * (vx * k.py1 - vy * k.px1) >= -k.tol
+    )
+
+
+cdef inline bint project(
+    const double* l2, double rx, double ry, const Cone* k, double* ab, double* pq
+) noexcept nogil:
+    """The window the cone makes on cutline ``l2``: its exact part ``ab`` and widened part
+    ``pq``; False when the cone misses it."""
+    if not clip(l2, rx, ry, k.ex0, k.ey0, k.ex1, k.ey1, k.sg, ab):
+        return False
+    if not clip(l2, rx, ry, k.px0, k.py0, k.px1, k.py1, k.sg, pq):
+        pq[0] = ab[0]
+        pq[1] = ab[1]
+    return True

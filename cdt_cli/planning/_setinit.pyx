@@ -73,38 +73,6 @@ cdef class Windows:
         return 0
 
 
-cdef bint clip(
-    const double* line, double rx, double ry, double e0x, double e0y, double e1x, double e1y,
-    double sg, double* out,
-) noexcept nogil:
-    """Part [u0, u1] of cutline ``line`` inside the cone from (rx, ry) between rays e0, e1."""
-    cdef double u0 = 0.0, u1 = 1.0
-    cdef double qx = line[0] - rx, qy = line[1] - ry
-    cdef double ex = qx + line[2], ey = qy + line[3]
-    cdef double f[4]
-    cdef double f0, f1
-    cdef int j
-    # f(u) = sg * cross(e0, X(u) - R) >= 0 and sg * cross(X(u) - R, e1) >= 0, linear in u
-    f[0] = sg * (e0x * qy - e0y * qx)
-    f[1] = sg * (e0x * ey - e0y * ex)
-    f[2] = sg * (qx * e1y - qy * e1x)
-    f[3] = sg * (ex * e1y - ey * e1x)
-    for j in range(2):
-        f0 = f[2 * j]
-        f1 = f[2 * j + 1]
-        if f0 < 0.0 and f1 < 0.0:
-            return False
-        if f0 < 0.0:
-            u0 = nb_max(u0, f0 / (f0 - f1))
-        elif f1 < 0.0:
-            u1 = nb_min(u1, f0 / (f0 - f1))
-    if u1 <= u0:
-        return False
-    out[0] = u0
-    out[1] = u1
-    return True
-
-
 def propagate(
     const double[:, ::1] xy,
     const long long[::1] start_ptr,
@@ -139,11 +107,10 @@ def propagate(
     cdef Windows stack = Windows()
     cdef const long long* fan
     cdef const double* line
-    cdef const double* l2
     cdef double ab[2]
     cdef double pq[2]
-    cdef double d, rx, ry, lo, hi, plo, phi, u0, u1, w0, w1, width, scale, sg, tol
-    cdef double ex0, ey0, ex1, ey1, px0, py0, px1, py1, vx, vy
+    cdef double d, rx, ry, lo, hi, plo, phi, u0, u1
+    cdef Cone cone
     cdef long long r, v, c, c2, cell, other
     cdef Py_ssize_t nwon, w, k, j, f, sp, f0, f1
     cdef bint inside
@@ -202,42 +169,18 @@ def propagate(
                 for w in range(nwon):
                     u0 = pool.won[w, 0]
                     u1 = pool.won[w, 1]
-                    w0 = nb_max(plo, u0 - margin)
-                    w1 = nb_min(phi, u1 + margin)
-                    # exact and widened cone edges (points on the cutline, relative to the root)
-                    ex0 = line[0] + u0 * line[2] - rx
-                    ey0 = line[1] + u0 * line[3] - ry
-                    ex1 = line[0] + u1 * line[2] - rx
-                    ey1 = line[1] + u1 * line[3] - ry
-                    px0 = line[0] + w0 * line[2] - rx
-                    py0 = line[1] + w0 * line[3] - ry
-                    px1 = line[0] + w1 * line[2] - rx
-                    py1 = line[1] + w1 * line[3] - ry
-                    width = px0 * py1 - py0 * px1
-                    scale = hypot(px0, py0) * hypot(px1, py1)
-                    if fabs(width) <= min_width * scale:
+                    if not cone_of(line, rx, ry, u0, u1, plo, phi, margin, min_width, &cone):
                         continue
-                    sg = 1.0 if width > 0 else -1.0
-                    tol = 1e-12 * scale
                     for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
                         v = reflex_ids[k]
-                        vx = xy[v, 0] - rx
-                        vy = xy[v, 1] - ry
-                        if (
-                            sg * (px0 * vy - py0 * vx) >= -tol
-                            and sg * (vx * py1 - vy * px1) >= -tol
-                        ):
+                        if in_cone(&cone, xy[v, 0] - rx, xy[v, 1] - ry):
                             roots.relax(v, r, d)
                     for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
                         c2 = edge_cut[k]
                         if c2 == c:
                             continue
-                        l2 = &lines[c2, 0]
-                        if not clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg, ab):
+                        if not project(&lines[c2, 0], rx, ry, &cone, ab, pq):
                             continue
-                        if not clip(l2, rx, ry, px0, py0, px1, py1, sg, pq):
-                            pq[0] = ab[0]
-                            pq[1] = ab[1]
                         stack.push(c2, edge_other[k], ab[0], ab[1], pq[0], pq[1])
     piece_ptr, piece_t, piece_root = pool.pieces()
     return g_a, parent_a, piece_ptr, piece_t, piece_root, counts_a
