@@ -1,5 +1,6 @@
 """Python's heapq on (key, id) tuples in growable arrays, for the compiled searches: SetInit's
-root heap (``_setinit.pyx``) and the point-to-point search's events (``_point_to_point.pyx``)."""
+root heap (``_setinit.pyx``) and the point-to-point search's events (``_point_to_point.pyx``);
+``doubled`` grows their arrays."""
 
 import numpy as np
 
@@ -61,10 +62,14 @@ cdef class Heap:
         self.rise(pos, lastk, lastv)
 
     cdef int _grow(self) except -1:
-        n = self.key.shape[0]
-        key = np.empty(2 * n)
-        ids = np.empty(2 * n, dtype=np.int64)
-        key[:n] = self.key
-        ids[:n] = self.ids
-        self.key, self.ids = key, ids
+        self.key, self.ids = doubled(self.key), doubled(self.ids)
         return 0
+
+
+def doubled(a):
+    """A new array of twice the rows of (array or memoryview) ``a``, the first half a copy of
+    it: how the compiled searches grow their arrays."""
+    a = np.asarray(a)
+    out = np.empty((2 * a.shape[0],) + a.shape[1:], dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out

@@ -31,7 +31,9 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row
 from cdt_cli.planning._heap cimport Heap, before
-from cdt_cli.planning._setinit cimport Cone, clip, cone_of, in_cone, project
+
+from cdt_cli.planning._heap import doubled
+from cdt_cli.planning._setinit cimport Cone, clip, cone_of, in_cone, in_fan, project
 
 cdef enum:
     # how many cells may hold one point (a corner shared by many cells)
@@ -151,12 +153,7 @@ cdef class Search(Cells):
         return self.heap.push(k, ev)
 
     cdef int _grow_windows(self) except -1:
-        n = self.wi.shape[0]
-        wi = np.empty((2 * n, 3), dtype=np.int64)
-        wf = np.empty((2 * n, 4))
-        wi[:n] = self.wi
-        wf[:n] = self.wf
-        self.wi, self.wf = wi, wf
+        self.wi, self.wf = doubled(self.wi), doubled(self.wf)
         return 0
 
     # -- candidates and events ------------------------------------------------------------
@@ -248,7 +245,6 @@ cdef class Search(Cells):
         cdef Py_ssize_t f0, f1, f, k, j
         cdef const long long* fan
         cdef long long cell, other, v, q = -1
-        cdef bint inside
         cdef double d = self.g[r]
         cdef int side = 0
         cdef double ab[2]
@@ -276,11 +272,7 @@ cdef class Search(Cells):
             cell = fan[f]
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 other = self.edge_other[k]
-                inside = False
-                for j in range(f0, f1):
-                    if fan[j] == other:
-                        inside = True
-                if inside:
+                if in_fan(fan, f0, f1, other):
                     continue
                 if q < 0:
                     self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)

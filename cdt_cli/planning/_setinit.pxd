@@ -90,3 +90,14 @@ cdef inline bint project(
         pq[0] = ab[0]
         pq[1] = ab[1]
     return True
+
+
+cdef inline bint in_fan(
+    const long long* fan, Py_ssize_t f0, Py_ssize_t f1, long long cell
+) noexcept nogil:
+    """Whether ``cell`` is one of a root's own cells fan[f0:f1] (seen whole, no window)."""
+    cdef Py_ssize_t j
+    for j in range(f0, f1):
+        if fan[j] == cell:
+            return True
+    return False

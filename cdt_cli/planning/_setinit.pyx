@@ -12,6 +12,8 @@ from libc.math cimport INFINITY, fabs, hypot
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 from cdt_cli.planning._heap cimport Heap
 
+from cdt_cli.planning._heap import doubled
+
 
 cdef class Roots:
     """Root distances, parents, settled flags and the heap of candidate (g, root) entries."""
@@ -64,12 +66,7 @@ cdef class Windows:
         return 0
 
     cdef int _grow(self) except -1:
-        n = self.i.shape[0]
-        i2 = np.empty((2 * n, 2), dtype=np.int64)
-        f2 = np.empty((2 * n, 4))
-        i2[:n] = self.i
-        f2[:n] = self.f
-        self.i, self.f = i2, f2
+        self.i, self.f = doubled(self.i), doubled(self.f)
         return 0
 
 
@@ -113,7 +110,6 @@ def propagate(
     cdef Cone cone
     cdef long long r, v, c, c2, cell, other
     cdef Py_ssize_t nwon, w, k, j, f, sp, f0, f1
-    cdef bint inside
     for j in range(n_starts):
         roots.heap.push(0.0, n + j)
     with nogil:
@@ -143,11 +139,7 @@ def propagate(
                 cell = fan[f]
                 for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
                     other = edge_other[k]
-                    inside = False
-                    for j in range(f0, f1):
-                        if fan[j] == other:
-                            inside = True
-                    if inside:
+                    if in_fan(fan, f0, f1, other):
                         continue
                     stack.push(edge_cut[k], other, 0.0, 1.0, 0.0, 1.0)
             while stack.size > 0:
