@@ -241,7 +241,24 @@ class Map:
     def path(self, start, goal, *, snap: bool = False) -> GoalResult:
         """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
         SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
-        return self.path_results(start, [_point(goal, "goal")], snap=snap)[0]
+        from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, START_NOT_FREE
+
+        if snap:
+            return self.path_results(start, [_point(goal, "goal")], snap=snap)[0]
+        start, goal = _point(start, "start"), _point(goal, "goal")
+        to_local = self.frame.point_to_pixel  # to_local's float operations, for one point
+        a = self.point_to_point.query(to_local(*start), to_local(*goal))
+        if a.status == START_NOT_FREE:
+            self._free_start(start, False)  # raises, saying why
+        if a.status == GOAL_NOT_FREE:
+            why = self.describe_point(goal)
+            return GoalResult(
+                goal, False, math.inf, None, f"goal ({goal[0]:g}, {goal[1]:g}) is {why}"
+            )
+        if a.status != FOUND:
+            return GoalResult(goal, False, math.inf, None)
+        path = _user_path(self, goal, a.path)
+        return GoalResult(goal, True, a.length * self.unit, path, None, None, a.path)
 
     def path_results(self, start, goals, *, snap: bool = False) -> list[GoalResult]:
         """``path`` from one start to each of (N, 2) goals, as ``Init.get_goals`` answers."""
