@@ -108,18 +108,20 @@ def test_cache_rebuilds_a_valid_map_of_another_input_copied_into_an_entry(rooms)
 
 
 def test_cache_rebuilds_an_init_of_another_start(rooms):
-    args = (*START, *GOAL, "--format", "jsonl")
+    # two goals: a SetInit is made and cached (one goal is searched point to point)
+    args = (*START, *GOAL, "--goal", "30", "5", "--format", "jsonl")
     assert plan(rooms, *args)[0] == 0
     entry = next((rooms / "cache").glob("*/map.cdtmap")).parent
     m = api.load_map(entry / "map.cdtmap")
     m.set_init((30, 35)).save(next(entry.glob("init-*.cdtinit")))  # same map, other start
     code, out, err = plan(rooms, *args)
     assert code == 0 and "does not match" in err
-    assert lengths(out) == pytest.approx(expected_lengths(rooms / "rooms.png", (5, 17), [(35, 35)]))
+    want = expected_lengths(rooms / "rooms.png", (5, 17), [(35, 35), (30, 5)])
+    assert lengths(out) == pytest.approx(want)
 
 
 def test_cache_rebuilds_a_map_built_with_other_options(rooms):
-    args = (*START, *GOAL, "--format", "jsonl", "--inflate", "2")
+    args = (*START, *GOAL, "--goal", "30", "5", "--format", "jsonl", "--inflate", "2")
     assert plan(rooms, *args)[0] == 0
     entry = next((rooms / "cache").glob("*/map.cdtmap")).parent
     m = api.build_map(rooms / "rooms.png")  # same input, inflate 0
@@ -128,7 +130,8 @@ def test_cache_rebuilds_a_map_built_with_other_options(rooms):
     code, out, err = plan(rooms, *args)
     assert code == 0 and "inflate" in err
     init = api.build_map(rooms / "rooms.png", inflate=2).set_init((5, 17))
-    assert lengths(out) == pytest.approx([init.get_goal((35, 35)).length], rel=1e-12)
+    want = [init.get_goal(g).length for g in ((35, 35), (30, 5))]
+    assert lengths(out) == pytest.approx(want, rel=1e-12)
 
 
 def test_a_map_re_signed_with_another_maps_id_is_refused(rooms):
@@ -279,7 +282,8 @@ def test_an_output_that_is_a_device_is_refused(built):
 
 
 def _plan_entry(rooms: Path) -> Path:
-    assert plan(rooms, *START, *GOAL)[0] == 0
+    # two goals: the entry holds a SetInit too (one goal is searched point to point)
+    assert plan(rooms, *START, *GOAL, "--goal", "30", "5")[0] == 0
     return next((rooms / "cache").glob("*/map.cdtmap")).parent
 
 

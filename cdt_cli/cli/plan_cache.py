@@ -294,9 +294,10 @@ def fill(
         if m is None:
             _say(progress, f"building the map of {Path(source).name} (not in the cache)")
             m = api.build_map(source, progress=progress, **options)
-        if m.file != str(entry.map_file) and not with_init:
-            _save_map(m, entry, source, options)
         if not with_init:
+            m._free_start(start, snap)  # a start that is not free fails here, like SetInit
+            if m.file != str(entry.map_file):
+                _save_map(m, entry, source, options)
             return
         _say(progress, f"SetInit for start ({start[0]:g}, {start[1]:g}) (not in the cache)")
         init = m.set_init(start, snap=snap)
