@@ -36,6 +36,21 @@ from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
 from cdt_cli.planning.result import GoalResult
 
 
+@dataclass
+class Paths:
+    """``Map.paths``'s answers, one entry per pair, as arrays (map frame)."""
+
+    length: np.ndarray  # (N,) inf where not answered
+    status: np.ndarray  # (N,) int8: 0 found, 1 unreachable, 2 start not free, 3 goal not free
+    reachable: np.ndarray  # (N,) bool
+    path_ptr: np.ndarray  # (N + 1,) pair i's waypoints are path_xy[path_ptr[i]:path_ptr[i + 1]]
+    path_xy: np.ndarray  # (M, 2)
+
+    def path(self, i: int) -> np.ndarray | None:
+        """Pair i's waypoints (None when it has no path)."""
+        return self.path_xy[self.path_ptr[i] : self.path_ptr[i + 1]] if self.reachable[i] else None
+
+
 def _map_id(topo: Topology) -> str:
     h = hashlib.sha256()
     for name, a in sorted(topo.arrays().items()):
@@ -56,9 +71,10 @@ class Map:
     topology: Topology
     frame: Frame  # local frame -> the map's frame
     meta: dict = field(default_factory=dict)
-    path: str | None = None
+    file: str | None = None  # the .cdtmap it was saved to or loaded from
     _locator: Locator | None = None
     _graph: object | None = None
+    _p2p: object | None = None
 
     def __getstate__(self) -> dict:
         """What another process (a Dask worker) needs: topology, frame, meta and the point
@@ -151,7 +167,7 @@ class Map:
             meta=meta,
             locator_arrays=self.locator.arrays(),
         )
-        self.path = str(path)
+        self.file = str(path)
 
     def locate(self, points) -> np.ndarray:
         """Cell of each map-frame point (-1: in an obstacle or outside the map)."""
@@ -202,6 +218,128 @@ class Map:
                 f"y in [{ymin:.12g}, {ymax:.12g}])"
             )
         return "inside an obstacle"
+
+    def _checked_goals(self, goals, snap: bool):
+        """(points, as given, local points, {row: error}) of (N, 2) goals: a goal outside the
+        free space is snapped (``snap``) or named with why it is not answered."""
+        pts = _points(goals)
+        given = pts.copy()
+        cells = self.locate(pts)
+        local = self.to_local(pts)
+        errors: dict[int, str] = {}
+        for i in np.flatnonzero(cells < 0).tolist():
+            why = self.describe_point((float(pts[i, 0]), float(pts[i, 1])))
+            if why is None:
+                continue
+            if snap and why != "not a finite point":
+                pts[i] = self.snap((float(pts[i, 0]), float(pts[i, 1])))
+                local[i] = self.to_local(pts[i])
+            else:
+                errors[i] = f"goal {point_text(pts[i])} is {why}"
+        return pts, given, local, errors
+
+    @property
+    def point_to_point(self):
+        """The point-to-point search's workspace on this map (planning/point_to_point.py)."""
+        if self._p2p is None:
+            from cdt_cli.planning.point_to_point import PointToPoint
+            from cdt_cli.planning.setinit import CellGraph
+
+            if self._graph is None:
+                self._graph = CellGraph.build(self.topology)
+            self._p2p = PointToPoint(self.topology, self._graph, self.locator)
+        return self._p2p
+
+    def _free_start(self, start, snap: bool) -> tuple[tuple[float, float], list | None]:
+        """The start (snapped when asked), and where it was given when snapping moved it."""
+        start = _point(start, "start")
+        why = self.describe_point(start)
+        if why is None:
+            return start, None
+        if not snap or why == "not a finite point":
+            raise CdtError(f"start {point_text(start)} is {why}")
+        return self.snap(start), list(start)
+
+    def path(self, start, goal, *, snap: bool = False) -> GoalResult:
+        """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
+        SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
+        from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, START_NOT_FREE
+
+        if snap:
+            return self.path_results(start, [_point(goal, "goal")], snap=snap)[0]
+        start, goal = _point(start, "start"), _point(goal, "goal")
+        a = self.point_to_point.query(self.point_to_local(*start), self.point_to_local(*goal))
+        if a.status == START_NOT_FREE:
+            self._free_start(start, False)  # raises, saying why
+        if a.status == GOAL_NOT_FREE:
+            why = self.describe_point(goal)
+            return GoalResult(goal, False, math.inf, None, f"goal {point_text(goal)} is {why}")
+        if a.status != FOUND:
+            return GoalResult(goal, False, math.inf, None)
+        path = _user_path(self, goal, a.path)
+        return GoalResult(goal, True, a.length * self.unit, path, None, None, a.path)
+
+    def path_results(self, start, goals, *, snap: bool = False) -> list[GoalResult]:
+        """``path`` from one start to each of (N, 2) goals, as ``Init.get_goals`` answers."""
+        start, _ = self._free_start(start, snap)
+        pts = _points(goals)
+        return self.pair_results(np.repeat([start], len(pts), axis=0), pts, snap=snap)
+
+    def pair_results(self, starts, goals, *, snap: bool = False) -> list[GoalResult]:
+        """``path`` for each pair (starts[i], goals[i]) of (N, 2) arrays, checked in one
+        vectorised pass; a start that is not free fails its own row (``error`` says why)."""
+        from cdt_cli.planning.point_to_point import FOUND
+
+        s_user = _points(starts)
+        s_local = self.to_local(s_user).tolist()
+        s_free = self.locate(s_user) >= 0
+        pts, given, local, errors = self._checked_goals(goals, snap)
+        g_local = local.tolist()
+        p2p, out = self.point_to_point, []
+        for i in range(len(pts)):
+            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
+            if not s_free[i]:
+                sx, sy = float(s_user[i, 0]), float(s_user[i, 1])
+                why = self.describe_point((sx, sy))
+                if why is not None:
+                    error = f"start {point_text((sx, sy))} is {why}"
+                    out.append(GoalResult(goal, False, math.inf, None, error))
+                    continue
+            if i in errors:
+                out.append(GoalResult(goal, False, math.inf, None, errors[i]))
+                continue
+            a = p2p.query(s_local[i], g_local[i])
+            if a.status != FOUND:
+                out.append(GoalResult(goal, False, math.inf, None, None, moved))
+                continue
+            path = _user_path(self, goal, a.path)
+            out.append(GoalResult(goal, True, a.length * self.unit, path, None, moved, a.path))
+        return out
+
+    def paths(self, starts, goals) -> Paths:
+        """Point-to-point for every pair (starts[i], goals[i]): (N, 2) arrays in, a ``Paths``
+        of arrays out (lengths, status, and every path in one CSR array)."""
+        from cdt_cli.planning.point_to_point import FOUND
+
+        s = self.to_local(_points(starts))
+        g = self.to_local(_points(goals))
+        if len(s) != len(g):
+            raise CdtError(f"{len(s)} starts but {len(g)} goals: paths need one of each")
+        p2p = self.point_to_point
+        status = np.empty(len(s), dtype=np.int8)
+        length = np.full(len(s), np.inf)
+        counts = np.zeros(len(s) + 1, dtype=np.int64)
+        parts = []
+        user_goals = _points(goals)
+        for i, (a, b) in enumerate(zip(s.tolist(), g.tolist(), strict=True)):
+            ans = p2p.query(a, b)
+            status[i] = ans.status
+            if ans.status == FOUND:
+                length[i] = ans.length * self.unit
+                parts.append(_user_path(self, user_goals[i], ans.path))
+                counts[i + 1] = len(parts[-1])
+        xy = np.concatenate(parts) if parts else np.empty((0, 2))
+        return Paths(length, status, status == FOUND, np.cumsum(counts), xy)
 
     def set_init(self, start, *, snap: bool = False, max_pieces: int = DEFAULT_MAX_PIECES) -> Init:
         """SetInit: exact encoding sets of every cutline for ``start``.
@@ -305,12 +443,22 @@ class Map:
 
         return map_shortest_in_class(self, _point(start, "start"), _point(goal, "goal"), encoding)
 
-    def pairs(self, starts, goals, *, jobs: int | None = None, scheduler: str | None = None):
-        """Answer (starts[i], goals[i]) for every i: one SetInit per distinct start, in
-        parallel over ``jobs`` processes (default: every core) or a Dask ``scheduler``."""
+    def pairs(
+        self,
+        starts,
+        goals,
+        *,
+        jobs: int | None = None,
+        scheduler: str | None = None,
+        method: str = "auto",
+    ):
+        """Answer (starts[i], goals[i]) for every i, grouped by start: point-to-point searches
+        for a start with few goals, one SetInit for one with many (``method`` "auto"; or
+        "setinit", "p2p"), in parallel over ``jobs`` processes (default: every core) or a Dask
+        ``scheduler``."""
         from cdt_cli.planning.pairs import pairs
 
-        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler)
+        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler, method=method)
 
 
 @dataclass(eq=False)
@@ -439,9 +587,9 @@ class Init:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the .cdtinit file atomically; it refers to the map file by path and id."""
-        if self.map.path is None:
+        if self.map.file is None:
             raise CdtError("save the map first: an init file refers to its map file")
-        map_abs = Path(self.map.path).resolve()
+        map_abs = Path(self.map.file).resolve()
         try:
             rel = os.path.relpath(map_abs, Path(path).resolve().parent)
         except ValueError:
@@ -496,12 +644,7 @@ class Init:
         return trace_path(local_goal, via, root, self.candidates.table[row], *self._chain())
 
     def _user_path(self, goal, local: np.ndarray) -> np.ndarray:
-        """A local path in the map's frame, ending at the goal as given (not at its round trip
-        through the local frame)."""
-        path = self.map.to_user(local)
-        if path is not local:  # an identity frame shares the local path, which ends at the goal
-            path[-1] = goal
-        return path
+        return _user_path(self.map, goal, local)
 
     def encoding(self, result: GoalResult) -> list[int]:
         """The CDT encoding (cell sequence) of an answered goal's path; [] when unreachable."""
@@ -513,28 +656,12 @@ class Init:
 
     def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
         """GetGoal for many goals at once (vectorised), with paths."""
-        pts = _points(goals)
-        given = pts.copy()
-        cells = self.map.locate(pts)
-        local = self.map.to_local(pts)
-        errors: dict[int, str] = {}
-        for i in np.flatnonzero(cells < 0).tolist():
-            why = self.map.describe_point((float(pts[i, 0]), float(pts[i, 1])))
-            if why is None:
-                continue
-            if snap and why != "not a finite point":
-                pts[i] = self.map.snap((float(pts[i, 0]), float(pts[i, 1])))
-                local[i] = self.map.to_local(pts[i])
-            else:
-                errors[i] = f"goal {point_text(pts[i])} is {why}"
+        pts, given, local, errors = self.map._checked_goals(goals, snap)
         length, row, via = self._answer(local)
         length *= self.map.unit
         out = []
         for i in range(len(pts)):
-            goal = (float(pts[i, 0]), float(pts[i, 1]))
-            moved = (
-                tuple(given[i].tolist()) if snap and not np.array_equal(given[i], pts[i]) else None
-            )
+            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
             if i in errors:
                 out.append(GoalResult(goal, False, math.inf, None, errors[i]))
             elif row[i] < 0:
@@ -545,6 +672,25 @@ class Init:
                 path = self._user_path(goal, local_path)
                 out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
         return out
+
+    def get_goals_arrays(self, goals) -> tuple[np.ndarray, np.ndarray]:
+        """(lengths, reachable) of (N, 2) goals as arrays, no paths: one compiled call."""
+        length = self._answer(self.map.to_local(_points(goals)))[0] * self.map.unit
+        return length, np.isfinite(length)
+
+
+def _moved(given: np.ndarray, pt: np.ndarray, snap: bool) -> tuple[float, float] | None:
+    """The goal as given, when snapping moved it."""
+    return tuple(given.tolist()) if snap and not np.array_equal(given, pt) else None
+
+
+def _user_path(m: Map, goal, local: np.ndarray) -> np.ndarray:
+    """A local path in the map's frame, ending at the goal as given (not at its round trip
+    through the local frame)."""
+    path = m.to_user(local)
+    if path is not local:  # an identity frame shares the local path, which ends at the goal
+        path[-1] = goal
+    return path
 
 
 def _is_point(p) -> bool:
@@ -679,7 +825,7 @@ def load_map(path: str | os.PathLike) -> Map:
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
     locator = Locator.from_arrays(stored, topo) if stored is not None else None
-    return Map(topology=topo, frame=frame, meta=meta, path=str(path), _locator=locator)
+    return Map(topology=topo, frame=frame, meta=meta, file=str(path), _locator=locator)
 
 
 def load_init(path: str | os.PathLike, *, map_path: str | os.PathLike | None = None) -> Init:

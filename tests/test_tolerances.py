@@ -61,3 +61,10 @@ def test_every_tolerance_is_named_positive_and_documented() -> None:
     for name, value in tolerances.ALL.items():
         assert isinstance(value, float) and 0.0 < value < SMALL, name
         assert f"`{name}`" in doc, f"{name} is not listed in docs/conventions.md"
+
+
+def test_the_kernels_inlined_clamp_is_the_named_one():
+    """``_getgoal.pxd`` inlines CLAMP as a C constant: it must be 1 + CLAMP_PENALTY."""
+    from cdt_cli.planning._getgoal import CLAMP_FACTOR
+
+    assert CLAMP_FACTOR == 1.0 + tolerances.CLAMP_PENALTY

@@ -78,13 +78,13 @@ def map_files(m) -> tuple[Path, ...]:
     """The files behind a loaded map, for ``output_path``'s ``inputs``: its .cdtmap and the
     source it was built from (the path it records, as given and beside the map), so that no
     output replaces the map an init records or the image that map was made of."""
-    files = [Path(m.path)] if m.path else []
+    files = [Path(m.file)] if m.file else []
     source = m.meta.get("source")
     recorded = source.get("path") if isinstance(source, dict) else None
     if isinstance(recorded, str) and recorded:
         files.append(Path(recorded))
-        if m.path:
-            files.append(Path(m.path).parent / recorded)
+        if m.file:
+            files.append(Path(m.file).parent / recorded)
     return tuple(files)
 
 

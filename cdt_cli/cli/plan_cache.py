@@ -358,10 +358,12 @@ def fill(
     *,
     snap: bool = False,
     progress: Stages | None = None,
+    with_init: bool = True,
 ) -> None:
     """Make ``entry`` hold a valid map and init: reuse what verifies, build what is missing,
     damaged or mismatched (replaced, never trusted). Only what was verified or built is left
-    in the entry; if building fails, a folder this call created is removed again."""
+    in the entry; if building fails, a folder this call created is removed again. Without
+    ``with_init`` only the map is made (a goal answered point to point needs no SetInit)."""
     from cdt_cli import api
 
     problems: list[str] = []
@@ -386,17 +388,19 @@ def fill(
         if m is None:
             _say(progress, f"building the map of {Path(source).name} (not in the cache)")
             m = api.build_map(source, progress=progress, **options)
+        if not with_init:
+            m._free_start(start, snap)  # a start that is not free fails here, like SetInit
+            if m.file != str(entry.map_file):
+                _save_map(m, entry, source, options)
+            return
         _say(progress, f"SetInit for start {point_text(start)} (not in the cache)")
         _stage(progress, "SetInit")
         init = m.set_init(start, snap=snap)
         if "snapped_from" in init.stats:
             _say(progress, f"start is not free; snapped to {point_text(init.start)}")
         _stage(progress, "writing the cache entry")
-        if m.path != str(entry.map_file):
-            m.save(entry.map_file)
-            _private(entry.map_file)
-            about = {"input": str(Path(source).resolve()), "options": dict(options)}
-            _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": version()})
+        if m.file != str(entry.map_file):
+            _save_map(m, entry, source, options)
         init.save(entry.init_file)
         _private(entry.init_file)
         _write_json(entry.init_file.with_suffix(".json"), {"start": list(init.start), "snap": snap})
@@ -404,6 +408,13 @@ def fill(
         if created:
             _remove_entry(entry.root, entry.map_key)
         raise
+
+
+def _save_map(m, entry: Entry, source, options: Mapping[str, object]) -> None:
+    m.save(entry.map_file)
+    _private(entry.map_file)
+    about = {"input": str(Path(source).resolve()), "options": dict(options)}
+    _write_json(entry.map_file.with_suffix(".json"), {**about, "cdt": version()})
 
 
 def _cached_map(entry: Entry, options: Mapping[str, object], problems: list[str]):

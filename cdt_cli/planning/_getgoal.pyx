@@ -10,19 +10,16 @@ from libc.math cimport INFINITY, NAN, isfinite, sqrt
 from cpython.exc cimport PyErr_CheckSignals
 
 from cdt_cli.errors import CdtError
-from cdt_cli.geometry import tolerances as _tol
+from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
 cdef enum:
     SIGNAL_EVERY = 4096
 
-# A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
-# this much longer (relative), so that among candidates tied to rounding the one whose straight
-# segment crosses its J wins: a bend at an interval's end that only rounding separates from a
-# straight path (a ray grazing an occluding corner, two pieces meeting where the ray crosses)
-# would put the returned path a rounding error off the true one.
-cdef double CLAMP = 1.0 + _tol.CLAMP_PENALTY
+#: ``CLAMP`` (``_getgoal.pxd``) for Python, where tests check it against
+#: ``geometry.tolerances.CLAMP_PENALTY``.
+CLAMP_FACTOR = CLAMP
 
 
 cdef class Planner(Cells):
@@ -44,8 +41,7 @@ cdef class Planner(Cells):
         A candidate whose lower bound g + |r - x| cannot beat ``key`` is skipped; one entering
         at an end of J is ranked CLAMP behind (``key`` = length x penalty)."""
         cdef Py_ssize_t k
-        cdef double ux, uy, xa, ya, sx, kk, rax, ray, wx, wy, den, t, px, py, pen
-        cdef double ex, ey, fx, fy, v, straight
+        cdef double ux, uy, px, py, pen, v, straight
         cdef const double* c
         for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
             c = &self.c[k, 0]  # a pointer, not a memoryview: no reference counting per call
@@ -54,38 +50,7 @@ cdef class Planner(Cells):
             straight = c[2] + sqrt(ux * ux + uy * uy)
             if straight >= key[0]:
                 continue
-            xa = x - c[3]
-            ya = y - c[4]
-            sx = c[7] * ya - c[8] * xa
-            kk = 2.0 * sx * c[9] if c[10] * sx > 0 else 0.0
-            rax = c[0] - c[3]
-            ray = c[1] - c[4]
-            wx = xa + kk * c[8] - rax
-            wy = ya - kk * c[7] - ray
-            den = c[7] * wy - c[8] * wx
-            if den != 0.0:
-                t = (rax * wy - ray * wx) / den
-            else:
-                t = (xa * c[7] + ya * c[8]) * c[9]
-            if 0.0 < t < 1.0:
-                px = c[3] + t * c[7]
-                py = c[4] + t * c[8]
-                pen = 1.0
-            elif t <= 0.0:
-                px, py, pen = c[3], c[4], CLAMP
-            else:
-                px, py, pen = c[5], c[6], CLAMP
-            if pen == 1.0 and kk == 0.0:
-                # straight from the root through J: g + |r - x|, which does not depend on
-                # where J was cut (so several sources give the minimum of single ones, bit
-                # for bit) and is the traced path's own length (g sums its segments alike)
-                v = straight
-            else:
-                ex = px - c[0]
-                ey = py - c[1]
-                fx = x - px
-                fy = y - py
-                v = c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
+            v = closed_form(c, x, y, &px, &py, &pen)
             if v * pen < key[0]:
                 key[0] = v * pen
                 length[0] = v
@@ -133,15 +98,34 @@ cdef class Planner(Cells):
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
 
 
+def kernel_rows(const double[:, ::1] table):
+    """(M, 11) rows for the closed form from (M, 7) candidate rows (rx, ry, g, ax, ay, bx, by),
+    by ``fill_row``: the one formula the point-to-point search uses too."""
+    import numpy as np
+
+    out = np.empty((table.shape[0], 11))
+    cdef double[:, ::1] o = out
+    cdef Py_ssize_t k
+    for k in range(table.shape[0]):
+        fill_row(
+            &o[k, 0], table[k, 0], table[k, 1], table[k, 2], table[k, 3], table[k, 4],
+            table[k, 5], table[k, 6],
+        )
+    return out
+
+
 def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):
     """The waypoints start -> ... -> ``root`` (following ``parent``), then the points of
     ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path).
 
-    The walk is bounded by the number of roots: links that do not end (a cycle, which
-    ``io/cdtinit.py`` refuses at load) are a CdtError, never an endless loop."""
+    A waypoint exactly on the segment between its neighbours (the exact orientation test says
+    collinear, and it lies between them) is dropped: which of several corners along one wall
+    line a root chain passes through is a tie that rounding decides, and the path is the same
+    without them, so SetInit and the point-to-point search give the same waypoints.
+    """
     import numpy as np
 
-    cdef Py_ssize_t n = 0, r = root, i
+    cdef Py_ssize_t n = 0, r = root, i, k
     while r >= 0:
         n += 1
         if n > parent.shape[0]:
@@ -155,4 +139,23 @@ def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t ro
         r = parent[r]
     for i in range(len(tail)):
         o[n + i, 0], o[n + i, 1] = tail[i][0], tail[i][1]
-    return out
+    k = 1
+    for i in range(1, o.shape[0] - 1):
+        if not on_segment(o[k - 1, 0], o[k - 1, 1], o[i, 0], o[i, 1], o[i + 1, 0], o[i + 1, 1]):
+            o[k, 0], o[k, 1] = o[i, 0], o[i, 1]
+            k += 1
+    if o.shape[0] > 1:
+        o[k, 0], o[k, 1] = o[o.shape[0] - 1, 0], o[o.shape[0] - 1, 1]
+        k += 1
+    return out[:k].copy() if k < o.shape[0] else out
+
+
+cdef bint on_segment(
+    double ax, double ay, double px, double py, double bx, double by
+) noexcept:
+    """Whether p lies on the closed segment a-b (exactly), a and b distinct."""
+    if ax == bx and ay == by:
+        return False
+    if orient(ax, ay, bx, by, px, py) != 0:
+        return False
+    return min(ax, bx) <= px <= max(ax, bx) and min(ay, by) <= py <= max(ay, by)

@@ -1,7 +1,7 @@
 """SetInit's propagation: a Dijkstra over roots whose settling sends windows through the cells
 (see cdt_cli/planning/setinit.py for the method, cdt_cli/planning/_envelope.pyx for the envelopes it fills).
 
-The root heap and the window stack are arrays grown here by doubling; the heap is the binary
+The window stack is an array grown here by doubling; the root heap (``_heap.pyx``) is the binary
 heap of Python's heapq, entries (g, root) ordered as tuples, so roots settle in the same order.
 """
 
@@ -11,13 +11,9 @@ from libc.math cimport INFINITY, fabs, hypot, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
+from cdt_cli.planning._heap cimport Heap
 
-
-cdef inline bint before(double ka, long long ia, double kb, long long ib) noexcept nogil:
-    """(ka, ia) < (kb, ib) as tuples."""
-    if ka != kb:
-        return ka < kb
-    return ia < ib
+from cdt_cli.planning._heap import doubled
 
 
 cdef class Roots:
@@ -26,75 +22,12 @@ cdef class Roots:
     cdef double[::1] g
     cdef long long[::1] parent
     cdef unsigned char[::1] done
-    cdef double[::1] key
-    cdef long long[::1] ids
-    cdef Py_ssize_t size
+    cdef Heap heap
 
     def __init__(self, const double[:, ::1] xy, double[::1] g, long long[::1] parent):
         self.xy, self.g, self.parent = xy, g, parent
         self.done = np.zeros(len(g), dtype=np.uint8)
-        self.key = np.empty(max(16, len(g)))
-        self.ids = np.empty(max(16, len(g)), dtype=np.int64)
-        self.size = 0
-
-    cdef int push(self, double k, long long v) except -1 nogil:
-        """heapq.heappush: append, then sift the new entry up."""
-        if self.size == self.key.shape[0]:
-            with gil:
-                self._grow()
-        self.size += 1
-        self.rise(self.size - 1, k, v)
-        return 0
-
-    cdef void rise(self, Py_ssize_t pos, double k, long long v) noexcept nogil:
-        """heapq's _siftdown: place entry (k, v), free slot ``pos``, on its way to the top."""
-        cdef Py_ssize_t parentpos
-        while pos > 0:
-            parentpos = (pos - 1) >> 1
-            if before(k, v, self.key[parentpos], self.ids[parentpos]):
-                self.key[pos] = self.key[parentpos]
-                self.ids[pos] = self.ids[parentpos]
-                pos = parentpos
-                continue
-            break
-        self.key[pos] = k
-        self.ids[pos] = v
-
-    cdef void pop(self, double* k, long long* v) noexcept nogil:
-        """heapq.heappop (the heap is not empty): the last entry replaces the top and sifts
-        down to a leaf, then up."""
-        cdef double lastk
-        cdef long long lastv
-        cdef Py_ssize_t pos = 0, childpos, rightpos, endpos
-        self.size -= 1
-        lastk = self.key[self.size]
-        lastv = self.ids[self.size]
-        if self.size == 0:
-            k[0], v[0] = lastk, lastv
-            return
-        k[0], v[0] = self.key[0], self.ids[0]
-        endpos = self.size
-        childpos = 1
-        while childpos < endpos:
-            rightpos = childpos + 1
-            if rightpos < endpos and not before(
-                self.key[childpos], self.ids[childpos], self.key[rightpos], self.ids[rightpos]
-            ):
-                childpos = rightpos
-            self.key[pos] = self.key[childpos]
-            self.ids[pos] = self.ids[childpos]
-            pos = childpos
-            childpos = 2 * pos + 1
-        self.rise(pos, lastk, lastv)
-
-    cdef int _grow(self) except -1:
-        n = self.key.shape[0]
-        key = np.empty(2 * n)
-        ids = np.empty(2 * n, dtype=np.int64)
-        key[:n] = self.key
-        ids[:n] = self.ids
-        self.key, self.ids = key, ids
-        return 0
+        self.heap = Heap(len(g))
 
     cdef int relax(self, long long v, long long r, double d) except -1 nogil:
         """Offer corner v the distance d + |r - v| through root r (a segment's length is
@@ -104,7 +37,7 @@ cdef class Roots:
         if nd < self.g[v] and not self.done[v]:
             self.g[v] = nd
             self.parent[v] = r
-            self.push(nd, v)
+            self.heap.push(nd, v)
         return 0
 
 
@@ -136,45 +69,8 @@ cdef class Windows:
         return 0
 
     cdef int _grow(self) except -1:
-        n = self.i.shape[0]
-        i2 = np.empty((2 * n, 2), dtype=np.int64)
-        f2 = np.empty((2 * n, 4))
-        i2[:n] = self.i
-        f2[:n] = self.f
-        self.i, self.f = i2, f2
+        self.i, self.f = doubled(self.i), doubled(self.f)
         return 0
-
-
-cdef bint clip(
-    const double* line, double rx, double ry, double e0x, double e0y, double e1x, double e1y,
-    double sg, double* out,
-) noexcept nogil:
-    """Part [u0, u1] of cutline ``line`` inside the cone from (rx, ry) between rays e0, e1."""
-    cdef double u0 = 0.0, u1 = 1.0
-    cdef double qx = line[0] - rx, qy = line[1] - ry
-    cdef double ex = qx + line[2], ey = qy + line[3]
-    cdef double f[4]
-    cdef double f0, f1
-    cdef int j
-    # f(u) = sg * cross(e0, X(u) - R) >= 0 and sg * cross(X(u) - R, e1) >= 0, linear in u
-    f[0] = sg * (e0x * qy - e0y * qx)
-    f[1] = sg * (e0x * ey - e0y * ex)
-    f[2] = sg * (qx * e1y - qy * e1x)
-    f[3] = sg * (ex * e1y - ey * e1x)
-    for j in range(2):
-        f0 = f[2 * j]
-        f1 = f[2 * j + 1]
-        if f0 < 0.0 and f1 < 0.0:
-            return False
-        if f0 < 0.0:
-            u0 = nb_max(u0, f0 / (f0 - f1))
-        elif f1 < 0.0:
-            u1 = nb_min(u1, f0 / (f0 - f1))
-    if u1 <= u0:
-        return False
-    out[0] = u0
-    out[1] = u1
-    return True
 
 
 def propagate(
@@ -213,20 +109,17 @@ def propagate(
     cdef Windows stack = Windows()
     cdef const long long* fan
     cdef const double* line
-    cdef const double* l2
     cdef double ab[2]
     cdef double pq[2]
-    cdef double d, rx, ry, lo, hi, plo, phi, u0, u1, w0, w1, width, scale, sg
-    cdef double ex0, ey0, ex1, ey1, px0, py0, px1, py1, qx0, qy0, qx1, qy1
-    cdef int side
+    cdef double d, rx, ry, lo, hi, plo, phi, u0, u1
+    cdef Cone cone
     cdef long long r, v, c, c2, cell, other
     cdef Py_ssize_t nwon, w, k, j, f, sp, f0, f1
-    cdef bint inside
     for j in range(n_starts):
-        roots.push(0.0, n + j)
+        roots.heap.push(0.0, n + j)
     with nogil:
-        while roots.size > 0:
-            roots.pop(&d, &r)
+        while roots.heap.size > 0:
+            roots.heap.pop(&d, &r)
             if roots.done[r] or d > roots.g[r]:
                 continue
             roots.done[r] = True
@@ -251,11 +144,7 @@ def propagate(
                 cell = fan[f]
                 for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
                     other = edge_other[k]
-                    inside = False
-                    for j in range(f0, f1):
-                        if fan[j] == other:
-                            inside = True
-                    if inside:
+                    if in_fan(fan, f0, f1, other):
                         continue
                     stack.push(edge_cut[k], other, 0.0, 1.0, 0.0, 1.0)
             while stack.size > 0:
@@ -276,54 +165,23 @@ def propagate(
                 pool.replace(c, r, nwon)
                 if pool.live > max_pieces:
                     stack.size = 0
-                    roots.size = 0
+                    roots.heap.size = 0
                     break
                 for w in range(nwon):
                     u0 = pool.won[w, 0]
                     u1 = pool.won[w, 1]
-                    w0 = nb_max(plo, u0 - margin)
-                    w1 = nb_min(phi, u1 + margin)
-                    # exact and widened cone edges (points on the cutline, relative to the root)
-                    ex0 = line[0] + u0 * line[2] - rx
-                    ey0 = line[1] + u0 * line[3] - ry
-                    ex1 = line[0] + u1 * line[2] - rx
-                    ey1 = line[1] + u1 * line[3] - ry
-                    px0 = line[0] + w0 * line[2] - rx
-                    py0 = line[1] + w0 * line[3] - ry
-                    px1 = line[0] + w1 * line[2] - rx
-                    py1 = line[1] + w1 * line[3] - ry
-                    width = px0 * py1 - py0 * px1
-                    scale = hypot(px0, py0) * hypot(px1, py1)
-                    if fabs(width) <= min_width * scale:
+                    if not cone_of(line, rx, ry, u0, u1, plo, phi, margin, min_width, &cone):
                         continue
-                    sg = 1.0 if width > 0 else -1.0
-                    # a reflex corner of the cell is reached from r when it lies in the closed
-                    # cone from r through the window's ends (the cutline's own corners where
-                    # the window reaches them), decided exactly: a sliver's tip a hair outside
-                    # the cone is not (it is reached around the sliver, as a root of its own)
-                    qx0 = line[0] if u0 == 0.0 else ex0 + rx
-                    qy0 = line[1] if u0 == 0.0 else ey0 + ry
-                    qx1 = line[5] if u1 == 1.0 else ex1 + rx
-                    qy1 = line[6] if u1 == 1.0 else ey1 + ry
-                    side = orient(rx, ry, qx0, qy0, qx1, qy1)
                     for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
                         v = reflex_ids[k]
-                        if (
-                            side != 0
-                            and side * orient(rx, ry, qx0, qy0, xy[v, 0], xy[v, 1]) >= 0
-                            and side * orient(rx, ry, qx1, qy1, xy[v, 0], xy[v, 1]) <= 0
-                        ):
+                        if in_cone(&cone, xy[v, 0], xy[v, 1]):
                             roots.relax(v, r, d)
                     for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
                         c2 = edge_cut[k]
                         if c2 == c:
                             continue
-                        l2 = &lines[c2, 0]
-                        if not clip(l2, rx, ry, ex0, ey0, ex1, ey1, sg, ab):
+                        if not project(&lines[c2, 0], rx, ry, &cone, ab, pq):
                             continue
-                        if not clip(l2, rx, ry, px0, py0, px1, py1, sg, pq):
-                            pq[0] = ab[0]
-                            pq[1] = ab[1]
                         stack.push(c2, edge_other[k], ab[0], ab[1], pq[0], pq[1])
     if pool.live > max_pieces:
         return None
