@@ -29,22 +29,21 @@ def path(
     *,
     goals: dict,
 ) -> None:
-    answer(map_file, start, goals)
+    answer(map_file, start, goals)  # the point option parsed it (cli.params.PointOption)
 
 
-def answer(map_file: Path, start, goals: dict) -> None:
-    """The search from ``start`` (the --start option's value) to every goal given
-    (GOAL_OPTIONS' values), written as get-goal writes."""
+def answer(map_file: Path, start: tuple[float, float], goals: dict) -> None:
+    """The search from ``start`` to every goal given (GOAL_OPTIONS' values), written as
+    get-goal writes (``cdt plan`` calls it with its own parsed start)."""
     from cdt_cli.api import load_map
-    from cdt_cli.cli.options import parse_point
 
     get_goal.check_goals(goals)
     m = load_map(map_file)
-    origin, _ = m._free_start(parse_point(start, "--start"), goals["snap"])
+    origin, _ = m._free_start(start, goals["snap"])
 
     def annotate(r, d: dict) -> None:
         if goals["encoding"] and r.local_path is not None:
-            from cdt_cli.planning.getgoal import cell_sequence
+            from cdt_cli.planning.homotopy import cell_sequence
 
             d["encoding"] = cell_sequence(m.topology, m.locator, r.local_path)
 

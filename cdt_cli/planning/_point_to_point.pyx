@@ -179,8 +179,10 @@ cdef class Search(Cells):
             self.best = k
 
     cdef int relax(self, long long v, long long r, double d) except -1 nogil:
-        """Offer corner v the distance d + |r - v| through root r."""
-        cdef double nd = d + hypot(self.xy[v, 0] - self.xy[r, 0], self.xy[v, 1] - self.xy[r, 1])
+        """Offer corner v the distance d + |r - v| through root r (the segment length as
+        SetInit's relax computes it, so both give the same g bit for bit)."""
+        cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
+        cdef double nd = d + sqrt(dx * dx + dy * dy)
         cdef double k
         cdef int q
         self.relaxed += 1
@@ -526,7 +528,7 @@ cdef class Search(Cells):
         cdef Py_ssize_t k
         ux = self.gx - self.xy[q, 0]
         uy = self.gy - self.xy[q, 1]
-        if self.g[q] + hypot(ux, uy) >= key[0]:
+        if self.g[q] + sqrt(ux * ux + uy * uy) >= key[0]:  # as Planner.best_in_cell bounds
             return
         fill_row(c, self.xy[q, 0], self.xy[q, 1], self.g[q], ax, ay, bx, by)
         v = closed_form(c, self.gx, self.gy, &qx, &qy, &pen)
