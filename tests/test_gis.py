@@ -4,12 +4,16 @@ metres, a ``crs`` member, ``--crs``), GeoTIFF tags read back with tifffile, nort
 from __future__ import annotations
 
 import json
+import tempfile
+from pathlib import Path
 
 import cv2
+import hypothesis.strategies as st
 import numpy as np
 import pytest
 import tifffile
 from cli_run import run_cli
+from hypothesis import given, settings
 
 import cdt_cli
 
@@ -409,3 +413,29 @@ def test_plan_caches_a_lonlat_map(tmp_path):
     assert "not in the cache" not in again[2] and "from the cache" in again[2]
     length = json.loads(first[1])[0]["length"]
     assert 900 < length < 1300  # metres, not degrees
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    lon=st.floats(-179.0, 178.0),
+    lat=st.floats(-85.0, 84.0),
+    side=st.sampled_from([0.001, 0.01, 0.1, 0.5]),
+    t=st.lists(st.floats(0.02, 0.98), min_size=4, max_size=4),
+)
+def test_open_lonlat_maps_anywhere_give_geodesic_lengths(lon, lat, side, t):
+    """A box without obstacles anywhere on the globe (not across the antimeridian or a pole):
+    the straight answer's length is the WGS84 geodesic's within 0.1 % and within the map's
+    recorded distortion."""
+    from pyproj import Geod
+
+    with tempfile.TemporaryDirectory() as d:  # hypothesis runs many examples per fixture
+        src = _write_map(Path(d) / "box.geojson", _ring(lon, lat, lon + side, lat + side), [])
+        m = cdt_cli.build_map(src, crs="lonlat")
+    distortion = m.crs.distortion
+    assert distortion < 1e-4
+    a = (lon + t[0] * side, lat + t[1] * side)
+    b = (lon + t[2] * side, lat + t[3] * side)
+    res = m.set_init(a).get_goal(b)
+    want = Geod(ellps="WGS84").inv(*a, *b)[2]
+    assert res.reachable and len(res.path) == 2
+    assert res.length == pytest.approx(want, rel=min(1e-3, distortion + 1e-9))
