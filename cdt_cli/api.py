@@ -25,7 +25,7 @@ from cdt_cli.budget import DEFAULT_MAX_VERTICES
 from cdt_cli.errors import CdtError, FileFormatError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.io import cdtinit
-from cdt_cli.io.cdtmap import check_map_meta, load_locator_arrays
+from cdt_cli.io.cdtmap import check_map_extent, check_map_meta, load_locator_arrays
 from cdt_cli.io.cdtmap import load_map as _load_map_file
 from cdt_cli.io.cdtmap import save_map as _save_map_file
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
@@ -88,6 +88,14 @@ class Map:
     path: str | None = None
     _locator: Locator | None = None
     _graph: object | None = None
+
+    def __getstate__(self) -> dict:
+        """What another process (a Dask worker) needs: topology, frame, meta and the point
+        location (its arrays; its compiled kernel is rebuilt on unpickling). The compiled
+        graphs of SetInit and of homotopy are caches, rebuilt there on first use."""
+        state = {**self.__dict__, "_graph": None}
+        state.pop("_homotopy_graph", None)
+        return state
 
     @property
     def locator(self) -> Locator:
@@ -291,6 +299,11 @@ class Init:
     _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
     _cand: Candidates | None = None
     _planner: Planner | None = None
+
+    def __getstate__(self) -> dict:
+        """The map and the arrays; the compiled planner is rebuilt on first use after
+        unpickling (it cannot be pickled itself)."""
+        return {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
 
     @property
     def start(self) -> tuple[float, float]:
@@ -575,6 +588,7 @@ def load_map(path: str | os.PathLike) -> Map:
     try:
         frame = Frame.from_dict(meta.get("frame", {}))
         check_map_meta(frame.origin + frame.scale, meta.get("raster_shape"))
+        check_map_extent(frame.origin, frame.scale, topo.corners)
     except CdtError as e:
         raise CdtError(f"{path}: bad frame in map file: {e}") from None
     locator = Locator.from_arrays(stored, topo) if stored is not None else None

@@ -1047,3 +1047,221 @@ def test_a_field_and_its_sidecar_are_written_as_one_unit(built, monkeypatch, whi
     else:  # the new array landed: the previous run's sidecar must not stay beside it
         assert np.load(out).shape == (80, 120) and not side.exists()
     assert not list(built.glob(".*.tmp"))
+
+
+# --- Dask for real, and bounded parallelism -----------------------------------------------
+
+
+def test_a_map_and_an_init_pickle_and_answer_the_same(built):
+    import pickle
+
+    m = api.load_map(built / "m.cdtmap")
+    init = m.set_init((5, 17))
+    goals = [(35, 35), (30, 5), (55, 20)]
+    m2, init2 = pickle.loads(pickle.dumps((m, init)))
+    assert [r.to_json() for r in init2.get_goals(goals)] == [
+        r.to_json() for r in init.get_goals(goals)
+    ]
+    assert [r.to_json() for r in m2.set_init((5, 17)).get_goals(goals)] == [
+        r.to_json() for r in init.get_goals(goals)
+    ]
+
+
+def _pairs_file(d: Path) -> Path:
+    rng = np.random.default_rng(5)
+    m = api.load_map(d / "m.cdtmap")
+    pts = rng.uniform(0, 40, (60, 2))
+    pts = pts[m.locate(pts) >= 0]
+    lines = [
+        f"{a!r},{b!r},{c!r},{e!r}"
+        for (a, b), (c, e) in zip(pts[:6].tolist() * 3, pts[6:24].tolist(), strict=True)
+    ]
+    (d / "p.txt").write_text("\n".join(lines) + "\n")
+    return d / "p.txt"
+
+
+def test_pairs_on_a_process_cluster_equal_the_serial_answer(built):
+    distributed = pytest.importorskip("distributed")
+    pairs = _pairs_file(built)
+    code, serial, err = run_cli("pairs", built / "m.cdtmap", "--pairs", pairs, "--jobs", "1")
+    assert code == 0, err
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        host="127.0.0.1",
+    ) as cluster:
+        code, out, err = run_cli(
+            "pairs", built / "m.cdtmap", "--pairs", pairs, "--scheduler", cluster.scheduler_address
+        )
+    assert code == 0, err
+    assert out == serial
+
+
+def _dask(*args: str, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "dask", *args],
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+
+
+def _stop(*procs: subprocess.Popen) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def _scheduler_address(scheduler_file: Path, proc: subprocess.Popen) -> str:
+    for _ in range(300):  # at most 30 s
+        if scheduler_file.exists():
+            try:
+                return json.loads(scheduler_file.read_text())["address"]
+            except (ValueError, KeyError):
+                pass
+        assert proc.poll() is None, "the scheduler exited"
+        time.sleep(0.1)
+    raise AssertionError("the scheduler did not start within 30 s")
+
+
+@pytest.fixture()
+def scheduler(tmp_path):
+    """A ``dask scheduler`` on 127.0.0.1 (its own process), stopped afterwards."""
+    pytest.importorskip("distributed")
+    f = tmp_path / "scheduler.json"
+    proc = _dask(
+        "scheduler",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        "0",
+        "--no-dashboard",
+        "--scheduler-file",
+        str(f),
+        cwd=tmp_path,
+    )
+    try:
+        yield _scheduler_address(f, proc), f, tmp_path
+    finally:
+        _stop(proc)
+
+
+def test_pairs_on_a_scheduler_and_worker_in_their_own_processes(built, scheduler):
+    address, f, folder = scheduler
+    worker = _dask(
+        "worker",
+        "--scheduler-file",
+        str(f),
+        "--nworkers",
+        "1",
+        "--nthreads",
+        "1",
+        "--host",
+        "127.0.0.1",
+        "--no-dashboard",
+        cwd=folder,
+    )
+    try:
+        pairs = _pairs_file(built)
+        code, serial, err = run_cli("pairs", built / "m.cdtmap", "--pairs", pairs, "--jobs", "1")
+        assert code == 0, err
+        r = run_limited(
+            ["pairs", built / "m.cdtmap", "--pairs", pairs, "--scheduler", address],
+            mem_mb=4000,
+            timeout=120,
+        )
+        assert r.returncode == 0, r.stderr
+        assert r.stdout == serial
+    finally:
+        _stop(worker)
+
+
+def test_a_scheduler_without_workers_times_out_with_exit_2(built, scheduler, monkeypatch):
+    address = scheduler[0]
+    monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "2")
+    t = time.monotonic()
+    code, _, err = run_cli(
+        "pairs", built / "m.cdtmap", "--pairs", _pairs_file(built), "--scheduler", address
+    )
+    assert "has no workers" in one_error(code, err) and time.monotonic() - t < 30
+
+
+@pytest.fixture()
+def garbage_server():
+    """A 127.0.0.1 server answering every connection with garbage, for at most 60 s."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(8)
+    srv.settimeout(0.2)
+    done = threading.Event()
+
+    def serve() -> None:
+        end = time.monotonic() + 60
+        while not done.is_set() and time.monotonic() < end:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                continue
+            with conn:
+                conn.sendall(struct.pack("<Q", 2**63) + b"\xff" * 200)
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    try:
+        yield f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+    finally:
+        done.set()
+        t.join(5)
+        srv.close()
+
+
+def test_a_server_answering_garbage_is_exit_2(built, garbage_server, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "3")
+    code, _, err = run_cli(
+        "pairs", built / "m.cdtmap", "--pairs", _pairs_file(built), "--scheduler", garbage_server
+    )
+    assert "Dask scheduler" in one_error(code, err)
+
+
+@pytest.mark.parametrize(
+    "address", ["ucx://127.0.0.1:1", "tls://127.0.0.1:1", "ws://x:1", "tcp://h:"]
+)
+def test_a_scheduler_address_other_than_tcp_is_exit_2(built, address):
+    code, _, err = run_cli(
+        "pairs", built / "m.cdtmap", "--pairs", _pairs_file(built), "--scheduler", address
+    )
+    assert "only plain TCP" in one_error(code, err)
+
+
+def test_jobs_are_capped_at_the_cores(built, monkeypatch):
+    from concurrent import futures
+
+    from cdt_cli.planning import pairs as pairs_module
+
+    seen = []
+    real = futures.ProcessPoolExecutor
+
+    def pool(max_workers=None, **kw):
+        seen.append(max_workers)
+        return real(max_workers=max_workers, **kw)
+
+    monkeypatch.setattr(futures, "ProcessPoolExecutor", pool)
+    m = api.load_map(built / "m.cdtmap")
+    rng = np.random.default_rng(2)
+    pts = rng.uniform(0, 40, (400, 2))
+    pts = pts[m.locate(pts) >= 0][:200]
+    m.pairs(pts[:100], pts[100:200], jobs=300)
+    assert seen and max(seen) <= pairs_module.default_jobs()

@@ -175,7 +175,7 @@ def test_bad_pairs_are_one_line_errors(grid):
     code, _, err = run_cli(
         "pairs", d / "g.cdtmap", "--scen", d / "g.map.scen", "--scheduler", "nonsense::"
     )
-    assert code == 2 and "cannot reach the Dask scheduler" in err and err.count("\n") == 1
+    assert code == 2 and "expected tcp://HOST:PORT" in err and err.count("\n") == 1
 
 
 def test_a_start_in_an_obstacle_fails_only_its_rows(grid):

@@ -5,7 +5,6 @@ The command-line parameters themselves are declared in cdt_cli.cli.params."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import select
 import stat
@@ -14,17 +13,16 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
+from cdt_cli.numbers import parse_float
 
 
 def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, float]:
-    """Two numbers from the command line, finite, or a CdtError naming the option."""
-    try:
-        x, y = (float(v) for v in values)
-    except (TypeError, ValueError):
+    """Two numbers from the command line or a goal, pair or scenario line (plain decimal,
+    ``cdt_cli.numbers``), finite, or a CdtError naming the option or line."""
+    if len(values) != 2:
         got = shown(" ".join(map(str, values)), 80)
-        raise CdtError(f"{what} must be two numbers X Y, got {got}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise CdtError(f"{what} must be finite, got {x} {y}")
+        raise CdtError(f"{what} must be two numbers X Y, got {got}")
+    x, y = (parse_float(str(v), what) for v in values)
     if max(abs(x), abs(y)) > MAX_MAGNITUDE:  # no map reaches there; products would overflow
         raise CdtError(f"{what} {x:g} {y:g} is beyond {MAX_MAGNITUDE:g}, outside any map")
     return x, y
@@ -118,10 +116,11 @@ def check_goals_source(source: str) -> None:
         raise CdtError(f"goals file {shown(source)}: not a regular file or a pipe")
 
 
-def goal_lines(source: str) -> Iterator[tuple[str, int, str]]:
+def goal_lines(source: str, *, comments: bool = True) -> Iterator[tuple[str, int, str]]:
     """(source, line number, text) of every goal line of a file or of stdin ("-"), comments
-    and blank lines skipped; a line longer than MAX_GOAL_LINE or not UTF-8 is an error."""
-    return iter(GoalLines(source))
+    (unless ``comments`` is False: a scenario's map name may hold '#') and blank lines
+    skipped; a line longer than MAX_GOAL_LINE or not UTF-8 is an error."""
+    return iter(GoalLines(source, comments=comments))
 
 
 class GoalLines:
@@ -133,9 +132,10 @@ class GoalLines:
     answers in batches). From a regular file ``waiting()`` is always False.
     """
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, *, comments: bool = True) -> None:
         check_goals_source(source)
         self.source = source
+        self.comments = comments
         self.pipe: _PipeReader | None = None
 
     def waiting(self) -> bool:
@@ -148,9 +148,9 @@ class GoalLines:
             fd = _fileno(sys.stdin)
             if fd is not None and not stat.S_ISREG(os.fstat(fd).st_mode):
                 self.pipe = _PipeReader(fd)
-                yield from _lines(self.pipe, "-")
+                yield from _lines(self.pipe, "-", self.comments)
                 return
-            yield from _lines(getattr(sys.stdin, "buffer", sys.stdin), "-")
+            yield from _lines(getattr(sys.stdin, "buffer", sys.stdin), "-", self.comments)
             return
         try:
             fd = os.open(self.source, os.O_RDONLY)
@@ -158,11 +158,11 @@ class GoalLines:
             raise CdtError(f"goals file {shown(self.source)}: {e.strerror or e}") from None
         if stat.S_ISREG(os.fstat(fd).st_mode):
             with open(fd, "rb") as stream:
-                yield from _lines(stream, shown(self.source))
+                yield from _lines(stream, shown(self.source), self.comments)
             return
         try:
             self.pipe = _PipeReader(fd)
-            yield from _lines(self.pipe, shown(self.source))
+            yield from _lines(self.pipe, shown(self.source), self.comments)
         finally:
             os.close(fd)
 
@@ -202,7 +202,7 @@ class _PipeReader:
         return bool(select.select([self.fd], [], [], 0)[0])
 
 
-def _lines(stream, where: str) -> Iterator[tuple[str, int, str]]:
+def _lines(stream, where: str, comments: bool) -> Iterator[tuple[str, int, str]]:
     n = 0
     while True:
         try:
@@ -222,7 +222,7 @@ def _lines(stream, where: str) -> Iterator[tuple[str, int, str]]:
                     f"{where}:{n}: not UTF-8 text (byte 0x{line[e.start]:02x} at column "
                     f"{e.start + 1})"
                 ) from None
-        text = line.split("#", 1)[0].strip()
+        text = (line.split("#", 1)[0] if comments else line).strip()
         if text:
             yield where, n, text
 

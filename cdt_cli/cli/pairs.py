@@ -42,7 +42,7 @@ def read_scen(path: str) -> tuple[np.ndarray, np.ndarray]:
     ``version`` line heads the file.
     """
     starts, goals = [], []
-    for where, n, text in goal_lines(path):
+    for where, n, text in goal_lines(path, comments=False):  # a map name may hold '#'
         if n == 1 and text.split()[0].lower() == "version":
             continue
         fields = text.split("\t") if "\t" in text else text.split()
@@ -93,13 +93,14 @@ def pairs(
         None,
         "--jobs",
         metavar="N",
-        help="Worker processes (default: every core; 1: this process only).",
+        help="Worker processes (default and at most: every core; 1: this process only).",
     ),
     scheduler: str | None = typer.Option(
         None,
         "--scheduler",
         metavar="ADDRESS",
-        help="Run the SetInits on a Dask cluster (e.g. tcp://host:8786); needs cdt-cli[dask].",
+        help="Run the SetInits on a Dask cluster (tcp://HOST:PORT; waits CDT_SCHEDULER_TIMEOUT "
+        "seconds, default 30, for a worker); needs cdt-cli[dask].",
     ),
     quiet: bool = QUIET_GOALS,
 ) -> None:

@@ -23,7 +23,8 @@ from pathlib import Path
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 
-from cdt_cli.errors import CdtError
+from cdt_cli.errors import CdtError, shown
+from cdt_cli.numbers import is_number
 
 try:  # typer >= 0.17 carries its own copy of click
     from typer._click.exceptions import (
@@ -63,7 +64,7 @@ class PointOption(TyperOption):
         name = self.opts[0]
         points = []
         for v in given:
-            flags = [t for t in v if t.startswith("-") and not _is_number(t)]
+            flags = [t for t in v if t.startswith("-") and not is_number(t)]
             if flags:
                 raise UsageError(
                     f"{name} takes {self.nargs} numbers {self.metavar}, got "
@@ -81,21 +82,13 @@ class PointOption(TyperOption):
         return points[0] if points else None
 
 
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
 def _plain_value(param, ctx, value):
     """A plain value (``_is_plain``) converted without typer's run-time coercion, which
     imports pydantic: about 50 ms on every query, more than half of numpy's import."""
     kind = param.type_descriptor.annotation
     if value is not None and not isinstance(value, kind):
         try:
-            value = kind(value)
+            value = _number(kind, value, param, ctx) if kind in (int, float) else kind(value)
         except ValueError:
             if issubclass(kind, Enum):
                 choices = ", ".join(repr(m.value) for m in kind)
@@ -108,6 +101,16 @@ def _plain_value(param, ctx, value):
     if param.callback is not None:
         value = param.callback(ctx, param, value)
     return value
+
+
+def _number(kind: type, text: str, param, ctx) -> int | float:
+    """An int or float option read by the one strict parser (plain ASCII decimal, bounded)."""
+    from cdt_cli.numbers import problem
+
+    why = problem(text, integer=kind is int)
+    if why:
+        raise typer.BadParameter(f"{shown(text, 40)!r} {why}.", ctx=ctx, param=param)
+    return kind(text)
 
 
 class PlainOption(TyperOption):

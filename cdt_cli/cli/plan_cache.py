@@ -45,6 +45,7 @@ from cdt_cli import __version__
 from cdt_cli.errors import CdtError, FileFormatError, shown
 from cdt_cli.io import cdtinit, cdtmap
 from cdt_cli.io.container import atomic_write_bytes
+from cdt_cli.numbers import problem
 
 KEY_CHARS = 32  # hex digits of a key kept in names: 128 bits, no practical collision
 MAP_FILE = "map.cdtmap"
@@ -53,6 +54,7 @@ MAP_FILE = "map.cdtmap"
 TAG_FILE = "CACHEDIR.TAG"
 _TAG = b"Signature: 8a477f597d28d172789f06886806bc55\n# cdt plan cache (cdt cache clear)\n"
 DEFAULT_MAX_BYTES = 2_000_000_000
+MAX_SIZE = float(2**62)  # a cap above this is no cap: refused rather than overflowing
 MAX_ENV = "CDT_CACHE_MAX"
 #: An entry used this recently is never evicted: a concurrent plan may be about to read it.
 EVICT_GRACE_SECONDS = 60.0
@@ -444,11 +446,14 @@ def _touch(folder: Path) -> None:
 
 def parse_size(text: str, what: str) -> int:
     """Bytes from '2G', '500MB', '1.5GiB', '10k' or '123' (decimal units, binary with 'i')."""
-    m = re.fullmatch(r"\s*(\d+(?:\.\d*)?|\.\d+)\s*([kmgt]?)(i?)b?\s*", str(text), re.I)
-    if m is None:
+    m = re.fullmatch(r"\s*([0-9.]+)\s*([kmgt]?)(i?)b?\s*", str(text), re.I | re.ASCII)
+    if m is None or problem(m[1]):
         raise CdtError(f"{what} must be a size such as 2G, 500M or 1000000, got {shown(text, 40)}")
     power = "kmgt".find(m[2].lower()) + 1 if m[2] else 0
-    return int(float(m[1]) * (1024 if m[3] else 1000) ** power)
+    size = float(m[1]) * (1024 if m[3] else 1000) ** power
+    if size >= MAX_SIZE:
+        raise CdtError(f"{what} {shown(text, 40)} is larger than any disk (at most 2**62 bytes)")
+    return int(size)
 
 
 def max_bytes_from(option: str | None, env: Mapping[str, str] = os.environ) -> int:

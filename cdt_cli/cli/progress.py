@@ -24,10 +24,12 @@ _BAR = 12  # width of the moving bar
 
 
 def _threshold() -> float:
-    try:
-        return max(0.0, float(os.environ.get("CDT_PROGRESS_SECONDS", SECONDS)))
-    except ValueError:
-        return SECONDS
+    """``CDT_PROGRESS_SECONDS`` read by the strict parser; unreadable, the default (progress
+    is no reason to refuse a run)."""
+    from cdt_cli.numbers import problem
+
+    text = os.environ.get("CDT_PROGRESS_SECONDS", "")
+    return max(0.0, float(text)) if text and problem(text) is None else SECONDS
 
 
 class Stages:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from cdt_cli import __version__
-from cdt_cli.errors import FileFormatError, bounded, shown
+from cdt_cli.errors import MAX_MAGNITUDE, FileFormatError, bounded, shown
 from cdt_cli.io.container import Document, read_document, write_document
 from cdt_cli.mesh.topology import ARRAY_DTYPES, Topology
 
@@ -89,6 +89,15 @@ def check_map_meta(frame_numbers: tuple[float, ...], raster_shape: object) -> No
         )
     ):
         raise FileFormatError(f"raster_shape {shown(raster_shape, 60)} is not two sizes")
+
+
+def check_map_extent(origin: tuple, scale: tuple, corners: np.ndarray) -> None:
+    """The map's corners, in its own frame, within the supported magnitudes (corners times
+    1e305 in a re-signed file would overflow every distance and picture size)."""
+    local = float(np.abs(corners).max()) if corners.size else 0.0
+    reach = max(abs(v) for v in origin) + max(abs(v) for v in scale) * local
+    if not reach <= MAX_MAGNITUDE:
+        raise FileFormatError(f"its corners reach {reach:.3g}, beyond {MAX_MAGNITUDE:g}")
 
 
 #: Longest raster side a map file may declare (a 400-million-pixel raster is 20000 x 20000).

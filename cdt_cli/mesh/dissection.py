@@ -92,6 +92,9 @@ def _vertex_grid(xy: np.ndarray) -> tuple:
     lo = xy.min(axis=0)
     span = xy.max(axis=0) - lo
     side = float(np.sqrt(span[0] * span[1] / len(xy))) or float(span.max()) or 1.0
+    # a sliver of a map (1e100 wide, 1e-100 high) would want 1e100 squares on its long side:
+    # at most 2 per vertex along either side keeps the grid within about 5 squares a vertex
+    side = max(side, float(span.max()) / (2 * len(xy)))
     nx, ny = (int(v // side) + 1 for v in span)
     ij = np.floor((xy - lo) / side)
     i = np.clip(ij[:, 0], 0, nx - 1).astype(np.int64)

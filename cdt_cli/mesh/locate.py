@@ -39,6 +39,15 @@ class Locator:
     def __post_init__(self) -> None:
         self.cells = Cells(*self.kernel_args())
 
+    def __getstate__(self) -> dict:
+        """The grid's arrays only: the compiled ``Cells`` cannot be pickled, and is rebuilt
+        from them where the locator is unpickled (a Dask worker, another process)."""
+        return {k: v for k, v in self.__dict__.items() if k != "cells"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.__post_init__()
+
     def kernel_args(self) -> tuple:
         """The grid in the types the compiled kernels take (``mesh._locate.Cells``)."""
         nx, ny = self.shape

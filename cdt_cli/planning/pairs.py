@@ -118,8 +118,9 @@ def pairs(
 ) -> list[PairResult]:
     """Answer every pair (starts[i], goals[i]); one SetInit per distinct start.
 
-    ``jobs``: local worker processes (default: every core; 1 runs in this process);
-    ``scheduler``: the address of a Dask scheduler to run the groups on instead.
+    ``jobs``: local worker processes (default and at most: every core; 1 runs in this
+    process); ``scheduler``: the ``tcp://`` address of a Dask scheduler to run the groups on
+    instead.
     """
     s = _pairs_array(starts, "starts")
     g = _pairs_array(goals, "goals")
@@ -127,11 +128,13 @@ def pairs(
         raise CdtError(f"{len(s)} starts but {len(g)} goals: pairs need one of each")
     if jobs is not None and jobs < 1:
         raise CdtError(f"jobs must be at least 1, got {jobs}")
+    if scheduler is not None:
+        scheduler = check_scheduler_address(scheduler)  # before any work
     groups = group_by_start(s, g)
     if scheduler is not None:
         answers = _run_dask(m, groups, scheduler)
-    else:
-        answers = _run_local(m, groups, jobs or default_jobs())
+    else:  # more processes than cores only compete for them (and --jobs 300 would start 300)
+        answers = _run_local(m, groups, min(jobs or default_jobs(), default_jobs()))
     out: list[PairResult | None] = [None] * len(s)
     for (start, rows, _), results in zip(groups, answers, strict=True):
         for i, r in zip(rows, results, strict=True):
@@ -190,17 +193,64 @@ def _run_local(m, groups: list[Group], jobs: int) -> list[list]:
     return first + [answer for part in parts for answer in part]
 
 
+#: How long a Dask run waits to connect and for a first worker (``CDT_SCHEDULER_TIMEOUT``).
+SCHEDULER_TIMEOUT = 30.0
+
+
+def scheduler_timeout(env=os.environ) -> float:
+    """Seconds to wait for a Dask scheduler and its first worker: ``$CDT_SCHEDULER_TIMEOUT``
+    (read by the strict parser, at most a day), else SCHEDULER_TIMEOUT."""
+    from cdt_cli.numbers import parse_float
+
+    text = env.get("CDT_SCHEDULER_TIMEOUT")
+    if not text:
+        return SCHEDULER_TIMEOUT
+    seconds = parse_float(text, "CDT_SCHEDULER_TIMEOUT")
+    if not 0 < seconds <= 86400:
+        raise CdtError(f"CDT_SCHEDULER_TIMEOUT must be 0 to 86400 seconds, got {text}")
+    return seconds
+
+
+def check_scheduler_address(address: str) -> str:
+    """A plain TCP address (``tcp://host:port`` or ``host:port``), or the ``inproc://`` one
+    of a cluster in this very process: other Dask transports (ucx://, tls://, ws://) need a
+    setup of their own (TLS certificates, UCX) that cdt cannot pass on, and would fail deep
+    inside the client."""
+    scheme, sep, rest = address.partition("://")
+    if scheme == "inproc" and rest:
+        return address
+    if not sep:
+        scheme, rest = "tcp", address
+    host, colon, port = rest.rpartition(":")
+    if scheme != "tcp" or not colon or not host or not port.isascii() or not port.isdigit():
+        raise CdtError(
+            f"--scheduler {address!r}: expected tcp://HOST:PORT (only plain TCP is supported)"
+        )
+    return f"tcp://{rest}"
+
+
 def _run_dask(m, groups: list[Group], address: str) -> list[list]:
-    """Groups as tasks on a Dask cluster; the map is broadcast to every worker once."""
+    """Groups as tasks on a Dask cluster; the map is broadcast to every worker once (it
+    pickles as arrays, its compiled kernels rebuilt on the worker)."""
     try:
         from distributed import Client
     except ImportError:
         raise CdtError("--scheduler needs dask.distributed: pip install 'cdt-cli[dask]'") from None
+    timeout = scheduler_timeout()
     try:
-        client = Client(address, timeout=30)
-    except (OSError, ValueError) as e:
-        raise CdtError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+        client = Client(address, timeout=timeout)
+    except Exception as e:  # noqa: BLE001 - whatever answers there is not a Dask scheduler
+        raise CdtError(
+            f"cannot reach the Dask scheduler at {address}: {type(e).__name__}: {e}"
+        ) from None
     with client:
+        try:
+            client.wait_for_workers(1, timeout=timeout)
+        except (TimeoutError, OSError):
+            raise CdtError(
+                f"the Dask scheduler at {address} has no workers (waited {timeout:g} s; "
+                "start one with: dask worker " + address + ")"
+            ) from None
         workers = max(len(client.scheduler_info().get("workers", {})), 1)
         shared = client.scatter(m, broadcast=True)
         tasks = _tasks(groups, workers)

@@ -245,6 +245,11 @@ def _captured_stderr() -> Iterator[list[str]]:
             out.extend(tmp.read(4096).decode("utf-8", "replace").split())
 
 
+# OpenCV's own log lines ("[ERROR:0@0.1] global loadsave.cpp ...") are not for the user: a
+# file it cannot decode is one cdt message. (libpng and libtiff warnings are still captured.)
+cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+
+
 def decode_image(data: bytes, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     """Pixels as stored (no colour conversion, no 16 -> 8 bit reduction), but PNM samples
     scaled to their full range by the header's maxval, as nav2 reads them.
@@ -260,6 +265,8 @@ def decode_image(data: bytes, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarra
         except cv2.error:
             image = None
     if image is None:
+        if header is not None:  # the header read: the pixel data is short or damaged
+            noise = ["truncated or corrupt pixel data"]
         why = f" ({' '.join(noise)[:120]})" if noise else ""
         raise CdtError(f"not a readable image (PNG, PGM, BMP, TIFF or JPEG expected){why}")
     check_pixels(image.shape[1], image.shape[0], max_pixels)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import math
 from pathlib import Path
 from typing import Any
 
@@ -14,23 +13,29 @@ from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.occupancy import MODES, check_options
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS, Source, read_file
 from cdt_cli.io.readers.image import blocked_mask, decode_image
+from cdt_cli.numbers import parse_float
 
 REQUIRED = ("image", "resolution", "origin")
 
 
+class _MapLoader(yaml.SafeLoader):
+    """PyYAML's safe loader without its YAML 1.1 number spellings: every number stays the text
+    it was written as, for ``_number`` to read as map_server does (yaml-cpp reads a double with
+    a C++ stream: plain decimal only, so not 0x10 = 16, 1:30 = 90, 1_0 = 10 or .inf)."""
+
+
+_MapLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if not tag.endswith((":int", ":float"))]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+
+
 def _number(doc: dict, key: str) -> float:
-    """A finite number. PyYAML reads 5e-2 (no dot) as a string; map_server reads a number."""
+    """A finite number written in plain decimal (``cdt_cli.numbers``), as map_server reads it."""
     v = doc[key]
-    if isinstance(v, str):
-        try:
-            v = float(v)
-        except ValueError:
-            raise CdtError(f"'{key}' must be a number, got {doc[key]!r}") from None
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise CdtError(f"'{key}' must be a number, got {v!r}")
-    if not math.isfinite(v):
-        raise CdtError(f"'{key}' must be finite, got {v!r}")
-    return float(v)
+    if not isinstance(v, str):
+        raise CdtError(f"'{key}' must be a number, got {shown(repr(v), 60)}")
+    return parse_float(v, f"'{key}'")
 
 
 def _origin(doc: dict) -> tuple[float, float]:
@@ -70,15 +75,15 @@ def world_frame(origin: tuple[float, float], resolution: float, shape: tuple) ->
 
 def _negate(doc: dict) -> bool:
     v = doc["negate"]
-    if v in (0, 1) and not isinstance(v, float):
-        return bool(v)
+    if isinstance(v, bool) or v in ("0", "1"):
+        return v in (True, "1")
     raise CdtError(f"'negate' must be 0, 1, true or false, got {v!r}")
 
 
 def parse_map_yaml(data: bytes, overrides: dict[str, Any]) -> dict[str, Any]:
     """The YAML's settings, with the given (non-None) options replacing its values."""
     try:
-        doc = yaml.safe_load(data)
+        doc = yaml.load(data, Loader=_MapLoader)  # noqa: S506 (a safe loader)
     except yaml.YAMLError as e:
         where = getattr(e, "problem_mark", None)
         at = f" at line {where.line + 1}" if where is not None else ""
