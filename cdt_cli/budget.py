@@ -51,3 +51,23 @@ def check_vertices(count: int, max_vertices: int, *, raster: bool, when: str) ->
         f"{max_vertices:,} (about {BYTES_PER_VERTEX:,} bytes a vertex); {helps}, or a larger "
         "--max-vertices if the machine has the memory"
     )
+
+
+#: Peak bytes per pixel of ``cdt distance-field``, measured (docs/robustness.md): the float32
+#: field and its encoded copy for data (.npy, .tiff); the colour passes of the heatmap (.png).
+FIELD_BYTES_PER_PIXEL = {"data": 10, "picture": 80}
+#: A distance field may take at most this much memory (bytes), checked before it is allocated.
+MAX_FIELD_BYTES = 2 << 30
+_FIELD_NAMES = {"data": "distance field", "picture": "distance heatmap"}
+
+
+def check_field_pixels(rows: int, cols: int, kind: str, what: str) -> None:
+    """A CdtError when a ``rows`` x ``cols`` field of ``kind`` ("data" or "picture") would
+    need more than MAX_FIELD_BYTES; ``what`` names the option that sized it."""
+    need = rows * cols * FIELD_BYTES_PER_PIXEL[kind]
+    if need > MAX_FIELD_BYTES:
+        most = MAX_FIELD_BYTES // FIELD_BYTES_PER_PIXEL[kind]
+        raise CdtError(
+            f"{what} makes a {rows:,} x {cols:,} {_FIELD_NAMES[kind]}, more than the {most:,} "
+            f"pixels (about {MAX_FIELD_BYTES / 2**30:g} GiB) it may have: lower it"
+        )

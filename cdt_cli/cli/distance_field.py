@@ -39,7 +39,7 @@ def distance_field(
 
     init = load_init(init_file, map_path=map_file)
     output_path(output, tuple(FORMATS), inputs=(init_file, *map_files(init.map)), also=sidecars)
-    check_field_size(init.map, scale)
+    check_field_size(init.map, scale, "picture" if suffix == ".png" else "data")
     t0 = time.perf_counter()
     if suffix == ".png":
         from cdt_cli.io.render import render_distance_field, write_png
@@ -57,17 +57,13 @@ def distance_field(
     print(f"{output}: {what} in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
 
 
-def check_field_size(m, scale: float) -> None:
-    """Refuse a field above the pixel budget before allocating it (``--scale 1000``)."""
-    from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
+def check_field_size(m, scale: float, kind: str) -> None:
+    """Refuse a field above the memory budget before allocating it (``--scale 199``)."""
+    from cdt_cli.budget import check_field_pixels
     from cdt_cli.planning.field import map_grid
 
     rows, cols = map_grid(m, scale=scale).shape
-    if rows * cols > DEFAULT_MAX_PIXELS:
-        raise CdtError(
-            f"--scale {scale:g} makes a {rows} x {cols} field, more than "
-            f"{DEFAULT_MAX_PIXELS:,} pixels (lower --scale)"
-        )
+    check_field_pixels(rows, cols, kind, f"--scale {scale:g}")
 
 
 # GeoTIFF tags (GeoTIFF 1.0): pixel size, the tie of pixel (0, 0)'s corner to the map, keys.

@@ -13,16 +13,16 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
-from cdt_cli.numbers import parse_float
+from cdt_cli.numbers import is_number
 
 
 def parse_point(values: tuple[str, str] | list[str], what: str) -> tuple[float, float]:
     """Two numbers from the command line or a goal, pair or scenario line (plain decimal,
     ``cdt_cli.numbers``), finite, or a CdtError naming the option or line."""
-    if len(values) != 2:
+    if len(values) != 2 or not all(isinstance(v, str) and is_number(v) for v in values):
         got = shown(" ".join(map(str, values)), 80)
-        raise CdtError(f"{what} must be two numbers X Y, got {got}")
-    x, y = (parse_float(str(v), what) for v in values)
+        raise CdtError(f"{what} must be two numbers X Y (finite, plain decimal), got {got}")
+    x, y = (float(v) for v in values)
     if max(abs(x), abs(y)) > MAX_MAGNITUDE:  # no map reaches there; products would overflow
         raise CdtError(f"{what} {x:g} {y:g} is beyond {MAX_MAGNITUDE:g}, outside any map")
     return x, y

@@ -81,6 +81,10 @@ def draw(
     output_path(output, ".png", inputs=(file, init_file))
     if not 16 <= max_size <= MAX_PICTURE_SIDE:  # a 100000-pixel side would need ~30 GB
         raise CdtError(f"--max-size must be 16 to {MAX_PICTURE_SIDE} pixels, got {max_size}")
+    if distance:  # the heatmap's colour passes, at most max_size square, before allocating
+        from cdt_cli.budget import check_field_pixels
+
+        check_field_pixels(max_size, max_size, "picture", f"--max-size {max_size}")
     if init_file is None and (points or distance):
         raise CdtError("--goal and --distance need --init (a .cdtinit of this map)")
     if init_file is None:

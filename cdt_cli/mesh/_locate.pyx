@@ -28,8 +28,13 @@ cdef class Cells:
         self.cell_ptr, self.edge_xy = cell_ptr, edge_xy
 
     cdef Py_ssize_t bucket(self, double x, double y) noexcept nogil:
+        """The grid bucket of (x, y), clamped to the grid; -1 for a point more than a bucket
+        off the grid, which no cell holds (the grid covers every cell), so that a point far
+        off the map (a --window 1e100 wide) costs no exact test against the border cells."""
         cdef double fi = floor((x - self.ox) / self.size)
         cdef double fj = floor((y - self.oy) / self.size)
+        if not (-1.0 <= fi <= <double>self.nx and -1.0 <= fj <= <double>self.ny):
+            return -1
         fi = min(max(fi, 0.0), <double>(self.nx - 1))
         fj = min(max(fj, 0.0), <double>(self.ny - 1))
         return <Py_ssize_t>fj * self.nx + <Py_ssize_t>fi
@@ -60,6 +65,8 @@ cdef class Cells:
         if not (isfinite(x) and isfinite(y)):
             return found
         b = self.bucket(x, y)
+        if b < 0:
+            return found
         for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
             where = self.holds(self.bucket_cells[k], x, y)
             if where != OUTSIDE:
@@ -77,6 +84,8 @@ cdef class Cells:
             if not (isfinite(x) and isfinite(y)):
                 continue
             b = self.bucket(x, y)
+            if b < 0:
+                continue
             for k in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
                 if self.holds(self.bucket_cells[k], x, y) != OUTSIDE:
                     out[i] = self.bucket_cells[k]

@@ -96,6 +96,8 @@ cdef class Planner(Cells):
         if not (isfinite(x) and isfinite(y)):
             return
         b = self.bucket(x, y)
+        if b < 0:
+            return
         for kb in range(self.bucket_ptr[b], self.bucket_ptr[b + 1]):
             cell = self.bucket_cells[kb]
             where = self.holds(cell, x, y)
