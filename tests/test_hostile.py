@@ -1265,3 +1265,289 @@ def test_jobs_are_capped_at_the_cores(built, monkeypatch):
     pts = pts[m.locate(pts) >= 0][:200]
     m.pairs(pts[:100], pts[100:200], jobs=300)
     assert seen and max(seen) <= pairs_module.default_jobs()
+
+
+# --- no exit 1 from any input: each attack is exit 2 with one line -------------------------
+
+
+def _resigned_map(d: Path, factor: float) -> Path:
+    """``m.cdtmap`` with every corner times ``factor``, re-signed (digests recomputed)."""
+    doc = read_document(d / "m.cdtmap", format="cdtmap", max_version=cdtmap.VERSION)
+    doc.arrays = {**doc.arrays, "corners": doc.arrays["corners"] * factor}
+    write_document(d / "huge.cdtmap", doc)
+    return d / "huge.cdtmap"
+
+
+def _scen(d: Path, line: str) -> Path:
+    return _write(d / "s.scen", f"version 1\n{line}\n".encode())
+
+
+DIGITS_309 = "9" * 309
+ROUND3 = {
+    "--cache-max of 309 digits": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--cache-max",
+        DIGITS_309,
+    ),
+    "--cache-max 1e400 style": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--cache-max",
+        "1" + "0" * 400,
+    ),
+    "--cache-max in Arabic-Indic digits": lambda d: (
+        "plan",
+        d / "rooms.png",
+        *START,
+        *GOAL,
+        "--cache-dir",
+        d / "cache",
+        "--cache-max",
+        "\u0661\u0660G",
+    ),
+    "yaml resolution of 5001 digits": lambda d: (
+        "build-map",
+        _ros(d, resolution="1" * 5001),
+        "-o",
+        d / "o.cdtmap",
+    ),
+    "yaml resolution 0x10": lambda d: (
+        "build-map",
+        _ros(d, resolution="0x10"),
+        "-o",
+        d / "o.cdtmap",
+    ),
+    "yaml resolution 1:30": lambda d: (
+        "build-map",
+        _ros(d, resolution="1:30"),
+        "-o",
+        d / "o.cdtmap",
+    ),
+    "yaml resolution 1_0": lambda d: ("build-map", _ros(d, resolution="1_0"), "-o", d / "o.cdtmap"),
+    "yaml origin 0o17": lambda d: (
+        "build-map",
+        _ros(d, origin="[0o17, 0, 0]"),
+        "-o",
+        d / "o.cdtmap",
+    ),
+    "re-signed map, corners x 1e305, distance-field": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "--map",
+        _resigned_map(d, 1e305),
+        "-o",
+        d / "f.npy",
+    ),
+    "re-signed map, corners x 1e305, render": lambda d: (
+        "render",
+        _resigned_map(d, 1e305),
+        "-o",
+        d / "r.png",
+    ),
+    "re-signed map, corners x 1e305, set-init": lambda d: (
+        "set-init",
+        _resigned_map(d, 1e305),
+        "--start",
+        "5",
+        "17",
+        "-o",
+        d / "i.cdtinit",
+    ),
+    "goal 1_0": lambda d: ("get-goal", d / "m.cdtinit", "--goal", "1_0", "5"),
+    "goal in Arabic-Indic digits": lambda d: (
+        "get-goal",
+        d / "m.cdtinit",
+        "--goal",
+        "\u0661\u0660",
+        "5",
+    ),
+    "goal of 309 digits": lambda d: ("get-goal", d / "m.cdtinit", "--goal", DIGITS_309, "5"),
+    "goals file 1_0": lambda d: (
+        "get-goal",
+        d / "m.cdtinit",
+        "--goals",
+        _write(d / "g.txt", b"35 35\n1_0 5\n"),
+    ),
+    "goals file Arabic-Indic": lambda d: (
+        "get-goal",
+        d / "m.cdtinit",
+        "--goals",
+        _write(d / "g.txt", "35 35\n\u0661\u0660 5\n".encode()),
+    ),
+    "pairs file 1_0": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n5 17 1_0 5\n"),
+    ),
+    "scen 1_0": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--scen",
+        _scen(d, "0\tm.map\t60\t40\t5\t17\t1_0\t5\t1"),
+    ),
+    "--scale 1_0": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "-o",
+        d / "f.npy",
+        "--scale",
+        "1_0",
+    ),
+    "--max-size in full-width digits": lambda d: (
+        "render",
+        d / "m.cdtmap",
+        "-o",
+        d / "r.png",
+        "--max-size",
+        "\uff11\uff10\uff10",
+    ),
+    "--jobs 1_0": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n"),
+        "--jobs",
+        "1_0",
+    ),
+    "--scheduler ucx://": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n"),
+        "--scheduler",
+        "ucx://127.0.0.1:1",
+    ),
+    "--scheduler tls://": lambda d: (
+        "pairs",
+        d / "m.cdtmap",
+        "--pairs",
+        _write(d / "p.txt", b"5 17 35 35\n"),
+        "--scheduler",
+        "tls://127.0.0.1:1",
+    ),
+    "distance-field --scale 199 as a heatmap": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "-o",
+        d / "f.png",
+        "--scale",
+        "199",
+    ),
+    "distance-field --scale 400": lambda d: (
+        "distance-field",
+        d / "m.cdtinit",
+        "-o",
+        d / "f.npy",
+        "--scale",
+        "400",
+    ),
+    "render --distance --max-size 20000": lambda d: (
+        "render",
+        d / "m.cdtmap",
+        "--init",
+        d / "m.cdtinit",
+        "--distance",
+        "--max-size",
+        "20000",
+        "-o",
+        d / "r.png",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(ROUND3))
+def test_round_3_attacks_are_one_line_and_exit_2(built, case, monkeypatch):
+    monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "2")
+    args = ROUND3[case](built)
+    before = {p for p in built.rglob("*")}
+    code, out, err = run_cli(*args)
+    assert len(one_error(code, err.replace(out, ""))) < 400
+    new = {p for p in built.rglob("*")} - before
+    assert not [p for p in new if p.suffix in (".cdtmap", ".cdtinit", ".png", ".npy")]
+
+
+@pytest.mark.parametrize("value", [DIGITS_309, "1_0", "\u0661\u0660", "1e999G"])
+def test_cdt_cache_max_from_the_environment_is_read_strictly(rooms, monkeypatch, value):
+    monkeypatch.setenv("CDT_CACHE_MAX", value)
+    line = one_error(*plan(rooms, *START, *GOAL)[::2])
+    assert "CDT_CACHE_MAX" in line
+
+
+@pytest.mark.parametrize(
+    "text, value", [("0.05", 0.05), ("5e-2", 0.05), ("+0.5", 0.5), ("'0.25'", 0.25), ("2", 2.0)]
+)
+def test_yaml_numbers_map_server_reads_still_read(tmp_path, text, value):
+    from cdt_cli.io.readers.ros_yaml import parse_map_yaml
+
+    doc = f"image: a.png\nresolution: {text}\norigin: [-1, {text}, 0]\nnegate: 0\n"
+    doc += "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    none = {"occupied_thresh": None, "free_thresh": None, "negate": None}
+    cfg = parse_map_yaml(doc.encode(), none)
+    assert cfg["resolution"] == value and cfg["origin"] == (-1.0, value)
+    assert cfg["negate"] is False and cfg["free_thresh"] == 0.196
+
+
+def test_a_hash_in_a_scen_map_name_is_part_of_the_name(built):
+    line = "0\tmaps/room#2.map\t60\t40\t5\t17\t35\t35\t1"
+    code, out, err = run_cli("pairs", built / "m.cdtmap", "--scen", _scen(built, line))
+    assert code in (0, 3, 4), err
+    assert len(_rows_jsonl(out)) == 1
+
+
+def _rows_jsonl(out: str) -> list:
+    return [json.loads(line) for line in out.splitlines() if line.strip()]
+
+
+def test_a_truncated_pgm_is_one_line_without_opencv_log(tmp_path):
+    pgm = _write(tmp_path / "t.pgm", b"P5\n60 40\n255\n" + b"\xff" * 100)
+    r = run_limited(["build-map", pgm, "-o", tmp_path / "t.cdtmap"])
+    line = one_error(r.returncode, r.stderr)
+    assert "truncated" in line and "[ERROR" not in r.stderr and "loadsave" not in r.stderr
+
+
+def test_a_geojson_sliver_1e100_by_1e_100_never_exits_1(tmp_path):
+    ring = [[0, 0], [1e100, 0], [1e100, 1e-100], [0, 1e-100], [0, 0]]
+    g = _write(tmp_path / "g.geojson", _collection(_polygon([ring], "boundary")).encode())
+    r = run_limited(["build-map", g, "-o", tmp_path / "g.cdtmap"], timeout=60)
+    assert r.returncode in (0, 2), r.stderr
+    if r.returncode == 2:
+        one_error(r.returncode, r.stderr)
+    else:
+        m = api.load_map(tmp_path / "g.cdtmap")
+        assert m.topology.n_cells == 1
+
+
+def test_render_far_outside_the_map_is_answered_without_exact_tests(built):
+    """Every pixel of a 1e100-wide window but one is far off the map: no cell holds it, and
+    the point location says so from its grid alone (it used to test the border cells in the
+    exact fallback, 138 s). The picture equals the window's own answer: outside everywhere."""
+    m = api.load_map(built / "m.cdtmap")
+    pts = np.array([[1e100, 1e100], [-1e100, 5.0], [5.0, 1e99], [1e50, -1e50]])
+    assert (m.locate(pts) == -1).all()
+    init = api.load_init(built / "m.cdtinit")
+    assert all(r.length is None or not np.isfinite(r.length) for r in init.get_goals(pts))
+    code, _, err = run_cli(
+        "render",
+        built / "m.cdtmap",
+        "--init",
+        built / "m.cdtinit",
+        "--distance",
+        "--window",
+        "0",
+        "0",
+        "1e100",
+        "1e100",
+        "-o",
+        built / "w.png",
+    )
+    assert code == 0, err
