@@ -271,3 +271,131 @@ def test_hostile_command_lines(pool, data):
         assert not list(pool_dir.glob(".*.tmp")), shown
     finally:
         shutil.rmtree(out, ignore_errors=True)
+
+
+# --- crafted containers: valid digests, hostile contents (issue 21) -----------------------
+
+
+def _mutate(draw, arrays: dict, kind: str) -> str:
+    """Change one array of a map or init in a way an attacker who rewrites the digests could;
+    the name of the change (for the failure message)."""
+    a = arrays
+    if kind == "init":
+        change = draw(_pick(["cycle", "parent", "g", "candidates", "pointers", "roots", "start"]))
+        n = len(a["parent"])
+        if change == "cycle":  # k roots pointing round in a ring, at one distance
+            k = draw(st.integers(1, min(4, n)))
+            ring = draw(st.permutations(range(n)))[:k]
+            for i, j in zip(ring, ring[1:] + ring[:1], strict=True):
+                a["parent"][i] = j
+                a["g"][i] = a["g"][ring[0]]
+        elif change == "parent":
+            a["parent"][:] = draw(st.lists(st.integers(-1, n - 1), min_size=n, max_size=n))
+        elif change == "g":
+            a["g"] *= draw(_pick([-1.0, 0.0, 1e305, np.inf, np.nan]))
+        elif change == "candidates":
+            col = draw(st.integers(0, a["cand_table"].shape[1] - 1))
+            a["cand_table"][:, col] *= draw(_pick([-1.0, 1e305, 1e-305, np.inf]))
+        elif change == "pointers":  # still a valid CSR, over other cells
+            counts = np.diff(a["cand_ptr"])
+            a["cand_ptr"][1:] = np.cumsum(draw(st.permutations(counts.tolist())))
+        elif change == "roots":
+            a["cand_root"][:] = draw(st.integers(0, n - 1))
+        else:
+            a["start"][:] = draw(_pick([[1e305, 1e305], [-5.0, 17.0], [5.0, 1e-320]]))
+        return change
+    change = draw(_pick(["corners", "permute", "cells", "cutlines", "grid", "buckets"]))
+    if change == "corners":
+        a["corners"] *= draw(_pick([1e305, 1e50, -1.0, 1e-300]))
+    elif change == "permute":  # cells and rings now name other corners
+        a["corners"][:] = a["corners"][draw(st.permutations(range(len(a["corners"]))))]
+    elif change == "cells":
+        a["cell_corners"][:] = draw(st.permutations(a["cell_corners"].tolist()))
+    elif change == "cutlines":
+        a["cutline_cells"][:] = a["cutline_cells"][:, ::-1]
+        a["cutlines"][:] = a["cutlines"][::-1]
+    elif change == "grid":
+        a["loc_origin"][:] += draw(_pick([1e6, -1e6, 1e300]))
+        a["loc_size"][:] *= draw(_pick([1e-300, 1e300, 0.5]))
+    else:
+        a["loc_bucket_cells"][:] = draw(_pick([0, len(a["cell_ptr"]) - 2]))
+    return change
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+@settings(
+    max_examples=int(os.environ.get("CDT_FUZZ_EXAMPLES", "24")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+    derandomize="CDT_FUZZ_EXAMPLES" not in os.environ,
+    database=None,
+)
+@given(data=st.data())
+def test_crafted_containers_with_recomputed_digests(pool, data):
+    """A map or init rewritten with its digests recomputed (a parent cycle, corners times
+    1e305, cells naming other corners, ...): every command ends in bounded time with exit
+    0, 2, 3 or 4, one line, no traceback."""
+    d = Path(pool["dir"][0])
+    kind = data.draw(_pick(["map", "init"]))
+    out = Path(tempfile.mkdtemp(prefix="cdt-crafted-"))
+    try:
+        name = "m.cdtmap" if kind == "map" else "m.cdtinit"
+        doc = read_document(d / name, format=name[2:], max_version=9)
+        doc.arrays = {k: np.array(v) for k, v in doc.arrays.items()}
+        with np.errstate(all="ignore"):  # inf * 0 is one of the contents drawn
+            change = _mutate(data.draw, doc.arrays, kind)
+        crafted = out / f"crafted.{name[2:]}"
+        write_document(crafted, doc)
+        if kind == "init":
+            args = data.draw(
+                _pick(
+                    [
+                        ["get-goal", crafted, "--map", d / "m.cdtmap", "--goal", "35", "35"],
+                        ["get-goal", crafted, "--map", d / "m.cdtmap", "--goals", d / "goals.txt"],
+                        [
+                            "render",
+                            d / "m.cdtmap",
+                            "--init",
+                            crafted,
+                            "--goal",
+                            "35",
+                            "35",
+                            "--distance",
+                            "-o",
+                            "r.png",
+                        ],
+                        ["distance-field", crafted, "--map", d / "m.cdtmap", "-o", "f.npy"],
+                        ["info", crafted],
+                    ]
+                )
+            )
+        else:
+            args = data.draw(
+                _pick(
+                    [
+                        ["set-init", crafted, "--start", "5", "17", "-o", "i.cdtinit"],
+                        ["render", crafted, "-o", "r.png"],
+                        ["export", crafted, "-o", "e.geojson"],
+                        ["info", crafted],
+                        ["get-goal", d / "m.cdtinit", "--map", crafted, "--goal", "35", "35"],
+                    ]
+                )
+            )
+        env = {**os.environ, "PYTHONPATH": str(REPO)}
+        env.pop("CDT_DEBUG", None)
+        r = subprocess.run(
+            [sys.executable, "-m", "cdt_cli", *map(str, args)],
+            cwd=out,
+            capture_output=True,
+            env=env,
+            preexec_fn=_limit,
+            timeout=120,  # a parent cycle used to spin here forever
+        )
+        err = r.stderr.decode("utf-8", "replace")
+        shown = f"{kind} {change}: cdt {' '.join(str(a)[-60:] for a in args)}\n{err[-2000:]}"
+        assert r.returncode in ALLOWED_EXITS, shown
+        assert "Traceback" not in err and "internal error" not in err, shown
+        if r.returncode == 2:
+            assert err.strip().splitlines()[-1].startswith("cdt: error:"), shown
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
