@@ -622,16 +622,6 @@ def _write(path: Path, data: bytes) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", list(CASES))
-def test_bad_input_is_one_line_and_exit_2(built, case):
-    args = CASES[case](built)
-    before = {p for p in built.rglob("*")}
-    code, out, err = run_cli(*args)
-    assert len(one_error(code, err.replace(out, ""))) < 400
-    new = {p for p in built.rglob("*")} - before
-    assert not [p for p in new if p.suffix in (".cdtmap", ".cdtinit", ".png", ".npy")]
-
-
 def test_a_huge_goal_is_outside_the_map_without_warnings(built):
     r = run_limited(["get-goal", built / "m.cdtinit", "--goal", "1e99", "1", "--goal", "35", "35"])
     assert r.returncode == 4 and "outside the map" in r.stderr
@@ -1283,6 +1273,13 @@ def _scen(d: Path, line: str) -> Path:
 
 
 DIGITS_309 = "9" * 309
+
+
+def _yaml_case(key: str, value: str):
+    """build-map of a ROS YAML whose ``key`` is written ``value``."""
+    return lambda d: ("build-map", _ros(d, **{key: value}), "-o", d / "o.cdtmap")
+
+
 ROUND3 = {
     "--cache-max of 309 digits": lambda d: (
         "plan",
@@ -1314,31 +1311,16 @@ ROUND3 = {
         "--cache-max",
         "\u0661\u0660G",
     ),
-    "yaml resolution of 5001 digits": lambda d: (
-        "build-map",
-        _ros(d, resolution="1" * 5001),
-        "-o",
-        d / "o.cdtmap",
-    ),
-    "yaml resolution 0x10": lambda d: (
-        "build-map",
-        _ros(d, resolution="0x10"),
-        "-o",
-        d / "o.cdtmap",
-    ),
-    "yaml resolution 1:30": lambda d: (
-        "build-map",
-        _ros(d, resolution="1:30"),
-        "-o",
-        d / "o.cdtmap",
-    ),
-    "yaml resolution 1_0": lambda d: ("build-map", _ros(d, resolution="1_0"), "-o", d / "o.cdtmap"),
-    "yaml origin 0o17": lambda d: (
-        "build-map",
-        _ros(d, origin="[0o17, 0, 0]"),
-        "-o",
-        d / "o.cdtmap",
-    ),
+    **{
+        f"yaml {key} {value[:10]}": _yaml_case(key, value)
+        for key, value in [
+            ("resolution", "1" * 5001),
+            ("resolution", "0x10"),
+            ("resolution", "1:30"),
+            ("resolution", "1_0"),
+            ("origin", "[0o17, 0, 0]"),
+        ]
+    },
     "re-signed map, corners x 1e305, distance-field": lambda d: (
         "distance-field",
         d / "m.cdtinit",
@@ -1465,10 +1447,11 @@ ROUND3 = {
 }
 
 
-@pytest.mark.parametrize("case", list(ROUND3))
-def test_round_3_attacks_are_one_line_and_exit_2(built, case, monkeypatch):
+@pytest.mark.parametrize("case", [*CASES, *ROUND3])
+def test_bad_input_is_one_line_and_exit_2(built, case, monkeypatch):
+    """Issue 13's bad inputs and round 3's (issue 21): exit 2, one line, no output file."""
     monkeypatch.setenv("CDT_SCHEDULER_TIMEOUT", "2")
-    args = ROUND3[case](built)
+    args = {**CASES, **ROUND3}[case](built)
     before = {p for p in built.rglob("*")}
     code, out, err = run_cli(*args)
     assert len(one_error(code, err.replace(out, ""))) < 400

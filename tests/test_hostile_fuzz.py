@@ -225,14 +225,19 @@ def _limit() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
 
 
-@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
-@settings(
+#: Every fuzz test: CDT_FUZZ_EXAMPLES examples (24 by default, then derandomized).
+FUZZ = settings(
     max_examples=int(os.environ.get("CDT_FUZZ_EXAMPLES", "24")),
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
     derandomize="CDT_FUZZ_EXAMPLES" not in os.environ,
     database=None,
 )
+NEEDS_DEV_ZERO = pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+
+
+@NEEDS_DEV_ZERO
+@FUZZ
 @given(data=st.data())
 def test_hostile_command_lines(pool, data):
     args, _ = data.draw(command(pool))
@@ -322,14 +327,8 @@ def _mutate(draw, arrays: dict, kind: str) -> str:
     return change
 
 
-@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
-@settings(
-    max_examples=int(os.environ.get("CDT_FUZZ_EXAMPLES", "24")),
-    deadline=None,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
-    derandomize="CDT_FUZZ_EXAMPLES" not in os.environ,
-    database=None,
-)
+@NEEDS_DEV_ZERO
+@FUZZ
 @given(data=st.data())
 def test_crafted_containers_with_recomputed_digests(pool, data):
     """A map or init rewritten with its digests recomputed (a parent cycle, corners times
