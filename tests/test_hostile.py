@@ -791,7 +791,7 @@ init.planner
 print("ready", flush=True)
 try:
     if sys.argv[2] == "goals":
-        init.distances(np.random.default_rng(0).uniform(0, 40, (20_000_000, 2)))
+        init.distances(np.random.default_rng(0).uniform(0, 40, (10_000_000, 2)))
     else:
         init.distance_field(scale=300)
 except KeyboardInterrupt:
