@@ -1,9 +1,10 @@
 """What servicing Ctrl-C costs the compiled loops, and how soon an interrupt lands.
 
 Times the batch GetGoal (``Init.distances``) and the distance field on a speckle map (3000 x
-3000 pixels, 30000 random boxes), then interrupts each in a child process after a second and
-reports how long the child took to exit. Run it on the tree before and after a change to compare
-the medians (the machine is shared: quote ratios of medians, not single runs).
+3000 pixels, 30000 random boxes), then interrupts ``cdt get-goal`` (2 million goals) and
+``cdt distance-field --scale 4`` three seconds in and reports how long each took to exit.
+Run it on the tree before and after a change to compare the medians (the machine is shared:
+quote ratios of medians, not single runs).
 
     python bench/bench_interrupts.py [--repeats 5]
 """
@@ -23,21 +24,6 @@ import cv2
 import numpy as np
 
 from cdt_cli import api
-
-CHILD = """
-import sys, numpy as np
-from cdt_cli import api
-init = api.load_init(sys.argv[1])
-init.planner
-print("ready", flush=True)
-try:
-    if sys.argv[2] == "goals":
-        init.distances(np.random.default_rng(0).uniform(0, 3000, (20_000_000, 2)))
-    else:
-        init.distance_field(scale=4.0)
-except KeyboardInterrupt:
-    sys.exit(130)
-"""
 
 
 def speckle(folder: Path) -> Path:
@@ -62,12 +48,15 @@ def median_seconds(work, repeats: int) -> float:
     return statistics.median(times)
 
 
-def interrupted_after(init_file: Path, what: str) -> float:
+def interrupted_after(args: list[str]) -> float:
+    """Seconds from SIGINT to the exit of ``cdt args``, interrupted a second after it starts
+    its work (after a two-second start)."""
     p = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(init_file), what], stdout=subprocess.PIPE, text=True
+        [sys.executable, "-m", "cdt_cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
-    p.stdout.readline()
-    time.sleep(1.0)
+    time.sleep(3.0)
     t = time.monotonic()
     p.send_signal(signal.SIGINT)
     p.wait(timeout=120)
@@ -87,8 +76,15 @@ def main() -> None:
         batch = median_seconds(lambda: init.distances(goals), args.repeats)
         print(f"distance field 3000 x 3000   median {field:.3f} s")
         print(f"GetGoal batch of 2,000,000   median {batch:.3f} s")
-        for what in ("goals", "field"):
-            print(f"SIGINT to exit ({what})        {interrupted_after(init_file, what):.3f} s")
+        np.savetxt(Path(tmp) / "goals.txt", goals, fmt="%.3f")
+        for what, args in (
+            ("get-goal", ["get-goal", str(init_file), "--goals", f"{tmp}/goals.txt", "-q"]),
+            (
+                "distance-field",
+                ["distance-field", str(init_file), "-o", f"{tmp}/f.npy", "--scale", "4"],
+            ),
+        ):
+            print(f"SIGINT to exit ({what}) {interrupted_after(args):.3f} s")
 
 
 if __name__ == "__main__":
