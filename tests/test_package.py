@@ -33,7 +33,7 @@ def test_licence_is_an_spdx_expression_with_its_file():
 
 
 #: A kernel's ``import x`` / ``cimport x`` / ``from x ...`` (the C-level ones filtered below).
-PYX_IMPORT = re.compile(r"^\s*(?:c?import|from)\s+(\w+)", re.M)
+PYX_IMPORT = re.compile(r"^\s*(?:c?import\s+(\w+)|from\s+(\w+)[\w.]*\s+c?import\b)", re.M)
 C_LEVEL = {"cython", "libc", "libcpp", "cpython"}
 
 
@@ -47,7 +47,7 @@ def third_party_imports() -> set[str]:
             elif isinstance(node, ast.ImportFrom) and not node.level:
                 names.add(node.module.split(".")[0])
     for path in PACKAGE.rglob("*.pyx"):
-        names.update(PYX_IMPORT.findall(path.read_text()))
+        names.update(a or b for a, b in PYX_IMPORT.findall(path.read_text()))
     names -= C_LEVEL | {"cdt_cli", "__future__"}
     return {n for n in names if n not in sys.stdlib_module_names}
 

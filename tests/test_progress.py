@@ -58,7 +58,8 @@ def test_quiet_prints_nothing(tmp_path, monkeypatch, command):
 
 def test_plan_shows_its_stages_as_build_map_does_and_the_cache_as_notices(tmp_path, monkeypatch):
     monkeypatch.setenv("CDT_PROGRESS_SECONDS", "0")
-    args = ("plan", MAZE, "--start", "15", "15", "--goal", "25", "15")
+    # two goals: one alone is answered by a point-to-point search, with no SetInit to cache
+    args = ("plan", MAZE, "--start", "15", "15", "--goal", "25", "15", "--goal", "15", "25")
     args += ("--cache-dir", tmp_path / "cache")
     code, _, err = run_cli(*args)
     assert code == 0, err
