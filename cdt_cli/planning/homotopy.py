@@ -50,14 +50,14 @@ MAX_EXPANSIONS = 200_000
 
 
 @dataclass(frozen=True)
-class CellGraph:
+class PortalGraph:
     """For each cell, its neighbours across cutlines and the portal to each, as
     (left, right) seen walking out of the cell (left = counter-clockwise side)."""
 
     portals: list[dict[int, tuple[Point, Point]]]
 
     @classmethod
-    def build(cls, topo: Topology) -> CellGraph:
+    def build(cls, topo: Topology) -> PortalGraph:
         xy = topo.corners.tolist()
         out: list[dict[int, tuple[Point, Point]]] = [{} for _ in range(topo.n_cells)]
         for cell in range(topo.n_cells):
@@ -99,7 +99,7 @@ def parse_encoding(text: str) -> list[int]:
         ) from None
 
 
-def check_walk(graph: CellGraph, locator: Locator, start: Point, goal: Point, walk: list[int]):
+def check_walk(graph: PortalGraph, locator: Locator, start: Point, goal: Point, walk: list[int]):
     """Refuse an encoding that is not a walk of the cell graph from the start to the goal."""
     n = len(graph.portals)
     bad = [c for c in walk if not 0 <= c < n]
@@ -114,7 +114,7 @@ def check_walk(graph: CellGraph, locator: Locator, start: Point, goal: Point, wa
         raise CdtError(f"the encoding ends in cell {walk[-1]}, which does not hold the goal")
 
 
-def _portals(graph: CellGraph, walk: list[int]) -> list[tuple[Point, Point]]:
+def _portals(graph: PortalGraph, walk: list[int]) -> list[tuple[Point, Point]]:
     return [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
 
 
@@ -160,7 +160,7 @@ def _between(a: Point, b: Point, c: Point) -> bool:
     return min(a[0], c[0]) <= b[0] <= max(a[0], c[0]) and min(a[1], c[1]) <= b[1] <= max(a[1], c[1])
 
 
-def _around(graph: CellGraph, cells: list[int], cell: int) -> list[int]:
+def _around(graph: PortalGraph, cells: list[int], cell: int) -> list[int]:
     """Cells from the least cell reachable from ``cell`` through cutlines among ``cells``
     (the cells holding one point), to ``cell``: the walk round that point to the canonical
     end of an encoding (a start or goal on a cutline or corner lies in several cells)."""
@@ -179,7 +179,7 @@ def _around(graph: CellGraph, cells: list[int], cell: int) -> list[int]:
 
 
 def canonical_walk(
-    graph: CellGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
+    graph: PortalGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
 ) -> list[int]:
     """The one reduced encoding of a class: from the least cell holding the start (that the
     walk's first cell reaches round the start) to the least holding the goal. Two walks name
@@ -190,7 +190,7 @@ def canonical_walk(
 
 
 def shortest_in_class(
-    graph: CellGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
+    graph: PortalGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
 ) -> tuple[float, np.ndarray, list[int]]:
     """(length, path, reduced encoding) of the shortest path from start to goal homotopic to
     a path with cell sequence ``walk`` (which must start and end in cells holding them)."""
@@ -201,7 +201,7 @@ def shortest_in_class(
 
 
 def alternatives(
-    graph: CellGraph,
+    graph: PortalGraph,
     locator: Locator,
     start: Point,
     goal: Point,
@@ -453,11 +453,11 @@ class ClassPath:
         }
 
 
-def graph_of(m) -> CellGraph:
+def graph_of(m) -> PortalGraph:
     """The map's cell graph with portals, built once per map."""
     g = m.__dict__.get("_homotopy_graph")
     if g is None:
-        g = m.__dict__["_homotopy_graph"] = CellGraph.build(m.topology)
+        g = m.__dict__["_homotopy_graph"] = PortalGraph.build(m.topology)
     return g
 
 
