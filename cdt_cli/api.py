@@ -31,7 +31,7 @@ from cdt_cli.io.cdtmap import save_map as _save_map_file
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
-from cdt_cli.planning._getgoal import Planner
+from cdt_cli.planning._getgoal import GoalEvaluator
 from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
 from cdt_cli.planning.result import GoalResult
 
@@ -470,7 +470,7 @@ class Init:
     stats: dict = field(default_factory=dict)
     _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
     _cand: Candidates | None = None
-    _planner: Planner | None = None
+    _planner: GoalEvaluator | None = None
 
     def __getstate__(self) -> dict:
         """The map and the arrays; the compiled planner is rebuilt on first use after
@@ -494,11 +494,11 @@ class Init:
         return self._cand
 
     @property
-    def planner(self) -> Planner:
+    def planner(self) -> GoalEvaluator:
         """The compiled GetGoal over this init's candidates and the map's cells."""
         if self._planner is None:
             c = self.candidates
-            self._planner = Planner(self.map.locator.kernel_args(), c.ptr, c.kernel_rows)
+            self._planner = GoalEvaluator(self.map.locator.kernel_args(), c.ptr, c.kernel_rows)
         return self._planner
 
     def _chain(self) -> tuple[np.ndarray, np.ndarray, set]:

@@ -1,14 +1,14 @@
-# Point location, compiled: declared here so that GetGoal's Planner (planning/_getgoal.pxd) extends
+# Point location, compiled: declared here so that GetGoal's GoalEvaluator (planning/_getgoal.pxd) extends
 # it and the distance field tests cells with the very same predicate.
 
-# Cells.holds: where a point is with respect to one cell
+# CellLocator.holds: where a point is with respect to one cell
 cdef enum:
     OUTSIDE = 0
     ON_BOUNDARY = 1
     INSIDE = 2
 
 
-cdef class Cells:
+cdef class CellLocator:
     """The locator's bucket grid and cell edges (see cdt_cli/mesh/locate.py)."""
     cdef double ox, oy, size
     cdef Py_ssize_t nx, ny

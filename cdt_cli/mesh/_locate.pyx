@@ -1,8 +1,9 @@
 """Point location, compiled: whether a point is in a convex cell's closure, decided exactly.
 
-``Cells.holds`` applies the exact orientation test (``geometry/_predicates.pxd``) to every edge
-of a cell, so a point on a wall, cutline or corner belongs to every cell it touches and a point a
-hair inside an obstacle to none. GetGoal's ``Planner`` (``planning/_getgoal.pyx``) extends it.
+``CellLocator.holds`` applies the exact orientation test (``geometry/_predicates.pxd``) to
+every edge of a cell, so a point on a wall, cutline or corner belongs to every cell it touches
+and a point a hair inside an obstacle to none. GetGoal's ``GoalEvaluator``
+(``planning/_getgoal.pyx``) extends it.
 """
 
 from libc.math cimport floor, isfinite
@@ -10,7 +11,7 @@ from libc.math cimport floor, isfinite
 from cdt_cli.geometry._predicates cimport orient
 
 
-cdef class Cells:
+cdef class CellLocator:
     def __init__(
         self,
         const double[::1] origin,

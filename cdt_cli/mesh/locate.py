@@ -5,7 +5,7 @@ tested against those few cells with the orientation predicate of every cell edge
 a cell's closure iff it is on no edge's outer side, so a point on a wall, cutline or corner
 belongs to every cell it touches, and a point off a boundary is decided by exact arithmetic on
 its floats. No tolerance: a point a hair inside an obstacle, or past a pinch point, is never put
-in a cell it is not in. The test itself is compiled (``mesh._locate.Cells``), shared with
+in a cell it is not in. The test itself is compiled (``mesh._locate.CellLocator``), shared with
 GetGoal; this module holds the grid. Only numpy: the query command loads this without geometry
 libraries.
 """
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdt_cli.geometry.tolerances import BUCKET_GROWTH, LOCATE_BUCKET_MARGIN
-from cdt_cli.mesh._locate import Cells
+from cdt_cli.mesh._locate import CellLocator
 from cdt_cli.mesh.topology import Topology
 
 #: Buckets an edge may cross on average (in rows plus columns) before the grid is made coarser.
@@ -38,10 +38,10 @@ class Locator:
     edge_xy: np.ndarray  # (sum, 4) ax, ay, bx, by of every cell edge, counter-clockwise
 
     def __post_init__(self) -> None:
-        self.cells = Cells(*self.kernel_args())
+        self.cells = CellLocator(*self.kernel_args())
 
     def __getstate__(self) -> dict:
-        """The grid's arrays only: the compiled ``Cells`` cannot be pickled, and is rebuilt
+        """The grid's arrays only: the compiled ``CellLocator`` cannot be pickled, and is rebuilt
         from them where the locator is unpickled (a Dask worker, another process)."""
         return {k: v for k, v in self.__dict__.items() if k != "cells"}
 
@@ -50,7 +50,7 @@ class Locator:
         self.__post_init__()
 
     def kernel_args(self) -> tuple:
-        """The grid in the types the compiled kernels take (``mesh._locate.Cells``)."""
+        """The grid in the types the compiled kernels take (``mesh._locate.CellLocator``)."""
         nx, ny = self.shape
         return (
             np.ascontiguousarray(self.origin, dtype=np.float64),

@@ -3,9 +3,9 @@
 ``cdt_cli.planning.field`` finds, for every cell and pixel row, the run of columns whose centres may
 lie in the cell (found within a hair). Here, the centres at either end of a run that are not
 strictly inside the cell (on or past a wall, cutline or corner, decided exactly) are answered by
-``Planner.best``, which locates them and takes the minimum over every cell holding them, as
+``GoalEvaluator.best``, which locates them and takes the minimum over every cell holding them, as
 GetGoal does; the centres between them are strictly inside (a convex cell's interior meets a
-row in an open interval), so no other cell holds them and ``Planner.best_in_cell`` over this
+row in an open interval), so no other cell holds them and ``GoalEvaluator.best_in_cell`` over this
 cell alone is GetGoal's answer. Either way the value is GetGoal's, bit for bit.
 """
 
@@ -13,11 +13,13 @@ from cpython.exc cimport PyErr_CheckSignals
 from cython cimport floating
 from libc.math cimport INFINITY
 
-from cdt_cli.planning._getgoal cimport Planner
+from cdt_cli.planning._getgoal cimport GoalEvaluator
 from cdt_cli.geometry._predicates cimport orient
 
 
-cdef inline bint strictly_inside(Planner p, Py_ssize_t cell, double x, double y) noexcept nogil:
+cdef inline bint strictly_inside(
+    GoalEvaluator p, Py_ssize_t cell, double x, double y
+) noexcept nogil:
     """Whether (x, y) is strictly left of every edge of the cell (in its interior), exactly."""
     cdef Py_ssize_t e
     for e in range(p.cell_ptr[cell], p.cell_ptr[cell + 1]):
@@ -28,7 +30,7 @@ cdef inline bint strictly_inside(Planner p, Py_ssize_t cell, double x, double y)
     return True
 
 
-cdef inline double located(Planner p, double x, double y) noexcept nogil:
+cdef inline double located(GoalEvaluator p, double x, double y) noexcept nogil:
     """GetGoal's length at a centre that may lie in several cells, or in none (inf)."""
     cdef double length, qx, qy
     cdef long long row
@@ -36,7 +38,7 @@ cdef inline double located(Planner p, double x, double y) noexcept nogil:
     return length
 
 
-cdef inline double in_cell(Planner p, Py_ssize_t cell, double x, double y) noexcept nogil:
+cdef inline double in_cell(GoalEvaluator p, Py_ssize_t cell, double x, double y) noexcept nogil:
     """GetGoal's length at a centre that only ``cell`` holds."""
     cdef double key = INFINITY, length = INFINITY, qx, qy
     cdef long long row = -1
@@ -45,7 +47,7 @@ cdef inline double in_cell(Planner p, Py_ssize_t cell, double x, double y) noexc
 
 
 def fill_rows(
-    Planner planner,
+    GoalEvaluator planner,
     const double[::1] xs,
     const double[::1] ys,
     const long long[::1] row_ptr,

@@ -3,7 +3,7 @@
 
 from libc.math cimport sqrt
 
-from cdt_cli.mesh._locate cimport Cells
+from cdt_cli.mesh._locate cimport CellLocator
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
 # this much longer (relative), so that among candidates tied to rounding the one whose straight
@@ -73,8 +73,8 @@ cdef inline double closed_form(
     return c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
 
 
-cdef class Planner(Cells):
-    """Cells plus the per-cell candidate columns of one SetInit (see cdt_cli/planning/getgoal.py)."""
+cdef class GoalEvaluator(CellLocator):
+    """CellLocator plus the per-cell candidate columns of one SetInit (see cdt_cli/planning/getgoal.py)."""
     cdef const long long[::1] cand_ptr
     cdef const double[:, ::1] c  # (M, 11) candidate rows: Candidates.kernel_rows
 

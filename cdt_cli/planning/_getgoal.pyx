@@ -1,7 +1,8 @@
 """GetGoal's closed form: the one implementation, for one goal or millions.
 
-``Planner`` is the locator's ``Cells`` (``mesh/_locate.pyx``) plus one SetInit's candidates.
-``Planner.best_in_cell`` is the closed form of ``cdt_cli.planning.getgoal`` over one cell's candidates:
+``GoalEvaluator`` is the locator's ``CellLocator`` (``mesh/_locate.pyx``) plus one SetInit's
+candidates. ``GoalEvaluator.best_in_cell`` is the closed form of ``cdt_cli.planning.getgoal``
+over one cell's candidates:
 every goal, single or batched, and every pixel of the distance field, goes through it.
 """
 
@@ -11,7 +12,7 @@ from cpython.exc cimport PyErr_CheckSignals
 
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry._predicates cimport orient
-from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
+from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
 cdef enum:
@@ -22,13 +23,13 @@ cdef enum:
 CLAMP_FACTOR = CLAMP
 
 
-cdef class Planner(Cells):
+cdef class GoalEvaluator(CellLocator):
     def __init__(
         self, cells_args: tuple, const long long[::1] cand_ptr, const double[:, ::1] rows
     ):
         """``rows``: ``Candidates.kernel_rows``, one row a candidate (its values share one or
         two cache lines, which is what goals scattered over a large map read at random)."""
-        Cells.__init__(self, *cells_args)
+        CellLocator.__init__(self, *cells_args)
         self.cand_ptr = cand_ptr
         self.c = rows
 

@@ -27,7 +27,7 @@ import numpy as np
 from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
-from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, Cells
+from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row
 from cdt_cli.planning._heap cimport Heap, before
@@ -47,7 +47,7 @@ cdef enum:
     GOAL_NOT_FREE = 3
 
 
-cdef class Search(Cells):
+cdef class Search(CellLocator):
     """The reusable workspace of point-to-point queries on one map."""
     # the map (CellGraph's arrays, plus what GetGoal's candidates need)
     cdef double[:, ::1] xy  # (V + 1, 2): corners, then the query's start
@@ -94,7 +94,7 @@ cdef class Search(Cells):
     def __init__(
         self, cells_args, graph, topo, double margin, double min_width,
     ):
-        Cells.__init__(self, *cells_args)
+        CellLocator.__init__(self, *cells_args)
         self.n = len(topo.corners)
         self.xy = np.vstack([graph.xy[: self.n], np.zeros((1, 2))])
         self.reflex_ptr, self.reflex_ids = graph.reflex_ptr, graph.reflex_ids
@@ -528,7 +528,7 @@ cdef class Search(Cells):
         cdef Py_ssize_t k
         ux = self.gx - self.xy[q, 0]
         uy = self.gy - self.xy[q, 1]
-        if self.g[q] + sqrt(ux * ux + uy * uy) >= key[0]:  # as Planner.best_in_cell bounds
+        if self.g[q] + sqrt(ux * ux + uy * uy) >= key[0]:  # as GoalEvaluator.best_in_cell bounds
             return
         fill_row(c, self.xy[q, 0], self.xy[q, 1], self.g[q], ax, ay, bx, by)
         v = closed_form(c, self.gx, self.gy, &qx, &qy, &pen)

@@ -2,7 +2,7 @@
 
 Cells are rasterised with numpy scanlines (the x-extent of a convex cell on every pixel row,
 widened by a hair); the compiled pass (``_field.pyx``) then evaluates GetGoal's closed
-form, the very ``Planner`` that answers single goals and batches, on every run: centres on or
+form, the very ``GoalEvaluator`` that answers single goals and batches, on every run: centres on or
 near a cell's boundary are located exactly and take the minimum over every cell holding them,
 centres strictly inside take the cell's own candidates. So every value equals
 ``init.get_goal(centre).length`` bit for bit. Bands of rows run in threads, one per core (the

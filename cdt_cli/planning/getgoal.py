@@ -10,8 +10,8 @@ where the candidates are the envelope pieces on C's cutlines whose root lies str
 side (r sees all of J, and J sees all of convex C), every reflex corner of C (J = {r}), and the
 start when C holds it. The inner minimum is branch-free: reflect x across J's line when it is on
 r's side, intersect r -> x' with the line and clamp to J. The closed form itself is compiled
-(``planning._getgoal.Planner``), one implementation for one goal, a batch and the distance field;
-this module gathers the candidates and traces the paths.
+(``planning._getgoal.GoalEvaluator``), one implementation for one goal, a batch and the
+distance field; this module gathers the candidates and traces the paths.
 
 Only numpy here: the query command must start fast.
 """
