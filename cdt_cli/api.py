@@ -188,9 +188,7 @@ class Map:
         if self.locate_local(p[None])[0] >= 0:
             return float(point[0]), float(point[1])
         t = self.topology
-        nxt = np.arange(len(t.ring_corners)) + 1
-        nxt[t.ring_ptr[1:] - 1] = t.ring_ptr[:-1]
-        a, b = t.corners[t.ring_corners], t.corners[t.ring_corners[nxt]]
+        a, b = t.corners[t.ring_corners], t.corners[t.ring_corners[t.ring_edge_next()]]
         d = b - a
         dd = np.where((d * d).sum(axis=1) > 0, (d * d).sum(axis=1), 1.0)
         s = np.clip(((p - a) * d).sum(axis=1) / dd, 0.0, 1.0)

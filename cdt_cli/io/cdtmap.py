@@ -146,13 +146,6 @@ def _check_csr(name: str, ptr: np.ndarray, items: np.ndarray, min_len: int) -> N
     _require(bool(np.all(np.diff(ptr) >= min_len)), f"{name} must grow by >= {min_len}")
 
 
-def _edge_ends(ptr: np.ndarray, n: int) -> np.ndarray:
-    """For each flat corner slot k, the slot of the next corner of the same polygon."""
-    nxt = np.arange(1, n + 1)
-    nxt[ptr[1:] - 1] = ptr[:-1]
-    return nxt
-
-
 def validate_topology(t: Topology) -> None:
     """Raise ValueError naming the first structural problem of ``t`` (shapes, index ranges,
     CSR pointers, cell/cutline consistency, finite coordinates); geometry is not judged."""
@@ -207,7 +200,7 @@ def _check_cutline_edges(t: Topology) -> None:
         bool(np.all(t.cutline_cells[:, 0] != t.cutline_cells[:, 1])),
         "cutline joins a cell to itself",
     )
-    nxt = _edge_ends(t.cell_ptr, len(t.cell_corners))
+    nxt = t.cell_edge_next()
     starts = t.corners[t.cell_corners[slots]]  # (E, 2 sides, 2 xy)
     ends = t.corners[t.cell_corners[nxt[slots]]]
     ca, cb = t.corners[t.cutlines[:, 0]], t.corners[t.cutlines[:, 1]]

@@ -28,7 +28,7 @@ from cdt_cli.errors import CdtError
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
 from cdt_cli.geometry.tolerances import MACHINE_EPS
 from cdt_cli.mesh import _dissection as _k
-from cdt_cli.mesh.topology import Topology
+from cdt_cli.mesh.topology import Topology, next_in_polygon
 
 METHODS = ("hm", "authors")
 DEFAULT_METHOD = "hm"
@@ -233,12 +233,10 @@ def _prepare(polygons, valid: bool = False) -> _Boundary:
     xy, rid = _node(xy, rid)
     vid, uniq = _coord_ids(xy)
     order, ptr = _trace(xy, rid, vid)
-    n = len(order)
     sizes = np.diff(ptr)
     traced_poly = ring_poly[rid[order[ptr[:-1]]]]
     pts = xy[order]
-    tnxt = np.arange(n) + 1
-    tnxt[ptr[1:] - 1] = ptr[:-1]
+    tnxt = next_in_polygon(ptr)
     area2 = np.add.reduceat(pts[:, 0] * pts[tnxt, 1] - pts[tnxt, 0] * pts[:, 1], ptr[:-1])
     hole = area2 < 0
     n_ext = np.bincount(traced_poly[~hole], minlength=len(polys))

@@ -84,7 +84,7 @@ class Locator:
             bucket_ptr=a["loc_bucket_ptr"],
             bucket_cells=a["loc_bucket_cells"],
             cell_ptr=np.asarray(topo.cell_ptr, dtype=np.int64),
-            edge_xy=cell_edges(topo),
+            edge_xy=topo.cell_edges(),
         )
 
     @classmethod
@@ -99,7 +99,7 @@ class Locator:
         lists then hold at most one entry a bucket (cells are interior-disjoint) plus a few an
         edge, linear in the map's size whatever the shape of its cells.
         """
-        edges = cell_edges(topo)
+        edges = topo.cell_edges()
         edge_cell = np.repeat(np.arange(topo.n_cells), np.diff(topo.cell_ptr))
         lo = np.minimum(edges[:, :2], edges[:, 2:])
         hi = np.maximum(edges[:, :2], edges[:, 2:])
@@ -197,12 +197,3 @@ def _x_at(edges: np.ndarray, y: np.ndarray, flat: float) -> np.ndarray:
     dy = by - ay
     t = np.divide(y - ay, dy, out=np.full_like(y, flat), where=dy != 0).clip(0.0, 1.0)
     return ax + t * (bx - ax)
-
-
-def cell_edges(topo: Topology) -> np.ndarray:
-    """(ax, ay, bx, by) of every cell edge in the topology's flat order (counter-clockwise)."""
-    nxt = np.arange(len(topo.cell_corners)) + 1
-    nxt[topo.cell_ptr[1:] - 1] = topo.cell_ptr[:-1]
-    p = topo.corners[topo.cell_corners]
-    q = topo.corners[topo.cell_corners[nxt]]
-    return np.ascontiguousarray(np.hstack([p, q]), dtype=np.float64)

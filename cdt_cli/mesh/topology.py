@@ -73,6 +73,21 @@ class Topology:
     def n_components(self) -> int:
         return len(self.component_holes)
 
+    def cell_edge_next(self) -> np.ndarray:
+        """Slot of each cell edge's far corner: edge k runs from ``cell_corners[k]`` to
+        ``cell_corners[cell_edge_next()[k]]``, the next corner of its cell."""
+        return next_in_polygon(self.cell_ptr)
+
+    def ring_edge_next(self) -> np.ndarray:
+        """As ``cell_edge_next``, along the boundary rings (``ring_corners``)."""
+        return next_in_polygon(self.ring_ptr)
+
+    def cell_edges(self) -> np.ndarray:
+        """(E, 4) float64 (ax, ay, bx, by) of every cell edge in the flat order (ccw)."""
+        p = self.corners[self.cell_corners]
+        q = self.corners[self.cell_corners[self.cell_edge_next()]]
+        return np.ascontiguousarray(np.hstack([p, q]), dtype=np.float64)
+
     def cell(self, i: int) -> np.ndarray:
         """Corner ids of cell ``i``, counter-clockwise."""
         return self.cell_corners[self.cell_ptr[i] : self.cell_ptr[i + 1]]
@@ -94,3 +109,11 @@ class Topology:
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> Topology:
         return cls(**{f.name: arrays[f.name] for f in fields(cls)})
+
+
+def next_in_polygon(ptr: np.ndarray) -> np.ndarray:
+    """For polygons stored flat with CSR pointers ``ptr``, the slot of the next corner of the
+    same polygon for every slot (the last corner wraps to the first)."""
+    nxt = np.arange(1, int(ptr[-1]) + 1)
+    nxt[ptr[1:] - 1] = ptr[:-1]
+    return nxt

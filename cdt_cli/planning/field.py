@@ -200,9 +200,7 @@ def _cell_rows(t, corners: np.ndarray, shape: tuple[int, int]):
     eps = REL_EPS * max(rows, cols, 1)
     counts = np.diff(t.cell_ptr)
     cell_of = np.repeat(np.arange(t.n_cells), counts)
-    nxt = np.arange(len(t.cell_corners)) + 1
-    nxt[t.cell_ptr[1:] - 1] = t.cell_ptr[:-1]
-    p, q = corners[t.cell_corners], corners[t.cell_corners[nxt]]
+    p, q = corners[t.cell_corners], corners[t.cell_corners[t.cell_edge_next()]]
     ylo, yhi = np.minimum(p[:, 1], q[:, 1]), np.maximum(p[:, 1], q[:, 1])
     r0 = np.maximum(np.ceil(ylo - eps), 0).astype(np.int64)
     r1 = np.minimum(np.floor(yhi + eps), rows - 1).astype(np.int64)
