@@ -245,9 +245,19 @@ def _captured_stderr() -> Iterator[list[str]]:
             out.extend(tmp.read(4096).decode("utf-8", "replace").split())
 
 
-# OpenCV's own log lines ("[ERROR:0@0.1] global loadsave.cpp ...") are not for the user: a
-# file it cannot decode is one cdt message. (libpng and libtiff warnings are still captured.)
-cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+def _silence_opencv_log() -> None:
+    """OpenCV's own log lines ("[ERROR:0@0.1] global loadsave.cpp ...") are not for the user:
+    a file it cannot decode is one cdt message. (libpng and libtiff warnings are still
+    captured.) The call lives where the installed OpenCV has it: ``cv2.utils.logging`` in
+    most 4.x and 5.x wheels, ``cv2.setLogLevel`` in some builds without that submodule."""
+    logging = getattr(getattr(cv2, "utils", None), "logging", None)
+    if logging is not None and hasattr(logging, "setLogLevel"):
+        logging.setLogLevel(logging.LOG_LEVEL_SILENT)
+    elif hasattr(cv2, "setLogLevel"):
+        cv2.setLogLevel(0)  # LOG_LEVEL_SILENT
+
+
+_silence_opencv_log()
 
 
 def decode_image(data: bytes, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
