@@ -43,9 +43,10 @@ def _listing(path: Path) -> list[tuple[str, int]]:
 
 def _run(site: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k not in ("HOME", "XDG_CACHE_HOME")}
-    env["PYTHONPATH"] = str(site)
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # let Python try to write, and fail
-    cmd = [sys.executable, "-m", "cdt_cli", *args]
+    # the installed package's read-only copy first on the path (not the source tree)
+    boot = f"import sys; sys.path.insert(0, {str(site)!r}); from cdt_cli.cli import main; main()"
+    cmd = [sys.executable, "-c", boot, *args]
     if os.geteuid() == 0:
         drop = "-dac_override,-dac_read_search,-fowner"
         cmd = ["setpriv", f"--bounding-set={drop}", *cmd]
