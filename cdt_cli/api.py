@@ -504,7 +504,8 @@ class Init:
         paths."""
         if self._root_xy is None:
             xy = np.vstack([self.map.topology.corners, self._local_starts()])
-            corners = set(map(tuple, self.map.topology.corners.tolist()))
+            t = self.map.topology
+            corners = set(map(tuple, t.corners[t.ring_corners].tolist()))  # not Steiner points
             parent = np.ascontiguousarray(self.arrays["parent"], dtype=np.int32)
             self._root_xy = (np.ascontiguousarray(xy), parent, corners)
         return self._root_xy

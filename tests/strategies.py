@@ -129,3 +129,45 @@ def occupancy_grids(draw: st.DrawFn, max_side: int = 24) -> np.ndarray:
                 walls[rng.integers(0, h), c] = False
         grid = walls if kind == "corridors" else grid | walls
     return grid
+
+
+@st.composite
+def fan_maps(draw: st.DrawFn) -> tuple[list[Polygon], Bounds]:
+    """(free polygons, bounds): a rectangle minus 1-3 many-sided obstacles whose vertices
+    fan out to far corners: round ones (regular or jittered n-gons), stars (alternating radii)
+    and combs (teeth of random lengths on a bar); they may overlap or touch the domain's edge."""
+    width = float(draw(st.integers(20, 60)))
+    height = float(draw(st.integers(20, 60)))
+    obstacles: list[Polygon] = []
+    for _ in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(["circle", "jittered", "star", "comb"]))
+        n = draw(st.integers(12, 64))
+        cx, cy = draw(st.floats(4, width - 4)), draw(st.floats(4, height - 4))
+        r = draw(st.floats(1.5, min(width, height) / 3))
+        if kind == "comb":
+            teeth = n // 2
+            xs = cx - r + 2 * r * np.arange(teeth + 1) / teeth
+            tips = [draw(st.floats(0.2, 1.0)) * r for _ in range(teeth)]
+            pts = [(xs[0], cy - r / 4)]
+            for k in range(teeth):
+                mid = (xs[k] + xs[k + 1]) / 2
+                pts += [(xs[k], cy + tips[k]), (mid, cy + tips[k]), (mid, cy), (xs[k + 1], cy)]
+            pts.append((xs[-1], cy - r / 4))
+        else:
+            t = np.arange(n) * 2 * math.pi / n
+            if kind == "star":
+                rad = np.where(np.arange(n) % 2 == 0, r, r * draw(st.floats(0.3, 0.9)))
+            elif kind == "jittered":
+                rad = r * (
+                    1 + 0.05 * np.asarray(draw(st.lists(st.floats(-1, 1), min_size=n, max_size=n)))
+                )
+            else:
+                rad = np.full(n, r)
+            pts = list(
+                zip((cx + rad * np.cos(t)).tolist(), (cy + rad * np.sin(t)).tolist(), strict=True)
+            )
+        obstacles.append(shapely.make_valid(Polygon(pts)))
+    world = shapely.box(0, 0, width, height)
+    free = shapely.difference(world, shapely.union_all(obstacles))
+    polys = [p for p in shapely.get_parts(free) if isinstance(p, Polygon) and p.area > 0]
+    return polys, (0.0, 0.0, width, height)

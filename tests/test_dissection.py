@@ -59,6 +59,13 @@ def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
     """Every property the planner relies on."""
     free = shapely.union_all(polygons)
     n_corners = len(t.corners)
+    # Boundary corners come first; the rest are Steiner points of the fan rings
+    # (mesh/fans.py): strictly inside the free space, never reflex.
+    n_ring = len(t.ring_corners)
+    steiner = t.corners[n_ring:]
+    assert not t.corner_reflex[n_ring:].any()
+    assert shapely.contains_xy(free, steiner[:, 0], steiner[:, 1]).all()
+    assert (shapely.distance(free.boundary, shapely.points(steiner)) > 0).all()
     # Rings: CSR over all corners, exterior CCW, holes CW, no collinear corner.
     nxt = np.empty(n_corners, dtype=np.int64)
     prv = np.empty(n_corners, dtype=np.int64)
@@ -71,7 +78,7 @@ def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
         flat = ring[turns == 0]
         assert all(np.sum(np.all(t.corners == t.corners[c], axis=1)) > 1 for c in flat)
         np.testing.assert_array_equal(t.corner_reflex[ring], turns < 0)
-    assert np.array_equal(np.sort(t.ring_corners), np.arange(n_corners))
+    assert np.array_equal(np.sort(t.ring_corners), np.arange(n_ring))
 
     # Cells: convex, counter-clockwise, made of corners each used on its own side.
     wall_edges = set()
@@ -85,7 +92,7 @@ def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
         assert np.all(_turns(xy) >= -1e-9), f"cell {i} is not convex"
         total += area
         centre = xy.mean(axis=0)
-        for c in ids:
+        for c in ids[ids < n_ring]:
             assert _wedge_holds(t, nxt, prv, int(c), centre - t.corners[c])
         for k in range(t.cell_ptr[i], t.cell_ptr[i + 1]):
             a = t.cell_corners[k]
@@ -98,7 +105,7 @@ def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
                 side = 0 if t.cutline_cells[e, 0] == i else 1
                 assert t.cutline_cells[e, side] == i
                 assert (a, b) == tuple(t.cutlines[e] if side == 0 else t.cutlines[e, ::-1])
-    assert wall_edges == set(range(n_corners)), "every boundary edge is a wall of one cell"
+    assert wall_edges == set(range(n_ring)), "every boundary edge is a wall of one cell"
     assert total == pytest.approx(free.area, rel=1e-9)
     cells = [shapely.Polygon(t.cell_polygon(i)) for i in range(t.n_cells)]
     union = shapely.union_all(cells)
@@ -110,7 +117,9 @@ def check_topology(t: Topology, polygons: list[shapely.Polygon]) -> None:
     assert np.all(counts == 2)
     assert np.all(t.cutline_cells[:, 0] != t.cutline_cells[:, 1])
     assert np.all(t.corner_reflex[t.cutlines] | ~t.corner_reflex[t.cutlines])  # ids are corners
-    assert t.n_cutlines == t.n_cells - t.n_components + int(t.component_holes.sum())
+    # Euler: each Steiner point adds a cutline beyond one a cell and one an independent hole
+    holes = int(t.component_holes.sum())
+    assert t.n_cutlines == t.n_cells - t.n_components + holes + len(steiner)
     assert np.all(np.isin(np.flatnonzero(t.corner_reflex), t.cutlines.ravel()))
     for e, (a, b) in enumerate(t.cutlines):
         assert t.cell_component[t.cutline_cells[e, 0]] == t.cell_component[t.cutline_cells[e, 1]]

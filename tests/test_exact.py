@@ -29,8 +29,8 @@ from cdt_cli.mesh.dissection import dissect
 REL = 1e-9
 
 
-def check_against_oracle(polys, bounds, start, goals) -> None:
-    m = Map(topology=dissect(polys, bounds), frame=Frame.identity("geojson"))
+def check_against_oracle(polys, bounds, start, goals, **dissect_options) -> None:
+    m = Map(topology=dissect(polys, bounds, **dissect_options), frame=Frame.identity("geojson"))
     init = m.set_init(start)
     want = oracle.shortest_lengths(polys, start, goals)
     got = init.distances(np.asarray(goals, dtype=float))

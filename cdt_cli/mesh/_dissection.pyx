@@ -188,9 +188,18 @@ cdef inline bint _stays_convex(
     long long f,
 ) noexcept nogil:
     """Whether dropping diagonal e (twin f) leaves the merged face convex at origin(e): the turn
-    a -> v -> c is left or straight, decided exactly."""
+    a -> v -> c is left or straight on (c beyond v, not back towards a: at a Steiner point of
+    two cells a full turn is collinear too), decided exactly."""
     cdef long long a = origin[prv[e]], v = origin[e], c = origin[nxt[nxt[f]]]
-    return orient(xy[a, 0], xy[a, 1], xy[v, 0], xy[v, 1], xy[c, 0], xy[c, 1]) >= 0
+    cdef int s = orient(xy[a, 0], xy[a, 1], xy[v, 0], xy[v, 1], xy[c, 0], xy[c, 1])
+    if s != 0:
+        return s > 0
+    return _onward(xy[a, 0], xy[v, 0], xy[c, 0]) or _onward(xy[a, 1], xy[v, 1], xy[c, 1])
+
+
+cdef inline bint _onward(double a, double v, double c) noexcept nogil:
+    """Whether a < v < c or a > v > c (exact on floats)."""
+    return (a < v and v < c) or (a > v and v > c)
 
 
 def hm_merge(

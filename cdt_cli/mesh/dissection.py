@@ -28,6 +28,8 @@ from cdt_cli.errors import CdtError
 from cdt_cli.geometry.predicates import orient_sign, orient_signs
 from cdt_cli.geometry.tolerances import MACHINE_EPS
 from cdt_cli.mesh import _dissection as _k
+from cdt_cli.mesh.fans import FAN_CHAIN, fan_steiner
+from cdt_cli.mesh.fans import Steiner as _Steiner
 from cdt_cli.mesh.topology import Topology, next_in_polygon
 
 METHODS = ("hm", "authors")
@@ -346,17 +348,21 @@ def _assemble(
     nxt: np.ndarray,
     twin: np.ndarray,
     alive: np.ndarray,
+    steiner: _Steiner | None = None,
 ) -> Topology:
-    """Topology from counter-clockwise half-edge faces (twin -1 marks a wall)."""
+    """Topology from counter-clockwise half-edge faces (twin -1 marks a wall); corners after
+    the boundary's are ``steiner``'s points."""
+    steiner = steiner or _Steiner.none()
     face, cell_ptr, order = _cycles(nxt, alive)
     cut_he = np.flatnonzero(alive & (twin > np.arange(len(twin))))
     cut_of_he = np.full(len(origin), -1, dtype=np.int32)
     cut_of_he[cut_he] = np.arange(len(cut_he))
     cut_of_he[twin[cut_he]] = np.arange(len(cut_he))
     cell_corners = origin[order]
+    corner_component = np.concatenate([b.corner_component, steiner.component])
     return Topology(
-        corners=b.corners,
-        corner_reflex=b.reflex,
+        corners=np.vstack([b.corners, steiner.xy]),
+        corner_reflex=np.concatenate([b.reflex, np.zeros(len(steiner.xy), dtype=bool)]),
         ring_ptr=b.ring_ptr,
         ring_corners=np.arange(len(b.corners), dtype=np.int32),
         ring_component=b.ring_component,
@@ -366,7 +372,7 @@ def _assemble(
         cell_edge_cutline=cut_of_he[order],
         cutlines=np.stack([origin[cut_he], origin[twin[cut_he]]], axis=1).astype(np.int32),
         cutline_cells=np.stack([face[cut_he], face[twin[cut_he]]], axis=1).astype(np.int32),
-        cell_component=b.corner_component[cell_corners[cell_ptr[:-1]]].astype(np.int32),
+        cell_component=corner_component[cell_corners[cell_ptr[:-1]]].astype(np.int32),
         component_holes=b.component_holes,
         bounds=np.asarray(bounds, dtype=np.float64),
     )
@@ -375,9 +381,10 @@ def _assemble(
 # --- Hertel-Mehlhorn -------------------------------------------------------------------------
 
 
-def _triangulate(b: _Boundary) -> np.ndarray:
+def _triangulate(b: _Boundary, steiner: _Steiner) -> np.ndarray:
     """(T, 3) corner ids of the constrained Delaunay triangulation of the free space, each
-    triangle CCW.
+    triangle CCW; ``steiner``'s points (strictly inside the free space, with their ring edges as
+    constraints) are corners V.. V + S - 1 after the boundary's V.
 
     CDT (``pythoncdt``: exact predicates, no Steiner points with intersections refused) on the
     noded rings, deduplicated by exact coordinates; triangles are kept by the even-odd depth
@@ -389,20 +396,23 @@ def _triangulate(b: _Boundary) -> np.ndarray:
     tri = pythoncdt.Triangulation(
         pythoncdt.VertexInsertionOrder.AUTO, pythoncdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0
     )
-    tri.insert_vertices(uniq)
+    tri.insert_vertices(np.vstack([uniq, steiner.xy]))
+    ring_edges = np.stack([vid, vid[nxt]], axis=1)
     try:
-        tri.insert_edges(np.stack([vid, vid[nxt]], axis=1).astype(np.uintc))
+        tri.insert_edges(np.vstack([ring_edges, steiner.edges + len(uniq)]).astype(np.uintc))
     except RuntimeError:  # noded polygons cross only where a vertex is within rounding of a wall
         raise CdtError(
             f"free-space walls cross after noding (a vertex within rounding of "
             f"another ring's edge); {_ADVICE}"
         ) from None
-    if tri.vertices_count() != len(uniq) + 3:
+    if tri.vertices_count() != len(uniq) + len(steiner.xy) + 3:
         raise RuntimeError("triangulation added vertices to the free-space boundary")
     tris = tri.triangles_array()
     verts = np.ascontiguousarray(tris["vertices"])
     by_vid = np.argsort(vid, kind="stable")
-    out_ptr = np.concatenate([[0], np.cumsum(np.bincount(vid, minlength=len(uniq)))])
+    out_ptr = np.concatenate(
+        [[0], np.cumsum(np.bincount(vid, minlength=len(uniq))), np.full(len(steiner.xy), len(vid))]
+    )
     walls = np.empty(verts.shape, np.uint8)
     _k.wall_counts(verts, out_ptr, vid[nxt][by_vid], walls)
     keep = np.empty(len(verts), np.uint8)
@@ -410,15 +420,18 @@ def _triangulate(b: _Boundary) -> np.ndarray:
         verts, np.ascontiguousarray(tris["neighbors"]), walls, keep, np.empty(len(verts), np.int64)
     )
     tid = verts[keep.view(bool)].astype(np.int64) - 3
-    xy = uniq[tid]
+    xy = np.vstack([uniq, steiner.xy])[tid]
     # a sliver between a vertex and a wall a rounding error away has an area float arithmetic
     # gets the sign of wrong: orient exactly
     p, q, r = xy[:, 0], xy[:, 1], xy[:, 2]
     ccw = orient_signs(p[:, 0], p[:, 1], q[:, 0], q[:, 1], r[:, 0], r[:, 1]) > 0
     xy[~ccw] = xy[~ccw][:, ::-1]
     tid[~ccw] = tid[~ccw][:, ::-1]
-    toward = xy[:, [1, 2, 0]]  # each vertex's next vertex counter-clockwise in its triangle
-    ids = _locate_corners(b, tid.ravel(), toward.reshape(-1, 2))
+    toward = xy[:, [1, 2, 0]].reshape(-1, 2)  # each vertex's next one counter-clockwise
+    tid = tid.ravel()
+    ids = tid - len(uniq) + len(b.corners)  # Steiner vertices
+    on_ring = tid < len(uniq)
+    ids[on_ring] = _locate_corners(b, tid[on_ring], toward[on_ring])
     return ids.reshape(-1, 3)
 
 
@@ -431,20 +444,21 @@ def _twins(origin: np.ndarray, dst: np.ndarray, n_corners: int) -> np.ndarray:
     return np.where(key[order][pos] == rev, order[pos], -1)
 
 
-def _dissect_hm(b: _Boundary, bounds) -> Topology:
-    tri = _triangulate(b)
+def _dissect_hm(b: _Boundary, bounds, steiner: _Steiner) -> Topology:
+    tri = _triangulate(b, steiner)
+    xy = np.vstack([b.corners, steiner.xy])
     n = tri.size
     origin = tri.ravel()
     k = np.arange(n)
     nxt = k - k % 3 + (k + 1) % 3
     prv = k - k % 3 + (k + 2) % 3
     dst = origin[nxt]
-    twin = _twins(origin, dst, len(b.corners))
+    twin = _twins(origin, dst, len(xy))
     walls = twin < 0
     if walls.sum() != len(b.corners) or np.any(b.nxt[origin[walls]] != dst[walls]):
         raise RuntimeError("triangulation walls do not match the free-space boundary")
     diag = np.flatnonzero(twin > k)
-    seg = b.corners[dst[diag]] - b.corners[origin[diag]]
+    seg = xy[dst[diag]] - xy[origin[diag]]
     by_length = diag[np.argsort(np.hypot(seg[:, 0], seg[:, 1]), kind="stable")]
     # No order wins everywhere (docs/dissection.md): merging is cheap next to triangulating,
     # so try longest first, shortest first and triangulation order, keep the fewest cells.
@@ -452,11 +466,11 @@ def _dissect_hm(b: _Boundary, bounds) -> Topology:
     for order in (by_length[::-1].copy(), by_length, diag):
         links = nxt.copy(), prv.copy()
         alive = np.ones(n, dtype=bool)
-        _k.hm_merge(b.corners, origin, *links, twin, order, alive.view(np.uint8))
+        _k.hm_merge(xy, origin, *links, twin, order, alive.view(np.uint8))
         if best is None or alive.sum() < best[0].sum():
             best = alive, links[0]
     alive, nxt = best
-    return _assemble(b, bounds, origin, nxt, twin, alive)
+    return _assemble(b, bounds, origin, nxt, twin, alive, steiner)
 
 
 # --- the authors' method: cut each reflex angle to its nearest visible vertex ----------------
@@ -543,6 +557,7 @@ def dissect(
     method: str = DEFAULT_METHOD,
     *,
     valid: bool = False,
+    fan_chain: int | None = FAN_CHAIN,
 ) -> Topology:
     """Convex cells and cutlines of the free space ``polygons`` (one per connected component).
 
@@ -553,8 +568,15 @@ def dissect(
     ``valid=True`` skips GEOS's validity check of the polygons, for callers that made them
     valid already (the free-space builders check their output): on a shell with 100k holes
     the check costs more than the whole dissection and grows faster than linearly.
+    ``"hm"`` lays Steiner rings around every hole whose convex hull has ``fan_chain`` vertices or
+    more (None: never), so that their fans keep no long cutline (``cdt_cli/mesh/fans.py``).
     """
     if method not in METHODS:
         raise CdtError(f"unknown dissection method {method!r} (choose from {', '.join(METHODS)})")
     b = _prepare(polygons, valid)
-    return _dissect_hm(b, bounds) if method == "hm" else _dissect_authors(b, bounds)
+    if method == "authors":
+        return _dissect_authors(b, bounds)
+    steiner = fan_steiner(
+        b.corners, b.ring_ptr, b.ring_is_hole, b.ring_component, b.polygons, fan_chain
+    )
+    return _dissect_hm(b, bounds, steiner)

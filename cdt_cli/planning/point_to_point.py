@@ -46,7 +46,7 @@ class PointToPoint:
 
     def __init__(self, topo: Topology, graph: CellGraph, locator: Locator) -> None:
         self.search = Search(locator.kernel_args(), graph, topo, MARGIN, MIN_WIDTH)
-        self._corners = set(map(tuple, topo.corners.tolist()))
+        self._corners = set(map(tuple, topo.corners[topo.ring_corners].tolist()))
 
     def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
         """(status, length) alone: no path is traced."""
