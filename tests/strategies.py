@@ -105,6 +105,15 @@ def free_points(draw: st.DrawFn, polygons: list[Polygon]) -> tuple[float, float]
 
 
 @st.composite
+def cutline_points(draw: st.DrawFn, topo) -> tuple[float, float]:
+    """A point of one of ``topo``'s cutlines: a + f (b - a) rounds exactly onto the segment or
+    a hair to either side of it (a start beside a cutline sees almost half a turn through it)."""
+    a, b = topo.corners[topo.cutlines[draw(st.integers(0, len(topo.cutlines) - 1))]]
+    f = draw(st.sampled_from([1 / 2, 1 / 8, 1 / 3, 1 / 1000, 999 / 1000]))
+    return float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1]))
+
+
+@st.composite
 def occupancy_grids(draw: st.DrawFn, max_side: int = 24) -> np.ndarray:
     """Random bool masks (True = blocked): speckle, diagonal touches, 1-pixel corridors."""
     h, w = draw(st.integers(1, max_side)), draw(st.integers(1, max_side))

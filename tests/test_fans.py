@@ -13,9 +13,9 @@ import oracle
 import pytest
 import shapely
 from data_paths import MAPS
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from strategies import fan_maps, free_points
+from strategies import cutline_points, fan_maps, free_points
 from test_dissection import check_topology
 from test_exact import check_against_oracle
 
@@ -68,8 +68,7 @@ def test_rings_are_laid_and_answers_match_the_oracle(name):
 
 @pytest.mark.parametrize("name", CASES)
 def test_rings_change_no_length(name):
-    """The same lengths with and without the rings (to rounding), from a start on no cutline
-    of either dissection (see ``test_a_start_on_a_fan_cutline``)."""
+    """The same lengths with and without the rings (to rounding)."""
     polys = _free(*CASES[name])
     goals = np.asarray(_goals(polys, 200, seed=7))
     got = []
@@ -111,10 +110,22 @@ def test_bundled_maps_get_no_rings(png):
     assert len(t.corners) == len(t.ring_corners), FAN_CHAIN
 
 
-@pytest.mark.xfail(strict=True, reason="SetInit from a start exactly on a cutline loses paths")
-def test_a_start_on_a_fan_cutline_matches_the_oracle():
-    """Known bug, with or without rings: (0.5, 0.5) lies on the cutline from the domain's
-    corner (0, 0) to the 16-gon's vertex on the diagonal, and the answers around the far
-    side of the obstacle come out longer than the oracle's (55.14 against 51.03 at (30, 38))."""
+def test_a_start_a_hair_beside_a_fan_cutline_matches_the_oracle():
+    """(0.5, 0.5) lies one ulp beside the cutline from the domain's corner (0, 0) to the
+    16-gon's vertex on the diagonal: it sees through that cutline almost half a turn, which
+    the window step once took for a cone of no width (55.14 against 51.03 at (30, 38))."""
     polys = _free(_ngon(16, 20, 20, 12))
-    check_against_oracle(polys, (0, 0, 40, 40), (0.5, 0.5), [(30.0, 38.0)], fan_chain=None)
+    for chain in (None, LOW):
+        check_against_oracle(polys, (0, 0, 40, 40), (0.5, 0.5), [(30.0, 38.0)], fan_chain=chain)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_starts_on_or_beside_cutlines_match_the_oracle(data):
+    polys, bounds = data.draw(fan_maps())
+    chain = data.draw(st.sampled_from([None, LOW]))
+    t = dissect(polys, bounds, fan_chain=chain)
+    start = data.draw(cutline_points(t))
+    assume(any(p.covers(shapely.Point(start)) for p in polys))
+    goals = [data.draw(free_points(polys)) for _ in range(6)]
+    check_against_oracle(polys, bounds, start, goals, fan_chain=chain)

@@ -53,7 +53,11 @@ cdef inline bint cone_of(
     double margin, double min_width, Cone* k,
 ) noexcept nogil:
     """The cone from root (rx, ry) through [u0, u1] of ``line``, widened by ``margin`` within
-    [plo, phi]; False when it is too narrow to see anything its tip does not."""
+    [plo, phi]; False when it is too narrow to see anything its tip does not.
+
+    Nearly parallel edges are not always a narrow cone: a root a hair beside the cutline's
+    segment (a start next to it) sees through it almost half a turn. Its rounded cross
+    product has no reliable sign, so that cone takes the exact side of the root."""
     cdef double w0 = nb_max(plo, u0 - margin)
     cdef double w1 = nb_min(phi, u1 + margin)
     cdef double width, scale
@@ -65,11 +69,6 @@ cdef inline bint cone_of(
     k.py0 = line[1] + w0 * line[3] - ry
     k.px1 = line[0] + w1 * line[2] - rx
     k.py1 = line[1] + w1 * line[3] - ry
-    width = k.px0 * k.py1 - k.py0 * k.px1
-    scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
-    if fabs(width) <= min_width * scale:
-        return False
-    k.sg = 1.0 if width > 0 else -1.0
     # the window's ends as points (the cutline's own corners where the window reaches them),
     # so that which corners lie in the cone is decided exactly (``in_cone``)
     k.rx = rx
@@ -79,6 +78,16 @@ cdef inline bint cone_of(
     k.qx1 = line[5] if u1 == 1.0 else k.ex1 + rx
     k.qy1 = line[6] if u1 == 1.0 else k.ey1 + ry
     k.side = orient(rx, ry, k.qx0, k.qy0, k.qx1, k.qy1)
+    width = k.px0 * k.py1 - k.py0 * k.px1
+    scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
+    if fabs(width) <= min_width * scale:
+        # edges nearly parallel: a narrow cone when they point the same way, else almost
+        # half a turn, oriented by the exact side
+        if k.side == 0 or k.px0 * k.px1 + k.py0 * k.py1 > 0:
+            return False
+        k.sg = k.side
+    else:
+        k.sg = 1.0 if width > 0 else -1.0
     return True
 
 
