@@ -82,6 +82,7 @@ class Map:
         graphs of SetInit and of homotopy are caches, rebuilt there on first use."""
         state = {**self.__dict__, "_graph": None}
         state.pop("_homotopy_graph", None)
+        state.pop("_homotopy_cells", None)
         return state
 
     @property

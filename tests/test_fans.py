@@ -18,12 +18,14 @@ from hypothesis import strategies as st
 from strategies import cutline_points, fan_maps, free_points
 from test_dissection import check_topology
 from test_exact import check_against_oracle
+from test_homotopy_exact import check_round_trip
 
 import cdt_cli
 from cdt_cli.api import Map
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.mesh.dissection import dissect
 from cdt_cli.mesh.fans import FAN_CHAIN
+from cdt_cli.planning.homotopy import graph_of, reduce_walk
 
 LOW = 8  # hull vertices that get rings in these tests
 
@@ -59,7 +61,7 @@ CASES = {
 def test_rings_are_laid_and_answers_match_the_oracle(name):
     polys = _free(*CASES[name])
     t = dissect(polys, (0, 0, 40, 40), fan_chain=LOW)
-    assert len(t.corners) > len(t.ring_corners)  # the rings are there
+    assert t.has_steiner  # the rings are there
     check_topology(t, polys)
     goals = _goals(polys, 40, seed=len(name))
     for start in [(0.5, 0.5), (39.0, 20.0)]:
@@ -107,7 +109,7 @@ def test_paths_do_not_turn_at_steiner_points():
 def test_bundled_maps_get_no_rings(png):
     """Pixel maps have no hull of FAN_CHAIN vertices: their dissection is unchanged."""
     t = cdt_cli.build_map(png).topology
-    assert len(t.corners) == len(t.ring_corners), FAN_CHAIN
+    assert not t.has_steiner, FAN_CHAIN
 
 
 def test_a_start_a_hair_beside_a_fan_cutline_matches_the_oracle():
@@ -129,3 +131,72 @@ def test_starts_on_or_beside_cutlines_match_the_oracle(data):
     assume(any(p.covers(shapely.Point(start)) for p in polys))
     goals = [data.draw(free_points(polys)) for _ in range(6)]
     check_against_oracle(polys, bounds, start, goals, fan_chain=chain)
+
+
+def _ring_map(name: str, chain: int | None = LOW) -> Map:
+    polys = _free(*CASES[name])
+    return Map(topology=dissect(polys, (0, 0, 40, 40), fan_chain=chain), frame=Frame.identity())
+
+
+def _loop_round_a_steiner_point(m: Map, walk: list[int]) -> list[int]:
+    """``walk`` with a full turn round a Steiner point of one of its cells inserted: the
+    same class, and a reduced walk of another one of the cell graph."""
+    t, graph = m.topology, graph_of(m)
+    n_ring = len(t.ring_corners)
+    for i, cell in enumerate(walk):
+        corners = t.cell_corners[t.cell_ptr[cell] : t.cell_ptr[cell + 1]]
+        for c in corners[corners >= n_ring].tolist():
+            p = tuple(t.corners[c].tolist())
+            star = {int(k) for k in np.flatnonzero(np.diff(t.cell_ptr) > 0) if c in t.cell(k)}
+            loop = [cell]
+            while len(loop) == 1 or loop[-1] != cell:  # round p: each next across a p cutline
+                nxt = [
+                    nb
+                    for nb, gate in graph.portals[loop[-1]].items()
+                    if nb in star and p in gate and (len(loop) < 2 or nb != loop[-2])
+                ]
+                loop.append(nxt[0])
+            looped = [*walk[:i], *loop, *walk[i + 1 :]]
+            if reduce_walk(looped) != reduce_walk(walk):
+                return looped
+    raise AssertionError("no Steiner point on the walk")
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_a_turn_round_a_steiner_point_is_the_same_class(name):
+    """A walk once round a Steiner point is contractible: its class's shortest path is the
+    optimum's (the funnel of that walk alone bends round the point)."""
+    m = _ring_map(name)
+    init = m.set_init((0.5, 1.25))
+    for g in _goals(_free(*CASES[name]), 6, seed=5):
+        best = init.get_goal(g)
+        looped = _loop_round_a_steiner_point(m, init.encoding(best))
+        got = m.shortest_in_class(init.start, g, looped)
+        assert got.length == pytest.approx(best.length, rel=1e-9), (g, looped)
+        assert got.encoding == reduce_walk(looped)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_alternatives_with_rings_are_those_without(name):
+    """The K shortest classes are the same with the rings as without them (to rounding), each
+    encoded in the ring map's own cells, and each encoding gives its path back."""
+    polys = _free(*CASES[name])
+    rings, plain = _ring_map(name), _ring_map(name, None)
+    start = (0.5, 1.25)
+    inits = rings.set_init(start), plain.set_init(start)
+    for g in _goals(polys, 4, seed=9):
+        got, want = (init.alternatives(g, 4) for init in inits)
+        np.testing.assert_allclose([a.length for a in got], [a.length for a in want], rtol=1e-9)
+        for a in got:
+            assert oracle.path_is_valid(polys, [tuple(p) for p in a.path])
+            back = rings.shortest_in_class(start, g, a.encoding)
+            assert back.length == pytest.approx(a.length, rel=1e-12)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_every_answered_goal_round_trips_through_its_encoding_with_rings(data):
+    polys, bounds = data.draw(fan_maps())
+    m = Map(topology=dissect(polys, bounds, fan_chain=LOW), frame=Frame.identity())
+    goals = [data.draw(free_points(polys)) for _ in range(4)]
+    check_round_trip(m.set_init(data.draw(free_points(polys))), goals)

@@ -580,3 +580,20 @@ def dissect(
         b.corners, b.ring_ptr, b.ring_is_hole, b.ring_component, b.polygons, fan_chain
     )
     return _dissect_hm(b, bounds, steiner)
+
+
+def without_steiner(topo: Topology) -> Topology:
+    """The same free space dissected on its boundary corners alone: a walk once round a Steiner
+    point is contractible, so on ``topo`` a class can have many reduced cell walks, here one
+    (planning/homotopy.py searches classes here)."""
+    xy = topo.corners
+    rings = [
+        xy[topo.ring_corners[topo.ring_ptr[j] : topo.ring_ptr[j + 1]]]
+        for j in range(len(topo.ring_ptr) - 1)
+    ]
+    polys = []
+    for k in range(topo.n_components):
+        own = np.flatnonzero(topo.ring_component == k)
+        shell = [rings[j] for j in own if not topo.ring_is_hole[j]]
+        polys.append(shapely.Polygon(shell[0], [rings[j] for j in own if topo.ring_is_hole[j]]))
+    return dissect(polys, tuple(topo.bounds.tolist()), fan_chain=None, valid=True)

@@ -73,6 +73,11 @@ class Topology:
     def n_components(self) -> int:
         return len(self.component_holes)
 
+    @property
+    def has_steiner(self) -> bool:
+        """Whether some corners are on no ring (the Steiner rings of mesh/fans.py)."""
+        return len(self.corners) > len(self.ring_corners)
+
     def cell_edge_next(self) -> np.ndarray:
         """Slot of each cell edge's far corner: edge k runs from ``cell_corners[k]`` to
         ``cell_corners[cell_edge_next()[k]]``, the next corner of its cell."""

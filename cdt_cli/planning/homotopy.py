@@ -7,6 +7,15 @@ after deleting every immediate backtrack ``a, b, a -> a`` (leaving a cell throug
 and coming straight back through it). A reduced encoding is a walk in the cell graph without
 backtracks, and every class has exactly one from a given start cell to a given goal cell.
 
+That needs every corner where cells meet to be on a wall. A Steiner point of the dissection
+(cdt_cli/mesh/fans.py: a corner in the open, cells all round it) is a vertex where the cells
+around it make a cycle that is contractible, so there one class has many reduced walks, and
+the funnel of a walk passing the point on the wrong side bends round it. Classes are therefore
+searched and made taut on the same free space dissected without Steiner points
+(``ClassCells``); paths are geometric, so a path is encoded in the map's own cells by its cell
+sequence there, and a walk of the map's cells is carried over by the cell sequence of its own
+funnel (a path of its class).
+
 The shortest path in a class (the paper's Algorithm 4, GetShortestPath) crosses the walk's
 cutlines (its *portals*) in order, straight inside each convex cell. The paper relaxes one
 crossing point at a time until the length stops falling; here the taut string is found
@@ -182,22 +191,12 @@ def canonical_walk(
     graph: PortalGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
 ) -> list[int]:
     """The one reduced encoding of a class: from the least cell holding the start (that the
-    walk's first cell reaches round the start) to the least holding the goal. Two walks name
-    the same class exactly when their canonical walks are equal."""
+    walk's first cell reaches round the start) to the least holding the goal. On cells with
+    no Steiner points (``ClassCells``), two walks name the same class exactly when their
+    canonical walks are equal; equal canonical walks name one class on any cells."""
     head = _around(graph, locator.cells_at(start), walk[0])
     tail = _around(graph, locator.cells_at(goal), walk[-1])[::-1]
     return reduce_walk([*head[:-1], *walk, *tail[1:]])
-
-
-def shortest_in_class(
-    graph: PortalGraph, locator: Locator, start: Point, goal: Point, walk: list[int]
-) -> tuple[float, np.ndarray, list[int]]:
-    """(length, path, reduced encoding) of the shortest path from start to goal homotopic to
-    a path with cell sequence ``walk`` (which must start and end in cells holding them)."""
-    check_walk(graph, locator, start, goal, walk)
-    red = reduce_walk(walk)
-    path = funnel(start, goal, _portals(graph, red))
-    return path_length(path), np.array(path, dtype=np.float64), red
 
 
 def alternatives(
@@ -213,7 +212,8 @@ def alternatives(
     max_expansions: int = MAX_EXPANSIONS,
 ) -> list[tuple[float, np.ndarray, list[int]]]:
     """Up to ``k`` pairwise non-homotopic shortest paths, shortest first, each as
-    (length, path, canonical encoding).
+    (length, path, canonical encoding), on cells where each class has one reduced walk
+    (``ClassCells``: no Steiner points).
 
     ``first``: the optimum when it is already known (GetGoal's answer, with its canonical
     walk): it is returned as is, and a K of 1 costs nothing more. ``to_goal(x, y)``: the exact
@@ -461,6 +461,55 @@ def graph_of(m) -> PortalGraph:
     return g
 
 
+@dataclass(frozen=True)
+class ClassCells:
+    """A dissection of a map's free space where each class has one reduced walk (no Steiner
+    points): the map's own (``own``), or the same free space dissected without them."""
+
+    topo: Topology
+    locator: Locator
+    graph: PortalGraph
+    own: bool
+
+
+def class_cells(m) -> ClassCells:
+    """The map's ``ClassCells``, built once per map (a map with Steiner rings is dissected
+    again without them: about as long as its build's dissection)."""
+    got = m.__dict__.get("_homotopy_cells")
+    if got is None:
+        if m.topology.has_steiner:
+            from cdt_cli.mesh.dissection import without_steiner  # builds: shapely, pythoncdt
+
+            topo = without_steiner(m.topology)
+            got = ClassCells(topo, Locator.build(topo), PortalGraph.build(topo), own=False)
+        else:
+            got = ClassCells(m.topology, m.locator, graph_of(m), own=True)
+        m.__dict__["_homotopy_cells"] = got
+    return got
+
+
+def _own(m) -> ClassCells:
+    """The map's own cells (its encodings' cells), whatever its ``class_cells``."""
+    return ClassCells(m.topology, m.locator, graph_of(m), own=True)
+
+
+def _carried(cells: ClassCells, start: Point, goal: Point, path) -> list[int]:
+    """The canonical walk on ``cells`` of a local-frame path from start to goal."""
+    walk = cell_sequence(cells.topo, cells.locator, np.asarray(path, dtype=np.float64))
+    return canonical_walk(cells.graph, cells.locator, start, goal, walk)
+
+
+def _taut(m, start: Point, goal: Point, walk: list[int]) -> list[Point]:
+    """The shortest path of the class of the map's reduced ``walk``: its funnel, made taut again
+    on the map's ``ClassCells`` when the map has Steiner points (where the funnel may bend round
+    one: the class's shortest path does not)."""
+    path = funnel(start, goal, _portals(graph_of(m), walk))
+    cells = class_cells(m)
+    if cells.own:
+        return path
+    return funnel(start, goal, _portals(cells.graph, _carried(cells, start, goal, path)))
+
+
 def _class_path(m, start: Point, goal: Point, local_path: np.ndarray, walk) -> ClassPath:
     """A local-frame class path in the map's frame: its length is the local one times the
     frame's unit (a power of two), as GetGoal's, and its ends are the points as given."""
@@ -499,7 +548,7 @@ def map_shortest_in_class(m, start: Point, goal: Point, encoding, init=None) -> 
             graph, locator, s, g, red
         ) == canonical_walk(graph, locator, s, g, init.encoding(best)):
             return ClassPath(start, goal, best.length, best.path, red)
-    _, path, red = shortest_in_class(graph, locator, s, g, red)
+    path = np.array(_taut(m, s, g, red), dtype=np.float64)
     return _class_path(m, start, goal, path, red)
 
 
@@ -521,14 +570,18 @@ def map_alternatives(init, goal: Point, k: int) -> list[ClassPath]:
     if k <= 1:
         return [first]
     back = m.set_init(goal)
+    cells = class_cells(m)
     found = alternatives(
-        graph,
-        locator,
+        cells.graph,
+        cells.locator,
         s,
         g,
         k,
-        first=(best.length, best.local_path, walk),
+        first=(best.length, best.local_path, _carried(cells, s, g, best.local_path)),
         to_goal=lambda x, y: back.planner.answer_one(x, y)[0],
-        component=m.topology.cell_component,
+        component=cells.topo.cell_component,
     )
-    return [first] + [_class_path(m, start, goal, p, w) for _, p, w in found[1:]]
+    return [first] + [
+        _class_path(m, start, goal, p, w if cells.own else _carried(_own(m), s, g, p))
+        for _, p, w in found[1:]
+    ]
