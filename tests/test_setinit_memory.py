@@ -11,7 +11,7 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
-from scale_maps import star_geojson, write_json
+from scale_maps import circle_geojson, star_geojson, write_json
 
 import cdt_cli
 from cdt_cli.planning.setinit import set_init
@@ -63,3 +63,34 @@ def test_peak_grows_with_the_pieces_kept(stars):
         assert pieces_ratio > 2  # the fan's envelopes do grow faster than the vertices
         for k, slack in ((1, 1.3), (2, 2.0)):
             assert stars[b][k] / stars[a][k] <= slack * pieces_ratio, (a, b, stars[a], stars[b])
+
+
+@pytest.fixture(scope="module")
+def fans(tmp_path_factory) -> dict[str, dict[int, tuple[int, int]]]:
+    """(pieces, traced peak of Map.set_init) on circles and stars of 1k, 2k and 4k vertices."""
+    folder = tmp_path_factory.mktemp("fans")
+    out: dict[str, dict[int, tuple[int, int]]] = {}
+    for kind, doc in (("circle", circle_geojson), ("star", star_geojson)):
+        out[kind] = {}
+        for n in (1000, 2000, 4000):
+            m = cdt_cli.build_map(write_json(doc(n), folder / f"{kind}{n}.geojson"))
+            m.set_init(START)  # build the cell graph outside the traced run
+            tracemalloc.start()
+            try:
+                pieces = m.set_init(START).stats["pieces"]
+                out[kind][n] = pieces, tracemalloc.get_traced_memory()[1]
+            finally:
+                tracemalloc.stop()
+    return out
+
+
+@pytest.mark.parametrize("kind", ["circle", "star"])
+def test_peak_on_fans_grows_at_most_2_5x_per_doubling(fans, kind):
+    """Issue #24: with the Steiner rings (mesh/fans.py) a round obstacle's or a star's
+    envelopes keep n log n pieces, so SetInit's traced peak grows about 2.2x as the vertices
+    double (without the rings: about 4x, the pieces being quadratic)."""
+    runs = fans[kind]
+    sizes = sorted(runs)
+    for a, b in zip(sizes, sizes[1:], strict=False):
+        assert runs[b][1] <= 2.5 * runs[a][1], (kind, a, b, runs)
+        assert runs[b][0] <= 2.5 * runs[a][0], (kind, a, b, runs)
