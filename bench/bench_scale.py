@@ -3,8 +3,9 @@
 Run from the repo root: ``python bench/bench_scale.py`` prints issue #12's figures (speckle 30 %
 at 1000^2 and 2000^2: build time, peak RSS, set-init on the 1000^2; a 50k-vertex star
 obstacle: .cdtmap size and build time) next to the issue's targets. ``--set-init`` prints
-issue #24's: set-init on fan-shaped dissections (10k- and 50k-gon circles, a 10k star) and a
-2000^2 speckle map alongside, with the pieces kept and the peak RSS. ``--profile`` instead
+issue #24's: set-init on fan-shaped dissections (10k- and 50k-gon circles, a 10k star; circles
+and stars of 20k and 40k vertices for the peak's growth per doubling) and a 2000^2 speckle map
+alongside, with the pieces kept and the peak RSS. ``--profile`` instead
 prints the per-stage table of docs/profile.md ("End to end"): speckle 1000^2, stars of 10k,
 20k and 50k vertices and 10k small square obstacles. Every command runs as a fresh
 ``python -m cdt_cli`` process (peak RSS is that process's ru_maxrss), ``--timeout`` seconds at
@@ -204,13 +205,31 @@ SETINIT_TARGETS = {
     "circle-10k": (10.0, 1024),
     "star-10k": (10.0, 1024),
     "circle-50k": (60.0, 3 * 1024),
+    "circle-20k": None,
+    "circle-40k": None,
+    "star-20k": None,
+    "star-40k": None,
     "speckle-2000": None,
 }
+#: issue #24: peak RSS may grow at most this much as the vertices double (circles, stars)
+DOUBLING_GROWTH = 2.5
+
+
+def _doubled_from(name: str) -> str | None:
+    """The input of half the vertices, for circle-Nk and star-Nk (circle-20k: circle-10k)."""
+    kind, _, size = name.partition("-")
+    if kind not in ("circle", "star") or not size.endswith("k") or int(size[:-1]) % 2:
+        return None
+    return f"{kind}-{int(size[:-1]) // 2}k"
 
 
 def setinit_figures(names: list[str], timeout: float) -> None:
-    print("| input | vertices | pieces | set-init s (stages) | peak RSS MiB | target | met |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| input | vertices | pieces | set-init s (stages) | peak RSS MiB | x per doubling "
+        "| target | met |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    rss: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, (path, start) in inputs(Path(tmp), names).items():
             r = build_and_init(path, start, timeout)
@@ -221,18 +240,24 @@ def setinit_figures(names: list[str], timeout: float) -> None:
             if i is None or i["code"] != 0:
                 why = f"build exit {b['code']}" if i is None else f"exit {i['code']}"
                 seconds = b["seconds"] if i is None else i["seconds"]
-                rss = b["rss_mib"] if i is None else i["rss_mib"]
+                peak = b["rss_mib"] if i is None else i["rss_mib"]
                 print(
-                    f"| {name} | {vertices} | - | {why} after {seconds:.1f} | {rss:.0f} "
-                    f"| {want} | no |"
+                    f"| {name} | {vertices} | - | {why} after {seconds:.1f} | {peak:.0f} "
+                    f"| - | {want} | no |"
                 )
                 continue
-            met = "-"
+            rss[name] = i["rss_mib"]
+            met, growth = "-", "-"
             if target is not None:
                 met = "yes" if i["seconds"] <= target[0] and i["rss_mib"] <= target[1] else "no"
+            half = _doubled_from(name)
+            if half in rss:
+                ratio = rss[name] / rss[half]
+                growth = f"{ratio:.2f}"
+                want, met = f"<= {DOUBLING_GROWTH}x", "yes" if ratio <= DOUBLING_GROWTH else "no"
             print(
                 f"| {name} | {vertices} | {i['json']['pieces']} | {i['seconds']:.1f} "
-                f"({_stages(i)}) | {i['rss_mib']:.0f} | {want} | {met} |",
+                f"({_stages(i)}) | {i['rss_mib']:.0f} | {growth} | {want} | {met} |",
                 flush=True,
             )
 
