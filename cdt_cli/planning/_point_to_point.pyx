@@ -39,6 +39,15 @@ cdef enum:
     # how many cells may hold one point (a corner shared by many cells)
     MAX_CELLS = 64
 
+cdef struct Wedge:
+    # the taut continuations of a path q -> r at corner r: the points p with
+    # side * orient(q, r, p) >= 0 and (unless half) side * orient(r, n, p) <= 0
+    double qx, qy, rx, ry, nx, ny
+    double e0x, e0y, e1x, e1y  # its edge directions, for clipping cutlines to it
+    int side
+    bint half
+
+
 cdef enum:
     # query outcomes
     FOUND = 0
@@ -65,6 +74,7 @@ cdef class Search(CellLocator):
     cdef int[::1] parent
     cdef unsigned char[::1] done
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
+    cdef unsigned char[::1] queued  # an event of the corner's current g is in the queue
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
     # the event heap: (key, event), event >= 0 a window, < 0 root -1 - id
@@ -116,6 +126,7 @@ cdef class Search(CellLocator):
         self.parent = np.full(self.n + 1, -1, dtype=np.int32)
         self.done = np.zeros(self.n + 1, dtype=np.uint8)
         self.tied = np.zeros(self.n + 1, dtype=np.uint8)
+        self.queued = np.zeros(self.n + 1, dtype=np.uint8)
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
         self.heap = Heap(256)
@@ -183,8 +194,8 @@ cdef class Search(CellLocator):
         SetInit's relax computes it, so both give the same g bit for bit)."""
         cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
         cdef double nd = d + sqrt(dx * dx + dy * dy)
-        cdef double k
         cdef int q
+        cdef Wedge w
         self.relaxed += 1
         if self.done[v]:
             return 0
@@ -196,6 +207,8 @@ cdef class Search(CellLocator):
                 self.tied[v] = 1
             if before(d, r, self.g[q], q):
                 self.parent[v] = <int>r
+            if self.tied[v] and not self.queued[v]:
+                self.queue_root(v)
             return 0
         if nd < self.g[v]:
             self.tied[v] = 0
@@ -207,9 +220,20 @@ cdef class Search(CellLocator):
             if self.goal_corner[v]:
                 self.offer(self.xy[v, 0], self.xy[v, 1], nd, self.xy[v, 0], self.xy[v, 1],
                            self.xy[v, 0], self.xy[v, 1])
-            k = nd + sqrt((self.xy[v, 0] - self.gx) ** 2 + (self.xy[v, 1] - self.gy) ** 2)
-            if k < self.best:
-                self.push(k, -1 - v)
+            # a corner the path through r cannot bend around waits for no event: settling it
+            # would continue nowhere (a later shorter or tied offer queues it again)
+            self.queued[v] = 0
+            if self.taut_wedge(r, v, &w):
+                self.queue_root(v)
+        return 0
+
+    cdef inline int queue_root(self, long long v) except -1 nogil:
+        cdef double k = self.g[v] + sqrt(
+            (self.xy[v, 0] - self.gx) ** 2 + (self.xy[v, 1] - self.gy) ** 2
+        )
+        self.queued[v] = 1
+        if k < self.best:
+            self.push(k, -1 - v)
         return 0
 
     cdef int window(
@@ -243,13 +267,13 @@ cdef class Search(CellLocator):
 
     cdef int settle(self, long long r) except -1 nogil:
         """SetInit's settling of root r: its fan's reflex corners, then its first windows,
-        both only where a path from r's parent can bend around r's obstacle (``taut_side``)."""
-        cdef Py_ssize_t f0, f1, f, k, j
+        both only where a path from r's parent can bend around r's obstacle (``taut_wedge``)."""
+        cdef Py_ssize_t f0, f1, f, k
         cdef const long long* fan
         cdef long long cell, other, v, q = -1
         cdef double d = self.g[r]
-        cdef int side = 0
         cdef double ab[2]
+        cdef Wedge w
         self.done[r] = True
         self.settled += 1
         if r == self.n:
@@ -258,17 +282,13 @@ cdef class Search(CellLocator):
             f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
             if not self.tied[r]:  # two parents, bending two ways: every direction stays
                 q = self.parent[r]
-                side = self.taut_side(q, r)
-                if side == 0:
+                if not self.taut_wedge(q, r, &w):
                     return 0
         for f in range(f0, f1):
             cell = fan[f]
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                if v != r and (q < 0 or side * orient(
-                    self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1],
-                    self.xy[v, 0], self.xy[v, 1],
-                ) >= 0):
+                if v != r and (q < 0 or self.in_wedge(&w, v)):
                     self.relax(v, r, d)
         for f in range(f0, f1):
             cell = fan[f]
@@ -278,35 +298,50 @@ cdef class Search(CellLocator):
                     continue
                 if q < 0:
                     self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
-                elif self.half_plane(self.edge_cut[k], q, r, side, ab):
+                elif clip(&self.lines[self.edge_cut[k], 0], w.rx, w.ry, w.e0x, w.e0y, w.e1x,
+                          w.e1y, w.side, ab):
                     self.window(
                         self.edge_cut[k], other, r, ab[0], ab[1],
                         nb_max(0.0, ab[0] - self.margin), nb_min(1.0, ab[1] + self.margin),
                     )
         return 0
 
-    cdef int taut_side(self, long long q, long long r) noexcept nogil:
-        """The side of line q -> r (+1 left, -1 right) on which a path q -> r -> x bends
-        around corner r's obstacle: where both of r's ring neighbours lie (or on the line). A
-        path bending the other way, or at a corner the line enters the obstacle at (0), is
-        shortened by cutting the corner, so r continues only to that side (taut paths)."""
-        cdef long long a = self.ring_prev[r], b = self.ring_next[r]
+    cdef bint taut_wedge(self, long long q, long long r, Wedge* w) noexcept nogil:
+        """The directions in which a path q -> r continues taut around corner r's obstacle;
+        False when there are none. The path bends to the side of line q -> r on which both of
+        r's ring neighbours lie (a path bending the other way, or at a corner the line enters
+        the obstacle at, is shortened by cutting the corner), and no further than the nearer
+        neighbour's edge: beyond it lies the obstacle, then ground that a path cutting the
+        corner reaches shorter. With the nearer edge on the line itself, the half-plane stays."""
+        cdef long long a = self.ring_prev[r], b = self.ring_next[r], near
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
         cdef int sb = orient(qx, qy, rx, ry, self.xy[b, 0], self.xy[b, 1])
         if sa >= 0 and sb >= 0 and sa + sb > 0:
-            return 1
-        if sa <= 0 and sb <= 0 and sa + sb < 0:
-            return -1
-        return 0
+            w.side = 1
+        elif sa <= 0 and sb <= 0 and sa + sb < 0:
+            w.side = -1
+        else:
+            return False
+        w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
+        w.e0x, w.e0y = rx - qx, ry - qy
+        near = a
+        if w.side * orient(rx, ry, self.xy[a, 0], self.xy[a, 1], self.xy[b, 0], self.xy[b, 1]) < 0:
+            near = b
+        w.nx, w.ny = self.xy[near, 0], self.xy[near, 1]
+        w.half = orient(qx, qy, rx, ry, w.nx, w.ny) == 0
+        if w.half:
+            w.e1x, w.e1y = qx - rx, qy - ry
+        else:
+            w.e1x, w.e1y = w.nx - rx, w.ny - ry
+        return True
 
-    cdef bint half_plane(
-        self, long long c, long long q, long long r, int side, double* out
-    ) noexcept nogil:
-        """The part of cutline c on the ``side`` of line q -> r (a cone of 180 degrees at r)."""
-        cdef double ex = self.xy[r, 0] - self.xy[q, 0], ey = self.xy[r, 1] - self.xy[q, 1]
-        return clip(&self.lines[c, 0], self.xy[r, 0], self.xy[r, 1], ex, ey, -ex, -ey,
-                    <double>side, out)
+    cdef inline bint in_wedge(self, const Wedge* w, long long v) noexcept nogil:
+        """Whether corner v lies in the closed wedge (exact orientation tests)."""
+        cdef double x = self.xy[v, 0], y = self.xy[v, 1]
+        if w.side * orient(w.qx, w.qy, w.rx, w.ry, x, y) < 0:
+            return False
+        return w.half or w.side * orient(w.rx, w.ry, w.nx, w.ny, x, y) <= 0
 
     cdef int spread(self, Py_ssize_t w) except -1 nogil:
         """SetInit's step for one window: improve the cutline's envelope, relax the reflex
@@ -361,6 +396,7 @@ cdef class Search(CellLocator):
             self.parent[self.touched[i]] = -1
             self.done[self.touched[i]] = 0
             self.tied[self.touched[i]] = 0
+            self.queued[self.touched[i]] = 0
         self.n_touched = 0
         for i in range(self.n_cut_touched):
             c = self.cut_touched[i]
