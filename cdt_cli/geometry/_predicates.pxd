@@ -145,7 +145,15 @@ cdef inline int orient_unsure(
     s = orient_expansion(ax, ay, bx, by, px, py)
     if s != UNSURE:
         return s
-    with gil:  # inputs some 290 orders of magnitude apart: integers in Python
-        from cdt_cli.geometry.predicates import orient_exact
+    return orient_python(ax, ay, bx, by, px, py)
 
-        return orient_exact(ax, ay, bx, by, px, py)
+
+cdef inline int orient_python(
+    double ax, double ay, double bx, double by, double px, double py
+) noexcept with gil:
+    """Inputs some 290 orders of magnitude apart: the sign in Python's integers. A function of
+    its own, so that the callers above hold no Python object and never take the GIL on their
+    way out (Cython cleans a function's object locals up with the GIL held)."""
+    from cdt_cli.geometry.predicates import orient_exact
+
+    return orient_exact(ax, ay, bx, by, px, py)
