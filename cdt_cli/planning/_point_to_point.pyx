@@ -95,6 +95,12 @@ cdef class Search(CellLocator):
     cdef Py_ssize_t n_s, n_g
     cdef unsigned char[::1] goal_cell  # per cell: 1 for the goal's cells
     cdef unsigned char[::1] goal_corner  # per corner: 1 for the goal cells' reflex corners
+    # the bridge tree of the cell graph's blocks (``bridge_blocks``), and the blocks on the
+    # query's path in it: the only ones a shortest path enters
+    cdef const long long[::1] block, block_parent, block_depth
+    cdef unsigned char[::1] on_route
+    cdef long long[::1] route
+    cdef Py_ssize_t n_route
     # the answer: its candidate row (rx, ry, g, ax, ay, bx, by, ...), root, entry point
     cdef double[::1] row
     cdef public long long root
@@ -138,6 +144,16 @@ cdef class Search(CellLocator):
         self.cut_mark = np.zeros(max(n_cut, 1), dtype=np.uint8)
         self.goal_cell = np.zeros(topo.n_cells, dtype=np.uint8)
         self.goal_corner = np.zeros(self.n, dtype=np.uint8)
+        self.block, self.block_parent, self.block_depth = bridge_blocks(
+            graph.edge_ptr, graph.edge_cut, graph.edge_other
+        )
+        # a query walks the tree between any two cells of one component: each component's
+        # cells must form one tree (adjacent cells share a component, so equal counts suffice)
+        if np.count_nonzero(np.asarray(self.block_parent) < 0) != len(np.unique(self.component)):
+            raise RuntimeError("the cell graph of a free-space component is not connected")
+        self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
+        self.route = np.empty(len(self.block_parent), dtype=np.int64)
+        self.n_route = 0
         self.row = np.zeros(11)
         self.root = -1
 
@@ -244,6 +260,8 @@ cdef class Search(CellLocator):
         ``cell``, keyed by the shortest path to the goal through it."""
         cdef const double* line = &self.lines[c, 0]
         cdef double length, qx, qy, k
+        if not self.on_route[self.block[cell]]:
+            return 0
         k = self.rank(
             self.xy[r, 0], self.xy[r, 1], self.g[r], line[0] + lo * line[2],
             line[1] + lo * line[3], line[0] + hi * line[2], line[1] + hi * line[3],
@@ -286,12 +304,16 @@ cdef class Search(CellLocator):
                     return 0
         for f in range(f0, f1):
             cell = fan[f]
+            if not self.on_route[self.block[cell]]:
+                continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
                 if v != r and (q < 0 or self.in_wedge(&w, v)):
                     self.relax(v, r, d)
         for f in range(f0, f1):
             cell = fan[f]
+            if not self.on_route[self.block[cell]]:
+                continue
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 other = self.edge_other[k]
                 if in_fan(fan, f0, f1, other):
@@ -412,6 +434,9 @@ cdef class Search(CellLocator):
             self.goal_cell[c] = 0
             for k in range(self.cell_ptr[c], self.cell_ptr[c + 1]):
                 self.goal_corner[self.cell_corners[k]] = 0
+        for i in range(self.n_route):
+            self.on_route[self.route[i]] = 0
+        self.n_route = 0
         self.heap.size = 0
         self.nwin = 0
         self.settled = 0
@@ -472,6 +497,10 @@ cdef class Search(CellLocator):
         if not self.connected():
             self.n_g = 0
             return UNREACHABLE
+        for i in range(self.n_s):
+            for k in range(self.n_g):
+                if self.component[self.s_cells[i]] == self.component[self.g_cells[k]]:
+                    self.mark_route(self.block[self.s_cells[i]], self.block[self.g_cells[k]])
         self.gx, self.gy = gx, gy
         self.best = INFINITY
         for i in range(self.n_g):
@@ -499,6 +528,23 @@ cdef class Search(CellLocator):
                 self.spread(ev)
         self.answer()
         return FOUND if self.root >= 0 else UNREACHABLE
+
+    cdef void mark_route(self, long long a, long long b) noexcept nogil:
+        """Mark the blocks on the bridge tree's path between blocks a and b (one tree)."""
+        while a != b:
+            if self.block_depth[a] >= self.block_depth[b]:
+                self.route_add(a)
+                a = self.block_parent[a]
+            else:
+                self.route_add(b)
+                b = self.block_parent[b]
+        self.route_add(a)
+
+    cdef inline void route_add(self, long long b) noexcept nogil:
+        if not self.on_route[b]:
+            self.on_route[b] = 1
+            self.route[self.n_route] = b
+            self.n_route += 1
 
     cdef void _sort(self, long long* a, Py_ssize_t n) noexcept nogil:
         cdef Py_ssize_t i, j
@@ -622,3 +668,90 @@ def ring_neighbours(topo):
     prev[ids] = ids[ptr[ring] + (pos - 1) % size]
     nxt[ids] = ids[ptr[ring] + (pos + 1) % size]
     return prev, nxt
+
+
+def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
+                  const long long[::1] edge_other):
+    """The cell graph's 2-edge-connected blocks and the tree its bridges make of them.
+
+    A bridge is a cutline whose removal disconnects the free space: a shortest path never
+    crosses one twice (the stretch between two crossings is longer than the cutline between
+    them), so it enters a block only on the tree path between the start's and the goal's
+    blocks. Returns (block of each cell, parent block in its tree, -1 at a root, depth).
+    Tarjan's low-link, iterative."""
+    cdef Py_ssize_t n = edge_ptr.shape[0] - 1, timer = 0, top, k, i, head, tail
+    cdef long long u, v, c, p
+    tin_a = np.full(n, -1, dtype=np.int64)
+    low_a = np.empty(n, dtype=np.int64)
+    pos_a = np.empty(n, dtype=np.int64)
+    via_a = np.full(n, -1, dtype=np.int64)  # the cutline of the DFS tree edge into the cell
+    up_a = np.full(n, -1, dtype=np.int64)  # the DFS parent cell
+    order_a = np.empty(n, dtype=np.int64)
+    stack_a = np.empty(n, dtype=np.int64)
+    bridge_a = np.zeros(edge_cut.shape[0] and (np.max(edge_cut) + 1), dtype=np.uint8)
+    block_a = np.full(n, -1, dtype=np.int64)
+    cdef long long[::1] tin = tin_a, low = low_a, pos = pos_a, via = via_a, up = up_a
+    cdef long long[::1] order = order_a, stack = stack_a, block = block_a
+    cdef unsigned char[::1] bridge = bridge_a
+    for i in range(n):
+        if tin[i] >= 0:
+            continue
+        top = 0
+        stack[0] = i
+        tin[i] = low[i] = timer
+        order[timer] = i
+        timer += 1
+        pos[i] = edge_ptr[i]
+        while top >= 0:
+            u = stack[top]
+            if pos[u] < edge_ptr[u + 1]:
+                k = pos[u]
+                pos[u] += 1
+                c, v = edge_cut[k], edge_other[k]
+                if c == via[u]:
+                    continue
+                if tin[v] < 0:
+                    tin[v] = low[v] = timer
+                    order[timer] = v
+                    timer += 1
+                    via[v], up[v], pos[v] = c, u, edge_ptr[v]
+                    top += 1
+                    stack[top] = v
+                elif tin[v] < low[u]:
+                    low[u] = tin[v]
+            else:
+                top -= 1
+                if top >= 0:
+                    p = stack[top]
+                    if low[u] < low[p]:
+                        low[p] = low[u]
+                    if low[u] > tin[p]:
+                        bridge[via[u]] = 1
+    # blocks: flood fills that cross no bridge, in DFS order so that a block's first cell is
+    # met before any cell of the blocks below it
+    cdef Py_ssize_t nb = 0
+    for i in range(n):
+        u = order[i]
+        if block[u] >= 0:
+            continue
+        block[u] = nb
+        head, tail = 0, 1
+        stack[0] = u
+        while head < tail:
+            v = stack[head]
+            head += 1
+            for k in range(edge_ptr[v], edge_ptr[v + 1]):
+                if not bridge[edge_cut[k]] and block[edge_other[k]] < 0:
+                    block[edge_other[k]] = nb
+                    stack[tail] = edge_other[k]
+                    tail += 1
+        nb += 1
+    parent_a = np.full(nb, -1, dtype=np.int64)
+    depth_a = np.zeros(nb, dtype=np.int64)
+    cdef long long[::1] parent = parent_a, depth = depth_a
+    for i in range(n):
+        u = order[i]
+        if via[u] >= 0 and bridge[via[u]]:
+            parent[block[u]] = block[up[u]]
+            depth[block[u]] = depth[block[up[u]]] + 1
+    return block_a, parent_a, depth_a
