@@ -20,7 +20,7 @@ A ``line`` is a cutline's row of five doubles: ax, ay, dx, dy, dx^2 + dy^2.
 
 import numpy as np
 
-from libc.math cimport copysign, fabs, hypot, isfinite, sqrt, INFINITY
+from libc.math cimport copysign, fabs, isfinite, sqrt, INFINITY
 from libc.string cimport memcpy, memmove
 
 from cdt_cli.geometry import tolerances as _tol
@@ -38,7 +38,10 @@ cdef double SLIVER = _tol.ENVELOPE_SLIVER
 
 
 cdef double dist(const double* line, double t, double x, double y) noexcept nogil:
-    return hypot(line[0] + t * line[2] - x, line[1] + t * line[3] - y)
+    # sqrt of the squared sum, as relax computes g (hypot's care for overflow costs 4x and
+    # coordinates in the local frame are far from it)
+    cdef double dx = line[0] + t * line[2] - x, dy = line[1] + t * line[3] - y
+    return sqrt(dx * dx + dy * dy)
 
 
 cdef double nearest(
@@ -60,8 +63,8 @@ cdef double polish(
     for i in range(4):
         px = ax + t * dx
         py = ay + t * dy
-        dr = hypot(px - rx, py - ry)
-        dq = hypot(px - qx, py - qy)
+        dr = sqrt((px - rx) * (px - rx) + (py - ry) * (py - ry))
+        dq = sqrt((px - qx) * (px - qx) + (py - qy) * (py - qy))
         if dr == 0.0 or dq == 0.0:
             break
         dh = (dx * (px - rx) + dy * (py - ry)) / dr - (dx * (px - qx) + dy * (py - qy)) / dq

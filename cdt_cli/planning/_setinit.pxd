@@ -2,8 +2,6 @@
 # narrows its windows with the very same formulas: the cone a root sees through the part of a
 # cutline it won, the reflex corners in it, and its projection onto the next cutlines.
 
-from libc.math cimport fabs, hypot
-
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._envelope cimport nb_max, nb_min
 
@@ -66,8 +64,9 @@ cdef inline bint cone_of(
     k.px1 = line[0] + w1 * line[2] - rx
     k.py1 = line[1] + w1 * line[3] - ry
     width = k.px0 * k.py1 - k.py0 * k.px1
-    scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
-    if fabs(width) <= min_width * scale:
+    # |sin| of the angle between the edges against min_width, in squares (no square roots)
+    scale = (k.px0 * k.px0 + k.py0 * k.py0) * (k.px1 * k.px1 + k.py1 * k.py1)
+    if width * width <= min_width * min_width * scale:
         return False
     k.sg = 1.0 if width > 0 else -1.0
     # the window's ends as points (the cutline's own corners where the window reaches them),
