@@ -30,16 +30,16 @@ cdef class Pool:
 
     cdef Py_ssize_t improve(
         self, Py_ssize_t c, const double* line, double lo, double hi, Py_ssize_t r,
-        const double[:, ::1] xy, const double[::1] g,
+        const double* xy, const double* g,
     ) except -1 nogil
     cdef Py_ssize_t _trim(
         self, Py_ssize_t c, const double* line, double rx, double ry, double gr,
-        const double[:, ::1] xy, const double[::1] g, Py_ssize_t nwon,
+        const double* xy, const double* g, Py_ssize_t nwon,
     ) noexcept nogil
     cdef Py_ssize_t ending_after(self, Py_ssize_t s, Py_ssize_t e, double x) noexcept nogil
     cdef bint _tied(
         self, Py_ssize_t k, const double* line, double t, double rx, double ry, double gr,
-        const double[:, ::1] xy, const double[::1] g,
+        const double* xy, const double* g,
     ) noexcept nogil
     cdef int _grow(self, Py_ssize_t cap) except -1
     cdef int _compact(self) except -1

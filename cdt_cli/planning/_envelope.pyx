@@ -144,27 +144,27 @@ cdef int crossings(
 
 
 cdef inline Py_ssize_t add(
-    double[:, ::1] won, Py_ssize_t nwon, double u0, double u1
+    double* won, Py_ssize_t nwon, double u0, double u1
 ) noexcept nogil:
     """Append [u0, u1] to the sorted won list, merging with the last interval."""
     if u1 <= u0:
         return nwon
-    if nwon > 0 and won[nwon - 1, 1] >= u0:
-        won[nwon - 1, 1] = nb_max(won[nwon - 1, 1], u1)
+    if nwon > 0 and won[2 * (nwon - 1) + 1] >= u0:
+        won[2 * (nwon - 1) + 1] = nb_max(won[2 * (nwon - 1) + 1], u1)
         return nwon
-    won[nwon, 0] = u0
-    won[nwon, 1] = u1
+    won[2 * nwon] = u0
+    won[2 * nwon + 1] = u1
     return nwon + 1
 
 
 cdef inline Py_ssize_t emit_won(
-    double[:, ::1] pt, long long[::1] proot, Py_ssize_t out, const double[:, ::1] won,
+    double* pt, long long* proot, Py_ssize_t out, const double* won,
     Py_ssize_t* w, Py_ssize_t nwon, double upto, long long r,
 ) noexcept nogil:
     """Write the won intervals that start at or before ``upto`` (in order) for root ``r``."""
-    while w[0] < nwon and won[w[0], 0] <= upto:
-        pt[out, 0] = won[w[0], 0]
-        pt[out, 1] = won[w[0], 1]
+    while w[0] < nwon and won[2 * w[0]] <= upto:
+        pt[2 * out] = won[2 * w[0]]
+        pt[2 * out + 1] = won[2 * w[0] + 1]
         proot[out] = r
         out += 1
         w[0] += 1
@@ -186,15 +186,16 @@ cdef class Pool:
 
     cdef Py_ssize_t improve(
         self, Py_ssize_t c, const double* line, double lo, double hi, Py_ssize_t r,
-        const double[:, ::1] xy, const double[::1] g,
+        const double* xy, const double* g,
     ) except -1 nogil:
         """Where root ``r`` strictly improves cutline ``c``'s envelope on [lo, hi].
 
         Writes the won intervals (sorted, merged) to ``won`` and returns how many. The envelope
-        is not changed here (see ``replace``). ``xy``/``g`` hold every root's position and
-        distance.
+        is not changed here (see ``replace``). ``xy`` (rows of x, y) and ``g`` hold every root's
+        position and distance: raw pointers, as a memoryview argument is a struct copied at
+        every call.
         """
-        cdef double rx = xy[r, 0], ry = xy[r, 1], gr = g[r]
+        cdef double rx = xy[2 * r], ry = xy[2 * r + 1], gr = g[r]
         cdef Py_ssize_t nwon = 0, s = self.start[c], k, i, q
         cdef int nc
         cdef double cursor = lo, t0, t1, s0, s1, qx, qy, gq, new_hi, old_hi, u0, u1, tm, new, old
@@ -203,7 +204,7 @@ cdef class Pool:
         if self.won.shape[0] < 3 * self.count[c] + 4:
             with gil:
                 self.won = np.empty((3 * self.count[c] + 4, 2))
-        cdef double[:, ::1] won = self.won
+        cdef double* won = &self.won[0, 0]  # rows of (u0, u1); a pointer, not a memoryview
         for k in range(self.ending_after(s, s + self.count[c], lo), s + self.count[c]):
             t0 = self.pt[k, 0]
             t1 = self.pt[k, 1]
@@ -217,8 +218,8 @@ cdef class Pool:
             s0 = nb_max(t0, lo)
             s1 = nb_min(t1, hi)
             if s1 > s0:
-                qx = xy[q, 0]
-                qy = xy[q, 1]
+                qx = xy[2 * q]
+                qy = xy[2 * q + 1]
                 gq = g[q]
                 # both distances are convex along the line: bound them before solving crossings
                 new_hi = gr + nb_max(dist(line, s0, rx, ry), dist(line, s1, rx, ry))
@@ -252,7 +253,7 @@ cdef class Pool:
 
     cdef Py_ssize_t _trim(
         self, Py_ssize_t c, const double* line, double rx, double ry, double gr,
-        const double[:, ::1] xy, const double[::1] g, Py_ssize_t nwon,
+        const double* xy, const double* g, Py_ssize_t nwon,
     ) noexcept nogil:
         """Drop the won intervals that are rounding slivers; returns how many are left.
 
@@ -265,14 +266,14 @@ cdef class Pool:
         stored piece visible from its root (no piece is stretched over it), changes the
         distance function by rounding only, and the neighbours' propagated windows, widened
         by MARGIN, already cover it."""
-        cdef double[:, ::1] won = self.won
+        cdef double* won = &self.won[0, 0]
         cdef double eps = SLIVER / sqrt(line[4])
         cdef Py_ssize_t s = self.start[c], e = s + self.count[c], k = s, j, i, m = 0
         cdef double u0, u1
         cdef long long left, right
         for i in range(nwon):
-            u0 = won[i, 0]
-            u1 = won[i, 1]
+            u0 = won[2 * i]
+            u1 = won[2 * i + 1]
             if (u1 - u0) < eps:
                 k = self.ending_after(k, e, u0)
                 # the old pieces that reach u0 from the left and u1 from the right: what
@@ -294,8 +295,8 @@ cdef class Pool:
                     and self._tied(right, line, u1, rx, ry, gr, xy, g)
                 ):
                     continue
-            won[m, 0] = u0
-            won[m, 1] = u1
+            won[2 * m] = u0
+            won[2 * m + 1] = u1
             m += 1
         return m
 
@@ -313,11 +314,11 @@ cdef class Pool:
 
     cdef bint _tied(
         self, Py_ssize_t k, const double* line, double t, double rx, double ry, double gr,
-        const double[:, ::1] xy, const double[::1] g,
+        const double* xy, const double* g,
     ) noexcept nogil:
         """Whether the new root's distance at t is no better than piece k's (to REL_TOL)."""
         cdef long long q = self.proot[k]
-        cdef double old = g[q] + dist(line, t, xy[q, 0], xy[q, 1])
+        cdef double old = g[q] + dist(line, t, xy[2 * q], xy[2 * q + 1])
         cdef double new = gr + dist(line, t, rx, ry)
         return new >= old - REL_TOL * old
 
@@ -347,41 +348,43 @@ cdef class Pool:
                     self._grow(max(2 * self.pt.shape[0], need))
         s = self.start[c]
         e = s + n
-        cdef double[:, ::1] pt = self.pt, won = self.won
-        cdef long long[::1] proot = self.proot
+        # pointers, not memoryviews: a memoryview local is acquired and released atomically
+        cdef double* pt = &self.pt[0, 0]
+        cdef const double* won = &self.won[0, 0]
+        cdef long long* proot = &self.proot[0]
         # rows lo_k..hi_k-1 overlap a won interval; those before and after stay as they are
-        lo_k = self.ending_after(s, e, won[0, 0])
-        while lo_k < e and pt[lo_k, 1] <= won[0, 0]:
+        lo_k = self.ending_after(s, e, won[0])
+        while lo_k < e and pt[2 * lo_k + 1] <= won[0]:
             lo_k += 1
-        hi_k = self.ending_after(lo_k, e, won[nwon - 1, 1])
-        if hi_k < e and pt[hi_k, 0] < won[nwon - 1, 1]:
+        hi_k = self.ending_after(lo_k, e, won[2 * (nwon - 1) + 1])
+        if hi_k < e and pt[2 * hi_k] < won[2 * (nwon - 1) + 1]:
             hi_k += 1
         out0 = self.used + (lo_k - s)
         out = out0
         w = 0  # next won interval to emit (merged in by t0)
         for k in range(lo_k, hi_k):
-            t0 = pt[k, 0]
-            t1 = pt[k, 1]
+            t0 = pt[2 * k]
+            t1 = pt[2 * k + 1]
             q = proot[k]
             cur = t0
             for i in range(w, nwon):
-                u0 = won[i, 0]
-                u1 = won[i, 1]
+                u0 = won[2 * i]
+                u1 = won[2 * i + 1]
                 if u0 >= t1:
                     break
                 if u1 <= cur:
                     continue
                 if u0 > cur:
                     out = emit_won(pt, proot, out, won, &w, nwon, cur, r)
-                    pt[out, 0] = cur
-                    pt[out, 1] = u0
+                    pt[2 * out] = cur
+                    pt[2 * out + 1] = u0
                     proot[out] = q
                     out += 1
                 cur = nb_max(cur, u1)
             if cur < t1:
                 out = emit_won(pt, proot, out, won, &w, nwon, cur, r)
-                pt[out, 0] = cur
-                pt[out, 1] = t1
+                pt[2 * out] = cur
+                pt[2 * out + 1] = t1
                 proot[out] = q
                 out += 1
         out = emit_won(pt, proot, out, won, &w, nwon, INFINITY, r)
@@ -392,17 +395,17 @@ cdef class Pool:
         self.count[c] = m
         if m <= self.cap[c]:
             if ns and mm != hi_k - lo_k:
-                memmove(&pt[lo_k + mm, 0], &pt[hi_k, 0], ns * 2 * sizeof(double))
+                memmove(&pt[2 * (lo_k + mm)], &pt[2 * hi_k], ns * 2 * sizeof(double))
                 memmove(&proot[lo_k + mm], &proot[hi_k], ns * sizeof(long long))
             if mm:
-                memcpy(&pt[lo_k, 0], &pt[out0, 0], mm * 2 * sizeof(double))
+                memcpy(&pt[2 * lo_k], &pt[2 * out0], mm * 2 * sizeof(double))
                 memcpy(&proot[lo_k], &proot[out0], mm * sizeof(long long))
             return 0
         if lo_k > s:
-            memcpy(&pt[self.used, 0], &pt[s, 0], (lo_k - s) * 2 * sizeof(double))
+            memcpy(&pt[2 * self.used], &pt[2 * s], (lo_k - s) * 2 * sizeof(double))
             memcpy(&proot[self.used], &proot[s], (lo_k - s) * sizeof(long long))
         if ns:
-            memcpy(&pt[out, 0], &pt[hi_k, 0], ns * 2 * sizeof(double))
+            memcpy(&pt[2 * out], &pt[2 * hi_k], ns * 2 * sizeof(double))
             memcpy(&proot[out], &proot[hi_k], ns * sizeof(long long))
         self.dead += self.cap[c]
         self.start[c] = self.used

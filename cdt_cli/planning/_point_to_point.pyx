@@ -380,7 +380,7 @@ cdef class Search(CellLocator):
         cdef Py_ssize_t nwon, i, k
         cdef long long v, c2
         self.windows += 1
-        nwon = self.pool.improve(c, line, lo, hi, r, self.xy, self.g)
+        nwon = self.pool.improve(c, line, lo, hi, r, &self.xy[0, 0], &self.g[0])
         if nwon == 0:
             return 0
         if not self.cut_mark[c]:

@@ -158,7 +158,7 @@ def propagate(
                 phi = stack.f[sp, 3]
                 counts[1] += 1
                 line = &lines[c, 0]
-                nwon = pool.improve(c, line, lo, hi, r, xy, roots.g)
+                nwon = pool.improve(c, line, lo, hi, r, &xy[0, 0], &roots.g[0])
                 if nwon == 0:
                     continue
                 counts[2] += 1
