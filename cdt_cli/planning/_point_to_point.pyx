@@ -75,6 +75,8 @@ cdef class Search(CellLocator):
     cdef unsigned char[::1] done
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
     cdef unsigned char[::1] queued  # an event of the corner's current g is in the queue
+    cdef object wedge_buf
+    cdef Wedge* wedge  # per corner: the taut wedge of its last strict improvement (side 0: none)
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
     # the event heap: (key, event), event >= 0 a window, < 0 root -1 - id
@@ -133,6 +135,9 @@ cdef class Search(CellLocator):
         self.done = np.zeros(self.n + 1, dtype=np.uint8)
         self.tied = np.zeros(self.n + 1, dtype=np.uint8)
         self.queued = np.zeros(self.n + 1, dtype=np.uint8)
+        self.wedge_buf = np.zeros((self.n + 1) * sizeof(Wedge), dtype=np.uint8)
+        cdef unsigned char[::1] buf = self.wedge_buf
+        self.wedge = <Wedge*> &buf[0]
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
         self.heap = Heap(256)
@@ -211,7 +216,6 @@ cdef class Search(CellLocator):
         cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
         cdef double nd = d + sqrt(dx * dx + dy * dy)
         cdef int q
-        cdef Wedge w
         self.relaxed += 1
         if self.done[v]:
             return 0
@@ -239,7 +243,7 @@ cdef class Search(CellLocator):
             # a corner the path through r cannot bend around waits for no event: settling it
             # would continue nowhere (a later shorter or tied offer queues it again)
             self.queued[v] = 0
-            if self.taut_wedge(r, v, &w):
+            if self.taut_wedge(r, v, &self.wedge[v]):
                 self.queue_root(v)
         return 0
 
@@ -291,7 +295,7 @@ cdef class Search(CellLocator):
         cdef long long cell, other, v, q = -1
         cdef double d = self.g[r]
         cdef double ab[2]
-        cdef Wedge w
+        cdef const Wedge* w = NULL
         self.done[r] = True
         self.settled += 1
         if r == self.n:
@@ -299,8 +303,11 @@ cdef class Search(CellLocator):
         else:
             f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
             if not self.tied[r]:  # two parents, bending two ways: every direction stays
+                # the wedge relax found when r got its g from its parent (or none: a stale
+                # event of an earlier g)
                 q = self.parent[r]
-                if not self.taut_wedge(q, r, &w):
+                w = &self.wedge[r]
+                if w.side == 0:
                     return 0
         for f in range(f0, f1):
             cell = fan[f]
@@ -308,7 +315,7 @@ cdef class Search(CellLocator):
                 continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                if v != r and (q < 0 or self.in_wedge(&w, v)):
+                if v != r and (q < 0 or self.in_wedge(w, v)):
                     self.relax(v, r, d)
         for f in range(f0, f1):
             cell = fan[f]
@@ -334,7 +341,8 @@ cdef class Search(CellLocator):
         r's ring neighbours lie (a path bending the other way, or at a corner the line enters
         the obstacle at, is shortened by cutting the corner), and no further than the nearer
         neighbour's edge: beyond it lies the obstacle, then ground that a path cutting the
-        corner reaches shorter. With the nearer edge on the line itself, the half-plane stays."""
+        corner reaches shorter. With the nearer edge on the line itself, the half-plane stays.
+        None is w.side 0."""
         cdef long long a = self.ring_prev[r], b = self.ring_next[r], near
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
@@ -344,6 +352,7 @@ cdef class Search(CellLocator):
         elif sa <= 0 and sb <= 0 and sa + sb < 0:
             w.side = -1
         else:
+            w.side = 0
             return False
         w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
         w.e0x, w.e0y = rx - qx, ry - qy
