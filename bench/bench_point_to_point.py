@@ -1,7 +1,7 @@
 """Time cdt's point-to-point search on MovingAI scenarios, line by line, beside Polyanya.
 
 Usage: python bench/bench_point_to_point.py [--polyanya-src DIR] [--maps da2/ht_keep ...]
-       [--lines N] [--repeat R]
+       [--lines N] [--repeat R] [--instructions]
 
 ``--polyanya-src DIR``: a checkout of the EHL repository (github goldi1027/EHL, which holds
 Polyanya's MIT C++ and the authors' merged meshes under dataset/merged-mesh/<suite>/); its
@@ -23,6 +23,12 @@ the last ``--lines`` scenario lines (the longest buckets):
   from Polyanya's (from this run's Polyanya when built, else the published ones).
 
 Prints one row per map (medians, microseconds) and the ratio cdt / Polyanya.
+
+``--instructions`` (with ``--polyanya-src``; needs valgrind) counts instead the machine
+instructions both searches execute on the same lines, under callgrind: cdt's compiled
+``Search.run`` against Polyanya's ``SearchInstance::search`` (point location included in both).
+A count does not move with the load of a shared machine, so its ratio can be compared across
+runs where the timings cannot (it ignores cache misses and branch mispredictions).
 """
 
 from __future__ import annotations
@@ -60,7 +66,7 @@ def build_polyanya(src: Path, tmp: Path) -> Path:
     units += ["structs/graph.cpp", "helpers/geometry.cpp", "helpers/timer.cpp"]
     include = ["structs", "search", "helpers", "hub_label_structs", "boost_1_64_0"]
     exe = tmp / "polyanya_driver"
-    cmd = ["g++", "-O3", "-std=c++17", *(f"-I{src / d}" for d in include)]
+    cmd = ["g++", "-O3", "-w", "-std=c++17", *(f"-I{src / d}" for d in include)]
     cmd += [str(ROOT / "bench" / "peers" / "polyanya_driver.cpp"), *(str(src / u) for u in units)]
     subprocess.run([*cmd, "-o", str(exe)], check=True)
     return exe
@@ -81,6 +87,49 @@ def published_times(map_path: Path) -> list[float]:
     stem = map_path.name.removesuffix(".map")
     with open(map_path.with_name(stem + ".polyanya.csv"), newline="") as f:
         return [float(row["Time"]) for row in csv.DictReader(f)]
+
+
+def callgrind(cmd: list[str], toggle: str, stdin: str | None = None) -> int:
+    """Instructions executed inside the functions matching ``toggle`` while ``cmd`` runs."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "callgrind.out"
+        subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+             f"--toggle-collect={toggle}", *cmd],
+            input=stdin, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        for line in out.read_text().splitlines():
+            if line.startswith("summary:"):
+                return int(line.split()[1])
+    raise RuntimeError("callgrind wrote no summary")
+
+
+def run_cdt_lines(name: str, lines: int) -> None:
+    """The compiled search once on each of the map's last ``lines`` lines (for callgrind)."""
+    from movingai_scen import load_cases
+
+    import cdt_cli
+
+    map_path = find_map(name)
+    p2p = cdt_cli.build_map(map_path, simplify=0).point_to_point
+    for s, g, _ in load_cases(map_path)[1][-lines:]:
+        p2p.length(s, g)
+
+
+def count_instructions(name: str, lines: int, polyanya: tuple) -> dict:
+    """Instructions per query of cdt's search and of Polyanya's on the same lines."""
+    from movingai_scen import load_cases
+
+    exe, src = polyanya
+    suite, stem = name.split("/")
+    mesh = src / "dataset" / "merged-mesh" / suite / f"{stem}-merged.mesh"
+    cases = load_cases(find_map(name))[1][-lines:]
+    queries = "".join(f"{s[0]} {s[1]} {g[0]} {g[1]}\n" for s, g, _ in cases)
+    me = [sys.executable, __file__, "--run-lines", name, "--lines", str(lines)]
+    cdt = callgrind(me, "*Search*run*")
+    peer = callgrind([str(exe), str(mesh), "1"], "polyanya::SearchInstance::search()", queries)
+    n = len(cases)
+    return {"map": name, "lines": n, "cdt": cdt / n, "polyanya": peer / n}
 
 
 def best_of(fn, repeat: int) -> float:
@@ -139,11 +188,29 @@ def main() -> None:
     ap.add_argument("--maps", nargs="+", default=list(DEFAULT_MAPS))
     ap.add_argument("--lines", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--instructions", action="store_true", help="count instructions (valgrind)")
+    ap.add_argument("--run-lines", metavar="MAP", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.run_lines:
+        run_cdt_lines(args.run_lines, args.lines)
+        return
+    if args.instructions and args.polyanya_src is None:
+        sys.exit("bench_point_to_point: --instructions needs --polyanya-src")
     with tempfile.TemporaryDirectory() as tmp:
         polyanya = None
         if args.polyanya_src is not None:
             polyanya = (build_polyanya(args.polyanya_src.resolve(), Path(tmp)), args.polyanya_src)
+        if args.instructions:
+            print("| map | lines | cdt instructions / query | Polyanya's | ratio |")
+            print("|---|---|---|---|---|")
+            for name in args.maps:
+                r = count_instructions(name, args.lines, polyanya)
+                print(
+                    f"| {r['map']} | {r['lines']} | {r['cdt']:,.0f} | {r['polyanya']:,.0f} | "
+                    f"{r['cdt'] / r['polyanya']:.2f}x |",
+                    flush=True,
+                )
+            return
         print(
             "| map | lines | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
             "Polyanya µs (this run) | Polyanya µs (published) | search / Polyanya | "
