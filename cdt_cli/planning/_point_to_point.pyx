@@ -39,6 +39,15 @@ cdef enum:
     # how many cells may hold one point (a corner shared by many cells)
     MAX_CELLS = 64
 
+cdef struct Wedge:
+    # the taut continuations of a path q -> r at corner r: the points p with
+    # side * orient(q, r, p) >= 0 and (unless half) side * orient(r, n, p) <= 0
+    double qx, qy, rx, ry, nx, ny
+    double e0x, e0y, e1x, e1y  # its edge directions, for clipping cutlines to it
+    int side
+    bint half
+
+
 cdef enum:
     # query outcomes
     FOUND = 0
@@ -65,6 +74,9 @@ cdef class Search(CellLocator):
     cdef int[::1] parent
     cdef unsigned char[::1] done
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
+    cdef unsigned char[::1] queued  # an event of the corner's current g is in the queue
+    cdef object wedge_buf
+    cdef Wedge* wedge  # per corner: the taut wedge of its last strict improvement (side 0: none)
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
     # the event heap: (key, event), event >= 0 a window, < 0 root -1 - id
@@ -85,6 +97,12 @@ cdef class Search(CellLocator):
     cdef Py_ssize_t n_s, n_g
     cdef unsigned char[::1] goal_cell  # per cell: 1 for the goal's cells
     cdef unsigned char[::1] goal_corner  # per corner: 1 for the goal cells' reflex corners
+    # the bridge tree of the cell graph's blocks (``bridge_blocks``), and the blocks on the
+    # query's path in it: the only ones a shortest path enters
+    cdef const long long[::1] block, block_parent, block_depth
+    cdef unsigned char[::1] on_route
+    cdef long long[::1] route
+    cdef Py_ssize_t n_route
     # the answer: its candidate row (rx, ry, g, ax, ay, bx, by, ...), root, entry point
     cdef double[::1] row
     cdef public long long root
@@ -116,6 +134,10 @@ cdef class Search(CellLocator):
         self.parent = np.full(self.n + 1, -1, dtype=np.int32)
         self.done = np.zeros(self.n + 1, dtype=np.uint8)
         self.tied = np.zeros(self.n + 1, dtype=np.uint8)
+        self.queued = np.zeros(self.n + 1, dtype=np.uint8)
+        self.wedge_buf = np.zeros((self.n + 1) * sizeof(Wedge), dtype=np.uint8)
+        cdef unsigned char[::1] buf = self.wedge_buf
+        self.wedge = <Wedge*> &buf[0]
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
         self.heap = Heap(256)
@@ -127,6 +149,16 @@ cdef class Search(CellLocator):
         self.cut_mark = np.zeros(max(n_cut, 1), dtype=np.uint8)
         self.goal_cell = np.zeros(topo.n_cells, dtype=np.uint8)
         self.goal_corner = np.zeros(self.n, dtype=np.uint8)
+        self.block, self.block_parent, self.block_depth = bridge_blocks(
+            graph.edge_ptr, graph.edge_cut, graph.edge_other
+        )
+        # a query walks the tree between any two cells of one component: each component's
+        # cells must form one tree (adjacent cells share a component, so equal counts suffice)
+        if np.count_nonzero(np.asarray(self.block_parent) < 0) != len(np.unique(self.component)):
+            raise RuntimeError("the cell graph of a free-space component is not connected")
+        self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
+        self.route = np.empty(len(self.block_parent), dtype=np.int64)
+        self.n_route = 0
         self.row = np.zeros(11)
         self.root = -1
 
@@ -183,7 +215,6 @@ cdef class Search(CellLocator):
         SetInit's relax computes it, so both give the same g bit for bit)."""
         cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
         cdef double nd = d + sqrt(dx * dx + dy * dy)
-        cdef double k
         cdef int q
         self.relaxed += 1
         if self.done[v]:
@@ -196,6 +227,8 @@ cdef class Search(CellLocator):
                 self.tied[v] = 1
             if before(d, r, self.g[q], q):
                 self.parent[v] = <int>r
+            if self.tied[v] and not self.queued[v]:
+                self.queue_root(v)
             return 0
         if nd < self.g[v]:
             self.tied[v] = 0
@@ -207,9 +240,20 @@ cdef class Search(CellLocator):
             if self.goal_corner[v]:
                 self.offer(self.xy[v, 0], self.xy[v, 1], nd, self.xy[v, 0], self.xy[v, 1],
                            self.xy[v, 0], self.xy[v, 1])
-            k = nd + sqrt((self.xy[v, 0] - self.gx) ** 2 + (self.xy[v, 1] - self.gy) ** 2)
-            if k < self.best:
-                self.push(k, -1 - v)
+            # a corner the path through r cannot bend around waits for no event: settling it
+            # would continue nowhere (a later shorter or tied offer queues it again)
+            self.queued[v] = 0
+            if self.taut_wedge(r, v, &self.wedge[v]):
+                self.queue_root(v)
+        return 0
+
+    cdef inline int queue_root(self, long long v) except -1 nogil:
+        cdef double k = self.g[v] + sqrt(
+            (self.xy[v, 0] - self.gx) ** 2 + (self.xy[v, 1] - self.gy) ** 2
+        )
+        self.queued[v] = 1
+        if k < self.best:
+            self.push(k, -1 - v)
         return 0
 
     cdef int window(
@@ -220,6 +264,8 @@ cdef class Search(CellLocator):
         ``cell``, keyed by the shortest path to the goal through it."""
         cdef const double* line = &self.lines[c, 0]
         cdef double length, qx, qy, k
+        if not self.on_route[self.block[cell]]:
+            return 0
         k = self.rank(
             self.xy[r, 0], self.xy[r, 1], self.g[r], line[0] + lo * line[2],
             line[1] + lo * line[3], line[0] + hi * line[2], line[1] + hi * line[3],
@@ -243,13 +289,13 @@ cdef class Search(CellLocator):
 
     cdef int settle(self, long long r) except -1 nogil:
         """SetInit's settling of root r: its fan's reflex corners, then its first windows,
-        both only where a path from r's parent can bend around r's obstacle (``taut_side``)."""
-        cdef Py_ssize_t f0, f1, f, k, j
+        both only where a path from r's parent can bend around r's obstacle (``taut_wedge``)."""
+        cdef Py_ssize_t f0, f1, f, k
         cdef const long long* fan
         cdef long long cell, other, v, q = -1
         cdef double d = self.g[r]
-        cdef int side = 0
         cdef double ab[2]
+        cdef const Wedge* w = NULL
         self.done[r] = True
         self.settled += 1
         if r == self.n:
@@ -257,56 +303,76 @@ cdef class Search(CellLocator):
         else:
             f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
             if not self.tied[r]:  # two parents, bending two ways: every direction stays
+                # the wedge relax found when r got its g from its parent (or none: a stale
+                # event of an earlier g)
                 q = self.parent[r]
-                side = self.taut_side(q, r)
-                if side == 0:
+                w = &self.wedge[r]
+                if w.side == 0:
                     return 0
         for f in range(f0, f1):
             cell = fan[f]
+            if not self.on_route[self.block[cell]]:
+                continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                if v != r and (q < 0 or side * orient(
-                    self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1],
-                    self.xy[v, 0], self.xy[v, 1],
-                ) >= 0):
+                if v != r and (q < 0 or self.in_wedge(w, v)):
                     self.relax(v, r, d)
         for f in range(f0, f1):
             cell = fan[f]
+            if not self.on_route[self.block[cell]]:
+                continue
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 other = self.edge_other[k]
                 if in_fan(fan, f0, f1, other):
                     continue
                 if q < 0:
                     self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
-                elif self.half_plane(self.edge_cut[k], q, r, side, ab):
+                elif clip(&self.lines[self.edge_cut[k], 0], w.rx, w.ry, w.e0x, w.e0y, w.e1x,
+                          w.e1y, w.side, ab):
                     self.window(
                         self.edge_cut[k], other, r, ab[0], ab[1],
                         nb_max(0.0, ab[0] - self.margin), nb_min(1.0, ab[1] + self.margin),
                     )
         return 0
 
-    cdef int taut_side(self, long long q, long long r) noexcept nogil:
-        """The side of line q -> r (+1 left, -1 right) on which a path q -> r -> x bends
-        around corner r's obstacle: where both of r's ring neighbours lie (or on the line). A
-        path bending the other way, or at a corner the line enters the obstacle at (0), is
-        shortened by cutting the corner, so r continues only to that side (taut paths)."""
-        cdef long long a = self.ring_prev[r], b = self.ring_next[r]
+    cdef bint taut_wedge(self, long long q, long long r, Wedge* w) noexcept nogil:
+        """The directions in which a path q -> r continues taut around corner r's obstacle;
+        False when there are none. The path bends to the side of line q -> r on which both of
+        r's ring neighbours lie (a path bending the other way, or at a corner the line enters
+        the obstacle at, is shortened by cutting the corner), and no further than the nearer
+        neighbour's edge: beyond it lies the obstacle, then ground that a path cutting the
+        corner reaches shorter. With the nearer edge on the line itself, the half-plane stays.
+        None is w.side 0."""
+        cdef long long a = self.ring_prev[r], b = self.ring_next[r], near
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
         cdef int sb = orient(qx, qy, rx, ry, self.xy[b, 0], self.xy[b, 1])
         if sa >= 0 and sb >= 0 and sa + sb > 0:
-            return 1
-        if sa <= 0 and sb <= 0 and sa + sb < 0:
-            return -1
-        return 0
+            w.side = 1
+        elif sa <= 0 and sb <= 0 and sa + sb < 0:
+            w.side = -1
+        else:
+            w.side = 0
+            return False
+        w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
+        w.e0x, w.e0y = rx - qx, ry - qy
+        near = a
+        if w.side * orient(rx, ry, self.xy[a, 0], self.xy[a, 1], self.xy[b, 0], self.xy[b, 1]) < 0:
+            near = b
+        w.nx, w.ny = self.xy[near, 0], self.xy[near, 1]
+        w.half = orient(qx, qy, rx, ry, w.nx, w.ny) == 0
+        if w.half:
+            w.e1x, w.e1y = qx - rx, qy - ry
+        else:
+            w.e1x, w.e1y = w.nx - rx, w.ny - ry
+        return True
 
-    cdef bint half_plane(
-        self, long long c, long long q, long long r, int side, double* out
-    ) noexcept nogil:
-        """The part of cutline c on the ``side`` of line q -> r (a cone of 180 degrees at r)."""
-        cdef double ex = self.xy[r, 0] - self.xy[q, 0], ey = self.xy[r, 1] - self.xy[q, 1]
-        return clip(&self.lines[c, 0], self.xy[r, 0], self.xy[r, 1], ex, ey, -ex, -ey,
-                    <double>side, out)
+    cdef inline bint in_wedge(self, const Wedge* w, long long v) noexcept nogil:
+        """Whether corner v lies in the closed wedge (exact orientation tests)."""
+        cdef double x = self.xy[v, 0], y = self.xy[v, 1]
+        if w.side * orient(w.qx, w.qy, w.rx, w.ry, x, y) < 0:
+            return False
+        return w.half or w.side * orient(w.rx, w.ry, w.nx, w.ny, x, y) <= 0
 
     cdef int spread(self, Py_ssize_t w) except -1 nogil:
         """SetInit's step for one window: improve the cutline's envelope, relax the reflex
@@ -323,7 +389,7 @@ cdef class Search(CellLocator):
         cdef Py_ssize_t nwon, i, k
         cdef long long v, c2
         self.windows += 1
-        nwon = self.pool.improve(c, line, lo, hi, r, self.xy, self.g)
+        nwon = self.pool.improve(c, line, lo, hi, r, &self.xy[0, 0], &self.g[0])
         if nwon == 0:
             return 0
         if not self.cut_mark[c]:
@@ -361,6 +427,7 @@ cdef class Search(CellLocator):
             self.parent[self.touched[i]] = -1
             self.done[self.touched[i]] = 0
             self.tied[self.touched[i]] = 0
+            self.queued[self.touched[i]] = 0
         self.n_touched = 0
         for i in range(self.n_cut_touched):
             c = self.cut_touched[i]
@@ -376,6 +443,9 @@ cdef class Search(CellLocator):
             self.goal_cell[c] = 0
             for k in range(self.cell_ptr[c], self.cell_ptr[c + 1]):
                 self.goal_corner[self.cell_corners[k]] = 0
+        for i in range(self.n_route):
+            self.on_route[self.route[i]] = 0
+        self.n_route = 0
         self.heap.size = 0
         self.nwin = 0
         self.settled = 0
@@ -436,6 +506,10 @@ cdef class Search(CellLocator):
         if not self.connected():
             self.n_g = 0
             return UNREACHABLE
+        for i in range(self.n_s):
+            for k in range(self.n_g):
+                if self.component[self.s_cells[i]] == self.component[self.g_cells[k]]:
+                    self.mark_route(self.block[self.s_cells[i]], self.block[self.g_cells[k]])
         self.gx, self.gy = gx, gy
         self.best = INFINITY
         for i in range(self.n_g):
@@ -463,6 +537,23 @@ cdef class Search(CellLocator):
                 self.spread(ev)
         self.answer()
         return FOUND if self.root >= 0 else UNREACHABLE
+
+    cdef void mark_route(self, long long a, long long b) noexcept nogil:
+        """Mark the blocks on the bridge tree's path between blocks a and b (one tree)."""
+        while a != b:
+            if self.block_depth[a] >= self.block_depth[b]:
+                self.route_add(a)
+                a = self.block_parent[a]
+            else:
+                self.route_add(b)
+                b = self.block_parent[b]
+        self.route_add(a)
+
+    cdef inline void route_add(self, long long b) noexcept nogil:
+        if not self.on_route[b]:
+            self.on_route[b] = 1
+            self.route[self.n_route] = b
+            self.n_route += 1
 
     cdef void _sort(self, long long* a, Py_ssize_t n) noexcept nogil:
         cdef Py_ssize_t i, j
@@ -586,3 +677,90 @@ def ring_neighbours(topo):
     prev[ids] = ids[ptr[ring] + (pos - 1) % size]
     nxt[ids] = ids[ptr[ring] + (pos + 1) % size]
     return prev, nxt
+
+
+def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
+                  const long long[::1] edge_other):
+    """The cell graph's 2-edge-connected blocks and the tree its bridges make of them.
+
+    A bridge is a cutline whose removal disconnects the free space: a shortest path never
+    crosses one twice (the stretch between two crossings is longer than the cutline between
+    them), so it enters a block only on the tree path between the start's and the goal's
+    blocks. Returns (block of each cell, parent block in its tree, -1 at a root, depth).
+    Tarjan's low-link, iterative."""
+    cdef Py_ssize_t n = edge_ptr.shape[0] - 1, timer = 0, top, k, i, head, tail
+    cdef long long u, v, c, p
+    tin_a = np.full(n, -1, dtype=np.int64)
+    low_a = np.empty(n, dtype=np.int64)
+    pos_a = np.empty(n, dtype=np.int64)
+    via_a = np.full(n, -1, dtype=np.int64)  # the cutline of the DFS tree edge into the cell
+    up_a = np.full(n, -1, dtype=np.int64)  # the DFS parent cell
+    order_a = np.empty(n, dtype=np.int64)
+    stack_a = np.empty(n, dtype=np.int64)
+    bridge_a = np.zeros(edge_cut.shape[0] and (np.max(edge_cut) + 1), dtype=np.uint8)
+    block_a = np.full(n, -1, dtype=np.int64)
+    cdef long long[::1] tin = tin_a, low = low_a, pos = pos_a, via = via_a, up = up_a
+    cdef long long[::1] order = order_a, stack = stack_a, block = block_a
+    cdef unsigned char[::1] bridge = bridge_a
+    for i in range(n):
+        if tin[i] >= 0:
+            continue
+        top = 0
+        stack[0] = i
+        tin[i] = low[i] = timer
+        order[timer] = i
+        timer += 1
+        pos[i] = edge_ptr[i]
+        while top >= 0:
+            u = stack[top]
+            if pos[u] < edge_ptr[u + 1]:
+                k = pos[u]
+                pos[u] += 1
+                c, v = edge_cut[k], edge_other[k]
+                if c == via[u]:
+                    continue
+                if tin[v] < 0:
+                    tin[v] = low[v] = timer
+                    order[timer] = v
+                    timer += 1
+                    via[v], up[v], pos[v] = c, u, edge_ptr[v]
+                    top += 1
+                    stack[top] = v
+                elif tin[v] < low[u]:
+                    low[u] = tin[v]
+            else:
+                top -= 1
+                if top >= 0:
+                    p = stack[top]
+                    if low[u] < low[p]:
+                        low[p] = low[u]
+                    if low[u] > tin[p]:
+                        bridge[via[u]] = 1
+    # blocks: flood fills that cross no bridge, in DFS order so that a block's first cell is
+    # met before any cell of the blocks below it
+    cdef Py_ssize_t nb = 0
+    for i in range(n):
+        u = order[i]
+        if block[u] >= 0:
+            continue
+        block[u] = nb
+        head, tail = 0, 1
+        stack[0] = u
+        while head < tail:
+            v = stack[head]
+            head += 1
+            for k in range(edge_ptr[v], edge_ptr[v + 1]):
+                if not bridge[edge_cut[k]] and block[edge_other[k]] < 0:
+                    block[edge_other[k]] = nb
+                    stack[tail] = edge_other[k]
+                    tail += 1
+        nb += 1
+    parent_a = np.full(nb, -1, dtype=np.int64)
+    depth_a = np.zeros(nb, dtype=np.int64)
+    cdef long long[::1] parent = parent_a, depth = depth_a
+    for i in range(n):
+        u = order[i]
+        if via[u] >= 0 and bridge[via[u]]:
+            parent[block[u]] = block[up[u]]
+            depth[block[u]] = depth[block[up[u]]] + 1
+    return block_a, parent_a, depth_a
