@@ -241,3 +241,16 @@ def test_movingai_alternatives_1_is_get_goal_and_every_encoding_round_trips():
         assert len({tuple(a.encoding) for a in alts}) == len(alts) == 3
         for a in alts:
             assert not path_crosses_blocked(occupied, a.path)
+
+
+def test_alternatives_come_shortest_first_past_two_holes_touching_at_a_point():
+    """A sample of a gate that rounds back into the cell the walk leaves, with the apex at the
+    gate's other end, once made the funnel go out to the gate's far end and back: that walk's
+    bound was too high and its class (75.08) came after a longer one (76.48)."""
+    circle = shapely.Point(20, 20).buffer(12, quad_segs=24)
+    left = shapely.Polygon([(5, 30), (8, 30), (6.5, 34)])
+    right = shapely.Polygon([(8, 30), (11, 30), (9.5, 34)])  # touches ``left`` at (8, 30)
+    m = _polygon_map([circle, left, right], size=40.0)
+    got = [a.length for a in m.set_init((0.5, 1.25)).alternatives((21.5, 1.0), 4)]
+    assert got == sorted(got), got
+    assert got[1:3] == pytest.approx([75.0755906, 76.4771389], rel=1e-7), got

@@ -44,6 +44,7 @@ import numpy as np
 
 from cdt_cli.errors import CdtError, point_text
 from cdt_cli.geometry.predicates import orient_sign
+from cdt_cli.geometry.tolerances import MACHINE_EPS
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._funnel import advance as _advance
@@ -277,7 +278,6 @@ def _refine(gates, state: Funnel, samples: list[tuple[float, float]], to_goal):
     """More samples (t, h(t)) of the last gate, in order of t: both ends and the middle at
     first, then the midpoint of every interval whose Lipschitz bound is below the least
     sample (only those can hold a lower h; the others cannot lower the walk's bound)."""
-    (lx, ly), (rx, ry) = gates[-1]
     if samples:
         length = path_length([gates[-1][0], gates[-1][1]])
         least = min(h for _, h in samples)
@@ -290,12 +290,36 @@ def _refine(gates, state: Funnel, samples: list[tuple[float, float]], to_goal):
         ts = [0.0, 0.5, 1.0]
     if not ts:
         return samples
-    xs = [(lx + t * (rx - lx), ly + t * (ry - ly)) for t in ts]
-    new = [
-        (t, path_length([*_advance(gates, state, ((x, x),))[0], x]) + to_goal(*x))
-        for t, x in zip(ts, xs, strict=True)
-    ]
+    new = []
+    for t in ts:
+        x, moved = _on_gate(gates[-1], t)
+        h = path_length([*_advance(gates, state, ((x, x),))[0], x]) + to_goal(*x)
+        new.append((t, h - 2 * moved))
     return sorted(samples + new)
+
+
+def _on_gate(gate: tuple[Point, Point], t: float) -> tuple[Point, float]:
+    """The point at ``t`` of a gate (left, right), and how far it was moved to get there.
+
+    The ends are the gate's own corners. An interior point rounds off the gate's line; one
+    that rounds behind it (back into the cell the walk leaves) makes the funnel go out to the
+    gate's far end and back when the apex is the gate's other end (54.98 for a point 37.61
+    along the walk once: a bound too high, classes out of order), so it is moved across by a
+    step along the gate's normal, doubled until the exact orientation has it on the line or
+    beyond. h is 2-Lipschitz, so h there minus twice the step is a lower bound on the gate."""
+    (lx, ly), (rx, ry) = gate
+    if t == 0.0 or t == 1.0:
+        return gate[0] if t == 0.0 else gate[1], 0.0
+    x = (lx + t * (rx - lx), ly + t * (ry - ly))
+    nx, ny = ly - ry, rx - lx  # left of left -> right: the side the walk goes on to
+    norm = path_length([(0.0, 0.0), (nx, ny)])
+    step = MACHINE_EPS * (abs(lx) + abs(ly) + abs(rx) + abs(ry) + 1.0)
+    moved = 0.0
+    while _orient(gate[0], gate[1], x) < 0:
+        x = (x[0] + step * nx / norm, x[1] + step * ny / norm)
+        moved += step
+        step *= 2
+    return x, moved
 
 
 def _lower_bound(gate: tuple[Point, Point], samples: list[tuple[float, float]]) -> float:
