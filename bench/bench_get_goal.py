@@ -106,7 +106,8 @@ def main() -> None:
     ap.add_argument("--maps", nargs="*", help="names to run (default: every paper map)")
     args = ap.parse_args()
     cols = ["get_goal", "kernel", "get_goals", "get_goals_arrays"]
-    print("| map | cells | goals | " + " | ".join(f"{c} µs" for c in cols) + " | get_goal / kernel |")
+    heads = " | ".join(f"{c} µs" for c in cols)
+    print(f"| map | cells | goals | {heads} | get_goal / kernel |")
     print("|---" * (len(cols) + 4) + "|")
     for name, path, start in paper_maps():
         if args.maps and name not in args.maps:

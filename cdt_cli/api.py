@@ -31,7 +31,7 @@ from cdt_cli.io.cdtmap import save_map as _save_map_file
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
-from cdt_cli.planning._getgoal import GoalEvaluator
+from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer
 from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
 from cdt_cli.planning.result import GoalResult
 
@@ -469,11 +469,13 @@ class Init:
     _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
     _cand: Candidates | None = None
     _planner: GoalEvaluator | None = None
+    _fast: object = None  # get_goal's compiled common case (GoalTracer.answer)
 
     def __getstate__(self) -> dict:
         """The map and the arrays; the compiled planner is rebuilt on first use after
         unpickling (it cannot be pickled itself)."""
-        return {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
+        state = {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
+        return {**state, "_fast": None}
 
     @property
     def start(self) -> tuple[float, float]:
@@ -624,7 +626,17 @@ class Init:
         return length, row, via
 
     def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
-        """GetGoal: the globally optimal path to one goal."""
+        """GetGoal: the globally optimal path to one goal.
+
+        A goal of two numbers, in the free space and reached, is answered in one compiled call
+        (``GoalTracer``); any other is checked here (``_get_goal_checked``), to the same
+        result bit for bit."""
+        fast = self._fast if self._fast is not None else self._fast_path()
+        r = fast(goal)
+        return r if r is not None else self._get_goal_checked(goal, snap)
+
+    def _get_goal_checked(self, goal, snap: bool) -> GoalResult:
+        """``get_goal`` with every check: the point parsed, errors and snapping."""
         goal = _point(goal, "goal")
         x, y = self.map.point_to_local(*goal)
         length, row, qx, qy = self.planner.answer_one(x, y)
@@ -635,6 +647,28 @@ class Init:
         local = self.local_path((x, y), (qx, qy), row)
         path = self._user_path(goal, local)
         return GoalResult(goal, True, length * self.map.unit, path, local_path=local)
+
+    def _fast_path(self):
+        """``GoalTracer.answer`` over this init (none on a map planned in a projection)."""
+        if self.map._projection is not None:
+            self._fast = _not_fast
+        else:
+            f = self.map.frame
+            xy, parent, corners = self._chain()
+            root = np.ascontiguousarray(self.candidates.root, dtype=np.int32)
+            tracer = GoalTracer(
+                self.planner,
+                root,
+                xy,
+                parent,
+                corners,
+                f.origin,
+                f.scale,
+                self.map.unit,
+                GoalResult,
+            )
+            self._fast = tracer.answer
+        return self._fast
 
     def local_path(self, local_goal: tuple[float, float], via: tuple[float, float], row: int):
         """The local-frame waypoints of an answered goal (candidate ``row``, entry ``via``)."""
@@ -675,6 +709,11 @@ class Init:
         """(lengths, reachable) of (N, 2) goals as arrays, no paths: one compiled call."""
         length = self._answer(self.map.to_local(_points(goals)))[0] * self.map.unit
         return length, np.isfinite(length)
+
+
+def _not_fast(goal) -> None:
+    """``Init.get_goal``'s compiled case where there is none: every goal is checked."""
+    return None
 
 
 def _moved(given: np.ndarray, pt: np.ndarray, snap: bool) -> tuple[float, float] | None:

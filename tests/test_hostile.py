@@ -773,12 +773,14 @@ def test_a_crafted_shortest_path_tree_is_refused_at_load(built, change, words, c
 
 
 def test_the_compiled_walk_up_the_tree_is_bounded():
-    from cdt_cli.planning._getgoal import root_path
+    from cdt_cli.planning._getgoal import trace
 
+    row = np.full(7, 100.0)  # an interval J far away: the goal is reached straight
     parent = np.array([1, 0, -1], np.int32)
     with pytest.raises(CdtError, match="cycle"):
-        root_path(np.zeros((3, 2)), parent, 0, [])
-    path = root_path(np.arange(6.0).reshape(3, 2), np.array([2, 0, -1], np.int32), 1, [(9, 9)])
+        trace(np.zeros((3, 2)), parent, 0, row, 9, 9, 9, 9, set())
+    xy = np.arange(6.0).reshape(3, 2)
+    path = trace(xy, np.array([2, 0, -1], np.int32), 1, row, 9, 9, 9, 9, set())
     assert path.tolist() == [[4, 5], [0, 1], [2, 3], [9, 9]]
 
 

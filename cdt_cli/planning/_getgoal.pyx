@@ -6,17 +6,24 @@ over one cell's candidates:
 every goal, single or batched, and every pixel of the distance field, goes through it.
 """
 
-from libc.math cimport INFINITY, NAN, isfinite, sqrt
+from libc.math cimport INFINITY, NAN, fabs, isfinite, sqrt
 
+from cpython.buffer cimport PyBUF_C_CONTIGUOUS, PyBUF_WRITABLE, PyBuffer_Release, PyObject_GetBuffer
 from cpython.exc cimport PyErr_CheckSignals
+from libc.string cimport memcpy
+
+from math import hypot as _hypot
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.tolerances import TURN_SIN as _TURN_SIN
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
 cdef enum:
     SIGNAL_EVERY = 4096
+
+cdef double TURN_SIN = _TURN_SIN
 
 #: ``CLAMP`` (``_getgoal.pxd``) for Python, where tests check it against
 #: ``geometry.tolerances.CLAMP_PENALTY``.
@@ -99,6 +106,96 @@ cdef class GoalEvaluator(CellLocator):
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
 
 
+cdef class GoalTracer:
+    """``Init.get_goal``'s common case in one compiled call: a goal given as two numbers in
+    the map's frame, finite, in the free space and reached. It converts the point to the local
+    frame (a translation and scale, as ``Frame.point_to_pixel``), finds its best candidate
+    (``GoalEvaluator.best``), traces the path (``trace_into``) and builds the ``GoalResult``
+    that ``Init.get_goal`` would, bit for bit; every other goal is answered None and left to
+    ``Init.get_goal``'s checks (a map planned in a projection has no tracer)."""
+
+    cdef GoalEvaluator ev
+    cdef const int[::1] cand_root
+    cdef const double[:, ::1] root_xy
+    cdef const int[::1] parent
+    cdef double[:, ::1] work  # one path's waypoints before they are copied out
+    cdef object corners, result, float64, empty
+    cdef double ox, oy, sx, sy, unit
+    cdef bint identity
+
+    def __init__(
+        self, GoalEvaluator ev, const int[::1] cand_root, const double[:, ::1] root_xy,
+        const int[::1] parent, corners, tuple origin, tuple scale, double unit, result,
+    ):
+        """``ev``, ``cand_root``: ``Init.planner`` and the candidates' roots; ``root_xy``,
+        ``parent``, ``corners``: ``Init._chain()``; ``origin``, ``scale``: the map's ``Frame``;
+        ``unit``: ``Map.unit``; ``result``: the ``GoalResult`` class."""
+        import numpy as np
+
+        self.ev, self.cand_root = ev, cand_root
+        self.root_xy, self.parent, self.corners = root_xy, parent, corners
+        self.ox, self.oy = origin
+        self.sx, self.sy = scale
+        self.identity = origin == (0.0, 0.0) and scale == (1.0, 1.0)  # as Frame.to_frame
+        self.unit, self.result = unit, result
+        self.float64, self.empty = np.float64, np.empty
+        self.work = np.empty((parent.shape[0] + 2, 2))
+
+    def answer(self, goal):
+        """The ``GoalResult`` of ``goal`` (a tuple or list of two floats or ints) when it is
+        in the free space and reached, else None."""
+        cdef double x, y, lx, ly, length, qx, qy
+        cdef long long row
+        cdef Py_ssize_t k, i
+        if not (type(goal) is tuple or type(goal) is list) or len(goal) != 2:
+            return None
+        gx, gy = goal[0], goal[1]
+        if not (self.number(gx, &x) and self.number(gy, &y) and isfinite(x) and isfinite(y)):
+            return None
+        lx = (x - self.ox) / self.sx
+        ly = (y - self.oy) / self.sy
+        self.ev.best(lx, ly, &length, &row, &qx, &qy)
+        if row < 0:
+            return None
+        cdef double* w = &self.work[0, 0]
+        k = trace_into(
+            &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], self.cand_root[row],
+            &self.ev.c[row, 0], lx, ly, qx, qy, self.corners, w,
+        )
+        local = self.empty((k, 2))
+        cdef Py_buffer out
+        PyObject_GetBuffer(local, &out, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS)
+        memcpy(out.buf, w, k * 2 * sizeof(double))
+        PyBuffer_Release(&out)
+        if self.identity:  # to_user shares the local path, which ends at the goal
+            path = local
+        else:
+            path = self.empty((k, 2))
+            PyObject_GetBuffer(path, &out, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS)
+            for i in range(k - 1):
+                (<double*>out.buf)[2 * i] = self.ox + self.sx * w[2 * i]
+                (<double*>out.buf)[2 * i + 1] = self.oy + self.sy * w[2 * i + 1]
+            (<double*>out.buf)[2 * k - 2], (<double*>out.buf)[2 * k - 1] = x, y
+            PyBuffer_Release(&out)
+        if type(goal) is not tuple or type(gx) is not float or type(gy) is not float:
+            goal = (x, y)
+        return self.result(goal, True, length * self.unit, path, None, None, local)
+
+    cdef bint number(self, v, double* out) except -1:
+        """Whether ``v`` is a float, a numpy float64 or an int that ``float()`` converts
+        exactly as it does here (into ``out``); anything else is left to the checks."""
+        if type(v) is float or type(v) is self.float64:
+            out[0] = v
+            return True
+        if type(v) is int:
+            try:
+                out[0] = v
+            except OverflowError:
+                return False
+            return True
+        return False
+
+
 def kernel_rows(const double[:, ::1] table):
     """(M, 11) rows for the closed form from (M, 7) candidate rows (rx, ry, g, ax, ay, bx, by),
     by ``fill_row``: the one formula the point-to-point search uses too."""
@@ -115,40 +212,102 @@ def kernel_rows(const double[:, ::1] table):
     return out
 
 
-def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):
-    """The waypoints start -> ... -> ``root`` (following ``parent``), then the points of
-    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path).
-
-    A waypoint exactly on the segment between its neighbours (the exact orientation test says
-    collinear, and it lies between them) is dropped: which of several corners along one wall
-    line a root chain passes through is a tie that rounding decides, and the path is the same
-    without them, so SetInit and the point-to-point search give the same waypoints.
-    """
+def trace(
+    const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root,
+    const double[::1] row, double gx, double gy, double vx, double vy, corners,
+):
+    """The (k, 2) waypoints start -> ... -> ``root`` -> (via) -> goal of one answered goal
+    (see getgoal.trace_path): ``row`` the candidate's row (its interval J in columns 3-6),
+    ``corners`` the set of corner coordinates."""
     import numpy as np
 
-    cdef Py_ssize_t n = 0, r = root, i, k
+    out = np.empty((chain_length(&parent[0], parent.shape[0], root) + 2, 2))
+    cdef double[:, ::1] o = out
+    cdef Py_ssize_t k = trace_into(
+        &root_xy[0, 0], &parent[0], parent.shape[0], root, &row[0], gx, gy, vx, vy, corners,
+        &o[0, 0],
+    )
+    return out[:k].copy() if k < o.shape[0] else out
+
+
+cdef Py_ssize_t chain_length(const int* parent, Py_ssize_t n_roots, Py_ssize_t root) except -1:
+    """How many roots the walk from ``root`` up the shortest-path tree visits (a cycle in the
+    parent links, from a corrupt file, is an error, not an endless loop)."""
+    cdef Py_ssize_t n = 0, r = root
     while r >= 0:
         n += 1
-        if n > parent.shape[0]:
+        if n > n_roots:
             raise CdtError("the shortest-path tree's parent links form a cycle")
         r = parent[r]
-    out = np.empty((n + len(tail), 2))
-    cdef double[:, ::1] o = out
-    r = root
+    return n
+
+
+cdef Py_ssize_t trace_into(
+    const double* xy, const int* parent, Py_ssize_t n_roots, Py_ssize_t root, const double* c,
+    double gx, double gy, double vx, double vy, corners, double* out,
+) except -1:
+    """Write one answered goal's waypoints into ``out`` (room for the root chain and two
+    points, x y interleaved) and return how many.
+
+    The root chain start -> ... -> ``root`` (``xy`` and ``parent`` of the roots), then ``via``
+    where it is a turn (``is_turn``), then the goal unless the path already ends there; a
+    waypoint exactly on the segment between its neighbours (the exact orientation test says
+    collinear, and it lies between them) is then dropped: which of several corners along one
+    wall line a root chain passes through is a tie that rounding decides, and the path is the
+    same without them, so SetInit and the point-to-point search give the same waypoints.
+    """
+    cdef Py_ssize_t n = chain_length(parent, n_roots, root), m, i, k, r = root
     for i in range(n - 1, -1, -1):
-        o[i, 0], o[i, 1] = root_xy[r, 0], root_xy[r, 1]
+        out[2 * i], out[2 * i + 1] = xy[2 * r], xy[2 * r + 1]
         r = parent[r]
-    for i in range(len(tail)):
-        o[n + i, 0], o[n + i, 1] = tail[i][0], tail[i][1]
+    m = n
+    cdef double lx = xy[2 * root], ly = xy[2 * root + 1]
+    cdef bint turn = is_turn(c, lx, ly, gx, gy, vx, vy, corners)
+    if turn:
+        out[2 * m], out[2 * m + 1] = vx, vy
+        m += 1
+        lx, ly = vx, vy
+    if gx != lx or gy != ly or (parent[root] < 0 and not turn):
+        out[2 * m], out[2 * m + 1] = gx, gy
+        m += 1
     k = 1
-    for i in range(1, o.shape[0] - 1):
-        if not on_segment(o[k - 1, 0], o[k - 1, 1], o[i, 0], o[i, 1], o[i + 1, 0], o[i + 1, 1]):
-            o[k, 0], o[k, 1] = o[i, 0], o[i, 1]
+    for i in range(1, m - 1):
+        if not on_segment(
+            out[2 * k - 2], out[2 * k - 1], out[2 * i], out[2 * i + 1], out[2 * i + 2],
+            out[2 * i + 3],
+        ):
+            out[2 * k], out[2 * k + 1] = out[2 * i], out[2 * i + 1]
             k += 1
-    if o.shape[0] > 1:
-        o[k, 0], o[k, 1] = o[o.shape[0] - 1, 0], o[o.shape[0] - 1, 1]
+    if m > 1:
+        out[2 * k], out[2 * k + 1] = out[2 * m - 2], out[2 * m - 1]
         k += 1
-    return out[:k].copy() if k < o.shape[0] else out
+    return k
+
+
+cdef bint is_turn(
+    const double* c, double lx, double ly, double gx, double gy, double vx, double vy, corners
+) except -1:
+    """Whether the path last -> via -> goal must keep ``via``.
+
+    ``via`` can be a turn only when the closed form clamped it to an end of the candidate's
+    interval J (columns 3-6 of row ``c``; else it lies on the segment root -> goal). At an end
+    of J that is a cutline end (a corner of the free space, in the set ``corners``) it is kept
+    unless it lies exactly on that segment, however small the turn: dropping it would cut the
+    corner. At an end of J inside the cutline (a crossover of two envelope pieces, in the open
+    free space) it is kept unless the turn there is below rounding (``TURN_SIN``), where the
+    exact path is the straight one through the crossover and the computed crossover is a
+    rounding error beside it.
+    """
+    if not ((vx == c[3] and vy == c[4]) or (vx == c[5] and vy == c[6])):
+        return False
+    if (vx == lx and vy == ly) or (vx == gx and vy == gy):
+        return False
+    if (vx, vy) in corners:
+        return orient(lx, ly, gx, gy, vx, vy) != 0 or not (
+            min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
+        )
+    cdef double cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
+    return fabs(cross) > TURN_SIN * _hypot(lx - vx, ly - vy) * _hypot(gx - vx, gy - vy)
 
 
 cdef bint on_segment(

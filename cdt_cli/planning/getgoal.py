@@ -18,18 +18,12 @@ Only numpy here: the query command must start fast.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from cdt_cli.geometry.predicates import orient_sign
-from cdt_cli.geometry.tolerances import TURN_SIN
 from cdt_cli.mesh.topology import Topology
-from cdt_cli.planning._getgoal import kernel_rows, root_path
-
-# candidate columns
-RX, RY, G, AX, AY, BX, BY = range(7)
+from cdt_cli.planning._getgoal import kernel_rows, trace
 
 
 @dataclass(eq=False)
@@ -131,28 +125,17 @@ def trace_path(
     space) it is kept unless the turn there is below rounding (1e-12 rad), where the exact
     path is the straight one through the crossover and the computed crossover is a rounding
     error beside it. ``root_xy`` is the (V + K, 2) array of roots, ``parent`` their int32
-    parents (-1 for a start); ``corners`` is the set of corner coordinates.
+    parents (-1 for a start); ``corners`` is the set of corner coordinates. Compiled
+    (``planning._getgoal.trace``), the one tracing of every way of asking.
     """
-    tail = []
-    last = tuple(root_xy[root].tolist())
-    if _is_turn(row, last, tuple(goal), tuple(via), corners):
-        tail.append(via)
-        last = tuple(via)
-    if tuple(goal) != last or (parent[root] < 0 and not tail):
-        tail.append(goal)
-    return root_path(root_xy, parent, root, tail)
-
-
-def _is_turn(row, last, goal, via, corners: set) -> bool:
-    """Whether the path last -> via -> goal must keep ``via`` (see ``trace_path``)."""
-    r = row.tolist()
-    ends = ((r[AX], r[AY]), (r[BX], r[BY]))
-    if via not in ends or via in (last, goal):
-        return False
-    (lx, ly), (gx, gy), (vx, vy) = last, goal, via
-    if via in corners:
-        return orient_sign(lx, ly, gx, gy, vx, vy) != 0 or not (
-            min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
-        )
-    cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
-    return abs(cross) > TURN_SIN * math.hypot(lx - vx, ly - vy) * math.hypot(gx - vx, gy - vy)
+    return trace(
+        np.ascontiguousarray(root_xy, dtype=np.float64),
+        np.ascontiguousarray(parent, dtype=np.int32),
+        root,
+        np.ascontiguousarray(row, dtype=np.float64),
+        goal[0],
+        goal[1],
+        via[0],
+        via[1],
+        corners,
+    )
