@@ -633,9 +633,9 @@ class Init:
         result bit for bit."""
         fast = self._fast if self._fast is not None else self._fast_path()
         r = fast(goal)
-        return r if r is not None else self._get_goal_checked(goal, snap)
+        return r if r is not None else self._get_goal_checked(goal, snap=snap)
 
-    def _get_goal_checked(self, goal, snap: bool) -> GoalResult:
+    def _get_goal_checked(self, goal, *, snap: bool) -> GoalResult:
         """``get_goal`` with every check: the point parsed, errors and snapping."""
         goal = _point(goal, "goal")
         x, y = self.map.point_to_local(*goal)
