@@ -54,6 +54,8 @@ class MapCrs:
         return self._apply("inverse", xy)
 
     def _apply(self, way: str, xy: np.ndarray) -> np.ndarray:
+        """``forward`` or ``inverse``; a point PROJ cannot convert (a latitude past a pole, a
+        longitude of 1e300) comes back inf, which is outside every map, as for plane maps."""
         xy = np.asarray(xy, np.float64)
         if self.planning is None:
             return xy
@@ -65,7 +67,7 @@ class MapCrs:
             if way == "inverse":
                 src, dst = dst, src
             t = self._transformers[way] = Transformer.from_crs(src, dst, always_xy=True)
-        x, y = t.transform(xy[..., 0], xy[..., 1], errcheck=True)
+        x, y = t.transform(xy[..., 0], xy[..., 1])
         return np.stack([np.asarray(x, np.float64), np.asarray(y, np.float64)], axis=-1)
 
     def to_dict(self) -> dict[str, Any]:
