@@ -38,7 +38,8 @@ from cdt_cli.planning.result import GoalResult
 
 @dataclass
 class Paths:
-    """``Map.paths``'s answers, one entry per pair, as arrays (map frame)."""
+    """``Map.paths``'s answers (one entry per pair) and ``Init.paths``'s (one per goal), as
+    arrays (map frame)."""
 
     length: np.ndarray  # (N,) inf where not answered
     status: np.ndarray  # (N,) int8: 0 found, 1 unreachable, 2 start not free, 3 goal not free
@@ -469,13 +470,14 @@ class Init:
     _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
     _cand: Candidates | None = None
     _planner: GoalEvaluator | None = None
+    _tracer: GoalTracer | None = None
     _fast: object = None  # get_goal's compiled common case (GoalTracer.answer)
 
     def __getstate__(self) -> dict:
         """The map and the arrays; the compiled planner is rebuilt on first use after
         unpickling (it cannot be pickled itself)."""
         state = {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
-        return {**state, "_fast": None}
+        return {**state, "_tracer": None, "_fast": None}
 
     @property
     def start(self) -> tuple[float, float]:
@@ -649,26 +651,21 @@ class Init:
         return GoalResult(goal, True, length * self.map.unit, path, local_path=local)
 
     def _fast_path(self):
-        """``GoalTracer.answer`` over this init (none on a map planned in a projection)."""
-        if self.map._projection is not None:
-            self._fast = _not_fast
-        else:
-            f = self.map.frame
+        """``GoalTracer.answer`` over this init."""
+        self._fast = self.tracer.answer
+        return self._fast
+
+    @property
+    def tracer(self) -> GoalTracer:
+        """The compiled tracing of this init's paths (and ``get_goal``'s common case)."""
+        if self._tracer is None:
             xy, parent, corners = self._chain()
             root = np.ascontiguousarray(self.candidates.root, dtype=np.int32)
-            tracer = GoalTracer(
-                self.planner,
-                root,
-                xy,
-                parent,
-                corners,
-                f.origin,
-                f.scale,
-                self.map.unit,
-                GoalResult,
+            frame = None if self.map._projection is not None else self.map.frame
+            self._tracer = GoalTracer(
+                self.planner, root, xy, parent, corners, frame, self.map.unit, GoalResult
             )
-            self._fast = tracer.answer
-        return self._fast
+        return self._tracer
 
     def local_path(self, local_goal: tuple[float, float], via: tuple[float, float], row: int):
         """The local-frame waypoints of an answered goal (candidate ``row``, entry ``via``)."""
@@ -689,8 +686,11 @@ class Init:
     def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
         """GetGoal for many goals at once (vectorised), with paths."""
         pts, given, local, errors = self.map._checked_goals(goals, snap)
+        local = np.ascontiguousarray(local, dtype=np.float64)
         length, row, via = self._answer(local)
         length *= self.map.unit
+        ptr, local_xy = self.tracer.trace_many(local, row, via)
+        user_xy = self.map.to_user(local_xy)
         out = []
         for i in range(len(pts)):
             goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
@@ -699,9 +699,12 @@ class Init:
             elif row[i] < 0:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
             else:
-                lg = (float(local[i, 0]), float(local[i, 1]))
-                local_path = self.local_path(lg, (float(via[i, 0]), float(via[i, 1])), int(row[i]))
-                path = self._user_path(goal, local_path)
+                a, b = ptr[i], ptr[i + 1]
+                local_path = local_xy[a:b].copy()
+                path = local_path  # an identity frame shares the local path, as _user_path
+                if user_xy is not local_xy:
+                    path = user_xy[a:b].copy()
+                    path[-1] = goal
                 out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
         return out
 
@@ -710,10 +713,24 @@ class Init:
         length = self._answer(self.map.to_local(_points(goals)))[0] * self.map.unit
         return length, np.isfinite(length)
 
+    def paths(self, goals) -> Paths:
+        """GetGoal for (N, 2) goals answered as arrays, paths included: a ``Paths`` as
+        ``Map.paths`` gives (status 0 found, 1 unreachable, 3 not in the free space), each
+        length and path bit for bit ``get_goal``'s; the closed form and the tracing run
+        compiled over the whole array, with no Python object per goal."""
+        from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, UNREACHABLE
 
-def _not_fast(goal) -> None:
-    """``Init.get_goal``'s compiled case where there is none: every goal is checked."""
-    return None
+        pts = _points(goals)
+        local = np.ascontiguousarray(self.map.to_local(pts), dtype=np.float64)
+        length, row, via = self._answer(local)
+        ptr, local_xy = self.tracer.trace_many(local, row, via)
+        xy = self.map.to_user(local_xy)
+        found = row >= 0
+        if xy is not local_xy:  # a path ends at its goal as given (see _user_path)
+            xy[ptr[1:][found] - 1] = pts[found]
+        located = self.map.locate_local(local) >= 0
+        status = np.where(found, FOUND, np.where(located, UNREACHABLE, GOAL_NOT_FREE))
+        return Paths(length * self.map.unit, status.astype(np.int8), found, ptr, xy)
 
 
 def _moved(given: np.ndarray, pt: np.ndarray, snap: bool) -> tuple[float, float] | None:

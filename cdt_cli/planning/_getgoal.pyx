@@ -112,7 +112,9 @@ cdef class GoalTracer:
     frame (a translation and scale, as ``Frame.point_to_pixel``), finds its best candidate
     (``GoalEvaluator.best``), traces the path (``trace_into``) and builds the ``GoalResult``
     that ``Init.get_goal`` would, bit for bit; every other goal is answered None and left to
-    ``Init.get_goal``'s checks (a map planned in a projection has no tracer)."""
+    ``Init.get_goal``'s checks (every goal, on a map planned in a projection). ``trace_many``
+    traces the paths of a whole array of answered goals, for ``Init.get_goals`` and
+    ``Init.paths``."""
 
     cdef GoalEvaluator ev
     cdef const int[::1] cand_root
@@ -121,19 +123,22 @@ cdef class GoalTracer:
     cdef double[:, ::1] work  # one path's waypoints before they are copied out
     cdef object corners, result, float64, empty
     cdef double ox, oy, sx, sy, unit
-    cdef bint identity
+    cdef bint identity, planar
 
     def __init__(
         self, GoalEvaluator ev, const int[::1] cand_root, const double[:, ::1] root_xy,
-        const int[::1] parent, corners, tuple origin, tuple scale, double unit, result,
+        const int[::1] parent, corners, frame, double unit, result,
     ):
         """``ev``, ``cand_root``: ``Init.planner`` and the candidates' roots; ``root_xy``,
-        ``parent``, ``corners``: ``Init._chain()``; ``origin``, ``scale``: the map's ``Frame``;
+        ``parent``, ``corners``: ``Init._chain()``; ``frame``: the map's ``Frame``, None for
+        a map planned in a projection (``answer`` then leaves every goal to the checks);
         ``unit``: ``Map.unit``; ``result``: the ``GoalResult`` class."""
         import numpy as np
 
         self.ev, self.cand_root = ev, cand_root
         self.root_xy, self.parent, self.corners = root_xy, parent, corners
+        self.planar = frame is not None
+        origin, scale = (frame.origin, frame.scale) if self.planar else ((0.0, 0.0), (1.0, 1.0))
         self.ox, self.oy = origin
         self.sx, self.sy = scale
         self.identity = origin == (0.0, 0.0) and scale == (1.0, 1.0)  # as Frame.to_frame
@@ -147,7 +152,7 @@ cdef class GoalTracer:
         cdef double x, y, lx, ly, length, qx, qy
         cdef long long row
         cdef Py_ssize_t k, i
-        if not (type(goal) is tuple or type(goal) is list) or len(goal) != 2:
+        if not self.planar or not (type(goal) is tuple or type(goal) is list) or len(goal) != 2:
             return None
         gx, gy = goal[0], goal[1]
         if not (self.number(gx, &x) and self.number(gy, &y) and isfinite(x) and isfinite(y)):
@@ -180,6 +185,37 @@ cdef class GoalTracer:
         if type(goal) is not tuple or type(gx) is not float or type(gy) is not float:
             goal = (x, y)
         return self.result(goal, True, length * self.unit, path, None, None, local)
+
+    def trace_many(
+        self, const double[:, ::1] goals, const long long[::1] row, const double[:, ::1] via
+    ):
+        """(ptr, xy): the local-frame paths of many answered goals (``GoalEvaluator.answer``'s
+        ``row`` and ``via``; none where ``row`` is -1), goal i's waypoints
+        ``xy[ptr[i]:ptr[i + 1]]``, traced as ``answer`` traces one."""
+        import numpy as np
+
+        cdef Py_ssize_t n = goals.shape[0], i, total = 0, k
+        ptr = np.zeros(n + 1, dtype=np.int64)
+        cdef long long[::1] p = ptr
+        for i in range(n):
+            if row[i] >= 0:
+                total += 2 + chain_length(
+                    &self.parent[0], self.parent.shape[0], self.cand_root[row[i]]
+                )
+        xy = np.empty((total, 2))
+        cdef double[:, ::1] o = xy
+        for i in range(n):
+            if i % SIGNAL_EVERY == 0:
+                PyErr_CheckSignals()
+            k = 0
+            if row[i] >= 0:
+                k = trace_into(
+                    &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0],
+                    self.cand_root[row[i]], &self.ev.c[row[i], 0], goals[i, 0], goals[i, 1],
+                    via[i, 0], via[i, 1], self.corners, &o[p[i], 0],
+                )
+            p[i + 1] = p[i] + k
+        return ptr, xy[: p[n]]
 
     cdef bint number(self, v, double* out) except -1:
         """Whether ``v`` is a float, a numpy float64 or an int that ``float()`` converts
