@@ -8,6 +8,7 @@ machine's C compiler and nothing is compiled when cdt runs.
 
 from pathlib import Path
 
+import numpy
 from Cython.Build import cythonize
 from setuptools import Extension, setup
 
@@ -26,6 +27,9 @@ extensions = [
     Extension(
         ".".join(path.with_suffix("").parts),
         [str(path)],
+        # numpy's C API (arrays made without a Python call) for the kernels that cimport it
+        include_dirs=[numpy.get_include()],
+        define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         # -ffp-contract=off: no fused multiply-adds, so every product is rounded as written and
         # the error bounds of the exact predicates hold (and results match across machines).
         extra_compile_args=["-O3", "-g0", "-ffp-contract=off", "-fno-fast-math"],

@@ -9,7 +9,8 @@ timed, on ``--goals`` random free goals (seed 1):
 - ``Init.get_goal(goal)``: the public call, a ``GoalResult`` with its path;
 - ``GoalEvaluator.answer_one(x, y)``: the compiled closed form alone (point location and the
   best candidate, local frame, no path), as a Python call;
-- ``Init.get_goals(goals)`` and ``Init.get_goals_arrays(goals)``: the batch calls, per goal.
+- ``Init.get_goals(goals)``, ``Init.paths(goals)`` and ``Init.get_goals_arrays(goals)``: the
+  batch calls (results, arrays with paths, lengths only), per goal.
 
 Single calls are timed per goal, ``--reps`` calls of the same goal at a time (the timer's
 resolution is not far below one call), and the median is over goals; each figure is the median
@@ -88,6 +89,7 @@ def bench_map(path: Path, start, n: int, reps: int, passes: int) -> dict[str, fl
             "get_goal": per_call(init.get_goal, [(g,) for g in user], reps),
             "kernel": per_call(planner.answer_one, local, reps),
             "get_goals": batch(init.get_goals, goals),
+            "paths": batch(init.paths, goals),
             "get_goals_arrays": batch(init.get_goals_arrays, goals),
         }
         for k, v in runs.items():
@@ -105,7 +107,7 @@ def main() -> None:
     ap.add_argument("--passes", type=int, default=5)
     ap.add_argument("--maps", nargs="*", help="names to run (default: every paper map)")
     args = ap.parse_args()
-    cols = ["get_goal", "kernel", "get_goals", "get_goals_arrays"]
+    cols = ["get_goal", "kernel", "get_goals", "paths", "get_goals_arrays"]
     heads = " | ".join(f"{c} µs" for c in cols)
     print(f"| map | cells | goals | {heads} | get_goal / kernel |")
     print("|---" * (len(cols) + 4) + "|")

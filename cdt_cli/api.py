@@ -32,6 +32,7 @@ from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer
+from cdt_cli.planning._getgoal import get_goal as _get_goal
 from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
 from cdt_cli.planning.result import GoalResult
 
@@ -471,13 +472,12 @@ class Init:
     _cand: Candidates | None = None
     _planner: GoalEvaluator | None = None
     _tracer: GoalTracer | None = None
-    _fast: object = None  # get_goal's compiled common case (GoalTracer.answer)
 
     def __getstate__(self) -> dict:
         """The map and the arrays; the compiled planner is rebuilt on first use after
         unpickling (it cannot be pickled itself)."""
         state = {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
-        return {**state, "_tracer": None, "_fast": None}
+        return {**state, "_tracer": None}
 
     @property
     def start(self) -> tuple[float, float]:
@@ -627,15 +627,9 @@ class Init:
         self.planner.answer(goals, length, row, via)
         return length, row, via
 
-    def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
-        """GetGoal: the globally optimal path to one goal.
-
-        A goal of two numbers, in the free space and reached, is answered in one compiled call
-        (``GoalTracer``); any other is checked here (``_get_goal_checked``), to the same
-        result bit for bit."""
-        fast = self._fast if self._fast is not None else self._fast_path()
-        r = fast(goal)
-        return r if r is not None else self._get_goal_checked(goal, snap=snap)
+    #: ``get_goal(goal, *, snap=False) -> GoalResult``: GetGoal, the globally optimal path to
+    #: one goal; compiled (``planning._getgoal.get_goal``), see its docstring.
+    get_goal = _get_goal
 
     def _get_goal_checked(self, goal, *, snap: bool) -> GoalResult:
         """``get_goal`` with every check: the point parsed, errors and snapping."""
@@ -649,11 +643,6 @@ class Init:
         local = self.local_path((x, y), (qx, qy), row)
         path = self._user_path(goal, local)
         return GoalResult(goal, True, length * self.map.unit, path, local_path=local)
-
-    def _fast_path(self):
-        """``GoalTracer.answer`` over this init."""
-        self._fast = self.tracer.answer
-        return self._fast
 
     @property
     def tracer(self) -> GoalTracer:

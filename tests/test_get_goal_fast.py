@@ -133,7 +133,7 @@ def test_the_compiled_get_goal_answers_as_the_checked_one(data):
     start = tuple(m.to_user(np.asarray(data.draw(free_points(polys)))).tolist())
     assume(m.locate([start])[0] >= 0)  # a start rounded out of the free space by the frame
     init = m.set_init(start)
-    fast = init._fast_path()
+    fast = init.tracer.answer
     assert fast(start) is not None  # the start is free and reached: answered compiled
     goals = [data.draw(goal_points(m, polys)) for _ in range(data.draw(st.integers(1, 12)))]
     goals += [(math.nan, 1.0), (math.inf, 0.0), (1e300, -1e300)]

@@ -8,9 +8,10 @@ every goal, single or batched, and every pixel of the distance field, goes throu
 
 from libc.math cimport INFINITY, NAN, fabs, isfinite, sqrt
 
-from cpython.buffer cimport PyBUF_C_CONTIGUOUS, PyBUF_WRITABLE, PyBuffer_Release, PyObject_GetBuffer
 from cpython.exc cimport PyErr_CheckSignals
 from libc.string cimport memcpy
+
+cimport numpy as cnp
 
 from math import hypot as _hypot
 
@@ -24,6 +25,8 @@ cdef enum:
     SIGNAL_EVERY = 4096
 
 cdef double TURN_SIN = _TURN_SIN
+
+cnp.import_array()
 
 #: ``CLAMP`` (``_getgoal.pxd``) for Python, where tests check it against
 #: ``geometry.tolerances.CLAMP_PENALTY``.
@@ -121,7 +124,7 @@ cdef class GoalTracer:
     cdef const double[:, ::1] root_xy
     cdef const int[::1] parent
     cdef double[:, ::1] work  # one path's waypoints before they are copied out
-    cdef object corners, result, float64, empty
+    cdef object corners, result, float64
     cdef double ox, oy, sx, sy, unit
     cdef bint identity, planar
 
@@ -143,10 +146,10 @@ cdef class GoalTracer:
         self.sx, self.sy = scale
         self.identity = origin == (0.0, 0.0) and scale == (1.0, 1.0)  # as Frame.to_frame
         self.unit, self.result = unit, result
-        self.float64, self.empty = np.float64, np.empty
+        self.float64 = np.float64
         self.work = np.empty((parent.shape[0] + 2, 2))
 
-    def answer(self, goal):
+    cpdef answer(self, goal):
         """The ``GoalResult`` of ``goal`` (a tuple or list of two floats or ints) when it is
         in the free space and reached, else None."""
         cdef double x, y, lx, ly, length, qx, qy
@@ -167,21 +170,18 @@ cdef class GoalTracer:
             &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], self.cand_root[row],
             &self.ev.c[row, 0], lx, ly, qx, qy, self.corners, w,
         )
-        local = self.empty((k, 2))
-        cdef Py_buffer out
-        PyObject_GetBuffer(local, &out, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS)
-        memcpy(out.buf, w, k * 2 * sizeof(double))
-        PyBuffer_Release(&out)
+        cdef cnp.ndarray local = waypoints(k), path
+        memcpy(cnp.PyArray_DATA(local), w, k * 2 * sizeof(double))
+        cdef double* o
         if self.identity:  # to_user shares the local path, which ends at the goal
             path = local
         else:
-            path = self.empty((k, 2))
-            PyObject_GetBuffer(path, &out, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS)
+            path = waypoints(k)
+            o = <double*>cnp.PyArray_DATA(path)
             for i in range(k - 1):
-                (<double*>out.buf)[2 * i] = self.ox + self.sx * w[2 * i]
-                (<double*>out.buf)[2 * i + 1] = self.oy + self.sy * w[2 * i + 1]
-            (<double*>out.buf)[2 * k - 2], (<double*>out.buf)[2 * k - 1] = x, y
-            PyBuffer_Release(&out)
+                o[2 * i] = self.ox + self.sx * w[2 * i]
+                o[2 * i + 1] = self.oy + self.sy * w[2 * i + 1]
+            o[2 * k - 2], o[2 * k - 1] = x, y
         if type(goal) is not tuple or type(gx) is not float or type(gy) is not float:
             goal = (x, y)
         return self.result(goal, True, length * self.unit, path, None, None, local)
@@ -230,6 +230,28 @@ cdef class GoalTracer:
                 return False
             return True
         return False
+
+
+cdef inline cnp.ndarray waypoints(Py_ssize_t k):
+    """An uninitialised (k, 2) float64 array, by numpy's C API (``np.empty`` parses its
+    arguments, a tenth of a get_goal)."""
+    cdef cnp.npy_intp dims[2]
+    dims[0], dims[1] = k, 2
+    return cnp.PyArray_EMPTY(2, dims, cnp.NPY_FLOAT64, 0)
+
+
+def get_goal(self, goal, *, snap=False):
+    """GetGoal: the globally optimal path to one goal (a ``GoalResult``).
+
+    A goal of two numbers, in the free space and reached, is answered in one compiled call
+    (``GoalTracer.answer``); any other is checked by ``Init._get_goal_checked``, to the same
+    result bit for bit. ``Init.get_goal`` is this function, compiled so that a call costs no
+    Python frame (a tenth of the whole)."""
+    cdef GoalTracer tracer = self._tracer
+    if tracer is None:
+        tracer = self.tracer
+    r = tracer.answer(goal)
+    return r if r is not None else self._get_goal_checked(goal, snap=snap)
 
 
 def kernel_rows(const double[:, ::1] table):

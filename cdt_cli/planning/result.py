@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-@dataclass
+@dataclass(slots=True)
 class GoalResult:
     """The answer for one goal (coordinates in the map's frame)."""
 
