@@ -681,20 +681,22 @@ class Init:
         ptr, local_xy = self.tracer.trace_many(local, row, via)
         user_xy = self.map.to_user(local_xy)
         out = []
-        for i in range(len(pts)):
-            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
+        # Python numbers, not numpy scalars, in the loop: a tenth of the time a goal
+        lengths, rows, ends = length.tolist(), row.tolist(), ptr.tolist()
+        for i, (x, y) in enumerate(pts.tolist()):
+            goal, moved = (x, y), _moved(given[i], pts[i], snap) if snap else None
             if i in errors:
                 out.append(GoalResult(goal, False, math.inf, None, errors[i]))
-            elif row[i] < 0:
+            elif rows[i] < 0:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
             else:
-                a, b = ptr[i], ptr[i + 1]
+                a, b = ends[i], ends[i + 1]
                 local_path = local_xy[a:b].copy()
                 path = local_path  # an identity frame shares the local path, as _user_path
                 if user_xy is not local_xy:
                     path = user_xy[a:b].copy()
                     path[-1] = goal
-                out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
+                out.append(GoalResult(goal, True, lengths[i], path, None, moved, local_path))
         return out
 
     def get_goals_arrays(self, goals) -> tuple[np.ndarray, np.ndarray]:
