@@ -215,3 +215,25 @@ def test_arrays_answer_as_get_goal_on_a_projected_map(crs, tmp_path):
     assert as_arrays.length.tobytes() == init.distances(goals).tobytes()
     assert as_arrays.length.tobytes() == init.get_goals_arrays(goals)[0].tobytes()
     assert (init.tracer.answer(init.start) is None) == (crs == "lonlat")  # compiled: planar
+
+
+def test_the_compiled_result_refuses_a_class_it_cannot_fill():
+    """``GoalTracer`` fills ``GoalResult``'s slots itself: a result class whose ``__init__``
+    does anything else (no slots, a ``__post_init__``, another number of fields) is refused
+    when the tracer is made, not answered wrong."""
+    from dataclasses import dataclass, fields, make_dataclass
+
+    from cdt_cli.planning._getgoal import slot_offsets
+
+    names = [(f.name, object) for f in fields(GoalResult)]
+    assert sorted(slot_offsets(GoalResult)) == sorted(set(slot_offsets(GoalResult)))
+    refused = [
+        make_dataclass("NoSlots", names),
+        make_dataclass("Six", names[:6], slots=True),
+        dataclass(slots=True)(
+            type("Post", (), {"__annotations__": dict(names), "__post_init__": lambda s: None})
+        ),
+    ]
+    for cls in refused:
+        with pytest.raises(TypeError):
+            slot_offsets(cls)

@@ -9,6 +9,8 @@ every goal, single or batched, and every pixel of the distance field, goes throu
 from libc.math cimport INFINITY, NAN, fabs, isfinite, sqrt
 
 from cpython.exc cimport PyErr_CheckSignals
+from cpython.object cimport PyObject, PyTypeObject
+from cpython.ref cimport Py_DECREF, Py_INCREF
 from libc.string cimport memcpy
 
 cimport numpy as cnp
@@ -25,6 +27,23 @@ cdef enum:
     SIGNAL_EVERY = 4096
 
 cdef double TURN_SIN = _TURN_SIN
+
+
+cdef extern from "Python.h":
+    # What a slot's member descriptor records (CPython's descrobject.h, structmember.h).
+    ctypedef struct PyMemberDef:
+        int type
+        Py_ssize_t offset
+        int flags
+
+    ctypedef struct PyMemberDescrObject:
+        PyMemberDef* d_member
+
+    PyObject* PyType_GenericAlloc(PyTypeObject* tp, Py_ssize_t n)  # object's tp_alloc
+
+cdef enum:
+    N_FIELDS = 7  # GoalResult's fields
+    OBJECT_EX = 16  # T_OBJECT_EX (Py_T_OBJECT_EX): a slot holding any object
 
 cnp.import_array()
 
@@ -125,6 +144,7 @@ cdef class GoalTracer:
     cdef const int[::1] parent
     cdef double[:, ::1] work  # one path's waypoints before they are copied out
     cdef object corners, result, float64
+    cdef Py_ssize_t offset[N_FIELDS]  # where each of GoalResult's slots lies in an instance
     cdef double ox, oy, sx, sy, unit
     cdef bint identity, planar
 
@@ -146,6 +166,8 @@ cdef class GoalTracer:
         self.sx, self.sy = scale
         self.identity = origin == (0.0, 0.0) and scale == (1.0, 1.0)  # as Frame.to_frame
         self.unit, self.result = unit, result
+        for i, off in enumerate(slot_offsets(result)):
+            self.offset[i] = off
         self.float64 = np.float64
         self.work = np.empty((parent.shape[0] + 2, 2))
 
@@ -184,7 +206,28 @@ cdef class GoalTracer:
             o[2 * k - 2], o[2 * k - 1] = x, y
         if type(goal) is not tuple or type(gx) is not float or type(gy) is not float:
             goal = (x, y)
-        return self.result(goal, True, length * self.unit, path, None, None, local)
+        # GoalResult(goal, True, length, path, None, None, local)
+        cdef object distance = length * self.unit, reached = True  # objects, not C values
+        cdef PyObject* values[N_FIELDS]
+        values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
+        values[3], values[4], values[5] = <PyObject*>path, <PyObject*>None, <PyObject*>None
+        values[6] = <PyObject*>local
+        return self.new_result(values)
+
+    cdef object new_result(self, PyObject** values):
+        """``GoalResult(*values)``, made as its dataclass ``__init__`` makes it (every slot
+        set from its argument, see ``slot_offsets``) without that Python frame: a third of a
+        get_goal."""
+        cdef PyObject* o = PyType_GenericAlloc(<PyTypeObject*>self.result, 0)
+        if o == NULL:
+            raise MemoryError()
+        r = <object>o
+        Py_DECREF(r)  # the cast took a reference of its own
+        cdef Py_ssize_t i
+        for i in range(N_FIELDS):
+            Py_INCREF(<object>values[i])
+            (<PyObject**>(<char*>o + self.offset[i]))[0] = values[i]
+        return r
 
     def trace_many(
         self, const double[:, ::1] goals, const long long[::1] row, const double[:, ::1] via
@@ -238,6 +281,30 @@ cdef inline cnp.ndarray waypoints(Py_ssize_t k):
     cdef cnp.npy_intp dims[2]
     dims[0], dims[1] = k, 2
     return cnp.PyArray_EMPTY(2, dims, cnp.NPY_FLOAT64, 0)
+
+
+def slot_offsets(result) -> list:
+    """Where each field of the ``result`` dataclass (``GoalResult``: slots, seven fields, all
+    set by ``__init__`` from its arguments in order and nothing else) lies in an instance, from
+    the fields' member descriptors; anything else is refused."""
+    from dataclasses import fields
+
+    names = [f.name for f in fields(result) if f.init]
+    if len(names) != N_FIELDS or len(fields(result)) != N_FIELDS or hasattr(
+        result, "__post_init__"
+    ):
+        raise TypeError(f"{result.__name__}.__init__ does more than set {N_FIELDS} fields")
+    out = []
+    cdef PyMemberDef* m
+    for name in names:
+        d = result.__dict__.get(name)
+        if type(d).__name__ != "member_descriptor" or d.__objclass__ is not result:
+            raise TypeError(f"{result.__name__}.{name} is not a slot")
+        m = (<PyMemberDescrObject*><PyObject*>d).d_member
+        if m.type != OBJECT_EX or m.flags != 0:
+            raise TypeError(f"{result.__name__}.{name} is not a writable object slot")
+        out.append(m.offset)
+    return out
 
 
 def get_goal(self, goal, *, snap=False):

@@ -9,7 +9,11 @@ import numpy as np
 
 @dataclass(slots=True)
 class GoalResult:
-    """The answer for one goal (coordinates in the map's frame)."""
+    """The answer for one goal (coordinates in the map's frame).
+
+    Slots, and an ``__init__`` that only sets its fields: ``Init.get_goal``'s compiled case
+    fills the slots directly (``planning._getgoal.slot_offsets``), which refuses anything else.
+    """
 
     goal: tuple[float, float]
     reachable: bool
