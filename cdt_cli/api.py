@@ -183,21 +183,31 @@ class Map:
     def snap(self, point: tuple[float, float]) -> tuple[float, float]:
         """The nearest point of the free space (itself when already free), map frame.
 
-        The nearest boundary point is moved toward its cell's interior by the least power of two
-        that keeps it free after rounding to the map's frame, so a snapped point is always free.
+        The nearest boundary point is moved toward the interior of the cell whose wall it lies on
+        by the least power of two that keeps it free after rounding to the map's frame, so a
+        snapped point is always free. (The computed nearest point may round off the wall to the
+        obstacle's side, so its cell is the wall's, not the one found at the point.)
         """
         p = self.to_local(np.asarray(point, dtype=np.float64)[None])[0]
         if self.locate_local(p[None])[0] >= 0:
             return float(point[0]), float(point[1])
         t = self.topology
-        a, b = t.corners[t.ring_corners], t.corners[t.ring_corners[t.ring_edge_next()]]
+        ring_next = t.ring_corners[t.ring_edge_next()]
+        a, b = t.corners[t.ring_corners], t.corners[ring_next]
         d = b - a
         dd = np.where((d * d).sum(axis=1) > 0, (d * d).sum(axis=1), 1.0)
         s = np.clip(((p - a) * d).sum(axis=1) / dd, 0.0, 1.0)
         q = a + s[:, None] * d
-        q = q[int(np.argmin(np.hypot(*(q - p).T)))]
-        cell = self.locator.cells_at((float(q[0]), float(q[1])))
-        centre = t.cell_polygon(cell[0]).mean(axis=0) if cell else q
+        i = int(np.argmin(np.hypot(*(q - p).T)))
+        q = q[i]
+        # the cell with this wall: free space is on the left of rings and of cells alike, so
+        # the cell edge runs from the ring edge's first corner to its second
+        wall = (t.cell_corners == t.ring_corners[i]) & (
+            t.cell_corners[t.cell_edge_next()] == ring_next[i]
+        )
+        slot = int(np.flatnonzero(wall)[0])
+        centre = t.cell_polygon(int(np.searchsorted(t.cell_ptr, slot, side="right")) - 1)
+        centre = centre.mean(axis=0)
         for k in range(60, -1, -1):
             x, y = self.to_user(q + (centre - q) * 2.0**-k)
             if self.locate([(x, y)])[0] >= 0:
