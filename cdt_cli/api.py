@@ -31,14 +31,16 @@ from cdt_cli.io.cdtmap import save_map as _save_map_file
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
-from cdt_cli.planning._getgoal import GoalEvaluator
+from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer
+from cdt_cli.planning._getgoal import get_goal as _get_goal
 from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
 from cdt_cli.planning.result import GoalResult
 
 
 @dataclass
 class Paths:
-    """``Map.paths``'s answers, one entry per pair, as arrays (map frame)."""
+    """``Map.paths``'s answers (one entry per pair) and ``Init.paths``'s (one per goal), as
+    arrays (map frame)."""
 
     length: np.ndarray  # (N,) inf where not answered
     status: np.ndarray  # (N,) int8: 0 found, 1 unreachable, 2 start not free, 3 goal not free
@@ -182,21 +184,31 @@ class Map:
     def snap(self, point: tuple[float, float]) -> tuple[float, float]:
         """The nearest point of the free space (itself when already free), map frame.
 
-        The nearest boundary point is moved toward its cell's interior by the least power of two
-        that keeps it free after rounding to the map's frame, so a snapped point is always free.
+        The nearest boundary point is moved toward the interior of the cell whose wall it lies on
+        by the least power of two that keeps it free after rounding to the map's frame, so a
+        snapped point is always free. (The computed nearest point may round off the wall to the
+        obstacle's side, so its cell is the wall's, not the one found at the point.)
         """
         p = self.to_local(np.asarray(point, dtype=np.float64)[None])[0]
         if self.locate_local(p[None])[0] >= 0:
             return float(point[0]), float(point[1])
         t = self.topology
-        a, b = t.corners[t.ring_corners], t.corners[t.ring_corners[t.ring_edge_next()]]
+        ring_next = t.ring_corners[t.ring_edge_next()]
+        a, b = t.corners[t.ring_corners], t.corners[ring_next]
         d = b - a
         dd = np.where((d * d).sum(axis=1) > 0, (d * d).sum(axis=1), 1.0)
         s = np.clip(((p - a) * d).sum(axis=1) / dd, 0.0, 1.0)
         q = a + s[:, None] * d
-        q = q[int(np.argmin(np.hypot(*(q - p).T)))]
-        cell = self.locator.cells_at((float(q[0]), float(q[1])))
-        centre = t.cell_polygon(cell[0]).mean(axis=0) if cell else q
+        i = int(np.argmin(np.hypot(*(q - p).T)))
+        q = q[i]
+        # the cell with this wall: free space is on the left of rings and of cells alike, so
+        # the cell edge runs from the ring edge's first corner to its second
+        wall = (t.cell_corners == t.ring_corners[i]) & (
+            t.cell_corners[t.cell_edge_next()] == ring_next[i]
+        )
+        slot = int(np.flatnonzero(wall)[0])
+        centre = t.cell_polygon(int(np.searchsorted(t.cell_ptr, slot, side="right")) - 1)
+        centre = centre.mean(axis=0)
         for k in range(60, -1, -1):
             x, y = self.to_user(q + (centre - q) * 2.0**-k)
             if self.locate([(x, y)])[0] >= 0:
@@ -470,11 +482,13 @@ class Init:
     _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
     _cand: Candidates | None = None
     _planner: GoalEvaluator | None = None
+    _tracer: GoalTracer | None = None
 
     def __getstate__(self) -> dict:
         """The map and the arrays; the compiled planner is rebuilt on first use after
         unpickling (it cannot be pickled itself)."""
-        return {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
+        state = {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
+        return {**state, "_tracer": None}
 
     @property
     def start(self) -> tuple[float, float]:
@@ -625,8 +639,12 @@ class Init:
         self.planner.answer(goals, length, row, via)
         return length, row, via
 
-    def get_goal(self, goal, *, snap: bool = False) -> GoalResult:
-        """GetGoal: the globally optimal path to one goal."""
+    #: ``get_goal(goal, *, snap=False) -> GoalResult``: GetGoal, the globally optimal path to
+    #: one goal; compiled (``planning._getgoal.get_goal``), see its docstring.
+    get_goal = _get_goal
+
+    def _get_goal_checked(self, goal, *, snap: bool) -> GoalResult:
+        """``get_goal`` with every check: the point parsed, errors and snapping."""
         goal = _point(goal, "goal")
         x, y = self.map.point_to_local(*goal)
         length, row, qx, qy = self.planner.answer_one(x, y)
@@ -637,6 +655,18 @@ class Init:
         local = self.local_path((x, y), (qx, qy), row)
         path = self._user_path(goal, local)
         return GoalResult(goal, True, length * self.map.unit, path, local_path=local)
+
+    @property
+    def tracer(self) -> GoalTracer:
+        """The compiled tracing of this init's paths (and ``get_goal``'s common case)."""
+        if self._tracer is None:
+            xy, parent, corners = self._chain()
+            root = np.ascontiguousarray(self.candidates.root, dtype=np.int32)
+            frame = None if self.map._projection is not None else self.map.frame
+            self._tracer = GoalTracer(
+                self.planner, root, xy, parent, corners, frame, self.map.unit, GoalResult
+            )
+        return self._tracer
 
     def local_path(self, local_goal: tuple[float, float], via: tuple[float, float], row: int):
         """The local-frame waypoints of an answered goal (candidate ``row``, entry ``via``)."""
@@ -657,26 +687,53 @@ class Init:
     def get_goals(self, goals, *, snap: bool = False) -> list[GoalResult]:
         """GetGoal for many goals at once (vectorised), with paths."""
         pts, given, local, errors = self.map._checked_goals(goals, snap)
+        local = np.ascontiguousarray(local, dtype=np.float64)
         length, row, via = self._answer(local)
         length *= self.map.unit
+        ptr, local_xy = self.tracer.trace_many(local, row, via)
+        user_xy = self.map.to_user(local_xy)
         out = []
-        for i in range(len(pts)):
-            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
+        # Python numbers, not numpy scalars, in the loop: a tenth of the time a goal
+        lengths, rows, ends = length.tolist(), row.tolist(), ptr.tolist()
+        for i, (x, y) in enumerate(pts.tolist()):
+            goal, moved = (x, y), _moved(given[i], pts[i], snap) if snap else None
             if i in errors:
                 out.append(GoalResult(goal, False, math.inf, None, errors[i]))
-            elif row[i] < 0:
+            elif rows[i] < 0:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
             else:
-                lg = (float(local[i, 0]), float(local[i, 1]))
-                local_path = self.local_path(lg, (float(via[i, 0]), float(via[i, 1])), int(row[i]))
-                path = self._user_path(goal, local_path)
-                out.append(GoalResult(goal, True, float(length[i]), path, None, moved, local_path))
+                a, b = ends[i], ends[i + 1]
+                local_path = local_xy[a:b].copy()
+                path = local_path  # an identity frame shares the local path, as _user_path
+                if user_xy is not local_xy:
+                    path = user_xy[a:b].copy()
+                    path[-1] = goal
+                out.append(GoalResult(goal, True, lengths[i], path, None, moved, local_path))
         return out
 
     def get_goals_arrays(self, goals) -> tuple[np.ndarray, np.ndarray]:
         """(lengths, reachable) of (N, 2) goals as arrays, no paths: one compiled call."""
         length = self._answer(self.map.to_local(_points(goals)))[0] * self.map.unit
         return length, np.isfinite(length)
+
+    def paths(self, goals) -> Paths:
+        """GetGoal for (N, 2) goals answered as arrays, paths included: a ``Paths`` as
+        ``Map.paths`` gives (status 0 found, 1 unreachable, 3 not in the free space), each
+        length and path bit for bit ``get_goal``'s; the closed form and the tracing run
+        compiled over the whole array, with no Python object per goal."""
+        from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, UNREACHABLE
+
+        pts = _points(goals)
+        local = np.ascontiguousarray(self.map.to_local(pts), dtype=np.float64)
+        length, row, via = self._answer(local)
+        ptr, local_xy = self.tracer.trace_many(local, row, via)
+        xy = self.map.to_user(local_xy)
+        found = row >= 0
+        if xy is not local_xy:  # a path ends at its goal as given (see _user_path)
+            xy[ptr[1:][found] - 1] = pts[found]
+        located = self.map.locate_local(local) >= 0
+        status = np.where(found, FOUND, np.where(located, UNREACHABLE, GOAL_NOT_FREE))
+        return Paths(length * self.map.unit, status.astype(np.int8), found, ptr, xy)
 
 
 def _moved(given: np.ndarray, pt: np.ndarray, snap: bool) -> tuple[float, float] | None:

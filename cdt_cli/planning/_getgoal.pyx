@@ -6,17 +6,46 @@ over one cell's candidates:
 every goal, single or batched, and every pixel of the distance field, goes through it.
 """
 
-from libc.math cimport INFINITY, NAN, isfinite, sqrt
+from libc.math cimport INFINITY, NAN, fabs, isfinite, sqrt
 
 from cpython.exc cimport PyErr_CheckSignals
+from cpython.object cimport PyObject, PyTypeObject
+from cpython.ref cimport Py_DECREF, Py_INCREF
+from libc.string cimport memcpy
+
+cimport numpy as cnp
+
+from math import hypot as _hypot
 
 from cdt_cli.errors import CdtError
+from cdt_cli.geometry.tolerances import TURN_SIN as _TURN_SIN
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
 cdef enum:
     SIGNAL_EVERY = 4096
+
+cdef double TURN_SIN = _TURN_SIN
+
+
+cdef extern from "Python.h":
+    # What a slot's member descriptor records (CPython's descrobject.h, structmember.h).
+    ctypedef struct PyMemberDef:
+        int type
+        Py_ssize_t offset
+        int flags
+
+    ctypedef struct PyMemberDescrObject:
+        PyMemberDef* d_member
+
+    PyObject* PyType_GenericAlloc(PyTypeObject* tp, Py_ssize_t n)  # object's tp_alloc
+
+cdef enum:
+    N_FIELDS = 7  # GoalResult's fields
+    OBJECT_EX = 16  # T_OBJECT_EX (Py_T_OBJECT_EX): a slot holding any object
+
+cnp.import_array()
 
 #: ``CLAMP`` (``_getgoal.pxd``) for Python, where tests check it against
 #: ``geometry.tolerances.CLAMP_PENALTY``.
@@ -99,6 +128,199 @@ cdef class GoalEvaluator(CellLocator):
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
 
 
+cdef class GoalTracer:
+    """``Init.get_goal``'s common case in one compiled call: a goal given as two numbers in
+    the map's frame, finite, in the free space and reached. It converts the point to the local
+    frame (a translation and scale, as ``Frame.point_to_pixel``), finds its best candidate
+    (``GoalEvaluator.best``), traces the path (``trace_into``) and builds the ``GoalResult``
+    that ``Init.get_goal`` would, bit for bit; every other goal is answered None and left to
+    ``Init.get_goal``'s checks (every goal, on a map planned in a projection). ``trace_many``
+    traces the paths of a whole array of answered goals, for ``Init.get_goals`` and
+    ``Init.paths``."""
+
+    cdef GoalEvaluator ev
+    cdef const int[::1] cand_root
+    cdef const double[:, ::1] root_xy
+    cdef const int[::1] parent
+    cdef double[:, ::1] work  # one path's waypoints before they are copied out
+    cdef object corners, result, float64
+    cdef Py_ssize_t offset[N_FIELDS]  # where each of GoalResult's slots lies in an instance
+    cdef double ox, oy, sx, sy, unit
+    cdef bint identity, planar
+
+    def __init__(
+        self, GoalEvaluator ev, const int[::1] cand_root, const double[:, ::1] root_xy,
+        const int[::1] parent, corners, frame, double unit, result,
+    ):
+        """``ev``, ``cand_root``: ``Init.planner`` and the candidates' roots; ``root_xy``,
+        ``parent``, ``corners``: ``Init._chain()``; ``frame``: the map's ``Frame``, None for
+        a map planned in a projection (``answer`` then leaves every goal to the checks);
+        ``unit``: ``Map.unit``; ``result``: the ``GoalResult`` class."""
+        import numpy as np
+
+        self.ev, self.cand_root = ev, cand_root
+        self.root_xy, self.parent, self.corners = root_xy, parent, corners
+        self.planar = frame is not None
+        origin, scale = (frame.origin, frame.scale) if self.planar else ((0.0, 0.0), (1.0, 1.0))
+        self.ox, self.oy = origin
+        self.sx, self.sy = scale
+        self.identity = origin == (0.0, 0.0) and scale == (1.0, 1.0)  # as Frame.to_frame
+        self.unit, self.result = unit, result
+        for i, off in enumerate(slot_offsets(result)):
+            self.offset[i] = off
+        self.float64 = np.float64
+        self.work = np.empty((parent.shape[0] + 2, 2))
+
+    cpdef answer(self, goal):
+        """The ``GoalResult`` of ``goal`` (a tuple or list of two floats or ints) when it is
+        in the free space and reached, else None."""
+        cdef double x, y, lx, ly, length, qx, qy
+        cdef long long row
+        cdef Py_ssize_t k, i
+        if not self.planar or not (type(goal) is tuple or type(goal) is list) or len(goal) != 2:
+            return None
+        gx, gy = goal[0], goal[1]
+        if not (self.number(gx, &x) and self.number(gy, &y) and isfinite(x) and isfinite(y)):
+            return None
+        lx = (x - self.ox) / self.sx
+        ly = (y - self.oy) / self.sy
+        self.ev.best(lx, ly, &length, &row, &qx, &qy)
+        if row < 0:
+            return None
+        cdef double* w = &self.work[0, 0]
+        k = trace_into(
+            &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], self.cand_root[row],
+            &self.ev.c[row, 0], lx, ly, qx, qy, self.corners, w,
+        )
+        cdef cnp.ndarray local = waypoints(k), path
+        memcpy(cnp.PyArray_DATA(local), w, k * 2 * sizeof(double))
+        cdef double* o
+        if self.identity:  # to_user shares the local path, which ends at the goal
+            path = local
+        else:
+            path = waypoints(k)
+            o = <double*>cnp.PyArray_DATA(path)
+            for i in range(k - 1):
+                o[2 * i] = self.ox + self.sx * w[2 * i]
+                o[2 * i + 1] = self.oy + self.sy * w[2 * i + 1]
+            o[2 * k - 2], o[2 * k - 1] = x, y
+        if type(goal) is not tuple or type(gx) is not float or type(gy) is not float:
+            goal = (x, y)
+        # GoalResult(goal, True, length, path, None, None, local)
+        cdef object distance = length * self.unit, reached = True  # objects, not C values
+        cdef PyObject* values[N_FIELDS]
+        values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
+        values[3], values[4], values[5] = <PyObject*>path, <PyObject*>None, <PyObject*>None
+        values[6] = <PyObject*>local
+        return self.new_result(values)
+
+    cdef object new_result(self, PyObject** values):
+        """``GoalResult(*values)``, made as its dataclass ``__init__`` makes it (every slot
+        set from its argument, see ``slot_offsets``) without that Python frame: a third of a
+        get_goal."""
+        cdef PyObject* o = PyType_GenericAlloc(<PyTypeObject*>self.result, 0)
+        if o == NULL:
+            raise MemoryError()
+        r = <object>o
+        Py_DECREF(r)  # the cast took a reference of its own
+        cdef Py_ssize_t i
+        for i in range(N_FIELDS):
+            Py_INCREF(<object>values[i])
+            (<PyObject**>(<char*>o + self.offset[i]))[0] = values[i]
+        return r
+
+    def trace_many(
+        self, const double[:, ::1] goals, const long long[::1] row, const double[:, ::1] via
+    ):
+        """(ptr, xy): the local-frame paths of many answered goals (``GoalEvaluator.answer``'s
+        ``row`` and ``via``; none where ``row`` is -1), goal i's waypoints
+        ``xy[ptr[i]:ptr[i + 1]]``, traced as ``answer`` traces one."""
+        import numpy as np
+
+        cdef Py_ssize_t n = goals.shape[0], i, total = 0, k
+        ptr = np.zeros(n + 1, dtype=np.int64)
+        cdef long long[::1] p = ptr
+        for i in range(n):
+            if row[i] >= 0:
+                total += 2 + chain_length(
+                    &self.parent[0], self.parent.shape[0], self.cand_root[row[i]]
+                )
+        xy = np.empty((total, 2))
+        cdef double[:, ::1] o = xy
+        for i in range(n):
+            if i % SIGNAL_EVERY == 0:
+                PyErr_CheckSignals()
+            k = 0
+            if row[i] >= 0:
+                k = trace_into(
+                    &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0],
+                    self.cand_root[row[i]], &self.ev.c[row[i], 0], goals[i, 0], goals[i, 1],
+                    via[i, 0], via[i, 1], self.corners, &o[p[i], 0],
+                )
+            p[i + 1] = p[i] + k
+        return ptr, xy[: p[n]]
+
+    cdef bint number(self, v, double* out) except -1:
+        """Whether ``v`` is a float, a numpy float64 or an int that ``float()`` converts
+        exactly as it does here (into ``out``); anything else is left to the checks."""
+        if type(v) is float or type(v) is self.float64:
+            out[0] = v
+            return True
+        if type(v) is int:
+            try:
+                out[0] = v
+            except OverflowError:
+                return False
+            return True
+        return False
+
+
+cdef inline cnp.ndarray waypoints(Py_ssize_t k):
+    """An uninitialised (k, 2) float64 array, by numpy's C API (``np.empty`` parses its
+    arguments, a tenth of a get_goal)."""
+    cdef cnp.npy_intp dims[2]
+    dims[0], dims[1] = k, 2
+    return cnp.PyArray_EMPTY(2, dims, cnp.NPY_FLOAT64, 0)
+
+
+def slot_offsets(result) -> list:
+    """Where each field of the ``result`` dataclass (``GoalResult``: slots, seven fields, all
+    set by ``__init__`` from its arguments in order and nothing else) lies in an instance, from
+    the fields' member descriptors; anything else is refused."""
+    from dataclasses import fields
+
+    names = [f.name for f in fields(result) if f.init]
+    if len(names) != N_FIELDS or len(fields(result)) != N_FIELDS or hasattr(
+        result, "__post_init__"
+    ):
+        raise TypeError(f"{result.__name__}.__init__ does more than set {N_FIELDS} fields")
+    out = []
+    cdef PyMemberDef* m
+    for name in names:
+        d = result.__dict__.get(name)
+        if type(d).__name__ != "member_descriptor" or d.__objclass__ is not result:
+            raise TypeError(f"{result.__name__}.{name} is not a slot")
+        m = (<PyMemberDescrObject*><PyObject*>d).d_member
+        if m.type != OBJECT_EX or m.flags != 0:
+            raise TypeError(f"{result.__name__}.{name} is not a writable object slot")
+        out.append(m.offset)
+    return out
+
+
+def get_goal(self, goal, *, snap=False):
+    """GetGoal: the globally optimal path to one goal (a ``GoalResult``).
+
+    A goal of two numbers, in the free space and reached, is answered in one compiled call
+    (``GoalTracer.answer``); any other is checked by ``Init._get_goal_checked``, to the same
+    result bit for bit. ``Init.get_goal`` is this function, compiled so that a call costs no
+    Python frame (a tenth of the whole)."""
+    cdef GoalTracer tracer = self._tracer
+    if tracer is None:
+        tracer = self.tracer
+    r = tracer.answer(goal)
+    return r if r is not None else self._get_goal_checked(goal, snap=snap)
+
+
 def kernel_rows(const double[:, ::1] table):
     """(M, 11) rows for the closed form from (M, 7) candidate rows (rx, ry, g, ax, ay, bx, by),
     by ``fill_row``: the one formula the point-to-point search uses too."""
@@ -115,40 +337,102 @@ def kernel_rows(const double[:, ::1] table):
     return out
 
 
-def root_path(const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root, list tail):
-    """The waypoints start -> ... -> ``root`` (following ``parent``), then the points of
-    ``tail``: the (k, 2) array of one answered goal's path (see getgoal.trace_path).
-
-    A waypoint exactly on the segment between its neighbours (the exact orientation test says
-    collinear, and it lies between them) is dropped: which of several corners along one wall
-    line a root chain passes through is a tie that rounding decides, and the path is the same
-    without them, so SetInit and the point-to-point search give the same waypoints.
-    """
+def trace(
+    const double[:, ::1] root_xy, const int[::1] parent, Py_ssize_t root,
+    const double[::1] row, double gx, double gy, double vx, double vy, corners,
+):
+    """The (k, 2) waypoints start -> ... -> ``root`` -> (via) -> goal of one answered goal
+    (see getgoal.trace_path): ``row`` the candidate's row (its interval J in columns 3-6),
+    ``corners`` the set of corner coordinates."""
     import numpy as np
 
-    cdef Py_ssize_t n = 0, r = root, i, k
+    out = np.empty((chain_length(&parent[0], parent.shape[0], root) + 2, 2))
+    cdef double[:, ::1] o = out
+    cdef Py_ssize_t k = trace_into(
+        &root_xy[0, 0], &parent[0], parent.shape[0], root, &row[0], gx, gy, vx, vy, corners,
+        &o[0, 0],
+    )
+    return out[:k].copy() if k < o.shape[0] else out
+
+
+cdef Py_ssize_t chain_length(const int* parent, Py_ssize_t n_roots, Py_ssize_t root) except -1:
+    """How many roots the walk from ``root`` up the shortest-path tree visits (a cycle in the
+    parent links, from a corrupt file, is an error, not an endless loop)."""
+    cdef Py_ssize_t n = 0, r = root
     while r >= 0:
         n += 1
-        if n > parent.shape[0]:
+        if n > n_roots:
             raise CdtError("the shortest-path tree's parent links form a cycle")
         r = parent[r]
-    out = np.empty((n + len(tail), 2))
-    cdef double[:, ::1] o = out
-    r = root
+    return n
+
+
+cdef Py_ssize_t trace_into(
+    const double* xy, const int* parent, Py_ssize_t n_roots, Py_ssize_t root, const double* c,
+    double gx, double gy, double vx, double vy, corners, double* out,
+) except -1:
+    """Write one answered goal's waypoints into ``out`` (room for the root chain and two
+    points, x y interleaved) and return how many.
+
+    The root chain start -> ... -> ``root`` (``xy`` and ``parent`` of the roots), then ``via``
+    where it is a turn (``is_turn``), then the goal unless the path already ends there; a
+    waypoint exactly on the segment between its neighbours (the exact orientation test says
+    collinear, and it lies between them) is then dropped: which of several corners along one
+    wall line a root chain passes through is a tie that rounding decides, and the path is the
+    same without them, so SetInit and the point-to-point search give the same waypoints.
+    """
+    cdef Py_ssize_t n = chain_length(parent, n_roots, root), m, i, k, r = root
     for i in range(n - 1, -1, -1):
-        o[i, 0], o[i, 1] = root_xy[r, 0], root_xy[r, 1]
+        out[2 * i], out[2 * i + 1] = xy[2 * r], xy[2 * r + 1]
         r = parent[r]
-    for i in range(len(tail)):
-        o[n + i, 0], o[n + i, 1] = tail[i][0], tail[i][1]
+    m = n
+    cdef double lx = xy[2 * root], ly = xy[2 * root + 1]
+    cdef bint turn = is_turn(c, lx, ly, gx, gy, vx, vy, corners)
+    if turn:
+        out[2 * m], out[2 * m + 1] = vx, vy
+        m += 1
+        lx, ly = vx, vy
+    if gx != lx or gy != ly or (parent[root] < 0 and not turn):
+        out[2 * m], out[2 * m + 1] = gx, gy
+        m += 1
     k = 1
-    for i in range(1, o.shape[0] - 1):
-        if not on_segment(o[k - 1, 0], o[k - 1, 1], o[i, 0], o[i, 1], o[i + 1, 0], o[i + 1, 1]):
-            o[k, 0], o[k, 1] = o[i, 0], o[i, 1]
+    for i in range(1, m - 1):
+        if not on_segment(
+            out[2 * k - 2], out[2 * k - 1], out[2 * i], out[2 * i + 1], out[2 * i + 2],
+            out[2 * i + 3],
+        ):
+            out[2 * k], out[2 * k + 1] = out[2 * i], out[2 * i + 1]
             k += 1
-    if o.shape[0] > 1:
-        o[k, 0], o[k, 1] = o[o.shape[0] - 1, 0], o[o.shape[0] - 1, 1]
+    if m > 1:
+        out[2 * k], out[2 * k + 1] = out[2 * m - 2], out[2 * m - 1]
         k += 1
-    return out[:k].copy() if k < o.shape[0] else out
+    return k
+
+
+cdef bint is_turn(
+    const double* c, double lx, double ly, double gx, double gy, double vx, double vy, corners
+) except -1:
+    """Whether the path last -> via -> goal must keep ``via``.
+
+    ``via`` can be a turn only when the closed form clamped it to an end of the candidate's
+    interval J (columns 3-6 of row ``c``; else it lies on the segment root -> goal). At an end
+    of J that is a cutline end (a corner of the free space, in the set ``corners``) it is kept
+    unless it lies exactly on that segment, however small the turn: dropping it would cut the
+    corner. At an end of J inside the cutline (a crossover of two envelope pieces, in the open
+    free space) it is kept unless the turn there is below rounding (``TURN_SIN``), where the
+    exact path is the straight one through the crossover and the computed crossover is a
+    rounding error beside it.
+    """
+    if not ((vx == c[3] and vy == c[4]) or (vx == c[5] and vy == c[6])):
+        return False
+    if (vx == lx and vy == ly) or (vx == gx and vy == gy):
+        return False
+    if (vx, vy) in corners:
+        return orient(lx, ly, gx, gy, vx, vy) != 0 or not (
+            min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
+        )
+    cdef double cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
+    return fabs(cross) > TURN_SIN * _hypot(lx - vx, ly - vy) * _hypot(gx - vx, gy - vy)
 
 
 cdef bint on_segment(
