@@ -2,6 +2,8 @@
 # narrows its windows with the very same formulas: the cone a root sees through the part of a
 # cutline it won, the reflex corners in it, and its projection onto the next cutlines.
 
+from libc.math cimport fabs, hypot
+
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._envelope cimport nb_max, nb_min
 
@@ -77,9 +79,10 @@ cdef inline bint cone_of(
     k.qy1 = line[6] if u1 == 1.0 else k.ey1 + ry
     k.side = orient(rx, ry, k.qx0, k.qy0, k.qx1, k.qy1)
     width = k.px0 * k.py1 - k.py0 * k.px1
-    # |sin| of the angle between the edges against min_width, in squares (no square roots)
-    scale = (k.px0 * k.px0 + k.py0 * k.py0) * (k.px1 * k.px1 + k.py1 * k.py1)
-    if width * width <= min_width * min_width * scale:
+    # |sin| of the angle between the edges against min_width; hypot, not squares: a root
+    # within 1e-154 of the cutline squares its edge to zero and every cone would look narrow
+    scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
+    if fabs(width) <= min_width * scale:
         # edges nearly parallel: a narrow cone when they point the same way, else almost
         # half a turn, oriented by the exact side
         if k.side == 0 or k.px0 * k.px1 + k.py0 * k.py1 > 0:
