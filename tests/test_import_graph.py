@@ -109,8 +109,8 @@ def test_the_graph_is_read_whole():
     edges = graph()
     assert "cdt_cli.api" in edges["cdt_cli"]
     assert "cdt_cli.planning._getgoal" in edges["cdt_cli.planning.getgoal"]
-    lazy = {t for t in edges["cdt_cli.cli"] if t.startswith("cdt_cli.cli.")}
-    assert lazy, "the subcommands are imported inside build_app"
+    # an import inside a function: get-goal loads the library only once its options are read
+    assert "cdt_cli.api" in edges["cdt_cli.cli.get_goal"], "imports inside functions are read"
 
 
 def test_cycle_finder_finds_a_cycle():

@@ -1,8 +1,8 @@
 """The ``cdt`` command: one module per subcommand, each a thin call into the library.
 
-Every subcommand is a typer command on one click group (cdt_cli.cli.params holds the options
-typer cannot declare and the shared option groups). Only the subcommand being run is imported,
-so answering a goal loads no OpenCV or shapely.
+Every subcommand is a typer command on one click group; its parameters are declared once in
+cdt_cli.cli.params and named by type in its signature. Only the subcommand being run is
+imported, so answering a goal loads no OpenCV or shapely.
 """
 
 from __future__ import annotations
@@ -12,6 +12,9 @@ import errno
 import importlib
 import os
 import sys
+from typing import Annotated
+
+import typer
 
 from cdt_cli.errors import CdtError, shown
 
@@ -35,17 +38,20 @@ HELP = """Globally optimal 2D paths from one start to every point (CDT-Dijkstra)
 build-map once per map, set-init once per start, then get-goal for any number of goals."""
 
 
+def _show_version(value: bool) -> None:
+    if value:
+        from cdt_cli.version import version
+
+        print(f"cdt {version()}")
+        raise typer.Exit()
+
+
 def build_app(only: str | None = None):
     """The click group of the subcommands; with ``only``, that subcommand alone is imported
     (so that answering a goal loads nothing the other commands need), and help and errors
     still name it ``cdt ONLY``."""
-    import typer
-
-    from cdt_cli.cli.params import CdtCommand, CdtGroup
-
     app = typer.Typer(
         name="cdt",
-        cls=CdtGroup,
         help=HELP,
         no_args_is_help=True,
         add_completion=False,
@@ -54,37 +60,34 @@ def build_app(only: str | None = None):
         context_settings={"help_option_names": ["-h", "--help"]},
     )
 
-    def show_version(value: bool) -> None:
-        if value:
-            from cdt_cli.version import version
-
-            print(f"cdt {version()}")
-            raise typer.Exit()
-
     @app.callback()
     def top(
-        version: bool = typer.Option(
-            False,
-            "--version",
-            callback=show_version,
-            is_eager=True,
-            show_default=False,
-            help="Print the version and exit.",
-        ),
-        debug: bool = typer.Option(
-            False,
-            "--debug",
-            show_default=False,
-            help="Show the traceback of an internal error (also CDT_DEBUG=1; anywhere on the "
-            "line).",
-        ),
+        version: Annotated[
+            bool,
+            typer.Option(
+                "--version",
+                callback=_show_version,
+                is_eager=True,
+                show_default=False,
+                help="Print the version and exit.",
+            ),
+        ] = False,
+        debug: Annotated[
+            bool,
+            typer.Option(
+                "--debug",
+                show_default=False,
+                help="Show the traceback of an internal error (also CDT_DEBUG=1; anywhere on "
+                "the line).",
+            ),
+        ] = False,
     ) -> None:
         del version, debug  # --version acts in its callback; main() reads --debug itself
 
     for name, (module, func) in COMMANDS.items():
         if only is None or only == name:
             command = getattr(importlib.import_module(f"cdt_cli.cli.{module}"), func)
-            app.command(name, cls=CdtCommand)(command)
+            app.command(name)(command)
     for name, (module, attr) in GROUPS.items():
         if only is None or only == name:
             group = getattr(importlib.import_module(f"cdt_cli.cli.{module}"), attr)()
@@ -139,9 +142,8 @@ def main() -> None:
 def _run(args: list[str]) -> None:
     """Parse and run; a usage error prints the usage line, then one ``cdt: error:`` line, and
     exits 2, like every other bad input."""
-    import typer
-
-    from cdt_cli.cli.params import ClickException, NoArgsIsHelpError, UsageError
+    import click
+    from click.exceptions import NoArgsIsHelpError
 
     known = args[0] if args and (args[0] in COMMANDS or args[0] in GROUPS) else None
     group = build_app(known)
@@ -154,11 +156,11 @@ def _run(args: list[str]) -> None:
     except NoArgsIsHelpError as e:  # "cdt" or "cdt cache" alone: the help
         print(e.ctx.get_help() if e.ctx is not None else e.format_message())
         return
-    except UsageError as e:
+    except click.UsageError as e:
         ctx = e.ctx if e.ctx is not None else _context_of(group, known)
         print(ctx.get_usage(), file=sys.stderr)
         _fail(f"cdt: error: {_one_line(e.format_message())} (see {ctx.command_path} --help)", 2)
-    except ClickException as e:
+    except click.ClickException as e:
         _fail(f"cdt: error: {_one_line(e.format_message())}", 2)
     if isinstance(code, int) and code:
         sys.exit(code)

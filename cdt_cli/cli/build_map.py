@@ -5,34 +5,59 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Annotated
 
-import typer
-
+from cdt_cli.budget import DEFAULT_MAX_VERTICES
 from cdt_cli.cli.options import output_path, print_json, print_table, progress_printer
-from cdt_cli.cli.params import BUILD_OPTIONS, JSON, QUIET, build_kwargs, output_option, with_options
+from cdt_cli.cli.params import (
+    Close,
+    Crs,
+    FrameOption,
+    FreeThresh,
+    Inflate,
+    Json,
+    MapInput,
+    MaxPixels,
+    MaxVertices,
+    MethodOption,
+    Negate,
+    OccupiedThresh,
+    Quiet,
+    Simplify,
+    Unknown,
+    UnknownOption,
+    build_kwargs,
+    output_option,
+)
+from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 
 
-@with_options(BUILD_OPTIONS, "build")
 def build_map(
-    source: Path = typer.Argument(
-        ...,
-        metavar="INPUT",
-        help="Map: PNG/PGM/BMP/TIFF/JPEG image, ROS map YAML, MovingAI .map, or GeoJSON.",
-        show_default=False,
-    ),
-    output: Path = output_option("The .cdtmap file to write."),
-    quiet: bool = QUIET,
-    json_out: bool = JSON,
-    *,
-    build: dict,
+    source: MapInput,
+    output: Annotated[Path, output_option("The .cdtmap file to write.")],
+    quiet: Quiet = False,
+    json_out: Json = False,
+    occupied_thresh: OccupiedThresh = None,
+    free_thresh: FreeThresh = None,
+    negate: Negate = None,
+    unknown: UnknownOption = Unknown.obstacle,
+    inflate: Inflate = 0.0,
+    simplify: Simplify = None,
+    frame: FrameOption = None,
+    crs: Crs = None,
+    method: MethodOption = None,
+    close: Close = 0,
+    max_pixels: MaxPixels = DEFAULT_MAX_PIXELS,
+    max_vertices: MaxVertices = DEFAULT_MAX_VERTICES,
 ) -> None:
     """Build the convex-dissection topology of a map and save it (initialise once)."""
     from cdt_cli.api import build_map as build_from
 
+    build = build_kwargs(locals())
     output_path(output, ".cdtmap", inputs=(source,))
     t0 = time.perf_counter()
     with progress_printer(quiet) as progress:
-        m = build_from(source, progress=progress, **build_kwargs(build))
+        m = build_from(source, progress=progress, **build)
         t1 = time.perf_counter()
         progress(f"writing {output.name}")
         m.save(output)

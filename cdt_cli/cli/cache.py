@@ -5,19 +5,22 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from cdt_cli.cli.options import print_json
-from cdt_cli.cli.params import JSON, CdtCommand, CdtGroup
+from cdt_cli.cli.params import Json
 from cdt_cli.errors import point_text
 
-CACHE_DIR = typer.Option(
-    None,
-    "--cache-dir",
-    metavar="DIR",
-    help="Cache folder (default $XDG_CACHE_HOME/cdt or ~/.cache/cdt).",
-)
+CacheDir = Annotated[
+    Path | None,
+    typer.Option(
+        "--cache-dir",
+        metavar="DIR",
+        help="Cache folder (default $XDG_CACHE_HOME/cdt or ~/.cache/cdt).",
+    ),
+]
 
 
 def _root(cache_dir: Path | None) -> Path:
@@ -53,7 +56,7 @@ def _options_text(options: dict | None) -> str:
     return " ".join(f"{k}={v}" for k, v in options.items() if v is not None) or "defaults"
 
 
-def cache_list(cache_dir: Path | None = CACHE_DIR, json_out: bool = JSON) -> None:
+def cache_list(cache_dir: CacheDir = None, json_out: Json = False) -> None:
     """List the cached maps: input, options, starts planned from, size and age."""
     from cdt_cli.cli.plan_cache import list_entries
 
@@ -74,7 +77,7 @@ def cache_list(cache_dir: Path | None = CACHE_DIR, json_out: bool = JSON) -> Non
         )
 
 
-def cache_clear(cache_dir: Path | None = CACHE_DIR) -> None:
+def cache_clear(cache_dir: CacheDir = None) -> None:
     """Delete every cached map and SetInit."""
     from cdt_cli.cli.plan_cache import clear
 
@@ -86,11 +89,10 @@ def cache_clear(cache_dir: Path | None = CACHE_DIR) -> None:
 def app() -> typer.Typer:
     """``cdt cache``: its subcommands."""
     group = typer.Typer(
-        cls=CdtGroup,
         help="The cache of built maps and SetInits used by cdt plan.",
         no_args_is_help=True,
         rich_markup_mode=None,
     )
-    group.command("list", cls=CdtCommand)(cache_list)
-    group.command("clear", cls=CdtCommand)(cache_clear)
+    group.command("list")(cache_list)
+    group.command("clear")(cache_clear)
     return group

@@ -7,29 +7,40 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from cdt_cli.cli.options import map_files, output_path
-from cdt_cli.cli.params import MAP_FILE, output_option
+from cdt_cli.cli.params import NUMBER, InitArg, MapFile, output_option
 from cdt_cli.errors import CdtError
 
 FORMATS = {".npy": "NumPy array", ".tiff": "TIFF", ".tif": "TIFF", ".png": "heatmap picture"}
 
 
 def distance_field(
-    init_file: Path = typer.Argument(..., metavar="INIT", help="A .cdtinit file from set-init."),
-    output: Path = output_option("The file to write: .npy, .tiff/.tif (float32) or .png."),
-    scale: float = typer.Option(
-        1.0, metavar="S", help="Grid pixels per raster pixel (2: twice as fine, 0.5: half as fine)."
-    ),
-    resolution: float | None = typer.Option(
-        None,
-        metavar="R",
-        help="A vector (GeoJSON) map's cell size in map units (metres for lon/lat); default "
-        "a round number near the map's extent / 1000.",
-    ),
-    map_file: Path | None = MAP_FILE,
+    init_file: InitArg,
+    output: Annotated[
+        Path, output_option("The file to write: .npy, .tiff/.tif (float32) or .png.")
+    ],
+    scale: Annotated[
+        float,
+        typer.Option(
+            metavar="S",
+            click_type=NUMBER,
+            help="Grid pixels per raster pixel (2: twice as fine, 0.5: half as fine).",
+        ),
+    ] = 1.0,
+    resolution: Annotated[
+        float | None,
+        typer.Option(
+            metavar="R",
+            click_type=NUMBER,
+            help="A vector (GeoJSON) map's cell size in map units (metres for lon/lat); default "
+            "a round number near the map's extent / 1000.",
+        ),
+    ] = None,
+    map_file: MapFile = None,
 ) -> None:
     """Write the exact distance from the start at every pixel centre of the map's grid.
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -12,8 +13,8 @@ from cdt_cli.cli.params import output_option
 
 
 def export(
-    file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap file."),
-    output: Path = output_option("The .geojson file to write."),
+    file: Annotated[Path, typer.Argument(metavar="FILE", help="A .cdtmap file.")],
+    output: Annotated[Path, output_option("The .geojson file to write.")],
 ) -> None:
     """Write the free space (role "free"), cells ("cell") and cutlines ("cutline") as GeoJSON,
     in the map's CRS (lon/lat for a lon/lat map, with a crs member naming it)."""

@@ -12,15 +12,31 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from cdt_cli.cli.options import GoalLines, parse_goal_line
-from cdt_cli.cli.params import EXIT_CODES, GOAL_OPTIONS, MAP_FILE, Format, usage_error, with_options
+from cdt_cli.cli.options import GoalLines, atomic_output, output_path, parse_goal_line
+from cdt_cli.cli.params import (
+    EXIT_CODES,
+    WHOLE,
+    AnswersFile,
+    Encoding,
+    Format,
+    FormatOption,
+    Goals,
+    GoalsFile,
+    InitArg,
+    MapFile,
+    QuietGoals,
+    Snap,
+    usage_error,
+)
 from cdt_cli.errors import CdtError
 
-__all__ = ["Format", "Outcome", "answer", "check_goals", "get_goal", "write_answers"]
+__all__ = ["Format", "GoalQuery", "Outcome", "answer", "check_goals", "get_goal", "write_answers"]
 
 CHUNK = 65536
 
@@ -122,6 +138,9 @@ class _Writer:
                     f"{head}: length {d['length']:.6f}, {turns} turn"
                     f"{'' if turns == 1 else 's'}\n  {pts}\n"
                 )
+            if "start_snapped_from" in d:
+                sx, sy = d["start_snapped_from"]
+                out.write(f"  (start snapped from ({_fmt(sx)}, {_fmt(sy)}))\n")
             if "snapped_from" in d:
                 sx, sy = d["snapped_from"]
                 out.write(f"  (snapped from ({_fmt(sx)}, {_fmt(sy)}))\n")
@@ -202,29 +221,53 @@ error column, which says 'unreachable' for a goal in another component).
 {EXIT_CODES}"""
 
 
+@dataclass(frozen=True)
+class GoalQuery:
+    """The goal options' values, as get-goal, path and plan take them (cli.params)."""
+
+    goal: list
+    goals_file: str | None = None
+    fmt: Format = Format.text
+    encoding: bool = False
+    snap: bool = False
+    quiet: bool = False
+    output: Path | None = None
+
+
 def get_goal(
-    init_file: Path = typer.Argument(
-        ..., metavar="INIT", help="A .cdtinit file from set-init.", show_default=False
-    ),
-    map_file: Path | None = MAP_FILE,
-    in_class: str | None = typer.Option(
-        None,
-        "--in-class",
-        metavar="ENC",
-        help="The shortest path homotopic to this encoding (cells joined by commas, as "
-        "--encoding prints them).",
-    ),
-    alternatives: int | None = typer.Option(
-        None,
-        "--alternatives",
-        metavar="K",
-        help="Up to K pairwise non-homotopic shortest paths per goal, shortest first.",
-    ),
-    *,
-    goals: dict,
+    init_file: InitArg,
+    map_file: MapFile = None,
+    in_class: Annotated[
+        str | None,
+        typer.Option(
+            "--in-class",
+            metavar="ENC",
+            help="The shortest path homotopic to this encoding (cells joined by commas, as "
+            "--encoding prints them).",
+        ),
+    ] = None,
+    alternatives: Annotated[
+        int | None,
+        typer.Option(
+            "--alternatives",
+            metavar="K",
+            click_type=WHOLE,
+            help="Up to K pairwise non-homotopic shortest paths per goal, shortest first.",
+        ),
+    ] = None,
+    goal: Goals = [],  # noqa: B006 (typer's default, never mutated)
+    goals_file: GoalsFile = None,
+    fmt: FormatOption = Format.text,
+    encoding: Encoding = False,
+    snap: Snap = False,
+    quiet: QuietGoals = False,
+    output: AnswersFile = None,
 ) -> None:
     if in_class is not None and alternatives is not None:
         raise usage_error("--in-class and --alternatives exclude each other")
+    goals = GoalQuery(goal, goals_file, fmt, encoding, snap, quiet, output)
+    if output is not None:
+        output_path(output, inputs=(init_file, map_file, goals_file))
     if in_class is not None or alternatives is not None:
         classes(init_file, map_file, in_class, alternatives, goals)
         return
@@ -232,16 +275,15 @@ def get_goal(
 
 
 get_goal.__doc__ = HELP
-get_goal = with_options(GOAL_OPTIONS, "goals")(get_goal)
 
 
-def check_goals(goals: dict) -> None:
+def check_goals(goals: GoalQuery) -> None:
     from cdt_cli.cli.options import check_goals_source
 
-    if not goals["goal"] and goals["goals_file"] is None:
+    if not goals.goal and goals.goals_file is None:
         raise CdtError("no goals: give --goal X Y or --goals FILE")
-    if goals["goals_file"] is not None:
-        check_goals_source(goals["goals_file"])
+    if goals.goals_file is not None:
+        check_goals_source(goals.goals_file)
 
 
 def classes(
@@ -249,7 +291,7 @@ def classes(
     map_file: Path | None,
     in_class: str | None,
     alternatives: int | None,
-    goals: dict,
+    goals: GoalQuery,
 ) -> None:
     """``--in-class`` / ``--alternatives``: rows per homotopy class (cli/homotopy.py)."""
     from cdt_cli.api import load_init
@@ -258,23 +300,25 @@ def classes(
     if alternatives is not None and alternatives < 1:
         raise CdtError(f"--alternatives must be at least 1, got {alternatives}")
     check_goals(goals)
-    lines = GoalLines(goals["goals_file"]) if goals["goals_file"] is not None else None
-    points = list(_goals(goals["goal"], lines))
+    lines = GoalLines(goals.goals_file) if goals.goals_file is not None else None
+    points = list(_goals(goals.goal, lines))
     init = load_init(init_file, map_path=map_file)
-    # the class of each row is the point here: CSV always has the encoding column
-    writer = _Writer(Format(goals["fmt"]), lead=("rank",) if alternatives else (), encoding=True)
-    outcome = Outcome(goals["quiet"])
-    complete = False
-    try:
-        write_classes(init, points, in_class, alternatives, writer, outcome)
-        complete = True
-    finally:
-        writer.close(complete)
+    outcome = Outcome(goals.quiet)
+    with atomic_output(goals.output) as out:
+        # the class of each row is the point here: CSV always has the encoding column
+        lead = ("rank",) if alternatives else ()
+        writer = _Writer(Format(goals.fmt), lead=lead, encoding=True, out=out)
+        complete = False
+        try:
+            write_classes(init, points, in_class, alternatives, writer, outcome)
+            complete = True
+        finally:
+            writer.close(complete)
     outcome.exit()
 
 
-def answer(init_file: Path, map_file: Path | None, goals: dict) -> None:
-    """GetGoal for every goal given (GOAL_OPTIONS' values), streamed to stdout."""
+def answer(init_file: Path, map_file: Path | None, goals: GoalQuery) -> None:
+    """GetGoal for every goal given, streamed to stdout (or ``goals.output``)."""
     from cdt_cli.api import load_init
 
     check_goals(goals)
@@ -284,42 +328,44 @@ def answer(init_file: Path, map_file: Path | None, goals: dict) -> None:
     def annotate(r, d: dict) -> None:
         if several:
             d["source"] = init.source_of(r)
-        if goals["encoding"] and r.path is not None:
+        if goals.encoding and r.path is not None:
             d["encoding"] = init.encoding(r)
 
     write_answers(
         goals,
-        lambda chunk: init.get_goals(chunk, snap=goals["snap"]),
+        lambda chunk: init.get_goals(chunk, snap=goals.snap),
         annotate,
         lead=("source",) if several else (),
     )
 
 
 def write_answers(
-    goals: dict,
+    goals: GoalQuery,
     answer_chunk: Callable[[list], list],
     annotate: Callable[[object, dict], None],
     lead: tuple[str, ...] = (),
 ) -> None:
-    """Stream the goals given (GOAL_OPTIONS' values) in chunks through ``answer_chunk``
-    (goals -> GoalResults), each answer's dict completed by ``annotate``, to stdout; then exit
-    with the outcome's code. get-goal and path share it: same formats, messages, exit codes."""
-    goals_file = goals["goals_file"]
-    writer = _Writer(Format(goals["fmt"]), lead=lead, encoding=goals["encoding"])
+    """Stream the goals given in chunks through ``answer_chunk`` (goals -> GoalResults), each
+    answer's dict completed by ``annotate``, to stdout (or ``goals.output``, replaced once
+    every goal is answered); then exit with the outcome's code. get-goal, path and plan share
+    it: same formats, messages, exit codes."""
+    goals_file = goals.goals_file
     lines = GoalLines(goals_file) if goals_file is not None else None
-    outcome = Outcome(goals["quiet"])
-    complete = False
-    try:
-        chunks = _chunks(_goals(goals["goal"], lines), CHUNK, lines and lines.waiting)
-        for chunk in chunks:
-            for r in answer_chunk(chunk):
-                d = r.to_json()
-                annotate(r, d)
-                outcome.note(r)
-                writer.write(d, r.turns)
-            if lines is not None and lines.pipe is not None:
-                sys.stdout.flush()  # a query pipe: the answers so far, before waiting for more
-        complete = True
-    finally:
-        writer.close(complete)
+    outcome = Outcome(goals.quiet)
+    with atomic_output(goals.output) as out:
+        writer = _Writer(Format(goals.fmt), lead=lead, encoding=goals.encoding, out=out)
+        complete = False
+        try:
+            chunks = _chunks(_goals(goals.goal, lines), CHUNK, lines and lines.waiting)
+            for chunk in chunks:
+                for r in answer_chunk(chunk):
+                    d = r.to_json()
+                    annotate(r, d)
+                    outcome.note(r)
+                    writer.write(d, r.turns)
+                if lines is not None and lines.pipe is not None:
+                    out.flush()  # a query pipe: the answers so far, before waiting for more
+            complete = True
+        finally:
+            writer.close(complete)
     outcome.exit()

@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from cdt_cli.cli.options import print_json, print_table
-from cdt_cli.cli.params import JSON
+from cdt_cli.cli.params import Json
 from cdt_cli.errors import point_text
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.io.cdtmap import VERSION
 
 
 def info(
-    file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap or .cdtinit file."),
-    json_out: bool = JSON,
+    file: Annotated[Path, typer.Argument(metavar="FILE", help="A .cdtmap or .cdtinit file.")],
+    json_out: Json = False,
 ) -> None:
     """Describe a map or init file: where it came from, what it holds."""
     from cdt_cli.io.container import read_document

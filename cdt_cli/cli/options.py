@@ -4,13 +4,16 @@ The command-line parameters themselves are declared in cdt_cli.cli.params."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import select
 import stat
 import sys
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TextIO
 
 from cdt_cli.errors import MAX_MAGNITUDE, CdtError, shown
 from cdt_cli.numbers import is_number
@@ -72,6 +75,30 @@ def _checked_output(path: Path, inputs: tuple) -> None:
     for source in inputs:
         if source is not None and _same_file(path, Path(source)):
             raise CdtError(f"output {shown(path)} is the input {shown(source)}: not overwriting it")
+
+
+@contextlib.contextmanager
+def atomic_output(path: Path | None) -> Iterator[TextIO]:
+    """The text stream a command writes its answers to: standard output, or with ``path`` a
+    temporary file beside it that replaces ``path`` when the block ends without an error (and
+    is removed when it does not), so that the file is never half written."""
+    if path is None:
+        yield sys.stdout
+        return
+    folder = path.parent if str(path.parent) else Path(".")
+    out = tempfile.NamedTemporaryFile(  # noqa: SIM115 (closed and renamed below)
+        "w", dir=folder, prefix=f".{path.name}.", suffix=".tmp", delete=False
+    )
+    done = False
+    try:
+        yield out
+        done = True
+    finally:
+        out.close()
+        if done:
+            os.replace(out.name, path)
+        else:
+            os.unlink(out.name)
 
 
 def map_files(m) -> tuple[Path, ...]:

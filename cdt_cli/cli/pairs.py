@@ -12,20 +12,29 @@ unreachable, 4: some not free).
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Iterator
-from enum import Enum
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 import typer
 
-from cdt_cli.cli.get_goal import Format, Outcome, _Writer
-from cdt_cli.cli.options import goal_lines, output_path, parse_point
-from cdt_cli.cli.params import EXIT_CODES, QUIET_GOALS, usage_error
+from cdt_cli.cli.get_goal import Outcome, _Writer
+from cdt_cli.cli.options import atomic_output, goal_lines, output_path, parse_point
+from cdt_cli.cli.params import (
+    EXIT_CODES,
+    WHOLE,
+    AnswersFile,
+    Encoding,
+    Format,
+    FormatOption,
+    MapArg,
+    QuietGoals,
+    Snap,
+    usage_error,
+)
 from cdt_cli.errors import CdtError
 
 HELP = f"""Answer many (start, goal) pairs: per start, point-to-point searches or one SetInit.
@@ -176,63 +185,63 @@ def count_lines(source: str) -> int | None:
     return n
 
 
-class PairsFormat(str, Enum):
-    jsonl = "jsonl"
-    csv = "csv"
-    json = "json"
-    geojson = "geojson"
-    text = "text"
-
-
 def pairs(
-    map_file: Path = typer.Argument(
-        ..., metavar="MAP", help="A .cdtmap file from build-map.", show_default=False
-    ),
-    pairs_file: str | None = typer.Option(
-        None,
-        "--pairs",
-        metavar="FILE|-",
-        help="Pairs, one 'sx,sy,gx,gy' per line in the map's frame ('#' comments), - for stdin.",
-    ),
-    scen_file: str | None = typer.Option(
-        None,
-        "--scen",
-        metavar="FILE.scen",
-        help="A MovingAI scenario; its x y are corners of the map's pixel frame.",
-    ),
-    fmt: PairsFormat = typer.Option(
-        PairsFormat.jsonl, "--format", help="Output format (default jsonl).", show_default=False
-    ),
-    jobs: int | None = typer.Option(
-        None,
-        "--jobs",
-        metavar="N",
-        help="Worker processes (default and at most: every core; 1: this process only).",
-    ),
-    scheduler: str | None = typer.Option(
-        None,
-        "--scheduler",
-        metavar="ADDRESS",
-        help="Run the SetInits on a Dask cluster (tcp://HOST:PORT; waits CDT_SCHEDULER_TIMEOUT "
-        "seconds, default 30, for a worker); needs cdt-cli[dask].",
-    ),
-    method: str = typer.Option(
-        "auto",
-        "--method",
-        metavar="auto|setinit|p2p",
-        help="auto: point-to-point searches for a start with few goals, a SetInit for one with "
-        "many; or always one of them. The answers are the same.",
-    ),
-    output: Path | None = typer.Option(
-        None, "--output", "-o", metavar="FILE", help="Write the rows to FILE (atomically)."
-    ),
-    force: bool = typer.Option(
-        False,
-        "--force",
-        show_default=False,
-        help="Use a .scen made for another map name or size.",
-    ),
-    quiet: bool = QUIET_GOALS,
+    map_file: MapArg,
+    pairs_file: Annotated[
+        str | None,
+        typer.Option(
+            "--pairs",
+            metavar="FILE|-",
+            help="Pairs, one 'sx,sy,gx,gy' per line in the map's frame ('#' comments), - for "
+            "stdin.",
+        ),
+    ] = None,
+    scen_file: Annotated[
+        str | None,
+        typer.Option(
+            "--scen",
+            metavar="FILE.scen",
+            help="A MovingAI scenario; its x y are corners of the map's pixel frame.",
+        ),
+    ] = None,
+    fmt: FormatOption = Format.jsonl,
+    encoding: Encoding = False,
+    snap: Snap = False,
+    jobs: Annotated[
+        int | None,
+        typer.Option(
+            "--jobs",
+            metavar="N",
+            click_type=WHOLE,
+            help="Worker processes (default and at most: every core; 1: this process only).",
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Run the SetInits on a Dask cluster (tcp://HOST:PORT; waits "
+            "CDT_SCHEDULER_TIMEOUT seconds, default 30, for a worker); needs cdt-cli[dask].",
+        ),
+    ] = None,
+    method: Annotated[
+        str,
+        typer.Option(
+            "--method",
+            metavar="auto|setinit|p2p",
+            help="auto: point-to-point searches for a start with few goals, a SetInit for one "
+            "with many; or always one of them. The answers are the same.",
+        ),
+    ] = "auto",
+    output: AnswersFile = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force", show_default=False, help="Use a .scen made for another map name or size."
+        ),
+    ] = False,
+    quiet: QuietGoals = False,
 ) -> None:
     if (pairs_file is None) == (scen_file is None):
         raise usage_error("give one of --pairs FILE or --scen FILE.scen")
@@ -243,7 +252,18 @@ def pairs(
     if output is not None:
         output_path(output, inputs=(map_file, pairs_file, scen_file))
     run_pairs(
-        map_file, pairs_file, scen_file, fmt.value, jobs, scheduler, quiet, method, output, force
+        map_file,
+        pairs_file,
+        scen_file,
+        fmt.value,
+        jobs,
+        scheduler,
+        quiet,
+        method,
+        output,
+        force,
+        snap=snap,
+        encoding=encoding,
     )
 
 
@@ -261,6 +281,9 @@ def run_pairs(
     method: str = "auto",
     output: Path | None = None,
     force: bool = False,
+    *,
+    snap: bool = False,
+    encoding: bool = False,
 ) -> None:
     """Read the pairs chunk by chunk, answer each chunk, write its rows in input order."""
     from cdt_cli.api import load_map
@@ -273,38 +296,60 @@ def run_pairs(
         rows = iter_pairs(pairs_file)
         source = pairs_file
     progress = RowProgress(count_lines(source), not quiet)
-    out = None
-    if output is not None:
-        folder = output.parent if str(output.parent) else Path(".")
-        out = tempfile.NamedTemporaryFile(  # noqa: SIM115 (closed and renamed at the end)
-            "w", dir=folder, prefix=f".{output.name}.", suffix=".tmp", delete=False
-        )
-    writer = _Writer(Format(fmt), lead=("start",), out=out)
     outcome = Outcome(quiet)
-    done, complete = 0, False
-    try:
-        for chunk in _chunks(rows, CHUNK):
-            starts, goals = _arrays(chunk)
-            if scen_file is not None:
-                starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
-            for r in m.pairs(starts, goals, jobs=jobs, scheduler=scheduler, method=method):
-                outcome.note(r)
-                writer.write(r.to_json(), r.turns)
-            done += len(chunk)
-            progress.update(done)
-        if done == 0:
-            raise CdtError("no pairs given")
-        complete = True
-    finally:
-        writer.close(complete)
-        progress.done(done)
-        if out is not None:
-            out.close()
-            if complete:
-                os.replace(out.name, output)
-            else:
-                os.unlink(out.name)
+    done = 0
+    with atomic_output(output) as out:
+        writer = _Writer(Format(fmt), lead=("start",), encoding=encoding, out=out)
+        complete = False
+        try:
+            for chunk in _chunks(rows, CHUNK):
+                starts, goals = _arrays(chunk)
+                if scen_file is not None:
+                    starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
+                moved_starts, moved_goals = {}, {}
+                if snap:
+                    starts, moved_starts = snapped(m, starts)
+                    goals, moved_goals = snapped(m, goals)
+                answers = m.pairs(starts, goals, jobs=jobs, scheduler=scheduler, method=method)
+                for i, r in enumerate(answers):
+                    outcome.note(r)
+                    d = r.to_json()
+                    if i in moved_goals:
+                        d["snapped_from"] = moved_goals[i]
+                    if i in moved_starts:
+                        d["start_snapped_from"] = moved_starts[i]
+                    if encoding and r.result.local_path is not None:
+                        d["encoding"] = _encoding(m, r.result.local_path)
+                    writer.write(d, r.turns)
+                done += len(chunk)
+                progress.update(done)
+            if done == 0:
+                raise CdtError("no pairs given")
+            complete = True
+        finally:
+            writer.close(complete)
+            progress.done(done)
     outcome.exit()
+
+
+def snapped(m, points: np.ndarray) -> tuple[np.ndarray, dict[int, list[float]]]:
+    """``--snap``: each point outside free space moved to the nearest free point (map frame),
+    and where each moved row's point was given."""
+    out, moved, near = points.copy(), {}, {}
+    for i in np.flatnonzero(m.locate(points) < 0).tolist():
+        p = (float(points[i, 0]), float(points[i, 1]))
+        if m.describe_point(p) is None:
+            continue
+        if p not in near:
+            near[p] = m.snap(p)
+        out[i], moved[i] = near[p], list(p)
+    return out, moved
+
+
+def _encoding(m, local_path) -> list[int]:
+    from cdt_cli.planning.homotopy import cell_sequence
+
+    return cell_sequence(m.topology, m.locator, local_path)
 
 
 def _chunks(rows: Iterator[Pair], size: int) -> Iterator[list[Pair]]:

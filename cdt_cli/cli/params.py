@@ -1,226 +1,236 @@
-"""Command-line parameters declared once and shared by the subcommands (typer on click).
+"""The command line's parameters, each declared once as an ``Annotated`` type (typer on click).
 
-typer cannot declare a repeated option of several values (``--goal X Y`` again and again). Such
-an option is declared here with ``point_option``: a ``list[str]`` typer option whose metavar
-names its values ("X Y", "X0 Y0 X1 Y1"); ``CdtCommand`` turns it into a click option taking that
-many values each time (click reads them whatever they look like, so ``--goal 5 -5e6`` works),
-checked as finite numbers. Every subcommand uses ``CdtCommand``, so help and usage errors look
-the same everywhere.
+A subcommand's signature names the parameters it takes by these types, so the same option has
+the same name, help and checks in every command that takes it (the goal options of get-goal,
+path, plan and pairs; the build options of build-map and plan). Defaults are in the
+signatures, as typer's ``Annotated`` form wants.
 
-Option groups used by several commands (the build options of build-map and plan; the goal and
-output options of get-goal and plan) are declared once and added to a command's signature by a
-decorator, as rasterio's ``rio/options.py`` does for click.
+Where typer has no type for a value, a click type does the work (``click_type=``):
+
+- ``Numbers(n)`` reads n numbers each time its option is given: ``--start X Y`` is one point;
+  declared on a list, the option repeats (``--goal X Y --goal X Y``, a list of points). click
+  takes the n words after the option whatever they look like, so ``--goal 5 -5e6`` works; a
+  word that is an option (``--start 1 -o x``) or not a finite plain decimal is a usage error
+  naming the option.
+- ``NUMBER`` and ``WHOLE`` read every float and int option by the one strict parser
+  (``cdt_cli.numbers``: plain ASCII decimal, finite, bounded), where click's own types would
+  take ``inf``, ``nan`` or ``1_000``.
+
+typer >= 0.26 carries its own copy of click and takes no click types, so it could declare
+neither without reaching into its private modules: cdt asks for typer < 0.26 and the click
+package (pyproject.toml).
 """
 
 from __future__ import annotations
 
-import functools
-import inspect
-from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
+from typing import Annotated
 
+import click
 import typer
 
-# typer (>= 0.28) carries its own copy of click and exports neither its usage errors nor the
-# current context; cdt raises and catches those, so it reads them from that copy.
-from typer._click.exceptions import ClickException, MissingParameter, NoArgsIsHelpError, UsageError
-from typer._click.globals import get_current_context
-from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
-
+from cdt_cli.budget import BYTES_PER_PIECE
 from cdt_cli.errors import CdtError, shown
-from cdt_cli.numbers import is_number
-
-__all__ = ["ClickException", "NoArgsIsHelpError", "UsageError"]
+from cdt_cli.numbers import is_number, problem
 
 
-def usage_error(message: str) -> UsageError:
+def usage_error(message: str) -> click.UsageError:
     """A usage error of the command being run (shown after its usage line, exit 2)."""
-    return UsageError(message, ctx=get_current_context(silent=True))
+    return click.UsageError(message, ctx=click.get_current_context(silent=True))
 
 
-#: metavar of a point option -> how many numbers it takes each time
-POINT_METAVARS = {"X Y": 2, "X0 Y0 X1 Y1": 4}
+class Numbers(click.ParamType):
+    """``arity`` numbers (pairs of coordinates) each time the option is given, as a tuple of
+    floats; a word that is an option or not a finite plain decimal is a usage error naming
+    the option."""
 
+    is_composite = True
+    name = "numbers"
 
-class PointOption(TyperOption):
-    """An option taking several numbers each time it is given: a tuple of floats, or with
-    ``multiple`` a list of them. A value that is not a finite number is a usage error naming
-    the option (so ``--start 1 -o x`` says what is wrong with ``--start``)."""
+    def __init__(self, arity: int) -> None:
+        self.arity = arity
 
-    def process_value(self, ctx, value):
+    def convert(self, value, param, ctx):
         from cdt_cli.cli.options import parse_point
 
-        given = list(value or ()) if self.multiple else ([] if value is None else [value])
-        if self.required and not given:
-            raise MissingParameter(ctx=ctx, param=self)
-        name = self.opts[0]
-        points = []
-        for v in given:
-            flags = [t for t in v if t.startswith("-") and not is_number(t)]
-            if flags:
-                raise UsageError(
-                    f"{name} takes {self.nargs} numbers {self.metavar}, got "
-                    f"'{' '.join(v)}' ({flags[0]} is an option, not a number)",
-                    ctx=ctx,
-                )
-            try:
-                points.append(
-                    sum((parse_point(v[i : i + 2], name) for i in range(0, len(v), 2)), ())
-                )
-            except CdtError as e:
-                raise UsageError(str(e), ctx=ctx) from None
-        if self.multiple:
-            return points
-        return points[0] if points else None
-
-
-def _plain_value(param, ctx, value):
-    """A plain value (``_is_plain``) converted without typer's run-time coercion, which
-    imports pydantic: about 50 ms on every query, more than half of numpy's import."""
-    kind = param.type_descriptor.annotation
-    if value is not None and not isinstance(value, kind):
+        words = tuple(value)
+        if all(isinstance(v, float) for v in words):  # a default, already numbers
+            return words
+        name = param.opts[0] if param is not None else "point"
+        flags = [t for t in words if t.startswith("-") and not is_number(t)]
+        if flags:
+            metavar = param.metavar if param is not None else ""
+            raise click.UsageError(
+                f"{name} takes {self.arity} numbers {metavar}, got '{' '.join(words)}' "
+                f"({flags[0]} is an option, not a number)",
+                ctx=ctx,
+            )
         try:
-            value = _number(kind, value, param, ctx) if kind in (int, float) else kind(value)
-        except ValueError:
-            if issubclass(kind, Enum):
-                choices = ", ".join(repr(m.value) for m in kind)
-                message = f"{value!r} is not one of {choices}."
-            else:
-                message = f"{value!r} is not a valid {kind.__name__}."
-            raise typer.BadParameter(message, ctx=ctx, param=param) from None
-    if param.required and value is None:
-        raise MissingParameter(ctx=ctx, param=param)
-    if param.callback is not None:
-        value = param.callback(ctx, param, value)
-    return value
+            return sum((parse_point(words[i : i + 2], name) for i in range(0, self.arity, 2)), ())
+        except CdtError as e:
+            raise click.UsageError(str(e), ctx=ctx) from None
 
 
-def _number(kind: type, text: str, param, ctx) -> int | float:
-    """An int or float option read by the one strict parser (plain ASCII decimal, bounded)."""
-    from cdt_cli.numbers import problem
+class Number(click.ParamType):
+    """A float (``NUMBER``) or an int (``WHOLE``) read by the strict parser."""
 
-    why = problem(text, integer=kind is int)
-    if why:
-        raise typer.BadParameter(f"{shown(text, 40)!r} {why}.", ctx=ctx, param=param)
-    return kind(text)
+    def __init__(self, kind: type) -> None:
+        self.kind = kind
+        self.name = kind.__name__
 
-
-class PlainOption(TyperOption):
-    process_value = _plain_value
-
-
-class PlainArgument(TyperArgument):
-    process_value = _plain_value
+    def convert(self, value, param, ctx):
+        if isinstance(value, int | float) and not isinstance(value, bool):  # a default
+            return self.kind(value)
+        why = problem(value, integer=self.kind is int)
+        if why:
+            self.fail(f"{shown(value, 40)!r} {why}.", param, ctx)
+        return self.kind(value)
 
 
-def _is_plain(param) -> bool:
-    """A bool, number, text, path or choice given once (typer without run-time coercion, on
-    click's types, has no type_descriptor and needs nothing here)."""
-    descriptor = getattr(param, "type_descriptor", None)
-    kind = descriptor.annotation if descriptor is not None else None
-    return (
-        not param.multiple
-        and param.nargs == 1
-        and (
-            kind in (bool, int, float, str, Path)
-            or (isinstance(kind, type) and issubclass(kind, Enum))
-        )
-    )
+POINT, WINDOW = Numbers(2), Numbers(4)
+NUMBER, WHOLE = Number(float), Number(int)
+
+#: a point as the commands get it: (x, y), finite floats. Declared as a bare ``tuple``: typer
+#: would read ``tuple[float, float]`` itself, with click's lenient float.
+Point = tuple
 
 
-class CdtCommand(TyperCommand):
-    """typer's command with the point options (``POINT_METAVARS``) taking several values, and
-    plain values (numbers, text, paths, choices, flags) converted without pydantic."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        _convert(self.params)
-
-    def get_help_option(self, ctx):
-        return _convert_one(super().get_help_option(ctx))
-
-
-class CdtGroup(TyperGroup):
-    """typer's group, its own options (--version, --help) converted as CdtCommand's."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        _convert(self.params)
-
-    def get_help_option(self, ctx):
-        return _convert_one(super().get_help_option(ctx))
-
-
-def _convert(params: list) -> None:
-    for p in params:
-        _convert_one(p)
-
-
-def _convert_one(p):
-    if isinstance(p, TyperOption) and p.metavar in POINT_METAVARS:
-        p.nargs = POINT_METAVARS[p.metavar]
-        p.__class__ = PointOption
-    elif isinstance(p, TyperOption | TyperArgument) and _is_plain(p):
-        p.__class__ = PlainOption if isinstance(p, TyperOption) else PlainArgument
-    return p
-
-
-def point_option(default, *names: str, metavar: str = "X Y", help: str) -> typer.Option:
-    """A point option: ``list[str]`` in the signature (a list of tuples at run time, or one
-    tuple when the signature says ``str``)."""
-    return typer.Option(default, *names, metavar=metavar, help=help, show_default=False)
-
-
-def flag(*names: str, help: str) -> typer.Option:
+def _flag(*names: str, help: str):
     """An on/off option given by its name alone (help shows no value and no default)."""
-    return typer.Option(False, *names, help=help, show_default=False)
+    return typer.Option(*names, help=help, show_default=False)
 
 
-QUIET = flag(
-    "--quiet", "-q", help="No progress on stderr and no summary on stdout (--json still prints it)."
-)
-QUIET_GOALS = flag(
-    "--quiet",
-    "-q",
-    help="No progress or per-goal messages on stderr (each answer still says why a goal has "
-    "no path).",
-)
-JSON = flag("--json", help="Print the summary as one JSON object.")
-MAP_FILE = typer.Option(
-    None, "--map", metavar="MAP", help="The .cdtmap, if it has moved since set-init."
-)
+def _file_argument(metavar: str, help: str):
+    return typer.Argument(metavar=metavar, help=help, show_default=False)
 
 
-def output_option(help: str) -> typer.Option:
-    """``-o/--output FILE``, required."""
-    return typer.Option(..., "--output", "-o", metavar="FILE", help=help, show_default=False)
+# -- arguments ---------------------------------------------------------------------------------
+
+MapArg = Annotated[Path, _file_argument("MAP", "A .cdtmap file from build-map.")]
+InitArg = Annotated[Path, _file_argument("INIT", "A .cdtinit file from set-init.")]
+MapInput = Annotated[
+    Path,
+    _file_argument(
+        "INPUT", "Map: PNG/PGM/BMP/TIFF/JPEG image, ROS map YAML, MovingAI .map, or GeoJSON."
+    ),
+]
+
+# -- output and messages -----------------------------------------------------------------------
 
 
-def with_options(group: dict[str, tuple[type, object]], into: str):
-    """Add a group of options (name -> (type, typer.Option)) to a command's signature and pass
-    their values to it as one dict argument ``into``: the group is declared once, and every
-    command using it shows the same help."""
+def output_option(help: str):
+    """``-o/--output FILE``."""
+    return typer.Option("--output", "-o", metavar="FILE", help=help, show_default=False)
 
-    def decorate(func: Callable) -> Callable:
-        sig = inspect.signature(func, eval_str=True)
-        own = [p for p in sig.parameters.values() if p.name != into]
-        added = [
-            inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=opt, annotation=t)
-            for n, (t, opt) in group.items()
-        ]
 
-        @functools.wraps(func)
-        def command(**kwargs):
-            values = {n: kwargs.pop(n) for n in group}
-            return func(**kwargs, **{into: values})
+Quiet = Annotated[
+    bool,
+    _flag(
+        "--quiet",
+        "-q",
+        help="No progress on stderr and no summary on stdout (--json still prints it).",
+    ),
+]
+Json = Annotated[bool, _flag("--json", help="Print the summary as one JSON object.")]
+MapFile = Annotated[
+    Path | None,
+    typer.Option("--map", metavar="MAP", help="The .cdtmap, if it has moved since set-init."),
+]
 
-        command.__signature__ = sig.replace(parameters=[*own, *added])
-        command.__annotations__ = {p.name: p.annotation for p in [*own, *added]}
-        del command.__wrapped__  # typer reads the signature above, not func's
-        return command
+# -- the goal options: get-goal, path, plan, pairs -----------------------------------------------
 
-    return decorate
+
+class Format(str, Enum):
+    text = "text"
+    json = "json"
+    jsonl = "jsonl"
+    csv = "csv"
+    geojson = "geojson"
+
+
+Start = Annotated[
+    Point,
+    typer.Option(
+        "--start",
+        click_type=POINT,
+        metavar="X Y",
+        help="Start, in the map's frame.",
+        show_default=False,
+    ),
+]
+Starts = Annotated[
+    list[Point],
+    typer.Option(
+        "--start",
+        click_type=POINT,
+        metavar="X Y",
+        help="Start point, in the map's frame (repeat for several sources: each answer is the "
+        "distance to the nearest start).",
+        show_default=False,
+    ),
+]
+Goals = Annotated[
+    list[Point],
+    typer.Option(
+        "--goal",
+        click_type=POINT,
+        metavar="X Y",
+        help="A goal point, in the map's frame (repeatable).",
+        show_default=False,
+    ),
+]
+GoalsFile = Annotated[
+    str | None,
+    typer.Option(
+        "--goals",
+        metavar="FILE|-",
+        help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin "
+        "(from a pipe, each line is answered as soon as it is read).",
+    ),
+]
+FormatOption = Annotated[Format, typer.Option("--format", help="Output format.")]
+Encoding = Annotated[
+    bool, _flag("--encoding", help="Add each path's CDT encoding (its sequence of cells).")
+]
+Snap = Annotated[
+    bool,
+    _flag(
+        "--snap",
+        help="Move a start or goal outside free space to the nearest free point (and say so).",
+    ),
+]
+QuietGoals = Annotated[
+    bool,
+    _flag(
+        "--quiet",
+        "-q",
+        help="No progress or per-goal messages on stderr (each answer still says why a goal "
+        "has no path).",
+    ),
+]
+AnswersFile = Annotated[
+    Path | None,
+    output_option("Write the answers to FILE (atomically, once all are answered)."),
+]
+
+EXIT_CODES = """Exit code: 0 every goal answered and reachable; 3 some goal unreachable; 4 some goal
+not in free space (outside the map, in an obstacle or unknown), also when some are unreachable;
+2 bad input or usage. The other goals are still answered."""
+
+# -- set-init ----------------------------------------------------------------------------------
+
+MaxPieces = Annotated[
+    int,
+    typer.Option(
+        metavar="N",
+        click_type=WHOLE,
+        help=f"Stop with an error once the encoding sets pass N envelope pieces (about "
+        f"{BYTES_PER_PIECE} bytes of memory a piece; see docs/profile.md).",
+    ),
+]
+
+# -- the build options: build-map, plan ----------------------------------------------------------
 
 
 class Unknown(str, Enum):
@@ -238,164 +248,116 @@ class Method(str, Enum):
     authors = "authors"
 
 
-def _default_max_pixels() -> int:
-    from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
+#: the build options' parameter names, as build_map's keyword arguments
+BUILD = (
+    "occupied_thresh",
+    "free_thresh",
+    "negate",
+    "unknown",
+    "inflate",
+    "simplify",
+    "frame",
+    "crs",
+    "method",
+    "close",
+    "max_pixels",
+    "max_vertices",
+)
 
-    return DEFAULT_MAX_PIXELS
-
-
-def _default_max_vertices() -> int:
-    from cdt_cli.budget import DEFAULT_MAX_VERTICES
-
-    return DEFAULT_MAX_VERTICES
-
-
-#: build-map's options, shared with plan (values as build_map's keyword arguments)
-BUILD_OPTIONS: dict[str, tuple[type, object]] = {
-    "occupied_thresh": (
-        float | None,
-        typer.Option(
-            None, metavar="T", help="Occupied if occupancy > T (default 0.65, or the YAML's)."
-        ),
+OccupiedThresh = Annotated[
+    float | None,
+    typer.Option(
+        metavar="T",
+        click_type=NUMBER,
+        help="Occupied if occupancy > T (default 0.65, or the YAML's).",
     ),
-    "free_thresh": (
-        float | None,
-        typer.Option(
-            None, metavar="T", help="Free if occupancy < T (default 0.25, or the YAML's)."
-        ),
+]
+FreeThresh = Annotated[
+    float | None,
+    typer.Option(
+        metavar="T", click_type=NUMBER, help="Free if occupancy < T (default 0.25, or the YAML's)."
     ),
-    "negate": (
-        bool | None,
-        typer.Option(
-            None,
-            "--negate/--no-negate",
-            help="White is occupied (default: the YAML's, else no).",
-            show_default=False,
-        ),
+]
+Negate = Annotated[
+    bool | None,
+    typer.Option(
+        "--negate/--no-negate",
+        help="White is occupied (default: the YAML's, else no).",
+        show_default=False,
     ),
-    "unknown": (
-        Unknown,
-        typer.Option(
-            Unknown.obstacle, help="How unknown cells count (default obstacle).", show_default=False
-        ),
+]
+UnknownOption = Annotated[
+    Unknown,
+    typer.Option(help="How unknown cells count (default obstacle).", show_default=False),
+]
+Inflate = Annotated[
+    float,
+    typer.Option(
+        metavar="R",
+        click_type=NUMBER,
+        help="Robot radius R: grow obstacles by a disc of radius R, in the map's units: "
+        "metres for a ROS map (pixels with --frame pixel), pixels for an image, the "
+        "CRS's unit for GeoJSON (metres for lon/lat).",
     ),
-    "inflate": (
-        float,
-        typer.Option(
-            0.0,
-            metavar="R",
-            help="Robot radius R: grow obstacles by a disc of radius R, in the map's units: "
-            "metres for a ROS map (pixels with --frame pixel), pixels for an image, the "
-            "CRS's unit for GeoJSON (metres for lon/lat).",
-        ),
+]
+Simplify = Annotated[
+    float | None,
+    typer.Option(
+        metavar="EPS",
+        click_type=NUMBER,
+        help="Simplification tolerance EPS: pixels for rasters (default 1; 0 = "
+        "pixel-exact), the map's units for GeoJSON (default 0; metres for lon/lat).",
     ),
-    "simplify": (
-        float | None,
-        typer.Option(
-            None,
-            metavar="EPS",
-            help="Simplification tolerance EPS: pixels for rasters (default 1; 0 = "
-            "pixel-exact), the map's units for GeoJSON (default 0; metres for lon/lat).",
-        ),
+]
+FrameOption = Annotated[
+    FrameName | None,
+    typer.Option("--frame", help="Coordinates of a ROS map: world (default) or pixel."),
+]
+Crs = Annotated[
+    str | None,
+    typer.Option(
+        metavar="CRS",
+        help="CRS of a GeoJSON map's coordinates: EPSG:32629, lonlat (RFC 7946 WGS84), "
+        "any CRS PROJ knows, or planar (default: the file's crs member, else planar). "
+        "Lon/lat is planned in metres.",
     ),
-    "frame": (
-        FrameName | None,
-        typer.Option(None, help="Coordinates of a ROS map: world (default) or pixel."),
+]
+MethodOption = Annotated[
+    Method | None,
+    typer.Option(
+        "--method", help="Convex dissection method (default: the faster, see docs/dissection.md)."
     ),
-    "crs": (
-        str | None,
-        typer.Option(
-            None,
-            metavar="CRS",
-            help="CRS of a GeoJSON map's coordinates: EPSG:32629, lonlat (RFC 7946 WGS84), "
-            "any CRS PROJ knows, or planar (default: the file's crs member, else planar). "
-            "Lon/lat is planned in metres.",
-        ),
+]
+Close = Annotated[
+    int,
+    typer.Option(
+        metavar="PX",
+        click_type=WHOLE,
+        help="Merge SLAM speckle: close the obstacles with a disc of PX pixels (only adds "
+        "obstacle; also fills gaps narrower than about 2*PX). See docs/robustness.md.",
     ),
-    "method": (
-        Method | None,
-        typer.Option(
-            None, help="Convex dissection method (default: the faster, see docs/dissection.md)."
-        ),
+]
+MaxPixels = Annotated[
+    int,
+    typer.Option(
+        metavar="N",
+        click_type=WHOLE,
+        help="Refuse images with more pixels than N, before decoding them (about 3.5 "
+        "bytes of memory a pixel).",
     ),
-    "close": (
-        int,
-        typer.Option(
-            0,
-            metavar="PX",
-            help="Merge SLAM speckle: close the obstacles with a disc of PX pixels (only adds "
-            "obstacle; also fills gaps narrower than about 2*PX). See docs/robustness.md.",
-        ),
+]
+MaxVertices = Annotated[
+    int,
+    typer.Option(
+        metavar="N",
+        click_type=WHOLE,
+        help="Refuse maps whose free space has more vertices than N, once traced or read "
+        "(about 2.5 kB of memory a vertex; see docs/robustness.md).",
     ),
-    "max_pixels": (
-        int,
-        typer.Option(
-            _default_max_pixels(),
-            metavar="N",
-            help="Refuse images with more pixels than N, before decoding them (about 3.5 "
-            "bytes of memory a pixel).",
-        ),
-    ),
-    "max_vertices": (
-        int,
-        typer.Option(
-            _default_max_vertices(),
-            metavar="N",
-            help="Refuse maps whose free space has more vertices than N, once traced or read "
-            "(about 2.5 kB of memory a vertex; see docs/robustness.md).",
-        ),
-    ),
-}
-
-
-def build_kwargs(build: dict) -> dict:
-    """BUILD_OPTIONS' values as ``build_map``'s keyword arguments (enums as their names)."""
-    return {k: (v.value if isinstance(v, Enum) else v) for k, v in build.items()}
+]
 
 
-class Format(str, Enum):
-    text = "text"
-    json = "json"
-    jsonl = "jsonl"
-    csv = "csv"
-    geojson = "geojson"
-
-
-#: the goal and output options of get-goal, shared with plan
-GOAL_OPTIONS: dict[str, tuple[type, object]] = {
-    "goal": (
-        list[str],
-        point_option([], "--goal", help="A goal point, in the map's frame (repeatable)."),
-    ),
-    "goals_file": (
-        str | None,
-        typer.Option(
-            None,
-            "--goals",
-            metavar="FILE|-",
-            help="Goals, one 'x,y' or 'x y' per line ('#' comments), or - for stdin "
-            "(from a pipe, each line is answered as soon as it is read).",
-        ),
-    ),
-    "fmt": (
-        Format,
-        typer.Option(
-            Format.text, "--format", help="Output format (default text).", show_default=False
-        ),
-    ),
-    "encoding": (
-        bool,
-        flag("--encoding", help="Add each path's CDT encoding (its sequence of cells)."),
-    ),
-    "snap": (
-        bool,
-        flag(
-            "--snap", help="Move goals outside free space to the nearest free point (and say so)."
-        ),
-    ),
-    "quiet": (bool, QUIET_GOALS),
-}
-
-EXIT_CODES = """Exit code: 0 every goal answered and reachable; 3 some goal unreachable; 4 some goal
-not in free space (outside the map, in an obstacle or unknown), also when some are unreachable;
-2 bad input or usage. The other goals are still answered."""
+def build_kwargs(values: dict) -> dict:
+    """The build options among a command's parameter values (``locals()`` at its start), as
+    ``build_map``'s keyword arguments (enums as their names)."""
+    return {k: (v.value if isinstance(v, Enum) else v) for k, v in values.items() if k in BUILD}

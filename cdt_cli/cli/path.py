@@ -9,10 +9,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import typer
-
 from cdt_cli.cli import get_goal
-from cdt_cli.cli.params import EXIT_CODES, GOAL_OPTIONS, point_option, with_options
+from cdt_cli.cli.get_goal import GoalQuery
+from cdt_cli.cli.options import output_path
+from cdt_cli.cli.params import (
+    EXIT_CODES,
+    AnswersFile,
+    Encoding,
+    Format,
+    FormatOption,
+    Goals,
+    GoalsFile,
+    MapArg,
+    QuietGoals,
+    Snap,
+    Start,
+)
 
 HELP = f"""Optimal paths from a start to goals on a built map, searched goal by goal (no SetInit).
 
@@ -22,35 +34,39 @@ The same answers as set-init then get-goal; faster when there are few goals per 
 
 
 def path(
-    map_file: Path = typer.Argument(
-        ..., metavar="MAP", help="A .cdtmap file from build-map.", show_default=False
-    ),
-    start: str = point_option(..., "--start", help="Start, in the map's frame."),
-    *,
-    goals: dict,
+    map_file: MapArg,
+    start: Start,
+    goal: Goals = [],  # noqa: B006 (typer's default, never mutated)
+    goals_file: GoalsFile = None,
+    fmt: FormatOption = Format.text,
+    encoding: Encoding = False,
+    snap: Snap = False,
+    quiet: QuietGoals = False,
+    output: AnswersFile = None,
 ) -> None:
-    answer(map_file, start, goals)  # the point option parsed it (cli.params.PointOption)
+    if output is not None:
+        output_path(output, inputs=(map_file, goals_file))
+    answer(map_file, start, GoalQuery(goal, goals_file, fmt, encoding, snap, quiet, output))
 
 
-def answer(map_file: Path, start: tuple[float, float], goals: dict) -> None:
-    """The search from ``start`` to every goal given (GOAL_OPTIONS' values), written as
-    get-goal writes (``cdt plan`` calls it with its own parsed start)."""
+path.__doc__ = HELP
+
+
+def answer(map_file: Path, start: tuple[float, float], goals: GoalQuery) -> None:
+    """The search from ``start`` to every goal given, written as get-goal writes (``cdt plan``
+    calls it too)."""
     from cdt_cli.api import load_map
 
     get_goal.check_goals(goals)
     m = load_map(map_file)
-    origin, _ = m._free_start(start, goals["snap"])
+    origin, _ = m._free_start(start, goals.snap)
 
     def annotate(r, d: dict) -> None:
-        if goals["encoding"] and r.local_path is not None:
+        if goals.encoding and r.local_path is not None:
             from cdt_cli.planning.homotopy import cell_sequence
 
             d["encoding"] = cell_sequence(m.topology, m.locator, r.local_path)
 
     get_goal.write_answers(
-        goals, lambda chunk: m.path_results(origin, chunk, snap=goals["snap"]), annotate
+        goals, lambda chunk: m.path_results(origin, chunk, snap=goals.snap), annotate
     )
-
-
-path.__doc__ = HELP
-path = with_options(GOAL_OPTIONS, "goals")(path)

@@ -37,7 +37,7 @@ import os
 import re
 import stat
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -166,14 +166,27 @@ def map_key(digest: str, suffix: str, options: Mapping[str, object]) -> str:
     )
 
 
-def init_key(map_key: str, start: tuple[float, float], snap: bool) -> str:
-    """Key of a SetInit result: the map's key, the start (exact float bits) and the snap flag."""
-    return _hash({"map": map_key, "start": [float(v).hex() for v in start], "snap": bool(snap)})
+Starts = tuple[float, float] | Sequence[tuple[float, float]]
+
+
+def start_list(starts: Starts) -> list[tuple[float, float]]:
+    """One start (x, y) or several, as a list of starts."""
+    if len(starts) == 2 and all(isinstance(v, int | float) for v in starts):
+        return [(float(starts[0]), float(starts[1]))]
+    return [(float(x), float(y)) for x, y in starts]
+
+
+def init_key(map_key: str, starts: Starts, snap: bool) -> str:
+    """Key of a SetInit result: the map's key, the start or starts (exact float bits, in
+    order) and the snap flag."""
+    bits = [[float(v).hex() for v in start] for start in start_list(starts)]
+    where = {"start": bits[0]} if len(bits) == 1 else {"starts": bits}
+    return _hash({"map": map_key, **where, "snap": bool(snap)})
 
 
 @dataclass(frozen=True)
 class Entry:
-    """Where one (map, start) pair lives in a cache folder, and what it must hold."""
+    """Where one (map, starts) pair lives in a cache folder, and what it must hold."""
 
     root: Path
     map_key: str
@@ -199,18 +212,19 @@ class Entry:
 
 def entry_for(
     source: str | os.PathLike,
-    start: tuple[float, float],
+    starts: Starts,
     options: Mapping[str, object],
     *,
     snap: bool = False,
     root: str | os.PathLike | None = None,
 ) -> Entry:
-    """The cache entry for planning from ``start`` on ``source`` built with ``options``."""
+    """The cache entry for planning from ``starts`` (one SetInit from all of them) on
+    ``source`` built with ``options``."""
     source = Path(source)
     digests = input_digests(source)
     mkey = map_key(digests.key, source.suffix, options)
     folder = Path(root) if root is not None else default_cache_dir()
-    return Entry(folder, mkey, init_key(mkey, start, snap), digests.source)
+    return Entry(folder, mkey, init_key(mkey, starts, snap), digests.source)
 
 
 def _say(progress: Stages | None, message: str) -> None:
@@ -342,18 +356,27 @@ def check_map(m, entry: Entry, options: Mapping[str, object]) -> None:
             raise FileFormatError(f"its map was built with {name}={stored!r}, not {value!r}")
 
 
-def check_init(init, start: tuple[float, float], snap: bool) -> None:
-    """Refuse a cached init made for another start (its map is checked by ``load_init``)."""
-    asked = [float(start[0]), float(start[1])]
+def check_init(init, starts: Starts, snap: bool) -> None:
+    """Refuse a cached init made for other starts (its map is checked by ``load_init``)."""
+    asked = [list(start) for start in start_list(starts)]
     moved = init.stats.get("snapped_from") if isinstance(init.stats, dict) else None
-    if list(init.start) != asked and not (snap and moved == asked):
-        raise FileFormatError(f"its SetInit is for start {init.start}, not {tuple(asked)}")
+    if len(asked) == 1:
+        moved = {"0": moved} if moved is not None else {}
+    moved = moved if isinstance(moved, dict) else {}
+    got = init.starts.tolist()
+    if len(got) != len(asked) or any(
+        g != a and not (snap and moved.get(str(k)) == a)
+        for k, (g, a) in enumerate(zip(got, asked, strict=True))
+    ):
+        if len(asked) == 1:
+            raise FileFormatError(f"its SetInit is for start {init.start}, not {tuple(asked[0])}")
+        raise FileFormatError(f"its SetInit is for starts {got}, not {asked}")
 
 
 def fill(
     entry: Entry,
     source: str | os.PathLike,
-    start: tuple[float, float],
+    starts: Starts,
     options: Mapping[str, object],
     *,
     snap: bool = False,
@@ -366,6 +389,7 @@ def fill(
     ``with_init`` only the map is made (a goal answered point to point needs no SetInit)."""
     from cdt_cli import api
 
+    starts = start_list(starts)
     problems: list[str] = []
     m = _cached_map(entry, options, problems)
     if m is not None and _is_regular(entry.init_file) and not _trusted_file(entry.init_file):
@@ -373,7 +397,7 @@ def fill(
     elif m is not None and _is_regular(entry.init_file):
         try:
             init = api.load_init(entry.init_file, map_path=entry.map_file)
-            check_init(init, start, snap)
+            check_init(init, starts, snap)
             _touch(entry.folder)
             _say(progress, "map and SetInit from the cache")
             return
@@ -389,21 +413,29 @@ def fill(
             _say(progress, f"building the map of {Path(source).name} (not in the cache)")
             m = api.build_map(source, progress=progress, **options)
         if not with_init:
-            m._free_start(start, snap)  # a start that is not free fails here, like SetInit
+            m._free_start(starts[0], snap)  # a start that is not free fails here, like SetInit
             if m.file != str(entry.map_file):
                 _save_map(m, entry, source, options)
             return
-        _say(progress, f"SetInit for start {point_text(start)} (not in the cache)")
+        where = ", ".join(point_text(s) for s in starts)
+        if len(starts) == 1:
+            _say(progress, f"SetInit for start {where} (not in the cache)")
+        else:
+            _say(progress, f"SetInit from {len(starts)} starts {where} (not in the cache)")
         _stage(progress, "SetInit")
-        init = m.set_init(start, snap=snap)
-        if "snapped_from" in init.stats:
-            _say(progress, f"start is not free; snapped to {point_text(init.start)}")
+        init = m.set_init(starts[0] if len(starts) == 1 else list(starts), snap=snap)
+        moved = init.stats.get("snapped_from")
+        for k in [] if moved is None else moved if isinstance(moved, dict) else ["0"]:
+            start = point_text(init.starts[int(k)].tolist())
+            _say(progress, f"start is not free; snapped to {start}")
         _stage(progress, "writing the cache entry")
         if m.file != str(entry.map_file):
             _save_map(m, entry, source, options)
         init.save(entry.init_file)
         _private(entry.init_file)
-        _write_json(entry.init_file.with_suffix(".json"), {"start": list(init.start), "snap": snap})
+        sources = {"sources": init.starts.tolist()} if len(starts) > 1 else {}
+        about = {"start": list(init.start), **sources, "snap": snap}
+        _write_json(entry.init_file.with_suffix(".json"), about)
     except BaseException:
         if created:
             _remove_entry(entry.root, entry.map_key)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from enum import Enum
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from cdt_cli.cli.options import map_files, output_path
-from cdt_cli.cli.params import flag, output_option, point_option, usage_error
+from cdt_cli.cli.params import POINT, WHOLE, WINDOW, Point, output_option, usage_error
 from cdt_cli.errors import CdtError
 
 MAX_PICTURE_SIDE = 20000
@@ -20,38 +21,70 @@ class Style(str, Enum):  # render.STYLES (not imported here: it loads OpenCV)
 
 
 def render(
-    file: Path = typer.Argument(..., metavar="FILE", help="A .cdtmap file.", show_default=False),
-    output: Path = output_option("The .png file to write."),
-    max_size: int = typer.Option(
-        2000, "--max-size", metavar="PX", help="Longest side of the picture, in pixels."
-    ),
-    init_file: Path | None = typer.Option(
-        None,
-        "--init",
-        metavar="INIT",
-        help="A .cdtinit of this map: draw its start and encoding-set pieces (colour = root).",
-    ),
-    goals: list[str] = point_option(
-        [], "--goal", help="Draw the optimal path to a goal (repeatable; needs --init)."
-    ),
-    distance: bool = flag(
-        "--distance", help="The exact distance heatmap under the dissection (needs --init)."
-    ),
-    crop: bool = flag(
-        "--crop",
-        help="Show only the free space's bounding box (large SLAM maps are mostly unknown).",
-    ),
-    window: str | None = point_option(
-        None,
-        "--window",
-        metavar="X0 Y0 X1 Y1",
-        help="Show only this box, two opposite corners in the map's frame.",
-    ),
-    style: Style = typer.Option(
-        Style.full,
-        help="full (default): cells, cutlines, pieces and a legend; plain: the map and paths.",
-        show_default=False,
-    ),
+    file: Annotated[
+        Path, typer.Argument(metavar="FILE", help="A .cdtmap file.", show_default=False)
+    ],
+    output: Annotated[Path, output_option("The .png file to write.")],
+    max_size: Annotated[
+        int,
+        typer.Option(
+            "--max-size",
+            metavar="PX",
+            click_type=WHOLE,
+            help="Longest side of the picture, in pixels.",
+        ),
+    ] = 2000,
+    init_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--init",
+            metavar="INIT",
+            help="A .cdtinit of this map: draw its start and encoding-set pieces (colour = root).",
+        ),
+    ] = None,
+    goals: Annotated[
+        list[Point],
+        typer.Option(
+            "--goal",
+            click_type=POINT,
+            metavar="X Y",
+            help="Draw the optimal path to a goal (repeatable; needs --init).",
+            show_default=False,
+        ),
+    ] = [],  # noqa: B006 (typer's default, never mutated)
+    distance: Annotated[
+        bool,
+        typer.Option(
+            "--distance",
+            help="The exact distance heatmap under the dissection (needs --init).",
+            show_default=False,
+        ),
+    ] = False,
+    crop: Annotated[
+        bool,
+        typer.Option(
+            "--crop",
+            help="Show only the free space's bounding box (large SLAM maps are mostly unknown).",
+            show_default=False,
+        ),
+    ] = False,
+    window: Annotated[
+        Point | None,
+        typer.Option(
+            "--window",
+            click_type=WINDOW,
+            metavar="X0 Y0 X1 Y1",
+            help="Show only this box, two opposite corners in the map's frame.",
+            show_default=False,
+        ),
+    ] = None,
+    style: Annotated[
+        Style,
+        typer.Option(
+            help="full (default): cells, cutlines, pieces and a legend; plain: the map and paths.",
+            show_default=False,
+        ),
+    ] = Style.full,
 ) -> None:
     """Draw the map with its convex cells and cutlines, and optionally a start's plan."""
     if crop and window is not None:

@@ -9,34 +9,22 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Annotated
 
-import typer
-
-from cdt_cli.budget import BYTES_PER_PIECE, DEFAULT_MAX_PIECES
+from cdt_cli.budget import DEFAULT_MAX_PIECES
 from cdt_cli.cli.options import map_files, output_path, print_json, print_table, progress_printer
-from cdt_cli.cli.params import JSON, QUIET, flag, output_option, point_option
+from cdt_cli.cli.params import Json, MapArg, MaxPieces, Quiet, Snap, Starts, output_option
 from cdt_cli.errors import point_text
 
 
 def set_init(
-    map_file: Path = typer.Argument(
-        ..., metavar="MAP", help="A .cdtmap file from build-map.", show_default=False
-    ),
-    start: list[str] = point_option(
-        ..., "--start", help="Start point, in the map's frame (repeat for several sources)."
-    ),
-    output: Path = output_option("The .cdtinit file to write."),
-    snap: bool = flag(
-        "--snap", help="Move a start outside free space to the nearest free point (and say so)."
-    ),
-    max_pieces: int = typer.Option(
-        DEFAULT_MAX_PIECES,
-        metavar="N",
-        help=f"Stop with an error once the encoding sets pass N envelope pieces (about "
-        f"{BYTES_PER_PIECE} bytes of memory a piece; see docs/profile.md).",
-    ),
-    quiet: bool = QUIET,
-    json_out: bool = JSON,
+    map_file: MapArg,
+    start: Starts,
+    output: Annotated[Path, output_option("The .cdtinit file to write.")],
+    snap: Snap = False,
+    max_pieces: MaxPieces = DEFAULT_MAX_PIECES,
+    quiet: Quiet = False,
+    json_out: Json = False,
 ) -> None:
     """Compute the optimal encoding set of every cutline for a start (SetInit).
 
