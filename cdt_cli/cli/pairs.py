@@ -7,7 +7,9 @@ must be the map's unless ``--force``). They are read and answered in chunks of `
 in each); a start with few goals in a chunk gets point-to-point searches, one with many a
 SetInit (planning/pairs.py). Rows come out in input order, each with its start; progress (rows,
 rate, time left) goes to stderr on runs over a second; exit codes as get-goal (3: some
-unreachable, 4: some not free).
+unreachable, 4: some not free). The goal options are get-goal's (cli.params): ``--snap`` moves a
+start or goal outside free space to the nearest free point before the pairs are grouped (the
+row says where it was given), ``--encoding`` adds each path's cells.
 """
 
 from __future__ import annotations
