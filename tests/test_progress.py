@@ -83,6 +83,27 @@ def test_plan_shows_its_stages_as_build_map_does_and_the_cache_as_notices(tmp_pa
     assert code == 0 and err == "", err
 
 
+def test_pairs_shows_its_chunks_as_build_map_shows_stages(tmp_path, monkeypatch):
+    """pairs' progress is build-map's: the map's load and each chunk of rows a timed stage,
+    a goal outside free space said between them, nothing with -q."""
+    monkeypatch.setenv("CDT_PROGRESS_SECONDS", "0")
+    cdtmap = tmp_path / "maze.cdtmap"
+    assert run_cli("build-map", MAZE, "-q", "-o", cdtmap)[0] == 0
+    rows = tmp_path / "pairs.txt"
+    rows.write_text("# start, goal\n15,15,25,15\n15,15,-5,-5\n25,15,15,25\n")
+    code, out, err = run_cli("pairs", cdtmap, "--pairs", rows)
+    assert code == 4 and len(out.splitlines()) == 3, err
+    lines = err.strip().splitlines()
+    notices = [ln for ln in lines if not LINE.match(ln)]
+    assert len(notices) == 1 and "(-5, -5)" in notices[0], err
+    assert _stages("\n".join(ln for ln in lines if LINE.match(ln))) == [
+        "loading maze.cdtmap",
+        "pairs 1-3 of 4 lines",
+    ]
+    code, out, err = run_cli("pairs", cdtmap, "--pairs", rows, "-q")
+    assert code == 4 and err == "", err
+
+
 def test_quick_stages_are_not_shown():
     stream = io.StringIO()
     with Stages(stream=stream, live=False) as progress:

@@ -190,17 +190,18 @@ def _csv_text(text: str) -> str:
 
 class Outcome:
     """Tallies answers for the exit code (EXIT_CODES) and, unless quiet, says on stderr why a
-    goal was not answered."""
+    goal was not answered (through ``say``: a progress line's note, so as not to break it)."""
 
-    def __init__(self, quiet: bool = False) -> None:
+    def __init__(self, quiet: bool = False, say: Callable[[str], None] | None = None) -> None:
         self.bad = self.unreachable = 0
         self.quiet = quiet
+        self.say = say if say is not None else lambda line: print(line, file=sys.stderr)
 
     def note(self, r) -> None:
         if r.error:
             self.bad += 1
             if not self.quiet:
-                print(f"cdt: {r.error}", file=sys.stderr)
+                self.say(f"cdt: {r.error}")
         elif not r.reachable:
             self.unreachable += 1
 

@@ -5,18 +5,18 @@ Pairs come from a file of ``sx,sy,gx,gy`` lines (or stdin) or from a MovingAI sc
 must be the map's unless ``--force``). They are read and answered in chunks of ``CHUNK`` rows
 (memory stays flat however many there are; a start whose rows fall in two chunks is answered
 in each); a start with few goals in a chunk gets point-to-point searches, one with many a
-SetInit (planning/pairs.py). Rows come out in input order, each with its start; progress (rows,
-rate, time left) goes to stderr on runs over a second; exit codes as get-goal (3: some
-unreachable, 4: some not free). The goal options are get-goal's (cli.params): ``--snap`` moves a
-start or goal outside free space to the nearest free point before the pairs are grouped (the
-row says where it was given), ``--encoding`` adds each path's cells.
+SetInit (planning/pairs.py). Rows come out in input order, each with its start; progress goes to
+stderr as build-map's (each chunk a stage, shown when it takes over a second); exit codes as
+get-goal (3: some unreachable, 4: some not free). The goal options are get-goal's
+(cli.params): ``--snap`` moves a start or goal outside free space to the nearest free point
+before the pairs are grouped (the row says where it was given), ``--encoding`` adds each
+path's cells.
 """
 
 from __future__ import annotations
 
-import sys
-import time
 from collections.abc import Iterator
+from enum import Enum
 from pathlib import Path
 from typing import Annotated
 
@@ -24,7 +24,13 @@ import numpy as np
 import typer
 
 from cdt_cli.cli.get_goal import Outcome, _Writer
-from cdt_cli.cli.options import atomic_output, goal_lines, output_path, parse_point
+from cdt_cli.cli.options import (
+    atomic_output,
+    goal_lines,
+    output_path,
+    parse_point,
+    progress_printer,
+)
 from cdt_cli.cli.params import (
     EXIT_CODES,
     WHOLE,
@@ -47,6 +53,14 @@ HELP = f"""Answer many (start, goal) pairs: per start, point-to-point searches o
 CHUNK = 16384
 
 Pair = tuple[tuple[float, float], tuple[float, float]]
+
+
+class Method(str, Enum):
+    """How a start's goals are answered (planning/pairs.py)."""
+
+    auto = "auto"
+    setinit = "setinit"
+    p2p = "p2p"
 
 
 def read_pairs(source: str) -> tuple[np.ndarray, np.ndarray]:
@@ -129,53 +143,6 @@ def _arrays(pairs: list) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
-class RowProgress:
-    """Rows done, rate and time left on stderr, at most once a second, once the run has taken
-    a second (a live line in a terminal, plain lines every 10 s otherwise)."""
-
-    def __init__(self, total: int | None, enabled: bool) -> None:
-        self.total, self.enabled = total, enabled
-        self.t0 = self.last = time.perf_counter()
-        self.live = sys.stderr.isatty()
-        self.shown = False
-
-    def update(self, done: int) -> None:
-        now = time.perf_counter()
-        gap = 1.0 if self.live else 10.0
-        if not self.enabled or now - self.t0 < 1.0 or (self.shown and now - self.last < gap):
-            return
-        rate = done / (now - self.t0)
-        text = f"cdt: pairs: {done:,} rows"
-        if self.total:
-            text += f" of {self.total:,}"
-        text += f", {rate:,.0f} rows/s"
-        if self.total and rate > 0 and done < self.total:
-            text += f", about {_duration((self.total - done) / rate)} left"
-        print(
-            ("\r" + text) if self.live else text,
-            end="" if self.live else "\n",
-            file=sys.stderr,
-            flush=True,
-        )
-        self.shown, self.last = True, now
-
-    def done(self, done: int) -> None:
-        if self.shown:
-            self.last = 0.0
-            self.update(done)
-            if self.live:
-                print(file=sys.stderr)
-
-
-def _duration(seconds: float) -> str:
-    seconds = int(seconds + 0.5)
-    if seconds < 60:
-        return f"{seconds} s"
-    if seconds < 3600:
-        return f"{seconds // 60} min {seconds % 60:02d} s"
-    return f"{seconds // 3600} h {seconds // 60 % 60:02d} min"
-
-
 def count_lines(source: str) -> int | None:
     """Lines of a regular file (an upper bound on its rows), None for stdin or a pipe."""
     if source == "-" or not Path(source).is_file():
@@ -228,14 +195,13 @@ def pairs(
         ),
     ] = None,
     method: Annotated[
-        str,
+        Method,
         typer.Option(
             "--method",
-            metavar="auto|setinit|p2p",
             help="auto: point-to-point searches for a start with few goals, a SetInit for one "
             "with many; or always one of them. The answers are the same.",
         ),
-    ] = "auto",
+    ] = Method.auto,
     output: AnswersFile = None,
     force: Annotated[
         bool,
@@ -248,9 +214,7 @@ def pairs(
     if (pairs_file is None) == (scen_file is None):
         raise usage_error("give one of --pairs FILE or --scen FILE.scen")
     if jobs is not None and jobs < 1:
-        raise CdtError(f"--jobs must be at least 1, got {jobs}")
-    if method not in ("auto", "setinit", "p2p"):
-        raise usage_error(f"--method must be auto, setinit or p2p, got {method!r}")
+        raise usage_error(f"--jobs must be at least 1, got {jobs}")
     if output is not None:
         output_path(output, inputs=(map_file, pairs_file, scen_file))
     run_pairs(
@@ -261,7 +225,7 @@ def pairs(
         jobs,
         scheduler,
         quiet,
-        method,
+        method.value,
         output,
         force,
         snap=snap,
@@ -287,51 +251,79 @@ def run_pairs(
     snap: bool = False,
     encoding: bool = False,
 ) -> None:
-    """Read the pairs chunk by chunk, answer each chunk, write its rows in input order."""
+    """Read the pairs chunk by chunk, answer each chunk, write its rows in input order; each
+    chunk is a stage of the progress on stderr, as build-map's stages (shown when slow)."""
     from cdt_cli.api import load_map
 
-    m = load_map(map_file)
-    if scen_file is not None:
-        rows = iter_scen(scen_file, None if force else scen_expect(m))
-        source = scen_file
-    else:
-        rows = iter_pairs(pairs_file)
-        source = pairs_file
-    progress = RowProgress(count_lines(source), not quiet)
-    outcome = Outcome(quiet)
-    done = 0
-    with atomic_output(output) as out:
-        writer = _Writer(Format(fmt), lead=("start",), encoding=encoding, out=out)
-        complete = False
-        try:
-            for chunk in _chunks(rows, CHUNK):
-                starts, goals = _arrays(chunk)
-                if scen_file is not None:
-                    starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
-                moved_starts, moved_goals = {}, {}
-                if snap:
-                    starts, moved_starts = snapped(m, starts)
-                    goals, moved_goals = snapped(m, goals)
-                answers = m.pairs(starts, goals, jobs=jobs, scheduler=scheduler, method=method)
-                for i, r in enumerate(answers):
-                    outcome.note(r)
-                    d = r.to_json()
-                    if i in moved_goals:
-                        d["snapped_from"] = moved_goals[i]
-                    if i in moved_starts:
-                        d["start_snapped_from"] = moved_starts[i]
-                    if encoding and r.result.local_path is not None:
-                        d["encoding"] = _encoding(m, r.result.local_path)
-                    writer.write(d, r.turns)
-                done += len(chunk)
-                progress.update(done)
-            if done == 0:
-                raise CdtError("no pairs given")
-            complete = True
-        finally:
-            writer.close(complete)
-            progress.done(done)
+    with progress_printer(quiet) as stages:
+        stages(f"loading {map_file.name}")
+        m = load_map(map_file)
+        if scen_file is not None:
+            rows = iter_scen(scen_file, None if force else scen_expect(m))
+            source = scen_file
+        else:
+            rows = iter_pairs(pairs_file)
+            source = pairs_file
+        total = count_lines(source)
+        of = f" of {total:,} lines" if total else ""
+        outcome = Outcome(quiet, say=stages.note)
+        done = 0
+        with atomic_output(output) as out:
+            writer = _Writer(Format(fmt), lead=("start",), encoding=encoding, out=out)
+            complete = False
+            try:
+                for chunk in _chunks(rows, CHUNK):
+                    stages(f"pairs {done + 1:,}-{done + len(chunk):,}{of}")
+                    _answer_chunk(
+                        m,
+                        chunk,
+                        writer,
+                        outcome,
+                        scen_file is not None,
+                        snap,
+                        encoding,
+                        jobs=jobs,
+                        scheduler=scheduler,
+                        method=method,
+                    )
+                    done += len(chunk)
+                if done == 0:
+                    raise CdtError("no pairs given")
+                complete = True
+            finally:
+                writer.close(complete)
     outcome.exit()
+
+
+def _answer_chunk(
+    m,
+    chunk: list[Pair],
+    writer: _Writer,
+    outcome: Outcome,
+    scen: bool,
+    snap: bool,
+    encoding: bool,
+    **how,
+) -> None:
+    """Answer one chunk of pairs (``how``: Map.pairs' jobs, scheduler, method) and write its
+    rows, with where ``--snap`` moved a start or goal from."""
+    starts, goals = _arrays(chunk)
+    if scen:
+        starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)
+    moved_starts, moved_goals = {}, {}
+    if snap:
+        starts, moved_starts = snapped(m, starts)
+        goals, moved_goals = snapped(m, goals)
+    for i, r in enumerate(m.pairs(starts, goals, **how)):
+        outcome.note(r)
+        d = r.to_json()
+        if i in moved_goals:
+            d["snapped_from"] = moved_goals[i]
+        if i in moved_starts:
+            d["start_snapped_from"] = moved_starts[i]
+        if encoding and r.result.local_path is not None:
+            d["encoding"] = _encoding(m, r.result.local_path)
+        writer.write(d, r.turns)
 
 
 def snapped(m, points: np.ndarray) -> tuple[np.ndarray, dict[int, list[float]]]:
