@@ -7,6 +7,7 @@ import errno
 import json
 import os
 import resource
+import signal
 import stat
 import struct
 import subprocess
@@ -798,9 +799,14 @@ except KeyboardInterrupt:
 """
 
 
+#: how an interrupted cdt ends: exit 130 from its handler, or killed by the signal itself when
+#: it lands before the handler is set (a loaded machine can spend over a second starting
+#: Python); a shell shows both as 130
+INTERRUPTED = (130, -signal.SIGINT)
+
+
 def _interrupt(cmd: list, *, wait_line: bool, after: float = 1.0) -> tuple[int, float]:
     """(exit code, seconds from SIGINT to exit) of ``cmd`` interrupted ``after`` seconds in."""
-    import signal
 
     env = dict(os.environ)
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
@@ -832,7 +838,7 @@ def test_ctrl_c_stops_get_goal_on_a_long_batch_with_exit_130(built):
     np.savetxt(built / "goals.txt", goals, fmt="%.4f")
     cmd = [*CDT, "get-goal", str(built / "m.cdtinit")]
     code, took = _interrupt([*cmd, "--goals", str(built / "goals.txt"), "-q"], wait_line=False)
-    assert code == 130 and took < 2.0
+    assert code in INTERRUPTED and took < 2.0
 
 
 def test_ctrl_c_or_refusal_on_a_crafted_init_within_2_s(built):
@@ -845,15 +851,13 @@ def test_ctrl_c_or_refusal_on_a_crafted_init_within_2_s(built):
     try:
         time.sleep(1.0)
         if p.poll() is None:
-            import signal
-
             p.send_signal(signal.SIGINT)
         p.communicate(timeout=2)
     finally:
         if p.poll() is None:
             p.kill()
             p.wait()
-    assert p.returncode in (2, 130)
+    assert p.returncode in (2, *INTERRUPTED)
 
 
 def _plant(entry: Path) -> Path:
