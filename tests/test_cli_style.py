@@ -263,3 +263,12 @@ def test_the_csv_encoding_is_what_in_class_takes(rooms):
     assert code == 0, err
     assert float(again["length"]) == pytest.approx(float(row["length"]), rel=1e-12)
     assert again["encoding"] == row["encoding"]
+
+
+@pytest.mark.parametrize("group", [(), ("cache",)])
+def test_the_command_list_says_each_command_whole(group):
+    """``cdt --help`` lists every command on one line that is not cut short ('...')."""
+    code, out, _ = run_cli(*group, "--help")
+    listed = out.split("Commands:")[1].strip().splitlines()
+    assert code == 0 and len(listed) == (len(COMMANDS) + 1 if not group else 2), out
+    assert not [line for line in listed if line.endswith("...")], out

@@ -18,18 +18,23 @@ import typer
 
 from cdt_cli.errors import CdtError, shown
 
-#: subcommand -> (module in cdt_cli.cli, function), in the order ``cdt --help`` lists them
+#: subcommand -> (module in cdt_cli.cli, function, its line in ``cdt --help``), in the order
+#: ``cdt --help`` lists them (the line is short enough not to be cut there)
 COMMANDS = {
-    "build-map": ("build_map", "build_map"),
-    "set-init": ("set_init", "set_init"),
-    "info": ("info", "info"),
-    "get-goal": ("get_goal", "get_goal"),
-    "path": ("path", "path"),
-    "pairs": ("pairs", "pairs"),
-    "export": ("export", "export"),
-    "render": ("render", "render"),
-    "distance-field": ("distance_field", "distance_field"),
-    "plan": ("plan", "plan"),
+    "build-map": ("build_map", "build_map", "Build a map's convex dissection, once per map."),
+    "set-init": ("set_init", "set_init", "SetInit: the encoding sets of one or more starts."),
+    "info": ("info", "info", "Describe a .cdtmap or .cdtinit file."),
+    "get-goal": ("get_goal", "get_goal", "Optimal paths to goals from a SetInit (GetGoal)."),
+    "path": ("path", "path", "Optimal paths from a start, without a SetInit."),
+    "pairs": ("pairs", "pairs", "Optimal paths for many (start, goal) pairs."),
+    "export": ("export", "export", "The free space, cells and cutlines as GeoJSON."),
+    "render": ("render", "render", "Draw the map, its cells, cutlines and paths (PNG)."),
+    "distance-field": (
+        "distance_field",
+        "distance_field",
+        "The exact distance from the start at every pixel.",
+    ),
+    "plan": ("plan", "plan", "build-map, set-init and get-goal in one, cached."),
 }
 GROUPS = {"cache": ("cache", "app")}
 
@@ -84,10 +89,10 @@ def build_app(only: str | None = None):
     ) -> None:
         del version, debug  # --version acts in its callback; main() reads --debug itself
 
-    for name, (module, func) in COMMANDS.items():
+    for name, (module, func, short) in COMMANDS.items():
         if only is None or only == name:
             command = getattr(importlib.import_module(f"cdt_cli.cli.{module}"), func)
-            app.command(name)(command)
+            app.command(name, short_help=short)(command)
     for name, (module, attr) in GROUPS.items():
         if only is None or only == name:
             group = getattr(importlib.import_module(f"cdt_cli.cli.{module}"), attr)()

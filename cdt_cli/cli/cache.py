@@ -57,7 +57,7 @@ def _options_text(options: dict | None) -> str:
 
 
 def cache_list(cache_dir: CacheDir = None, json_out: Json = False) -> None:
-    """List the cached maps: input, options, starts planned from, size and age."""
+    """List the cached maps: input, options, starts, size and age."""
     from cdt_cli.cli.plan_cache import list_entries
 
     root = _root(cache_dir)
