@@ -209,7 +209,10 @@ def summary(topo: Topology) -> dict[str, int]:
     return {
         "components": topo.n_components,
         "holes": int(topo.component_holes.sum()),
-        "vertices": len(topo.corners),
+        # the obstacles' and the boundary's vertices; the dissection's own Steiner points
+        # (cdt_cli/mesh/fans.py) are counted apart
+        "vertices": len(topo.ring_corners),
+        "steiner_points": len(topo.corners) - len(topo.ring_corners),
         "reflex_vertices": int(topo.corner_reflex.sum()),
         "cells": topo.n_cells,
         "cutlines": topo.n_cutlines,

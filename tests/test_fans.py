@@ -6,6 +6,7 @@ The rings are laid on small maps here by lowering the hull size that gets them
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -200,3 +201,25 @@ def test_every_answered_goal_round_trips_through_its_encoding_with_rings(data):
     m = Map(topology=dissect(polys, bounds, fan_chain=LOW), frame=Frame.identity())
     goals = [data.draw(free_points(polys)) for _ in range(4)]
     check_round_trip(m.set_init(data.draw(free_points(polys))), goals)
+
+
+def test_build_map_counts_the_map_s_vertices_and_the_steiner_points_apart(tmp_path):
+    # a 200-gon gets rings (128 hull vertices or more): the summary's vertices stay the map's
+    n = 200
+    coords = _ngon(n, 20, 20, 12).exterior.coords[:]
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            {"type": "Feature", "properties": {"role": role}, "geometry": {
+                "type": "Polygon", "coordinates": [[list(map(float, p)) for p in ring]]}}
+            for role, ring in (("boundary", shapely.box(0, 0, 40, 40).exterior.coords[:]),
+                               ("obstacle", coords))
+        ],
+    }  # fmt: skip
+    src = tmp_path / "pond.geojson"
+    src.write_text(json.dumps(doc))
+    m = cdt_cli.build_map(src)
+    s = m.meta["summary"]
+    assert m.topology.has_steiner
+    assert s["vertices"] == n + 4
+    assert s["steiner_points"] == len(m.topology.corners) - (n + 4) > 0

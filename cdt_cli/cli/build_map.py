@@ -95,6 +95,7 @@ def build_map(
             ("components", s["components"]),
             ("holes (independent obstacles)", s["holes"]),
             ("vertices", s["vertices"]),
+            *((("steiner points", s["steiner_points"]),) if s.get("steiner_points") else ()),
             ("reflex vertices", s["reflex_vertices"]),
             ("frame", m.frame.name),
             *((("crs", m.crs.describe()),) if m.crs else ()),
