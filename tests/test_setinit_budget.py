@@ -68,3 +68,17 @@ def test_api_refuses_a_bad_budget(star, value):
     m, _, _ = star
     with pytest.raises(CdtError, match="--max-pieces"):
         m.set_init(START, max_pieces=value)
+
+
+def test_plan_takes_the_budget_set_init_names(star, tmp_path):
+    # plan runs SetInit for two goals: the error's advice (--max-pieces) must be an option of it
+    _, path, pieces = star
+    source = path.with_name("star.geojson")
+    goals = ("--goal", "999", "999", "--goal", "500", "990")
+    base = ("plan", source, "--start", "1", "1", *goals, "--cache-dir", tmp_path / "cache")
+    code, _, err = run_cli(*base, "-q", "--max-pieces", pieces // 2)
+    line = error_line(code, err)
+    assert "--max-pieces" in line and f"{pieces // 2:,}" in line
+    code, out, err = run_cli(*base, "--max-pieces", 2 * pieces)
+    assert code == 0, err
+    assert out.count("length") == 2

@@ -16,7 +16,7 @@ from typing import Annotated
 
 import typer
 
-from cdt_cli.budget import DEFAULT_MAX_VERTICES
+from cdt_cli.budget import DEFAULT_MAX_PIECES, DEFAULT_MAX_VERTICES
 from cdt_cli.cli import get_goal, path
 from cdt_cli.cli.get_goal import GoalQuery
 from cdt_cli.cli.options import output_path, progress_printer
@@ -34,6 +34,7 @@ from cdt_cli.cli.params import (
     GoalsFile,
     Inflate,
     MapInput,
+    MaxPieces,
     MaxPixels,
     MaxVertices,
     MethodOption,
@@ -110,6 +111,7 @@ def plan(
     close: Close = 0,
     max_pixels: MaxPixels = DEFAULT_MAX_PIXELS,
     max_vertices: MaxVertices = DEFAULT_MAX_VERTICES,
+    max_pieces: MaxPieces = DEFAULT_MAX_PIECES,
 ) -> None:
     from cdt_cli.cli.plan_cache import entry_for, evict, fill, max_bytes_from, trusted
 
@@ -145,6 +147,7 @@ def plan(
                 snap=snap,
                 progress=progress,
                 with_init=not point_to_point,
+                max_pieces=max_pieces,
             )
             removed = evict(entry.root, max_bytes, keep=entry.map_key)
             if removed and progress is not None:

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from cdt_cli.budget import DEFAULT_MAX_PIECES
 from cdt_cli.errors import CdtError, FileFormatError, point_text, shown
 from cdt_cli.io import cdtinit, cdtmap
 from cdt_cli.io.container import atomic_write_bytes
@@ -382,11 +383,13 @@ def fill(
     snap: bool = False,
     progress: Stages | None = None,
     with_init: bool = True,
+    max_pieces: int = DEFAULT_MAX_PIECES,
 ) -> None:
     """Make ``entry`` hold a valid map and init: reuse what verifies, build what is missing,
     damaged or mismatched (replaced, never trusted). Only what was verified or built is left
     in the entry; if building fails, a folder this call created is removed again. Without
-    ``with_init`` only the map is made (a goal answered point to point needs no SetInit)."""
+    ``with_init`` only the map is made (a goal answered point to point needs no SetInit).
+    ``max_pieces``: SetInit's budget (``set-init --max-pieces``)."""
     from cdt_cli import api
 
     starts = start_list(starts)
@@ -423,7 +426,9 @@ def fill(
         else:
             _say(progress, f"SetInit from {len(starts)} starts {where} (not in the cache)")
         _stage(progress, "SetInit")
-        init = m.set_init(starts[0] if len(starts) == 1 else list(starts), snap=snap)
+        init = m.set_init(
+            starts[0] if len(starts) == 1 else list(starts), snap=snap, max_pieces=max_pieces
+        )
         moved = init.stats.get("snapped_from")
         for k in [] if moved is None else moved if isinstance(moved, dict) else ["0"]:
             start = point_text(init.starts[int(k)].tolist())
