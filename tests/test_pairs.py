@@ -220,3 +220,31 @@ def test_movingai_scenario_against_polyanya_and_octile(tmp_path):
         assert row["length"] <= opt + 1e-5  # the .scen rounds its optimum to 5 decimals
         init = inits.setdefault(tuple(s), m.set_init(s))
         assert row["length"] == pytest.approx(init.get_goal(g).length, rel=1e-12)
+
+
+@pytest.mark.parametrize("method", ["p2p", "auto", "setinit"])
+def test_worker_processes_answer_by_the_method_asked(grid, tmp_path, monkeypatch, method):
+    # the pool's start method ("fork") once overwrote the pairs method in _run_local, so every
+    # worker answered each start with a whole SetInit, whatever --method said
+    import multiprocessing
+
+    from cdt_cli.planning import pairs as pairs_module
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.fail("this test needs fork, which Linux has")
+    log = tmp_path / "methods.txt"
+    real = pairs_module.answer_groups
+
+    def spy(m, groups, method="auto"):
+        with log.open("a") as f:  # written by each worker (forked: it inherits the spy)
+            f.write(method + "\n")
+        return real(m, groups, method)
+
+    monkeypatch.setattr(pairs_module, "answer_groups", spy)
+    _, m, cells = grid
+    starts = [tuple(map(float, s)) for s, _, _ in cells]
+    goals = [tuple(map(float, g)) for _, g, _ in cells]
+    got = m.pairs(starts, goals, jobs=2, method=method)
+    assert set(log.read_text().split()) == {method}
+    want = m.pairs(starts, goals, jobs=1, method=method)
+    assert [r.length for r in got] == [r.length for r in want]

@@ -211,10 +211,10 @@ def _run_local(m, groups: list[Group], jobs: int, method: str = "auto") -> list[
 
     first = answer_groups(m, groups[:1], method)
     jobs = min(jobs, len(groups) - 1)
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    start_method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     with ProcessPoolExecutor(
         max_workers=jobs,
-        mp_context=mp.get_context(method),
+        mp_context=mp.get_context(start_method),
         initializer=_init_worker,
         initargs=(m, method),
     ) as pool:
