@@ -462,14 +462,18 @@ class Map:
         jobs: int | None = None,
         scheduler: str | None = None,
         method: str = "auto",
+        max_pieces: int = DEFAULT_MAX_PIECES,
     ):
         """Answer (starts[i], goals[i]) for every i, grouped by start: point-to-point searches
         for a start with few goals, one SetInit for one with many (``method`` "auto"; or
         "setinit", "p2p"), in parallel over ``jobs`` processes (default: every core) or a Dask
-        ``scheduler``."""
+        ``scheduler``; ``max_pieces`` as in ``set_init`` (a start past it fails its rows)."""
         from cdt_cli.planning.pairs import pairs
 
-        return pairs(self, starts, goals, jobs=jobs, scheduler=scheduler, method=method)
+        return pairs(
+            self, starts, goals, jobs=jobs, scheduler=scheduler, method=method,
+            max_pieces=max_pieces,
+        )  # fmt: skip
 
 
 @dataclass(eq=False)

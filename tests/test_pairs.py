@@ -235,10 +235,10 @@ def test_worker_processes_answer_by_the_method_asked(grid, tmp_path, monkeypatch
     log = tmp_path / "methods.txt"
     real = pairs_module.answer_groups
 
-    def spy(m, groups, method="auto"):
+    def spy(m, groups, how):
         with log.open("a") as f:  # written by each worker (forked: it inherits the spy)
-            f.write(method + "\n")
-        return real(m, groups, method)
+            f.write(how.method + "\n")
+        return real(m, groups, how)
 
     monkeypatch.setattr(pairs_module, "answer_groups", spy)
     _, m, cells = grid

@@ -4,6 +4,8 @@ changes nothing."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from cli_run import error_line, run_cli
@@ -82,3 +84,19 @@ def test_plan_takes_the_budget_set_init_names(star, tmp_path):
     code, out, err = run_cli(*base, "--max-pieces", 2 * pieces)
     assert code == 0, err
     assert out.count("length") == 2
+
+
+def test_pairs_take_the_budget_for_their_setinits(star, tmp_path):
+    m, path, pieces = star
+    goals = [(999.0, 999.0), (500.0, 990.0)]
+    over = m.pairs([START] * 2, goals, jobs=1, method="setinit", max_pieces=pieces // 2)
+    assert all(not r.reachable and "--max-pieces" in r.error for r in over)
+    within = m.pairs([START] * 2, goals, jobs=1, method="setinit", max_pieces=2 * pieces)
+    assert [r.length for r in within] == [r.length for r in m.pairs([START] * 2, goals, jobs=1)]
+    rows = tmp_path / "pairs.txt"
+    rows.write_text("".join(f"1,1,{x},{y}\n" for x, y in goals))
+    base = ("pairs", path, "--pairs", rows, "--method", "setinit", "--format", "json")
+    code, out, _ = run_cli(*base, "--max-pieces", pieces // 2)
+    assert code != 0 and all("--max-pieces" in r["error"] for r in json.loads(out))
+    code, out, err = run_cli(*base, "--max-pieces", 0)
+    assert "max-pieces" in error_line(code, err)

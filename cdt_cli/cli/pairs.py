@@ -23,6 +23,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
+from cdt_cli.budget import DEFAULT_MAX_PIECES
 from cdt_cli.cli.get_goal import Outcome, _Writer
 from cdt_cli.cli.options import (
     atomic_output,
@@ -39,6 +40,7 @@ from cdt_cli.cli.params import (
     Format,
     FormatOption,
     MapArg,
+    MaxPieces,
     QuietGoals,
     Snap,
     usage_error,
@@ -210,6 +212,7 @@ def pairs(
         ),
     ] = False,
     quiet: QuietGoals = False,
+    max_pieces: MaxPieces = DEFAULT_MAX_PIECES,
 ) -> None:
     if (pairs_file is None) == (scen_file is None):
         raise usage_error("give one of --pairs FILE or --scen FILE.scen")
@@ -230,6 +233,7 @@ def pairs(
         force,
         snap=snap,
         encoding=encoding,
+        max_pieces=max_pieces,
     )
 
 
@@ -250,6 +254,7 @@ def run_pairs(
     *,
     snap: bool = False,
     encoding: bool = False,
+    max_pieces: int = DEFAULT_MAX_PIECES,
 ) -> None:
     """Read the pairs chunk by chunk, answer each chunk, write its rows in input order; each
     chunk is a stage of the progress on stderr, as build-map's stages (shown when slow)."""
@@ -285,6 +290,7 @@ def run_pairs(
                         jobs=jobs,
                         scheduler=scheduler,
                         method=method,
+                        max_pieces=max_pieces,
                     )
                     done += len(chunk)
                 if done == 0:
@@ -305,8 +311,8 @@ def _answer_chunk(
     encoding: bool,
     **how,
 ) -> None:
-    """Answer one chunk of pairs (``how``: Map.pairs' jobs, scheduler, method) and write its
-    rows, with where ``--snap`` moved a start or goal from."""
+    """Answer one chunk of pairs (``how``: Map.pairs' jobs, scheduler, method, max_pieces)
+    and write its rows, with where ``--snap`` moved a start or goal from."""
     starts, goals = _arrays(chunk)
     if scen:
         starts, goals = m.frame.to_frame(starts), m.frame.to_frame(goals)

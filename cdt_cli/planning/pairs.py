@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from cdt_cli.budget import DEFAULT_MAX_PIECES, check_limit
 from cdt_cli.errors import CdtError
 from cdt_cli.planning.result import GoalResult
 
@@ -34,6 +35,20 @@ METHODS = ("auto", "setinit", "p2p")
 # Groups per task sent to a worker: enough to keep every worker busy to the end, few enough
 # that sending a task costs little next to its SetInits.
 TASKS_PER_WORKER = 4
+
+
+@dataclass(frozen=True)
+class Answering:
+    """How each start is answered, sent with the groups to every worker: ``method`` "auto"
+    (point-to-point for a start with few goals, else SetInit), "setinit" or "p2p"; and
+    SetInit's pieces budget."""
+
+    method: str = "auto"
+    max_pieces: int = DEFAULT_MAX_PIECES
+
+    def searches(self, goals: list) -> bool:
+        """Whether a start with these goals is answered by point-to-point searches."""
+        return self.method == "p2p" or (self.method == "auto" and len(goals) <= P2P_MAX_GOALS)
 
 
 @dataclass
@@ -92,34 +107,33 @@ def group_by_start(starts: np.ndarray, goals: np.ndarray) -> list[Group]:
 
 
 def answer_group(
-    m, start: tuple[float, float], goals: list[tuple[float, float]], method: str = "auto"
+    m, start: tuple[float, float], goals: list[tuple[float, float]], how: Answering
 ) -> list:
     """The GoalResults of one start's goals, in order: point-to-point searches for a few goals
-    (``method`` "auto", or "p2p"), else one SetInit and GetGoal for each.
+    (``how.searches``), else one SetInit and GetGoal for each.
 
     A start that is not free is not an error of the whole call: its rows say why.
     """
     try:
-        if method == "p2p" or (method == "auto" and len(goals) <= P2P_MAX_GOALS):
+        if how.searches(goals):
             return m.path_results(start, goals)
-        init = m.set_init(start)
+        init = m.set_init(start, max_pieces=how.max_pieces)
     except CdtError as e:
         return [GoalResult(g, False, math.inf, None, str(e)) for g in goals]
     return init.get_goals(goals)
 
 
-def answer_groups(m, groups: list[Group], method: str = "auto") -> list[list]:
+def answer_groups(m, groups: list[Group], how: Answering) -> list[list]:
     """``answer_group`` for several groups (one task of a worker); the point-to-point groups
     are answered together, their starts and goals checked in one vectorised pass."""
-    few = [
-        method == "p2p" or (method == "auto" and len(goals) <= P2P_MAX_GOALS)
-        for _, _, goals in groups
-    ]
+    few = [how.searches(goals) for _, _, goals in groups]
     starts = [start for (start, _, goals), f in zip(groups, few, strict=True) if f for _ in goals]
     goals = [g for (_, _, gs), f in zip(groups, few, strict=True) if f for g in gs]
     searched = iter(m.pair_results(starts, goals) if goals else [])
     return [
-        [next(searched) for _ in group[2]] if f else answer_group(m, group[0], group[2], "setinit")
+        [next(searched) for _ in group[2]]
+        if f
+        else answer_group(m, group[0], group[2], replace(how, method="setinit"))
         for group, f in zip(groups, few, strict=True)
     ]
 
@@ -140,13 +154,14 @@ def pairs(
     jobs: int | None = None,
     scheduler: str | None = None,
     method: str = "auto",
+    max_pieces: int = DEFAULT_MAX_PIECES,
 ) -> list[PairResult]:
     """Answer every pair (starts[i], goals[i]), grouped by start.
 
     ``jobs``: local worker processes (default and at most: every core; 1 runs in this
     process); ``scheduler``: the ``tcp://`` address of a Dask scheduler to run the groups on
     instead; ``method``: "auto" (point-to-point for a start with few goals, else SetInit),
-    "setinit" or "p2p".
+    "setinit" or "p2p"; ``max_pieces``: each SetInit's budget (a start past it fails its rows).
     """
     if method not in METHODS:
         raise CdtError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
@@ -159,10 +174,11 @@ def pairs(
     if scheduler is not None:
         scheduler = check_scheduler_address(scheduler)  # before any work
     groups = group_by_start(s, g)
+    how = Answering(method, check_limit(max_pieces, "--max-pieces"))  # before any work
     if scheduler is not None:
-        answers = _run_dask(m, groups, scheduler, method)
+        answers = _run_dask(m, groups, scheduler, how)
     else:  # more processes than cores only compete for them (and --jobs 300 would start 300)
-        answers = _run_local(m, groups, min(jobs or default_jobs(), default_jobs()), method)
+        answers = _run_local(m, groups, min(jobs or default_jobs(), default_jobs()), how)
     out: list[PairResult | None] = [None] * len(s)
     for (start, rows, _), results in zip(groups, answers, strict=True):
         for i, r in zip(rows, results, strict=True):
@@ -185,19 +201,19 @@ def _tasks(groups: list[Group], workers: int) -> list[list[Group]]:
 
 
 _WORKER_MAP = None
-_WORKER_METHOD = "auto"
+_WORKER_HOW = Answering()
 
 
-def _init_worker(m, method: str = "auto") -> None:
-    global _WORKER_MAP, _WORKER_METHOD
-    _WORKER_MAP, _WORKER_METHOD = m, method
+def _init_worker(m, how: Answering) -> None:
+    global _WORKER_MAP, _WORKER_HOW
+    _WORKER_MAP, _WORKER_HOW = m, how
 
 
 def _worker_task(groups: list[Group]) -> list[list]:
-    return answer_groups(_WORKER_MAP, groups, _WORKER_METHOD)
+    return answer_groups(_WORKER_MAP, groups, _WORKER_HOW)
 
 
-def _run_local(m, groups: list[Group], jobs: int, method: str = "auto") -> list[list]:
+def _run_local(m, groups: list[Group], jobs: int, how: Answering) -> list[list]:
     """Groups on ``jobs`` processes (the map is sent once per process, not per task).
 
     The first group is answered here before the workers start: that loads the compiled
@@ -205,18 +221,18 @@ def _run_local(m, groups: list[Group], jobs: int, method: str = "auto") -> list[
     """
     jobs = min(jobs, len(groups))
     if jobs <= 1:
-        return answer_groups(m, groups, method)
+        return answer_groups(m, groups, how)
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    first = answer_groups(m, groups[:1], method)
+    first = answer_groups(m, groups[:1], how)
     jobs = min(jobs, len(groups) - 1)
     start_method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     with ProcessPoolExecutor(
         max_workers=jobs,
         mp_context=mp.get_context(start_method),
         initializer=_init_worker,
-        initargs=(m, method),
+        initargs=(m, how),
     ) as pool:
         parts = list(pool.map(_worker_task, _tasks(groups[1:], jobs)))
     return first + [answer for part in parts for answer in part]
@@ -258,7 +274,7 @@ def check_scheduler_address(address: str) -> str:
     return f"tcp://{rest}"
 
 
-def _run_dask(m, groups: list[Group], address: str, method: str = "auto") -> list[list]:
+def _run_dask(m, groups: list[Group], address: str, how: Answering) -> list[list]:
     """Groups as tasks on a Dask cluster; the map is broadcast to every worker once (it
     pickles as arrays, its compiled kernels rebuilt on the worker)."""
     try:
@@ -284,7 +300,7 @@ def _run_dask(m, groups: list[Group], address: str, method: str = "auto") -> lis
         shared = client.scatter(m, broadcast=True)
         tasks = _tasks(groups, workers)
         futures = client.map(
-            answer_groups, [shared] * len(tasks), tasks, [method] * len(tasks), pure=False
+            answer_groups, [shared] * len(tasks), tasks, [how] * len(tasks), pure=False
         )
         parts = client.gather(futures)
     return [answer for part in parts for answer in part]
