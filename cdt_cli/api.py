@@ -33,7 +33,7 @@ from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer
 from cdt_cli.planning._getgoal import get_goal as _get_goal
-from cdt_cli.planning.getgoal import Candidates, build_candidates, trace_path
+from cdt_cli.planning.getgoal import Candidates, build_candidates, root_sides, trace_path
 from cdt_cli.planning.result import GoalResult
 
 
@@ -515,7 +515,10 @@ class Init:
         """The compiled GetGoal over this init's candidates and the map's cells."""
         if self._planner is None:
             c = self.candidates
-            self._planner = GoalEvaluator(self.map.locator.kernel_args(), c.ptr, c.kernel_rows)
+            sides = root_sides(self.map.topology, c.root)
+            self._planner = GoalEvaluator(
+                self.map.locator.kernel_args(), c.ptr, c.kernel_rows, sides
+            )
         return self._planner
 
     def _chain(self) -> tuple[np.ndarray, np.ndarray, set]:

@@ -26,6 +26,8 @@ def test_a_start_a_hair_from_a_corner_answers_as_the_corner(data):
     m = Map(topology=dissect(polys, bounds), frame=Frame.identity("geojson"))
     corners = m.topology.corners
     c = corners[data.draw(st.integers(0, len(corners) - 1))]
+    if (corners == c).all(axis=1).sum() > 1:
+        return  # a pinch: the hair may lie in the other wedge, where lengths jump
     eps = 10.0 ** -data.draw(st.sampled_from([200, 100, 30, 15, 9]))
     angle = data.draw(st.floats(0, 2 * np.pi))
     s = (float(c[0] + eps * np.cos(angle)), float(c[1] + eps * np.sin(angle)))
@@ -37,5 +39,5 @@ def test_a_start_a_hair_from_a_corner_answers_as_the_corner(data):
     step = float(np.hypot(s[0] - c[0], s[1] - c[1]))
     for g, a, b in zip(goals, at_corner, beside, strict=True):
         if np.isinf(a) or np.isinf(b):
-            continue  # a pinch corner belongs to one wedge; the hair may lie in the other
+            continue  # the hair is in a pocket the corner's cells do not reach
         assert abs(a - b) <= step + 1e-12 * max(1.0, a), (tuple(c), s, tuple(g), a, b)

@@ -87,6 +87,18 @@ class Topology:
         """As ``cell_edge_next``, along the boundary rings (``ring_corners``)."""
         return next_in_polygon(self.ring_ptr)
 
+    def ring_neighbours(self) -> tuple[np.ndarray, np.ndarray]:
+        """(prev, next) int32 corner of every ring corner along its boundary ring (free space
+        on the left of prev -> corner -> next); -1 for a corner on no ring (a Steiner point)."""
+        ptr = np.asarray(self.ring_ptr, dtype=np.int64)
+        ids = np.asarray(self.ring_corners, dtype=np.int64)
+        prev = np.full(len(self.corners), -1, dtype=np.int32)
+        nxt = np.full(len(self.corners), -1, dtype=np.int32)
+        after = ids[next_in_polygon(ptr)]
+        nxt[ids] = after
+        prev[after] = ids
+        return prev, nxt
+
     def cell_edges(self) -> np.ndarray:
         """(E, 4) float64 (ax, ay, bx, by) of every cell edge in the flat order (ccw)."""
         p = self.corners[self.cell_corners]

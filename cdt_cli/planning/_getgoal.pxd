@@ -3,6 +3,7 @@
 
 from libc.math cimport sqrt
 
+from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport CellLocator
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
@@ -73,10 +74,37 @@ cdef inline double closed_form(
     return c[2] + sqrt(ex * ex + ey * ey) + sqrt(fx * fx + fy * fy)
 
 
+cdef inline bint into_obstacle(
+    const double* c, const double* side, double x, double y, double qx, double qy
+) noexcept nogil:
+    """Whether candidate row ``c``'s path to goal (x, y), entering J at (qx, qy), leaves its
+    root into the root's own obstacle, decided exactly.
+
+    ``side``: the root's neighbours a, b along its boundary ring (ax, ay, bx, by; NaN for a
+    start, which has no obstacle). Free space is on the left of a -> r -> b, so the obstacle's
+    corner at r is the points right of both edges. The first point after r is the entry when
+    it is an end of J (where the path may bend), else the goal (the entry then lies on the
+    straight segment). A goal a rounding error behind r's edge, on a cutline that r sees
+    nearly edge-on, is reached straight through the obstacle's corner by the closed form; the
+    corner's own candidate, tied to rounding, reaches it round the edge."""
+    cdef double px = x, py = y
+    if side[0] != side[0]:
+        return False
+    if ((qx == c[3] and qy == c[4]) or (qx == c[5] and qy == c[6])) and not (
+        qx == c[0] and qy == c[1]
+    ):
+        px, py = qx, qy
+    return (
+        orient(side[0], side[1], c[0], c[1], px, py) < 0
+        and orient(c[0], c[1], side[2], side[3], px, py) < 0
+    )
+
+
 cdef class GoalEvaluator(CellLocator):
     """CellLocator plus the per-cell candidate columns of one SetInit (see cdt_cli/planning/getgoal.py)."""
     cdef const long long[::1] cand_ptr
     cdef const double[:, ::1] c  # (M, 11) candidate rows: Candidates.kernel_rows
+    cdef const double[:, ::1] side  # (M, 4) each row's root's ring neighbours (into_obstacle)
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,

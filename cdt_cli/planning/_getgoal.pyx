@@ -54,13 +54,16 @@ CLAMP_FACTOR = CLAMP
 
 cdef class GoalEvaluator(CellLocator):
     def __init__(
-        self, cells_args: tuple, const long long[::1] cand_ptr, const double[:, ::1] rows
+        self, cells_args: tuple, const long long[::1] cand_ptr, const double[:, ::1] rows,
+        const double[:, ::1] side,
     ):
         """``rows``: ``Candidates.kernel_rows``, one row a candidate (its values share one or
-        two cache lines, which is what goals scattered over a large map read at random)."""
+        two cache lines, which is what goals scattered over a large map read at random);
+        ``side``: ``Candidates.root_sides``, for ``into_obstacle``."""
         CellLocator.__init__(self, *cells_args)
         self.cand_ptr = cand_ptr
         self.c = rows
+        self.side = side
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,
@@ -81,7 +84,7 @@ cdef class GoalEvaluator(CellLocator):
             if straight >= key[0]:
                 continue
             v = closed_form(c, x, y, &px, &py, &pen)
-            if v * pen < key[0]:
+            if v * pen < key[0] and not into_obstacle(c, &self.side[k, 0], x, y, px, py):
                 key[0] = v * pen
                 length[0] = v
                 row[0] = k

@@ -29,7 +29,7 @@ from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
-from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row
+from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle
 from cdt_cli.planning._heap cimport Heap, before
 
 from cdt_cli.planning._heap import doubled
@@ -128,7 +128,7 @@ cdef class Search(CellLocator):
         self.cutline_cells = np.ascontiguousarray(topo.cutline_cells, dtype=np.int32).reshape(-1)
         self.component = np.ascontiguousarray(topo.cell_component, dtype=np.int32)
         self.reflex = np.ascontiguousarray(topo.corner_reflex, dtype=np.uint8)
-        self.ring_prev, self.ring_next = ring_neighbours(topo)
+        self.ring_prev, self.ring_next = topo.ring_neighbours()
         self.margin, self.min_width = margin, min_width
         self.g = np.full(self.n + 1, np.inf)
         self.parent = np.full(self.n + 1, -1, dtype=np.int32)
@@ -615,6 +615,7 @@ cdef class Search(CellLocator):
         self, double* key, long long q, double ax, double ay, double bx, double by
     ) noexcept nogil:
         cdef double c[11]
+        cdef double side[4]
         cdef double pen, qx, qy, v, ux, uy
         cdef Py_ssize_t k
         ux = self.gx - self.xy[q, 0]
@@ -623,7 +624,12 @@ cdef class Search(CellLocator):
             return
         fill_row(c, self.xy[q, 0], self.xy[q, 1], self.g[q], ax, ay, bx, by)
         v = closed_form(c, self.gx, self.gy, &qx, &qy, &pen)
-        if v * pen < key[0]:
+        if q == self.n:
+            side[0] = NAN
+        else:
+            side[0], side[1] = self.xy[self.ring_prev[q], 0], self.xy[self.ring_prev[q], 1]
+            side[2], side[3] = self.xy[self.ring_next[q], 0], self.xy[self.ring_next[q], 1]
+        if v * pen < key[0] and not into_obstacle(c, side, self.gx, self.gy, qx, qy):
             key[0] = v * pen
             self.length = v
             self.root = q
@@ -662,21 +668,6 @@ cdef inline void on_cutline(const double* ab, double t, double* p) noexcept nogi
 
 cdef inline double spacing(double x) noexcept nogil:
     return nextafter(x, INFINITY) - x
-
-
-def ring_neighbours(topo):
-    """(prev, next) corner of every corner along its free-space boundary ring."""
-    ptr = np.asarray(topo.ring_ptr, dtype=np.int64)
-    ids = np.asarray(topo.ring_corners, dtype=np.int64)
-    k = np.arange(len(ids))
-    ring = np.repeat(np.arange(len(ptr) - 1), np.diff(ptr))
-    size = np.diff(ptr)[ring]
-    pos = k - ptr[ring]
-    prev = np.empty(len(topo.corners), dtype=np.int32)
-    nxt = np.empty(len(topo.corners), dtype=np.int32)
-    prev[ids] = ids[ptr[ring] + (pos - 1) % size]
-    nxt[ids] = ids[ptr[ring] + (pos + 1) % size]
-    return prev, nxt
 
 
 def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,

@@ -45,6 +45,20 @@ class Candidates:
         return self._rows
 
 
+def root_sides(topo: Topology, root: np.ndarray) -> np.ndarray:
+    """(M, 4) float64 the ring neighbours a, b (ax, ay, bx, by) of each candidate's root, NaN
+    for a start: what ``_getgoal.into_obstacle`` needs to keep a path out of its root's own
+    obstacle."""
+    prev, nxt = topo.ring_neighbours()
+    root = np.asarray(root, dtype=np.int64)
+    out = np.full((len(root), 4), np.nan)
+    corner = root < len(topo.corners)
+    r = root[corner]
+    out[corner, :2] = topo.corners[prev[r]]
+    out[corner, 2:] = topo.corners[nxt[r]]
+    return out
+
+
 def build_candidates(
     topo: Topology,
     start: tuple[float, float],
