@@ -198,16 +198,38 @@ def test_triangle_reproducer_exit_codes(tmp_path):
     assert json.loads(out)["length"] == pytest.approx(want, rel=1e-15)
 
 
-def test_a_goal_a_rounding_error_behind_an_edge_is_reached_round_it(tmp_path):
-    # The goal, a corner of another obstacle, lies 1e-27 behind the line of edge A2 -> A1 of a
-    # triangle (in line with it in decimal, not in binary). The root A2 saw it along a cutline
-    # nearly edge-on, and the closed form went straight through the triangle's corner; the
-    # path must bend round A1 (point to point did already).
+TRIANGLE_BEHIND = (
+    "(-1e-6 6.2499999999999995e-6, -5e-7 6.2499999999999995e-6, -1.5e-6 7e-6,"
+    " -1e-6 6.2499999999999995e-6)"
+)
+ROUNDING_CORNERS = {
+    # a goal 1e-27 behind the line of edge A2 -> A1 of a triangle (in line with it in decimal,
+    # not in binary): the root A2 saw it along a cutline nearly edge-on, and the closed form
+    # went straight through the triangle's corner
+    "behind an edge": (
+        "(-5.5e-6 4.749999999999999e-6, -6e-6 5.5e-6, -6.75e-6 5.25e-6,"
+        " -5.5e-6 4.749999999999999e-6)",
+        (-1.5e-06, 7e-06),
+        [-6e-06, 5.5e-06],
+    ),
+    # the start's envelope kept a sliver a rounding error long at a cutline's end corner, and
+    # its entry there, a few ulps off the corner, won the tie with the corner's own candidate
+    "sliver at a corner": (
+        "(-5.5e-6 4.749999999999999e-6, -6e-6 5.5e-6, -6.5e-6 4.25e-6,"
+        " -6.2499999999999995e-6 4.749999999999999e-6, -5.5e-6 4.749999999999999e-6)",
+        (-5e-07, 6.2499999999999995e-06),
+        [-6.5e-06, 4.25e-06],
+    ),
+}
+
+
+@pytest.mark.parametrize("name", ROUNDING_CORNERS)
+def test_paths_bend_at_corners_that_rounding_puts_beside_them(tmp_path, name):
+    # found by CI's derandomized run of the test above; point to point answered right already
+    hole, goal, corner = ROUNDING_CORNERS[name]
     free = shapely.from_wkt(
         "POLYGON ((-1.45e-5 -4e-6, -1.45e-5 8e-6, 1.45e-5 8e-6, 1.45e-5 -4e-6, -1.45e-5 -4e-6),"
-        " (-5.5e-6 4.749999999999999e-6, -6e-6 5.5e-6, -6.75e-6 5.25e-6,"
-        " -5.5e-6 4.749999999999999e-6), (-1e-6 6.2499999999999995e-6, -5e-7 6.2499999999999995e-6,"
-        " -1.5e-6 7e-6, -1e-6 6.2499999999999995e-6))"
+        f" {hole}, {TRIANGLE_BEHIND})"
     )
     m = cdt_cli.build_map(
         write(tmp_path / "m.geojson", [
@@ -215,9 +237,9 @@ def test_a_goal_a_rounding_error_behind_an_edge_is_reached_round_it(tmp_path):
         ])
     )  # fmt: skip
     exact = [rings_of(free)]
-    start, goal = (-1.45e-05, 2e-06), (-1.5e-06, 7e-06)
+    start = (-1.45e-05, 2e-06)
     for r in (m.set_init(start).get_goal(goal), m.path(start, goal)):
         ps = r.path.tolist()
         assert all(segment_free(exact, p, q) for p, q in zip(ps, ps[1:], strict=False)), ps
-        assert [-6e-06, 5.5e-06] in ps
+        assert corner in ps
     assert m.set_init(start).get_goal(goal).path.tolist() == m.path(start, goal).path.tolist()

@@ -58,6 +58,11 @@ cdef inline double closed_form(
         px, py, pen[0] = c[3], c[4], CLAMP
     else:
         px, py, pen[0] = c[5], c[6], CLAMP
+    if px == c[0] and py == c[1]:
+        # J's end is the root itself (a reflex corner in its own cell): no bend at J, the path
+        # leaves a corner straight, so it is not ranked behind (a sliver piece of an earlier
+        # root a rounding error from that corner would win the tie and cut the corner)
+        pen[0] = 1.0
     qx[0] = px
     qy[0] = py
     if pen[0] == 1.0 and kk == 0.0:
