@@ -624,12 +624,14 @@ cdef class Search(CellLocator):
             return
         fill_row(c, self.xy[q, 0], self.xy[q, 1], self.g[q], ax, ay, bx, by)
         v = closed_form(c, self.gx, self.gy, &qx, &qy, &pen)
-        if q == self.n:
+        if v * pen >= key[0]:
+            return
+        if q == self.n:  # the start: no obstacle of its own
             side[0] = NAN
         else:
             side[0], side[1] = self.xy[self.ring_prev[q], 0], self.xy[self.ring_prev[q], 1]
             side[2], side[3] = self.xy[self.ring_next[q], 0], self.xy[self.ring_next[q], 1]
-        if v * pen < key[0] and not into_obstacle(c, side, self.gx, self.gy, qx, qy):
+        if not into_obstacle(c, side, self.gx, self.gy, qx, qy):
             key[0] = v * pen
             self.length = v
             self.root = q
