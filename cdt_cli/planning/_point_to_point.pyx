@@ -75,12 +75,19 @@ cdef class Search(CellLocator):
     cdef unsigned char[::1] done
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
     cdef unsigned char[::1] queued  # an event of the corner's current g is in the queue
-    cdef object wedge_buf
-    cdef Wedge* wedge  # per corner: the taut wedge of its last strict improvement (side 0: none)
+    # per corner: the side its path from its parent bends to at its last strict improvement
+    # (``taut_side``; 0: none, the corner continues nowhere)
+    cdef signed char[::1] bend
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
     # the event heap: (key, event), event >= 0 a window, < 0 root -1 - id
     cdef Heap heap
+    # the smallest event queued since the last pop, kept out of the heap: the next step
+    # usually continues it (a window's child toward the goal has its key), and then it costs
+    # no heap push or pop; the heap and this slot pop in the one (key, event) order
+    cdef double held_key
+    cdef long long held
+    cdef bint holding
     # windows: (cutline, cell entered, root), (lo, hi, plo, phi)
     cdef long long[:, ::1] wi
     cdef double[:, ::1] wf
@@ -135,9 +142,7 @@ cdef class Search(CellLocator):
         self.done = np.zeros(self.n + 1, dtype=np.uint8)
         self.tied = np.zeros(self.n + 1, dtype=np.uint8)
         self.queued = np.zeros(self.n + 1, dtype=np.uint8)
-        self.wedge_buf = np.zeros((self.n + 1) * sizeof(Wedge), dtype=np.uint8)
-        cdef unsigned char[::1] buf = self.wedge_buf
-        self.wedge = <Wedge*> &buf[0]
+        self.bend = np.zeros(self.n + 1, dtype=np.int8)
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
         self.heap = Heap(256)
@@ -181,8 +186,29 @@ cdef class Search(CellLocator):
         return np.asarray(self.row[:7]).copy()
 
     cdef int push(self, double k, long long ev) except -1 nogil:
+        """Queue event ``ev`` with key ``k``: into the held slot when it comes before the
+        event held there (which then goes to the heap), else into the heap."""
         self.pushed += 1
-        return self.heap.push(k, ev)
+        if not self.holding:
+            self.holding = True
+        elif before(k, ev, self.held_key, self.held):
+            self.heap.push(self.held_key, self.held)
+        else:
+            return self.heap.push(k, ev)
+        self.held_key, self.held = k, ev
+        return 0
+
+    cdef inline void pop(self, double* k, long long* ev) noexcept nogil:
+        """The first event in (key, event) order, from the held slot or the heap (not both
+        empty)."""
+        if self.holding and (
+            self.heap.size == 0
+            or before(self.held_key, self.held, self.heap.key[0], self.heap.ids[0])
+        ):
+            self.holding = False
+            k[0], ev[0] = self.held_key, self.held
+        else:
+            self.heap.pop(k, ev)
 
     cdef int _grow_windows(self) except -1:
         self.wi, self.wf = doubled(self.wi), doubled(self.wf)
@@ -213,12 +239,14 @@ cdef class Search(CellLocator):
     cdef int relax(self, long long v, long long r, double d) except -1 nogil:
         """Offer corner v the distance d + |r - v| through root r (the segment length as
         SetInit's relax computes it, so both give the same g bit for bit)."""
-        cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
-        cdef double nd = d + sqrt(dx * dx + dy * dy)
+        cdef double dx, dy, nd
         cdef int q
-        self.relaxed += 1
         if self.done[v]:
             return 0
+        self.relaxed += 1
+        dx = self.xy[v, 0] - self.xy[r, 0]
+        dy = self.xy[v, 1] - self.xy[r, 1]
+        nd = d + sqrt(dx * dx + dy * dy)
         if nd == self.g[v]:
             # a tie keeps the parent SetInit keeps: the first to settle (roots settle there in
             # (g, id) order and only a strictly shorter offer replaces a parent)
@@ -243,7 +271,8 @@ cdef class Search(CellLocator):
             # a corner the path through r cannot bend around waits for no event: settling it
             # would continue nowhere (a later shorter or tied offer queues it again)
             self.queued[v] = 0
-            if self.taut_wedge(r, v, &self.wedge[v]):
+            self.bend[v] = self.taut_side(r, v)
+            if self.bend[v]:
                 self.queue_root(v)
         return 0
 
@@ -295,7 +324,8 @@ cdef class Search(CellLocator):
         cdef long long cell, other, v, q = -1
         cdef double d = self.g[r]
         cdef double ab[2]
-        cdef const Wedge* w = NULL
+        cdef Wedge wedge
+        cdef const Wedge* w = &wedge
         self.done[r] = True
         self.settled += 1
         if r == self.n:
@@ -303,19 +333,20 @@ cdef class Search(CellLocator):
         else:
             f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
             if not self.tied[r]:  # two parents, bending two ways: every direction stays
-                # the wedge relax found when r got its g from its parent (or none: a stale
-                # event of an earlier g)
-                q = self.parent[r]
-                w = &self.wedge[r]
-                if w.side == 0:
+                # the side relax found when r got its g from its parent (or none: a stale
+                # event of an earlier g); a tie since would have set ``tied``
+                if self.bend[r] == 0:
                     return 0
+                q = self.parent[r]
+                self.taut_wedge(q, r, self.bend[r], &wedge)
         for f in range(f0, f1):
             cell = fan[f]
             if not self.on_route[self.block[cell]]:
                 continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                if v != r and (q < 0 or self.in_wedge(w, v)):
+                # a settled corner keeps its g: no orientation test for it
+                if v != r and not self.done[v] and (q < 0 or self.in_wedge(w, v)):
                     self.relax(v, r, d)
         for f in range(f0, f1):
             cell = fan[f]
@@ -335,25 +366,29 @@ cdef class Search(CellLocator):
                     )
         return 0
 
-    cdef bint taut_wedge(self, long long q, long long r, Wedge* w) noexcept nogil:
-        """The directions in which a path q -> r continues taut around corner r's obstacle;
-        False when there are none. The path bends to the side of line q -> r on which both of
-        r's ring neighbours lie (a path bending the other way, or at a corner the line enters
-        the obstacle at, is shortened by cutting the corner), and no further than the nearer
-        neighbour's edge: beyond it lies the obstacle, then ground that a path cutting the
-        corner reaches shorter. With the nearer edge on the line itself, the half-plane stays.
-        None is w.side 0."""
-        cdef long long a = self.ring_prev[r], b = self.ring_next[r], near
+    cdef inline int taut_side(self, long long q, long long r) noexcept nogil:
+        """The side of line q -> r a path from q bends to around corner r's obstacle: the one
+        both of r's ring neighbours lie on (a path bending the other way, or at a corner the
+        line enters the obstacle at, is shortened by cutting the corner); 0 for none."""
+        cdef long long a = self.ring_prev[r], b = self.ring_next[r]
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
         cdef int sb = orient(qx, qy, rx, ry, self.xy[b, 0], self.xy[b, 1])
         if sa >= 0 and sb >= 0 and sa + sb > 0:
-            w.side = 1
-        elif sa <= 0 and sb <= 0 and sa + sb < 0:
-            w.side = -1
-        else:
-            w.side = 0
-            return False
+            return 1
+        if sa <= 0 and sb <= 0 and sa + sb < 0:
+            return -1
+        return 0
+
+    cdef void taut_wedge(self, long long q, long long r, int side, Wedge* w) noexcept nogil:
+        """The directions in which a path q -> r continues taut around corner r's obstacle,
+        bending to ``side`` (``taut_side``): no further than the nearer ring neighbour's edge,
+        beyond which lies the obstacle, then ground that a path cutting the corner reaches
+        shorter. With the nearer edge on the line itself, the half-plane stays. Computed when
+        r settles, not at each improvement of its g."""
+        cdef long long a = self.ring_prev[r], b = self.ring_next[r], near
+        cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
+        w.side = side
         w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
         w.e0x, w.e0y = rx - qx, ry - qy
         near = a
@@ -365,7 +400,6 @@ cdef class Search(CellLocator):
             w.e1x, w.e1y = qx - rx, qy - ry
         else:
             w.e1x, w.e1y = w.nx - rx, w.ny - ry
-        return True
 
     cdef inline bint in_wedge(self, const Wedge* w, long long v) noexcept nogil:
         """Whether corner v lies in the closed wedge (exact orientation tests)."""
@@ -407,7 +441,7 @@ cdef class Search(CellLocator):
                 continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                if in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
+                if not self.done[v] and in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
                     self.relax(v, r, d)
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 c2 = self.edge_cut[k]
@@ -447,6 +481,7 @@ cdef class Search(CellLocator):
             self.on_route[self.route[i]] = 0
         self.n_route = 0
         self.heap.size = 0
+        self.holding = False
         self.nwin = 0
         self.settled = 0
         self.windows = 0
@@ -526,8 +561,8 @@ cdef class Search(CellLocator):
         self.touched[0] = self.n
         self.n_touched = 1
         self.push(hypot(sx - gx, sy - gy), -1 - self.n)
-        while self.heap.size > 0:
-            self.heap.pop(&key, &ev)
+        while self.holding or self.heap.size > 0:
+            self.pop(&key, &ev)
             if key >= self.best:
                 break
             if ev < 0:

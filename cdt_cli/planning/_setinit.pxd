@@ -2,7 +2,8 @@
 # narrows its windows with the very same formulas: the cone a root sees through the part of a
 # cutline it won, the reflex corners in it, and its projection onto the next cutlines.
 
-from libc.math cimport fabs, hypot
+from libc.float cimport DBL_MAX, DBL_MIN
+from libc.math cimport fabs, hypot, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._envelope cimport nb_max, nb_min
@@ -60,7 +61,7 @@ cdef inline bint cone_of(
     product has no reliable sign, so that cone takes the exact side of the root."""
     cdef double w0 = nb_max(plo, u0 - margin)
     cdef double w1 = nb_min(phi, u1 + margin)
-    cdef double width, scale
+    cdef double width, scale, s0, s1
     k.ex0 = line[0] + u0 * line[2] - rx
     k.ey0 = line[1] + u0 * line[3] - ry
     k.ex1 = line[0] + u1 * line[2] - rx
@@ -79,9 +80,16 @@ cdef inline bint cone_of(
     k.qy1 = line[6] if u1 == 1.0 else k.ey1 + ry
     k.side = orient(rx, ry, k.qx0, k.qy0, k.qx1, k.qy1)
     width = k.px0 * k.py1 - k.py0 * k.px1
-    # |sin| of the angle between the edges against min_width; hypot, not squares: a root
-    # within 1e-154 of the cutline squares its edge to zero and every cone would look narrow
-    scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
+    # |sin| of the angle between the edges against min_width; hypot where the squares lose
+    # precision (a root within 1e-154 of the cutline squares its edge into the subnormals, or
+    # to zero, and every cone would look narrow; past 1e154 they overflow), the square roots
+    # elsewhere (a tenth the cost)
+    s0 = k.px0 * k.px0 + k.py0 * k.py0
+    s1 = k.px1 * k.px1 + k.py1 * k.py1
+    if DBL_MIN <= s0 <= DBL_MAX and DBL_MIN <= s1 <= DBL_MAX:  # normal: sqrt is as exact
+        scale = sqrt(s0) * sqrt(s1)
+    else:
+        scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
     if fabs(width) <= min_width * scale:
         # edges nearly parallel: a narrow cone when they point the same way, else almost
         # half a turn, oriented by the exact side
