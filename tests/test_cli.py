@@ -226,3 +226,34 @@ def test_build_map_json_summary_satisfies_euler(two_rooms):
     s = json.loads(out)
     assert code == 0
     assert s["cutlines"] == s["cells"] - s["components"] + s["holes"]
+
+
+def test_text_lengths_keep_their_digits_at_any_scale(tmp_path):
+    """Text output gives a length to the 12 significant digits of its points, whatever the
+    map's unit: at 0.1 mm a pixel a length of a few millimetres kept 6 decimals, two or three
+    digits, before."""
+    img = np.full((40, 60), 255, np.uint8)
+    img[10:25, 15:22] = 0
+    cv2.imwrite(str(tmp_path / "small.pgm"), img)
+    (tmp_path / "small.yaml").write_text(
+        "image: small.pgm\nresolution: 0.0001\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    code, _, err = run_cli(
+        "build-map", tmp_path / "small.yaml", "-o", tmp_path / "small.cdtmap", "--simplify", "0"
+    )
+    assert code == 0, err
+    args = ["path", tmp_path / "small.cdtmap", "--start", "0.0005", "0.0023"]
+    args += ["--goal", "0.0030", "0.0023", "--goal", "0.0031", "0.0005"]
+    code, out, err = run_cli(*args, "--format", "jsonl")
+    assert code == 0, err
+    want = [r["length"] for r in _jsonl(out)]
+    code, out, err = run_cli(*args)
+    assert code == 0, err
+    got = [
+        float(line.split("length ")[1].split(",")[0])
+        for line in out.splitlines()
+        if "length " in line
+    ]
+    assert len(got) == 2 and all(w < 0.01 for w in want)
+    assert got == pytest.approx(want, rel=1e-11)

@@ -135,7 +135,7 @@ class _Writer:
             else:
                 pts = " -> ".join(f"({_fmt(x)}, {_fmt(y)})" for x, y in d["path"])
                 out.write(
-                    f"{head}: length {d['length']:.6f}, {turns} turn"
+                    f"{head}: length {_fmt(d['length'])}, {turns} turn"
                     f"{'' if turns == 1 else 's'}\n  {pts}\n"
                 )
             if "start_snapped_from" in d:
