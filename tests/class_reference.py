@@ -102,11 +102,33 @@ def reduced_walks(graph, origin: int, target: int, max_cells: int):
                 stack.append([*walk, nb])
 
 
-def k_shortest_classes(graph, origin: int, target: int, start, goal, max_cells: int):
-    """Every reduced walk origin -> target of at most ``max_cells`` cells with its sleeve
-    length, shortest first."""
+def sides(graph, cells) -> list[int]:
+    """The least cell of each group of ``cells`` (the cells holding one point) joined through
+    cutlines among them: one group, except at a pinch, where the point has a side in each
+    free region it touches and a walk reaches it from one side only."""
+    left, out = set(cells), []
+    while left:
+        group, queue = set(), [min(left)]
+        while queue:
+            c = queue.pop()
+            if c in group:
+                continue
+            group.add(c)
+            queue += [nb for nb in graph.portals[c] if nb in left]
+        out.append(min(group))
+        left -= group
+    return sorted(out)
+
+
+def k_shortest_classes(graph, origins, targets, start, goal, max_cells: int):
+    """Every reduced walk from a cell of ``origins`` to one of ``targets`` (cell ids, or one
+    id) of at most ``max_cells`` cells with its sleeve length, shortest first."""
+    origins = [origins] if isinstance(origins, int) else origins
+    targets = [targets] if isinstance(targets, int) else targets
     out = []
-    for walk in reduced_walks(graph, origin, target, max_cells):
-        portals = [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
-        out.append((sleeve_path(start, goal, portals)[0], walk))
+    for origin in origins:
+        for target in targets:
+            for walk in reduced_walks(graph, origin, target, max_cells):
+                portals = [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
+                out.append((sleeve_path(start, goal, portals)[0], walk))
     return sorted(out, key=lambda t: t[0])

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from class_reference import k_shortest_classes, sleeve_path
+from class_reference import k_shortest_classes, sides, sleeve_path
 from cli_run import run_cli
 from data_paths import data_file
 from hypothesis import HealthCheck, assume, given, settings
@@ -184,10 +184,12 @@ def test_alternatives_are_the_k_shortest_classes_of_a_brute_force_reference(data
     k = 4
     alts = m.set_init(s).alternatives(g, k)
     # the reference enumerates every reduced walk as long as the longest alternative's, so
-    # it sees them all, and any shorter class the search would have missed
+    # it sees them all, and any shorter class the search would have missed; from each side of
+    # a start or goal on a pinch
     depth = max(len(a.encoding) for a in alts)
     assume(depth <= 11)
-    ref = k_shortest_classes(graph, origin, target, s, g, depth)
+    origins, targets = sides(graph, m.locator.cells_at(s)), sides(graph, m.locator.cells_at(g))
+    ref = k_shortest_classes(graph, origins, targets, s, g, depth)
     k = min(k, len(ref))
     assert len(alts) == k
     assert [a.length for a in alts] == pytest.approx([r[0] for r in ref[:k]], rel=1e-9, abs=1e-9)
@@ -254,3 +256,25 @@ def test_alternatives_come_shortest_first_past_two_holes_touching_at_a_point():
     got = [a.length for a in m.set_init((0.5, 1.25)).alternatives((21.5, 1.0), 4)]
     assert got == sorted(got), got
     assert got[1:3] == pytest.approx([75.0755906, 76.4771389], rel=1e-7), got
+
+
+@pytest.mark.parametrize("goal", [(1.5, 1.25), (1.5, 1.0)])
+def test_alternatives_reach_a_goal_on_a_pinch_from_both_sides(goal):
+    """Two boxes touching at (1.5, 1.25): a goal there is reached from below the pinch
+    (the shortest path) and from above it, and the classes from both sides are listed,
+    shortest first (only the optimum came from the other side of the pinch before). A goal
+    beside the pinch has one side."""
+    boxes = [shapely.box(0.5, 0.75, 1.5, 1.25), shapely.box(1.5, 1.25, 2.5, 2.25)]
+    free = shapely.difference(shapely.box(0, 0, 8, 8), shapely.union_all(boxes))
+    m = Map(topology=dissect([free], (0, 0, 8, 8)), frame=Frame.identity())
+    s = (0.0, 0.0)
+    init = m.set_init(s)
+    alts = init.alternatives(goal, 4)
+    graph = graph_of(m)
+    cells = m.locator.cells_at(goal)
+    assert len(sides(graph, cells)) == (2 if goal == (1.5, 1.25) else 1)
+    depth = max(len(a.encoding) for a in alts)
+    origins = sides(graph, m.locator.cells_at(s))
+    ref = k_shortest_classes(graph, origins, sides(graph, cells), s, goal, depth)
+    assert [a.length for a in alts] == pytest.approx([r[0] for r in ref[:4]], rel=1e-9)
+    assert alts[0].length == init.get_goal(goal).length

@@ -232,8 +232,7 @@ def alternatives(
     s_cells, g_cells = locator.cells_at(start), locator.cells_at(goal)
     if not s_cells or not g_cells:
         raise CdtError("the start and the goal must be in free space")
-    origin, target = min(s_cells), min(g_cells)
-    if component is not None and component[origin] != component[target]:
+    if component is not None and component[min(s_cells)] != component[min(g_cells)]:
         return []  # unreachable: no class at all
     found = [first] if first is not None else []
     if len(found) >= k:
@@ -241,9 +240,17 @@ def alternatives(
     skip = {tuple(first[2])} if first is not None else set()
     if to_goal is None:
         to_goal = lambda x, y: path_length([(x, y), goal])  # noqa: E731
+    # walks leave from, and end in, the canonical cell of each side of the start and of the
+    # goal: a point on a pinch lies in cells on both sides of it, and a walk reaches it only
+    # from its own side (elsewhere there is one side, its least cell)
+    origins = sorted({_around(graph, s_cells, c)[0] for c in s_cells})
+    targets = {_around(graph, g_cells, c)[0] for c in g_cells}
     # (bound, tie, walk, gates, funnel state, samples [(t, h)], rounds, class path once done)
-    heap: list = [(0.0, 0, (origin,), ((start, start),), _start_funnel(start), [], REFINE, None)]
-    counter = expansions = 0
+    heap: list = [
+        (0.0, i, (c,), ((start, start),), _start_funnel(start), [], REFINE, None)
+        for i, c in enumerate(origins)
+    ]
+    counter, expansions = len(heap), 0
     while heap and len(found) < k and expansions < max_expansions:
         value, _, walk, gates, state, samples, rounds, done = heapq.heappop(heap)
         if done is not None:
@@ -257,7 +264,7 @@ def alternatives(
             heapq.heappush(heap, (bound, counter, walk, gates, state, samples, rounds + 1, None))
             continue
         expansions += 1
-        if walk[-1] == target:
+        if walk[-1] in targets:
             path = _straighten([*_advance(gates, state, ((goal, goal),))[0], goal])
             counter += 1
             heapq.heappush(heap, (path_length(path), counter, walk, gates, state, [], 0, path))
