@@ -236,17 +236,24 @@ cdef class Search(CellLocator):
         if k < self.best:
             self.best = k
 
-    cdef int relax(self, long long v, long long r, double d) except -1 nogil:
-        """Offer corner v the distance d + |r - v| through root r (the segment length as
+    cdef inline double via(self, long long v, long long r, double d) noexcept nogil:
+        """The distance d + |r - v| to corner v through root r (the segment length as
         SetInit's relax computes it, so both give the same g bit for bit)."""
-        cdef double dx, dy, nd
-        cdef int q
+        cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
+        return d + sqrt(dx * dx + dy * dy)
+
+    cdef inline bint may_improve(self, long long v, long long r, double d, double* nd) noexcept nogil:
+        """Whether root r could offer corner v a distance (``nd``) no longer than its g: only
+        then do the orientation tests that decide whether r reaches it matter."""
         if self.done[v]:
-            return 0
+            return False
+        nd[0] = self.via(v, r, d)
+        return nd[0] <= self.g[v]
+
+    cdef int relax(self, long long v, long long r, double d, double nd) except -1 nogil:
+        """Offer corner v (not settled) the distance nd = ``via(v, r, d)`` through root r."""
+        cdef int q
         self.relaxed += 1
-        dx = self.xy[v, 0] - self.xy[r, 0]
-        dy = self.xy[v, 1] - self.xy[r, 1]
-        nd = d + sqrt(dx * dx + dy * dy)
         if nd == self.g[v]:
             # a tie keeps the parent SetInit keeps: the first to settle (roots settle there in
             # (g, id) order and only a strictly shorter offer replaces a parent)
@@ -322,7 +329,7 @@ cdef class Search(CellLocator):
         cdef Py_ssize_t f0, f1, f, k
         cdef const long long* fan
         cdef long long cell, other, v, q = -1
-        cdef double d = self.g[r]
+        cdef double d = self.g[r], nd
         cdef double ab[2]
         cdef Wedge wedge
         cdef const Wedge* w = &wedge
@@ -345,9 +352,8 @@ cdef class Search(CellLocator):
                 continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                # a settled corner keeps its g: no orientation test for it
-                if v != r and not self.done[v] and (q < 0 or self.in_wedge(w, v)):
-                    self.relax(v, r, d)
+                if v != r and self.may_improve(v, r, d, &nd) and (q < 0 or self.in_wedge(w, v)):
+                    self.relax(v, r, d, nd)
         for f in range(f0, f1):
             cell = fan[f]
             if not self.on_route[self.block[cell]]:
@@ -415,7 +421,7 @@ cdef class Search(CellLocator):
         cdef double lo = self.wf[w, 0], hi = self.wf[w, 1], plo = self.wf[w, 2]
         cdef double phi = self.wf[w, 3]
         cdef const double* line = &self.lines[c, 0]
-        cdef double rx = self.xy[r, 0], ry = self.xy[r, 1], d = self.g[r]
+        cdef double rx = self.xy[r, 0], ry = self.xy[r, 1], d = self.g[r], nd
         cdef double u0, u1
         cdef Cone cone
         cdef double ab[2]
@@ -441,8 +447,8 @@ cdef class Search(CellLocator):
                 continue
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
-                if not self.done[v] and in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
-                    self.relax(v, r, d)
+                if self.may_improve(v, r, d, &nd) and in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
+                    self.relax(v, r, d, nd)
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 c2 = self.edge_cut[k]
                 if c2 == c:
