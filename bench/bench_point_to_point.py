@@ -28,7 +28,8 @@ Prints one row per map (medians, microseconds) and the ratio cdt / Polyanya.
 instructions both searches execute on the same lines, under callgrind: cdt's compiled
 ``Search.run`` against Polyanya's ``SearchInstance::search`` (point location included in both).
 A count does not move with the load of a shared machine, so its ratio can be compared across
-runs where the timings cannot (it ignores cache misses and branch mispredictions).
+runs where the timings cannot. Beside it, the conditional branches callgrind's predictor
+model mispredicts (``--branch-sim``): each costs some 15 cycles, which instructions ignore.
 """
 
 from __future__ import annotations
@@ -89,18 +90,22 @@ def published_times(map_path: Path) -> list[float]:
         return [float(row["Time"]) for row in csv.DictReader(f)]
 
 
-def callgrind(cmd: list[str], toggle: str, stdin: str | None = None) -> int:
-    """Instructions executed inside the functions matching ``toggle`` while ``cmd`` runs."""
+def callgrind(cmd: list[str], toggle: str, stdin: str | None = None) -> dict[str, int]:
+    """Instructions (``Ir``) and mispredicted conditional branches (``Bcm``, callgrind's
+    branch predictor model) inside the functions matching ``toggle`` while ``cmd`` runs."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "callgrind.out"
         subprocess.run(
-            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+            ["valgrind", "--tool=callgrind", "--branch-sim=yes", f"--callgrind-out-file={out}",
              f"--toggle-collect={toggle}", *cmd],
             input=stdin, capture_output=True, text=True, check=True,
         )  # fmt: skip
+        events = None
         for line in out.read_text().splitlines():
-            if line.startswith("summary:"):
-                return int(line.split()[1])
+            if line.startswith("events:"):
+                events = line.split()[1:]
+            if line.startswith("summary:") and events:
+                return dict(zip(events, map(int, line.split()[1:]), strict=False))
     raise RuntimeError("callgrind wrote no summary")
 
 
@@ -129,7 +134,10 @@ def count_instructions(name: str, lines: int, polyanya: tuple) -> dict:
     cdt = callgrind(me, "*Search*run*")
     peer = callgrind([str(exe), str(mesh), "1"], "polyanya::SearchInstance::search()", queries)
     n = len(cases)
-    return {"map": name, "lines": n, "cdt": cdt / n, "polyanya": peer / n}
+    return {
+        "map": name, "lines": n, "cdt": cdt["Ir"] / n, "polyanya": peer["Ir"] / n,
+        "cdt_miss": cdt["Bcm"] / n, "polyanya_miss": peer["Bcm"] / n,
+    }  # fmt: skip
 
 
 def best_of(fn, repeat: int) -> float:
@@ -201,13 +209,17 @@ def main() -> None:
         if args.polyanya_src is not None:
             polyanya = (build_polyanya(args.polyanya_src.resolve(), Path(tmp)), args.polyanya_src)
         if args.instructions:
-            print("| map | lines | cdt instructions / query | Polyanya's | ratio |")
-            print("|---|---|---|---|---|")
+            print(
+                "| map | lines | cdt instructions / query | Polyanya's | ratio | "
+                "cdt mispredicted branches / query | Polyanya's | ratio |"
+            )
+            print("|---|---|---|---|---|---|---|---|")
             for name in args.maps:
                 r = count_instructions(name, args.lines, polyanya)
                 print(
                     f"| {r['map']} | {r['lines']} | {r['cdt']:,.0f} | {r['polyanya']:,.0f} | "
-                    f"{r['cdt'] / r['polyanya']:.2f}x |",
+                    f"{r['cdt'] / r['polyanya']:.2f}x | {r['cdt_miss']:,.0f} | "
+                    f"{r['polyanya_miss']:,.0f} | {r['cdt_miss'] / r['polyanya_miss']:.2f}x |",
                     flush=True,
                 )
             return
