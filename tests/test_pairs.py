@@ -7,11 +7,12 @@ from __future__ import annotations
 import heapq
 import json
 import math
+import types
 from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_run import run_cli
+from cli_run import error_line, run_cli
 
 import cdt_cli
 
@@ -248,3 +249,26 @@ def test_worker_processes_answer_by_the_method_asked(grid, tmp_path, monkeypatch
     assert set(log.read_text().split()) == {method}
     want = m.pairs(starts, goals, jobs=1, method=method)
     assert [r.length for r in got] == [r.length for r in want]
+
+
+def test_a_cluster_that_loses_the_work_is_a_one_line_error(grid, monkeypatch):
+    """A worker killed mid-run (out of memory, shut down) is the cluster's failure, not a bug
+    of cdt: exit 2 naming the scheduler and the cause, not 'internal error'."""
+    distributed = pytest.importorskip("distributed")
+    d, _, _ = grid
+
+    def killed(self, futures, **kwargs):
+        worker = types.SimpleNamespace(address="tcp://10.0.0.7:40000")
+        raise distributed.KilledWorker("answer_groups-0", worker, 3)
+
+    monkeypatch.setattr(distributed.Client, "gather", killed)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        code, out, err = run_cli(
+            "pairs", d / "g.cdtmap", "--scen", d / "g.map.scen",
+            "--scheduler", cluster.scheduler_address,
+        )  # fmt: skip
+    line = error_line(code, err)
+    assert "lost the work: KilledWorker" in line and cluster.scheduler_address in line
+    assert out == ""

@@ -302,5 +302,22 @@ def _run_dask(m, groups: list[Group], address: str, how: Answering) -> list[list
         futures = client.map(
             answer_groups, [shared] * len(tasks), tasks, [how] * len(tasks), pure=False
         )
-        parts = client.gather(futures)
+        try:
+            parts = client.gather(futures)
+        except _cluster_failures() as e:
+            # the cluster, not cdt: a worker killed (out of memory, shut down), the connection
+            # lost, the work cancelled (a worker's own CdtError comes back as itself)
+            raise CdtError(
+                f"the Dask cluster at {address} lost the work: {type(e).__name__}: {e}"
+            ) from None
     return [answer for part in parts for answer in part]
+
+
+def _cluster_failures() -> tuple[type[BaseException], ...]:
+    """The exceptions by which dask.distributed says that a cluster failed a task."""
+    from concurrent.futures import CancelledError
+
+    from distributed import KilledWorker
+    from distributed.comm.core import CommClosedError
+
+    return (KilledWorker, CommClosedError, CancelledError, TimeoutError, OSError)
