@@ -258,21 +258,23 @@ def test_alternatives_come_shortest_first_past_two_holes_touching_at_a_point():
     assert got[1:3] == pytest.approx([75.0755906, 76.4771389], rel=1e-7), got
 
 
-@pytest.mark.parametrize("goal", [(1.5, 1.25), (1.5, 1.0)])
-def test_alternatives_reach_a_goal_on_a_pinch_from_both_sides(goal):
+@pytest.mark.parametrize(
+    ("s", "goal"), [((0.0, 0.0), (1.5, 1.25)), ((0.0, 0.0), (1.5, 1.0)), ((1.5, 1.25), (6.0, 7.0))]
+)
+def test_alternatives_reach_a_goal_on_a_pinch_from_both_sides(s, goal):
     """Two boxes touching at (1.5, 1.25): a goal there is reached from below the pinch
     (the shortest path) and from above it, and the classes from both sides are listed,
-    shortest first (only the optimum came from the other side of the pinch before). A goal
-    beside the pinch has one side."""
+    shortest first (only the optimum came from the other side of the pinch before); a start
+    there leaves by both sides. A goal beside the pinch has one side."""
     boxes = [shapely.box(0.5, 0.75, 1.5, 1.25), shapely.box(1.5, 1.25, 2.5, 2.25)]
     free = shapely.difference(shapely.box(0, 0, 8, 8), shapely.union_all(boxes))
     m = Map(topology=dissect([free], (0, 0, 8, 8)), frame=Frame.identity())
-    s = (0.0, 0.0)
     init = m.set_init(s)
     alts = init.alternatives(goal, 4)
     graph = graph_of(m)
     cells = m.locator.cells_at(goal)
     assert len(sides(graph, cells)) == (2 if goal == (1.5, 1.25) else 1)
+    assert len(sides(graph, m.locator.cells_at(s))) == (2 if s == (1.5, 1.25) else 1)
     depth = max(len(a.encoding) for a in alts)
     origins = sides(graph, m.locator.cells_at(s))
     ref = k_shortest_classes(graph, origins, sides(graph, cells), s, goal, depth)
