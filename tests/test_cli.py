@@ -235,10 +235,9 @@ def test_text_lengths_keep_their_digits_at_any_scale(tmp_path):
     img = np.full((40, 60), 255, np.uint8)
     img[10:25, 15:22] = 0
     cv2.imwrite(str(tmp_path / "small.pgm"), img)
-    (tmp_path / "small.yaml").write_text(
-        "image: small.pgm\nresolution: 0.0001\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
-        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
-    )
+    meta = {"image": "small.pgm", "resolution": 0.0001, "origin": [0.0, 0.0, 0.0]}
+    meta |= {"negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196}
+    (tmp_path / "small.yaml").write_text(json.dumps(meta))  # JSON is YAML
     code, _, err = run_cli(
         "build-map", tmp_path / "small.yaml", "-o", tmp_path / "small.cdtmap", "--simplify", "0"
     )
