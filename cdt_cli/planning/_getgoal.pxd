@@ -105,6 +105,12 @@ cdef inline bint into_obstacle(
     )
 
 
+cdef object traced(
+    const double* xy, const int* parent, Py_ssize_t n_roots, Py_ssize_t root, const double* c,
+    double gx, double gy, double vx, double vy, corners, double* work,
+)
+
+
 cdef class GoalEvaluator(CellLocator):
     """CellLocator plus the per-cell candidate columns of one SetInit (see cdt_cli/planning/getgoal.py)."""
     cdef const long long[::1] cand_ptr

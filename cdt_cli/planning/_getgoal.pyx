@@ -191,12 +191,11 @@ cdef class GoalTracer:
         if row < 0:
             return None
         cdef double* w = &self.work[0, 0]
-        k = trace_into(
+        cdef cnp.ndarray local = traced(
             &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], self.cand_root[row],
             &self.ev.c[row, 0], lx, ly, qx, qy, self.corners, w,
-        )
-        cdef cnp.ndarray local = waypoints(k), path
-        memcpy(cnp.PyArray_DATA(local), w, k * 2 * sizeof(double))
+        ), path
+        k = cnp.PyArray_DIM(local, 0)
         cdef double* o
         if self.identity:  # to_user shares the local path, which ends at the goal
             path = local
@@ -349,13 +348,24 @@ def trace(
     ``corners`` the set of corner coordinates."""
     import numpy as np
 
-    out = np.empty((chain_length(&parent[0], parent.shape[0], root) + 2, 2))
-    cdef double[:, ::1] o = out
-    cdef Py_ssize_t k = trace_into(
+    work = np.empty((chain_length(&parent[0], parent.shape[0], root) + 2, 2))
+    cdef double[:, ::1] w = work
+    return traced(
         &root_xy[0, 0], &parent[0], parent.shape[0], root, &row[0], gx, gy, vx, vy, corners,
-        &o[0, 0],
+        &w[0, 0],
     )
-    return out[:k].copy() if k < o.shape[0] else out
+
+
+cdef object traced(
+    const double* xy, const int* parent, Py_ssize_t n_roots, Py_ssize_t root, const double* c,
+    double gx, double gy, double vx, double vy, corners, double* work,
+):
+    """``trace_into`` through ``work`` (room for the root chain and two points), returned as a
+    new (k, 2) array: how every caller gets one answered goal's waypoints."""
+    cdef Py_ssize_t k = trace_into(xy, parent, n_roots, root, c, gx, gy, vx, vy, corners, work)
+    cdef cnp.ndarray out = waypoints(k)
+    memcpy(cnp.PyArray_DATA(out), work, k * 2 * sizeof(double))
+    return out
 
 
 cdef Py_ssize_t chain_length(const int* parent, Py_ssize_t n_roots, Py_ssize_t root) except -1:

@@ -29,7 +29,7 @@ from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
-from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle
+from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, traced
 from cdt_cli.planning._heap cimport Heap, before
 
 from cdt_cli.planning._heap import doubled
@@ -112,6 +112,7 @@ cdef class Search(CellLocator):
     cdef Py_ssize_t n_route
     # the answer: its candidate row (rx, ry, g, ax, ay, bx, by, ...), root, entry point
     cdef double[::1] row
+    cdef double[:, ::1] work  # its waypoints while they are traced (the root chain and two)
     cdef public long long root
     cdef public double length, via_x, via_y
     cdef public long long settled, windows, pushed, relaxed
@@ -165,6 +166,7 @@ cdef class Search(CellLocator):
         self.route = np.empty(len(self.block_parent), dtype=np.int64)
         self.n_route = 0
         self.row = np.zeros(11)
+        self.work = np.empty((self.n + 3, 2))
         self.root = -1
 
     @property
@@ -172,18 +174,16 @@ cdef class Search(CellLocator):
         """Root distances of the last query (only its settled chain is meaningful)."""
         return np.asarray(self.g)
 
-    @property
-    def parent_array(self):
-        return np.asarray(self.parent)
-
-    @property
-    def xy_array(self):
-        return np.asarray(self.xy)
-
-    @property
-    def answer_row(self):
-        """The answer's candidate row: rx, ry, g, ax, ay, bx, by (as Candidates.table)."""
-        return np.asarray(self.row[:7]).copy()
+    def path(self, double gx, double gy, corners):
+        """The waypoints (local frame) of the last query's answer (FOUND) to goal (gx, gy),
+        traced as GetGoal traces them (``_getgoal.traced``; ``corners``: the set of corner
+        coordinates), from the workspace itself: no array of it is made."""
+        if self.root < 0:
+            raise RuntimeError("the last query found no path")
+        return traced(
+            &self.xy[0, 0], &self.parent[0], self.n + 1, self.root, &self.row[0], gx, gy,
+            self.via_x, self.via_y, corners, &self.work[0, 0],
+        )
 
     cdef int push(self, double k, long long ev) except -1 nogil:
         """Queue event ``ev`` with key ``k``: into the held slot when it comes before the

@@ -22,7 +22,6 @@ import numpy as np
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._point_to_point import Search
-from cdt_cli.planning.getgoal import trace_path
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
 
 # what Search.query returns
@@ -60,14 +59,5 @@ class PointToPoint:
         status = s.query(start[0], start[1], goal[0], goal[1])
         if status != FOUND:
             return Answer(status, math.inf, None, s.settled, s.windows)
-        goal = (float(goal[0]), float(goal[1]))
-        path = trace_path(
-            goal,
-            (s.via_x, s.via_y),
-            int(s.root),
-            s.answer_row,
-            s.xy_array,
-            s.parent_array,
-            self._corners,
-        )
+        path = s.path(goal[0], goal[1], self._corners)
         return Answer(status, s.length, path, s.settled, s.windows)
