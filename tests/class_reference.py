@@ -14,6 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 from fractions import Fraction
+from numbers import Integral
 
 F = Fraction
 
@@ -123,8 +124,8 @@ def sides(graph, cells) -> list[int]:
 def k_shortest_classes(graph, origins, targets, start, goal, max_cells: int):
     """Every reduced walk from a cell of ``origins`` to one of ``targets`` (cell ids, or one
     id) of at most ``max_cells`` cells with its sleeve length, shortest first."""
-    origins = [origins] if isinstance(origins, int) else origins
-    targets = [targets] if isinstance(targets, int) else targets
+    origins = [origins] if isinstance(origins, Integral) else origins
+    targets = [targets] if isinstance(targets, Integral) else targets
     out = []
     for origin in origins:
         for target in targets:
