@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from cli_run import CDT, run_cli
+from rooms_map import write_rooms
 
 from cdt_cli import api
 from cdt_cli.cli.plan_cache import default_cache_dir, entry_for, init_key, map_key
@@ -23,11 +24,7 @@ GOALS = ("--goal", "35", "35", "--goal", "30", "5", "--goal", "5", "35")
 @pytest.fixture()
 def rooms(tmp_path):
     """A 60x40 map: a room with a box obstacle, and a walled-off second room."""
-    img = np.full((40, 60), 255, np.uint8)
-    img[:, 40:42] = 0
-    img[10:25, 15:22] = 0
-    cv2.imwrite(str(tmp_path / "rooms.png"), img)
-    return tmp_path
+    return write_rooms(tmp_path)
 
 
 def _plan(d: Path, *args: str, src: str = "rooms.png") -> tuple[int, str, str]:

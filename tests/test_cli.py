@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 import pytest
 from cli_run import run_cli
+from rooms_map import write_rooms
 
 from cdt_cli.api import build_map, load_init
 
@@ -17,11 +18,7 @@ from cdt_cli.api import build_map, load_init
 @pytest.fixture(scope="module")
 def two_rooms(tmp_path_factory):
     """A 60x40 map: a room with a box obstacle, and a walled-off second room."""
-    img = np.full((40, 60), 255, np.uint8)
-    img[:, 40:42] = 0  # wall: the right room is another component
-    img[10:25, 15:22] = 0  # box obstacle in the left room
-    d = tmp_path_factory.mktemp("rooms")
-    cv2.imwrite(str(d / "rooms.png"), img)
+    d = write_rooms(tmp_path_factory.mktemp("rooms"))
     code, out, err = run_cli(
         "build-map", d / "rooms.png", "-o", d / "rooms.cdtmap", "--simplify", "0"
     )

@@ -16,10 +16,9 @@ import re
 from pathlib import Path
 
 import click
-import cv2
-import numpy as np
 import pytest
 from cli_run import error_line, run_cli
+from rooms_map import write_rooms
 
 import cdt_cli
 from cdt_cli.cli import build_app
@@ -34,11 +33,7 @@ SHARED = ("--format", "--encoding", "--snap", "--quiet", "--output")
 @pytest.fixture(scope="module")
 def rooms(tmp_path_factory) -> Path:
     """60x40: a room with a box obstacle (x 15..22, y 10..25) and a walled-off second room."""
-    img = np.full((40, 60), 255, np.uint8)
-    img[:, 40:42] = 0
-    img[10:25, 15:22] = 0
-    d = tmp_path_factory.mktemp("options")
-    cv2.imwrite(str(d / "rooms.png"), img)
+    d = write_rooms(tmp_path_factory.mktemp("options"))
     assert run_cli("build-map", d / "rooms.png", "-o", d / "m.cdtmap", "-q")[0] == 0
     assert run_cli("set-init", d / "m.cdtmap", "--start", "5", "17", "-o", d / "m.cdtinit")[0] == 0
     return d

@@ -16,10 +16,9 @@ import select
 import subprocess
 from pathlib import Path
 
-import cv2
-import numpy as np
 import pytest
 from cli_run import CDT, error_line, run_cli
+from rooms_map import write_rooms
 
 from cdt_cli import __version__
 from cdt_cli.cli import COMMANDS
@@ -34,11 +33,7 @@ FREE, OTHER_ROOM, IN_BOX, OUTSIDE = ("5", "5"), ("50", "20"), ("18", "15"), ("-5
 @pytest.fixture(scope="module")
 def rooms(tmp_path_factory) -> Path:
     """A 60x40 map: a room with a box obstacle and a walled-off second room; start (5, 17)."""
-    img = np.full((40, 60), 255, np.uint8)
-    img[:, 40:42] = 0
-    img[10:25, 15:22] = 0
-    d = tmp_path_factory.mktemp("style")
-    cv2.imwrite(str(d / "rooms.png"), img)
+    d = write_rooms(tmp_path_factory.mktemp("style"))
     assert run_cli("build-map", d / "rooms.png", "-o", d / "m.cdtmap", "--simplify", "0")[0] == 0
     assert run_cli("set-init", d / "m.cdtmap", "--start", "5", "17", "-o", d / "m.cdtinit")[0] == 0
     return d

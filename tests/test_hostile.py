@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 import pytest
 from cli_run import CDT, error_line, run_cli
+from rooms_map import rooms_image
 
 from cdt_cli import api
 from cdt_cli.cli.plan_cache import DEFAULT_MAX_BYTES, EVICT_GRACE_SECONDS, parse_size
@@ -54,14 +55,6 @@ def run_limited(args: list, *, mem_mb: int = 1500, stdin=None, timeout: float = 
         timeout=timeout,
         **kw,
     )
-
-
-def rooms_image(box: tuple[slice, slice] = (slice(10, 25), slice(15, 22))) -> np.ndarray:
-    """60 x 40: a room with a box obstacle, and a walled-off second room."""
-    img = np.full((40, 60), 255, np.uint8)
-    img[:, 40:42] = 0
-    img[box] = 0
-    return img
 
 
 @pytest.fixture()
