@@ -31,8 +31,10 @@ extensions = [
         include_dirs=[numpy.get_include()],
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         # -ffp-contract=off: no fused multiply-adds, so every product is rounded as written and
-        # the error bounds of the exact predicates hold (and results match across machines).
-        extra_compile_args=["-O3", "-g0", "-ffp-contract=off", "-fno-fast-math"],
+        # the error bounds of the exact predicates hold (and results match across machines);
+        # -fno-math-errno: sqrt is one instruction, with no branch to set errno (its results
+        # are the same; nothing here reads errno).
+        extra_compile_args=["-O3", "-g0", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno"],
     )
     for path in sorted(Path("cdt_cli").rglob("_*.pyx"))
 ]
