@@ -38,6 +38,9 @@ from cdt_cli.planning._setinit cimport Cone, clip, cone_of, in_cone, in_fan, pro
 cdef enum:
     # how many cells may hold one point (a corner shared by many cells)
     MAX_CELLS = 64
+    # longest list of one corner's side in ``taut_fans``; a corner with more loops over its
+    # fan's cells instead (bounds the lists' memory for the corners of very large cells)
+    FAN_CAP = 48
 
 cdef struct Wedge:
     # the taut continuations of a path q -> r at corner r: the points p with
@@ -67,6 +70,11 @@ cdef class Search(CellLocator):
     cdef const int[::1] cell_corners, cell_edge_cut, cutline_cells, component
     cdef const unsigned char[::1] reflex
     cdef const int[::1] ring_prev, ring_next  # each corner's neighbours on its ring
+    # per corner and side, what its settling can reach (``taut_fans``): list 2 r + (side < 0)
+    # holds rows (block, reflex corner) and (block, cutline, cell beyond) of its fan
+    cdef const long long[::1] tr_ptr, te_ptr
+    cdef const int[:, ::1] tr, te
+    cdef const unsigned char[::1] wide  # no lists: settling loops over the fan's cells
     cdef double margin, min_width
     cdef Py_ssize_t n
     # roots
@@ -162,6 +170,11 @@ cdef class Search(CellLocator):
         # cells must form one tree (adjacent cells share a component, so equal counts suffice)
         if np.count_nonzero(np.asarray(self.block_parent) < 0) != len(np.unique(self.component)):
             raise RuntimeError("the cell graph of a free-space component is not connected")
+        self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide = taut_fans(
+            self.xy, self.ring_prev, self.ring_next, self.fan_ptr, self.fan_cells,
+            self.reflex_ptr, self.reflex_ids, self.edge_ptr, self.edge_cut, self.edge_other,
+            self.lines, self.block, FAN_CAP,
+        )
         self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
         self.route = np.empty(len(self.block_parent), dtype=np.int64)
         self.n_route = 0
@@ -279,7 +292,7 @@ cdef class Search(CellLocator):
             # would continue nowhere (a later shorter or tied offer queues it again)
             self.queued[v] = 0
             self.bend[v] = self.taut_side(r, v)
-            if self.bend[v]:
+            if self.bend[v] and self.reaches(r, v, self.bend[v]):
                 self.queue_root(v)
         return 0
 
@@ -325,27 +338,48 @@ cdef class Search(CellLocator):
 
     cdef int settle(self, long long r) except -1 nogil:
         """SetInit's settling of root r: its fan's reflex corners, then its first windows,
-        both only where a path from r's parent can bend around r's obstacle (``taut_wedge``)."""
-        cdef Py_ssize_t f0, f1, f, k
-        cdef const long long* fan
-        cdef long long cell, other, v, q = -1
+        both only where a path from r's parent can bend around r's obstacle (``taut_wedge``),
+        read from the lists of ``taut_fans`` where the corner has them."""
+        cdef Py_ssize_t k, j
+        cdef long long v
         cdef double d = self.g[r], nd
-        cdef double ab[2]
         cdef Wedge wedge
         cdef const Wedge* w = &wedge
         self.done[r] = True
         self.settled += 1
         if r == self.n:
-            f0, f1, fan = 0, self.n_s, &self.s_cells[0]
-        else:
-            f0, f1, fan = self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
-            if not self.tied[r]:  # two parents, bending two ways: every direction stays
-                # the side relax found when r got its g from its parent (or none: a stale
-                # event of an earlier g); a tie since would have set ``tied``
-                if self.bend[r] == 0:
-                    return 0
-                q = self.parent[r]
-                self.taut_wedge(q, r, self.bend[r], &wedge)
+            return self.settle_fan(r, -1, w, 0, self.n_s, &self.s_cells[0])
+        if self.tied[r]:  # two parents, bending two ways: every direction stays
+            return self.settle_fan(r, -1, w, self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0])
+        # the side relax found when r got its g from its parent (or none: a stale event of an
+        # earlier g); a tie since would have set ``tied``
+        if self.bend[r] == 0:
+            return 0
+        self.taut_wedge(self.parent[r], r, self.bend[r], &wedge)
+        if w.half or self.wide[r]:
+            return self.settle_fan(
+                r, self.parent[r], w, self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
+            )
+        j = 2 * r + (self.bend[r] < 0)
+        for k in range(self.tr_ptr[j], self.tr_ptr[j + 1]):
+            v = self.tr[k, 1]
+            if (self.on_route[self.tr[k, 0]] and self.may_improve(v, r, d, &nd)
+                    and self.in_wedge(w, v)):
+                self.relax(v, r, d, nd)
+        for k in range(self.te_ptr[j], self.te_ptr[j + 1]):
+            if self.on_route[self.te[k, 0]]:
+                self.wedge_window(w, self.te[k, 1], self.te[k, 2], r)
+        return 0
+
+    cdef int settle_fan(
+        self, long long r, long long q, const Wedge* w, Py_ssize_t f0, Py_ssize_t f1,
+        const long long* fan,
+    ) except -1 nogil:
+        """Settling root r by loops over its cells fan[f0:f1]: into wedge w (from parent q),
+        or every direction (q < 0)."""
+        cdef Py_ssize_t f, k
+        cdef long long cell, other, v
+        cdef double d = self.g[r], nd
         for f in range(f0, f1):
             cell = fan[f]
             if not self.on_route[self.block[cell]]:
@@ -364,13 +398,37 @@ cdef class Search(CellLocator):
                     continue
                 if q < 0:
                     self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
-                elif clip(&self.lines[self.edge_cut[k], 0], w.rx, w.ry, w.e0x, w.e0y, w.e1x,
-                          w.e1y, w.side, ab):
-                    self.window(
-                        self.edge_cut[k], other, r, ab[0], ab[1],
-                        nb_max(0.0, ab[0] - self.margin), nb_min(1.0, ab[1] + self.margin),
-                    )
+                else:
+                    self.wedge_window(w, self.edge_cut[k], other, r)
         return 0
+
+    cdef inline int wedge_window(
+        self, const Wedge* w, long long c, long long other, long long r
+    ) except -1 nogil:
+        """Queue root r's window on the part of cutline c (into ``other``) in its wedge."""
+        cdef double ab[2]
+        if clip(&self.lines[c, 0], w.rx, w.ry, w.e0x, w.e0y, w.e1x, w.e1y, w.side, ab):
+            self.window(
+                c, other, r, ab[0], ab[1],
+                nb_max(0.0, ab[0] - self.margin), nb_min(1.0, ab[1] + self.margin),
+            )
+        return 0
+
+    cdef inline bint reaches(self, long long q, long long r, int side) noexcept nogil:
+        """Whether settling corner r, reached from q bending to ``side``, can relax a corner
+        or open a window: False when this side's lists (``taut_fans``) are empty and the
+        wedge is no half-plane (which settling reads beyond the lists)."""
+        cdef Py_ssize_t j = 2 * r + (side < 0)
+        cdef long long a, b, near
+        if self.wide[r] or self.tr_ptr[j] < self.tr_ptr[j + 1] or self.te_ptr[j] < self.te_ptr[j + 1]:
+            return True
+        a, b = self.ring_prev[r], self.ring_next[r]
+        near = a
+        if side * orient(self.xy[r, 0], self.xy[r, 1], self.xy[a, 0], self.xy[a, 1],
+                         self.xy[b, 0], self.xy[b, 1]) < 0:
+            near = b
+        return orient(self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1],
+                      self.xy[near, 0], self.xy[near, 1]) == 0
 
     cdef inline int taut_side(self, long long q, long long r) noexcept nogil:
         """The side of line q -> r a path from q bends to around corner r's obstacle: the one
@@ -798,3 +856,117 @@ def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
             parent[block[u]] = block[up[u]]
             depth[block[u]] = depth[block[up[u]]] + 1
     return block_a, parent_a, depth_a
+
+
+# An outer cutline of a corner's fan is left out of a side's list only when both its ends lie
+# outside the side's widest wedge by more than this angle (radians): the list is a filter that
+# keeps every cutline the settling's own clip (rounded) could open a window on.
+cdef double FAN_ANGLE = 1e-9
+
+
+def taut_fans(
+    const double[:, ::1] xy, const int[::1] ring_prev, const int[::1] ring_next,
+    const long long[::1] fan_ptr, const long long[::1] fan_cells,
+    const long long[::1] reflex_ptr, const long long[::1] reflex_ids,
+    const long long[::1] edge_ptr, const long long[::1] edge_cut, const long long[::1] edge_other,
+    const double[:, ::1] lines, const long long[::1] block, Py_ssize_t cap,
+):
+    """What settling each corner r can reach, per side its path bends to.
+
+    A path q -> r bending around r's obstacle to side s continues into the wedge from the
+    ray q -> r to the nearer ring neighbour n's edge (``Search.taut_wedge``). Whatever q, that
+    wedge lies in the widest one, from the ray m -> r (m the other neighbour) to r -> n: a
+    taut q sees both neighbours on one side. Lists 2 r and 2 r + 1 (s = 1, -1) hold the reflex
+    corners of r's fan cells in that widest wedge (exact orientation tests), each with its
+    cell's block, and the fan's outer cutlines that reach into it, with the cell beyond, in
+    the order settling meets them, so that settling with a list does what its loops over the
+    fan's cells did, and a corner whose list is empty need not be queued at all. A corner
+    with no two distinct ring neighbours, or a list longer than ``cap``, gets none (``wide``).
+    Returns (tr_ptr, tr, te_ptr, te, wide)."""
+    cdef Py_ssize_t n = fan_ptr.shape[0] - 1, r, f, k, si, j, kr, ke, r0, e0, nr = 0, ne = 0
+    cdef long long cell, v, c, a, b, near, far
+    cdef int side
+    cdef bint fits
+    cdef double rx = 0.0, ry = 0.0, ux, uy, vx, vy
+    cdef double ends[4]
+    wide_a = np.zeros(n, dtype=np.uint8)
+    tr_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
+    te_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
+    tr_a = np.empty((2 * n * cap + 1, 2), dtype=np.int32)
+    te_a = np.empty((2 * n * cap + 1, 3), dtype=np.int32)
+    cdef unsigned char[::1] wide = wide_a
+    cdef long long[::1] tr_ptr = tr_ptr_a, te_ptr = te_ptr_a
+    cdef int[:, ::1] tr = tr_a, te = te_a
+    for r in range(n):
+        a, b = ring_prev[r], ring_next[r]
+        fits = a >= 0 and b >= 0
+        if fits:
+            rx, ry = xy[r, 0], xy[r, 1]
+            fits = orient(rx, ry, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1]) != 0
+        kr, ke = nr, ne
+        for si in range(2):
+            if not fits:
+                break
+            side = 1 - 2 * si
+            r0, e0 = nr, ne
+            near, far = a, b
+            if side * orient(rx, ry, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1]) < 0:
+                near, far = b, a
+            ux, uy = rx - xy[far, 0], ry - xy[far, 1]  # the ray far -> r, beyond r
+            vx, vy = xy[near, 0] - rx, xy[near, 1] - ry  # the nearer edge r -> near
+            for f in range(fan_ptr[r], fan_ptr[r + 1]):
+                cell = fan_cells[f]
+                for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
+                    v = reflex_ids[k]
+                    if (v != r
+                            and side * orient(xy[far, 0], xy[far, 1], rx, ry, xy[v, 0], xy[v, 1]) >= 0
+                            and side * orient(rx, ry, xy[near, 0], xy[near, 1], xy[v, 0], xy[v, 1]) <= 0):
+                        if nr - r0 >= cap:
+                            fits = False
+                            break
+                        tr[nr, 0] = <int>block[cell]
+                        tr[nr, 1] = <int>v
+                        nr += 1
+                if not fits:
+                    break
+            for f in range(fan_ptr[r], fan_ptr[r + 1]):
+                if not fits:
+                    break
+                cell = fan_cells[f]
+                for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
+                    if in_fan(&fan_cells[0], fan_ptr[r], fan_ptr[r + 1], edge_other[k]):
+                        continue
+                    c = edge_cut[k]
+                    ends[0], ends[1] = lines[c, 0], lines[c, 1]
+                    ends[2], ends[3] = lines[c, 5], lines[c, 6]
+                    if outside(ends, rx, ry, ux, uy, side) or outside(ends, rx, ry, vx, vy, -side):
+                        continue
+                    if ne - e0 >= cap:
+                        fits = False
+                        break
+                    te[ne, 0] = <int>block[cell]
+                    te[ne, 1] = <int>c
+                    te[ne, 2] = <int>edge_other[k]
+                    ne += 1
+            tr_ptr[2 * r + si + 1] = nr
+            te_ptr[2 * r + si + 1] = ne
+        if not fits:
+            wide[r] = 1
+            nr, ne = kr, ke
+            for j in range(2 * r + 1, 2 * r + 3):
+                tr_ptr[j] = nr
+                te_ptr[j] = ne
+    return tr_ptr_a, tr_a[:nr].copy(), te_ptr_a, te_a[:ne].copy(), wide_a
+
+
+cdef bint outside(const double* ends, double rx, double ry, double ux, double uy, int side) noexcept nogil:
+    """Whether both ends of a segment lie strictly to the -side of the line through r along u,
+    by more than FAN_ANGLE as seen from r."""
+    cdef Py_ssize_t i
+    cdef double px, py
+    cdef double lu = sqrt(ux * ux + uy * uy)
+    for i in range(2):
+        px, py = ends[2 * i] - rx, ends[2 * i + 1] - ry
+        if side * (ux * py - uy * px) >= -FAN_ANGLE * lu * sqrt(px * px + py * py):
+            return False
+    return True
