@@ -889,11 +889,19 @@ def taut_fans(
     cdef bint fits
     cdef double rx = 0.0, ry = 0.0, ux, uy, vx, vy
     cdef double ends[4]
+    cdef Py_ssize_t mr = 0, me = 0, cr, ce
+    for r in range(n):  # room for both sides' lists: the fan's rows, up to cap a side
+        cr, ce = 0, 0
+        for f in range(fan_ptr[r], fan_ptr[r + 1]):
+            cr += reflex_ptr[fan_cells[f] + 1] - reflex_ptr[fan_cells[f]]
+            ce += edge_ptr[fan_cells[f] + 1] - edge_ptr[fan_cells[f]]
+        mr += 2 * min(cr, cap)
+        me += 2 * min(ce, cap)
     wide_a = np.zeros(n, dtype=np.uint8)
     tr_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
     te_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
-    tr_a = np.empty((2 * n * cap + 1, 2), dtype=np.int32)
-    te_a = np.empty((2 * n * cap + 1, 3), dtype=np.int32)
+    tr_a = np.empty((mr + 1, 2), dtype=np.int32)
+    te_a = np.empty((me + 1, 3), dtype=np.int32)
     cdef unsigned char[::1] wide = wide_a
     cdef long long[::1] tr_ptr = tr_ptr_a, te_ptr = te_ptr_a
     cdef int[:, ::1] tr = tr_a, te = te_a
