@@ -271,7 +271,7 @@ cdef class Search(CellLocator):
             # a tie keeps the parent SetInit keeps: the first to settle (roots settle there in
             # (g, id) order and only a strictly shorter offer replaces a parent)
             q = self.parent[v]
-            if q != r:
+            if q != r and not self.one_way(q, r, v):
                 self.tied[v] = 1
             if before(d, r, self.g[q], q):
                 self.parent[v] = <int>r
@@ -295,6 +295,19 @@ cdef class Search(CellLocator):
             if self.bend[v] and self.reaches(r, v, self.bend[v]):
                 self.queue_root(v)
         return 0
+
+    cdef inline bint one_way(self, long long q, long long r, long long v) noexcept nogil:
+        """Whether roots q and r reach corner v from one direction (on one ray from v, exact):
+        then a tie between them leaves v the one taut wedge, and v is not ``tied``."""
+        cdef double vx = self.xy[v, 0], vy = self.xy[v, 1]
+        cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
+        if orient(qx, qy, rx, ry, vx, vy) != 0:
+            return False
+        if qx != vx and rx != vx:
+            return (qx > vx) == (rx > vx)
+        if qx == vx and rx == vx and qy != vy and ry != vy:
+            return (qy > vy) == (ry > vy)
+        return False
 
     cdef inline int queue_root(self, long long v) except -1 nogil:
         cdef double k = self.g[v] + sqrt(
