@@ -44,3 +44,4 @@ cdef class Pool:
     cdef int _grow(self, Py_ssize_t cap) except -1
     cdef int _compact(self) except -1
     cdef int replace(self, Py_ssize_t c, long long r, Py_ssize_t nwon) except -1 nogil
+    cdef int _reclaim(self) except -1 nogil

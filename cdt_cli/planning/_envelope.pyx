@@ -205,6 +205,8 @@ cdef class Pool:
             with gil:
                 self.won = np.empty((3 * self.count[c] + 4, 2))
         cdef double* won = &self.won[0, 0]  # rows of (u0, u1); a pointer, not a memoryview
+        if self.count[c] == 0:  # nothing here yet: the root wins all of it (no sliver to trim)
+            return add(won, 0, lo, hi)
         for k in range(self.ending_after(s, s + self.count[c], lo), s + self.count[c]):
             t0 = self.pt[k, 0]
             t1 = self.pt[k, 1]
@@ -352,6 +354,17 @@ cdef class Pool:
         cdef double* pt = &self.pt[0, 0]
         cdef const double* won = &self.won[0, 0]
         cdef long long* proot = &self.proot[0]
+        if n == 0 and self.cap[c] == 0:
+            # a first list: the won rows go straight to a new slot past the last one (as
+            # below, with nothing to keep around them)
+            w = 0
+            emit_won(pt, proot, self.used, won, &w, nwon, INFINITY, r)
+            self.live += nwon
+            self.count[c] = nwon
+            self.start[c] = self.used
+            self.cap[c] = nwon + nwon // 2 + 2
+            self.used += self.cap[c]
+            return self._reclaim()
         # rows lo_k..hi_k-1 overlap a won interval; those before and after stay as they are
         lo_k = self.ending_after(s, e, won[0])
         while lo_k < e and pt[2 * lo_k + 1] <= won[0]:
@@ -413,8 +426,11 @@ cdef class Pool:
         # headroom, so a growing list moves O(log) times, not at every update
         self.cap[c] = m + m // 2 + 2
         self.used += self.cap[c]
-        # compact once the dead rows outnumber the live ones (and the cutlines, so that the
-        # sort in _compact is paid for by the rows it frees)
+        return self._reclaim()
+
+    cdef inline int _reclaim(self) except -1 nogil:
+        """Compact once the dead rows outnumber the live ones (and the cutlines, so that the
+        sort in _compact is paid for by the rows it frees)."""
         if self.dead > self.used - self.dead and self.dead > self.start.shape[0] + 4096:
             with gil:
                 self._compact()
