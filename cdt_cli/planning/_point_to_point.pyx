@@ -173,7 +173,7 @@ cdef class Search(CellLocator):
         self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide = taut_fans(
             self.xy, self.ring_prev, self.ring_next, self.fan_ptr, self.fan_cells,
             self.reflex_ptr, self.reflex_ids, self.edge_ptr, self.edge_cut, self.edge_other,
-            self.lines, self.block, FAN_CAP,
+            self.lines, self.block,
         )
         self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
         self.route = np.empty(len(self.block_parent), dtype=np.int64)
@@ -882,7 +882,7 @@ def taut_fans(
     const long long[::1] fan_ptr, const long long[::1] fan_cells,
     const long long[::1] reflex_ptr, const long long[::1] reflex_ids,
     const long long[::1] edge_ptr, const long long[::1] edge_cut, const long long[::1] edge_other,
-    const double[:, ::1] lines, const long long[::1] block, Py_ssize_t cap,
+    const double[:, ::1] lines, const long long[::1] block, Py_ssize_t cap=FAN_CAP,
 ):
     """What settling each corner r can reach, per side its path bends to.
 
