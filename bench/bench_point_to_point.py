@@ -7,7 +7,10 @@ Usage: python bench/bench_point_to_point.py [--polyanya-src DIR] [--maps da2/ht_
 Polyanya's MIT C++ and the authors' merged meshes under dataset/merged-mesh/<suite>/); its
 sources and bench/peers/polyanya_driver.cpp are compiled with ``g++ -O3`` into a temporary
 folder (nothing of Polyanya's is kept here), and Polyanya then runs on the same scenario lines
-in the same run, best of ``--repeat`` per line, its lengths compared with cdt's.
+in the same run, best of ``--repeat`` per line, its lengths compared with cdt's. The two
+alternate over ``--rounds`` passes of every line (each line's best over all of them, and each
+round's own ratio of medians beside it), so that a shared machine whose speed drifts during
+the run moves both.
 
 For each map (``<suite>/<name>`` under tests/data/movingai-polyanya or
 ../shared/maps/real/movingai-polyanya, built pixel-exact with ``--simplify 0``, not timed), on
@@ -149,7 +152,10 @@ def best_of(fn, repeat: int) -> float:
     return best
 
 
-def bench_map(name: str, lines: int, repeat: int, polyanya: tuple | None) -> dict:
+def bench_map(name: str, lines: int, repeat: int, rounds: int, polyanya: tuple | None) -> dict:
+    """One map's row. With Polyanya, ``rounds`` alternating passes (Polyanya over every line,
+    then cdt's search over every line) and each line's best over all of them, so that a
+    shared machine slowing down mid-run slows both; each round's own ratio is kept too."""
     from movingai_scen import load_cases
 
     import cdt_cli
@@ -161,16 +167,26 @@ def bench_map(name: str, lines: int, repeat: int, polyanya: tuple | None) -> dic
     cases = cases[-lines:]
     p2p = m.point_to_point
     m.path(cases[0][0], cases[0][1])  # build the workspace before timing
-    measured = None
+    mesh = None
     if polyanya is not None:
         exe, src = polyanya
         suite, stem = name.split("/")
         mesh = src / "dataset" / "merged-mesh" / suite / f"{stem}-merged.mesh"
-        measured = run_polyanya(exe, mesh, cases, repeat)
-        cases = [(s, g, w) for (s, g, _), w in zip(cases, measured[0], strict=True)]
-    kernel, public, worst = [], [], 0.0
+    kernel = [float("inf")] * len(cases)
+    peer = [float("inf")] * len(cases)
+    lengths, ratios = None, []
+    for _ in range(rounds if mesh is not None else 1):
+        if mesh is not None:
+            lengths, us = run_polyanya(exe, mesh, cases, repeat)
+            peer = [min(a, b) for a, b in zip(peer, us, strict=True)]
+        this = [best_of(lambda s=s, g=g: p2p.length(s, g), repeat) for s, g, _ in cases]
+        kernel = [min(a, b) for a, b in zip(kernel, this, strict=True)]
+        if mesh is not None:
+            ratios.append(1e6 * statistics.median(this) / statistics.median(us))
+    if lengths is not None:
+        cases = [(s, g, w) for (s, g, _), w in zip(cases, lengths, strict=True)]
+    public, worst = [], 0.0
     for s, g, want in cases:
-        kernel.append(best_of(lambda s=s, g=g: p2p.length(s, g), repeat))
         public.append(best_of(lambda s=s, g=g: m.path(s, g), repeat))
         got = p2p.length(s, g)[1]
         if np.isfinite(want):
@@ -185,9 +201,15 @@ def bench_map(name: str, lines: int, repeat: int, polyanya: tuple | None) -> dic
         "path": 1e6 * statistics.median(public),
         "setinit": 1e6 * statistics.median(setinit),
         "published": statistics.median(poly_us),
-        "polyanya": statistics.median(measured[1]) if measured else None,
+        "polyanya": statistics.median(peer) if mesh is not None else None,
+        "ratios": ratios,
         "worst": worst,
     }
+
+
+def spread(ratios: list[float]) -> str:
+    """The rounds' own ratios, smallest to largest ("-" without Polyanya)."""
+    return f"{min(ratios):.1f}-{max(ratios):.1f}x" if ratios else "-"
 
 
 def main() -> None:
@@ -196,6 +218,7 @@ def main() -> None:
     ap.add_argument("--maps", nargs="+", default=list(DEFAULT_MAPS))
     ap.add_argument("--lines", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=3, help="alternating passes with Polyanya")
     ap.add_argument("--instructions", action="store_true", help="count instructions (valgrind)")
     ap.add_argument("--run-lines", metavar="MAP", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -226,17 +249,17 @@ def main() -> None:
         print(
             "| map | lines | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
             "Polyanya µs (this run) | Polyanya µs (published) | search / Polyanya | "
-            "max rel. diff |"
+            "rounds' ratios | max rel. diff |"
         )
-        print("|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for name in args.maps:
-            r = bench_map(name, args.lines, args.repeat, polyanya)
+            r = bench_map(name, args.lines, args.repeat, args.rounds, polyanya)
             peer = r["polyanya"] if r["polyanya"] is not None else r["published"]
             here = f"{r['polyanya']:.1f}" if r["polyanya"] is not None else "-"
             print(
                 f"| {r['map']} | {r['lines']} | {r['kernel']:.1f} | {r['path']:.1f} | "
                 f"{r['setinit']:,.0f} | {here} | {r['published']:.1f} | "
-                f"{r['kernel'] / peer:.1f}x | {r['worst']:.1e} |",
+                f"{r['kernel'] / peer:.1f}x | {spread(r['ratios'])} | {r['worst']:.1e} |",
                 flush=True,
             )
 
