@@ -256,12 +256,15 @@ cdef class Search(CellLocator):
         return d + sqrt(dx * dx + dy * dy)
 
     cdef inline bint may_improve(self, long long v, long long r, double d, double* nd) noexcept nogil:
-        """Whether root r could offer corner v a distance (``nd``) no longer than its g: only
-        then do the orientation tests that decide whether r reaches it matter."""
+        """Whether root r could offer corner v a distance (``nd``) shorter than its g, or as
+        short from another root (a tie): only then do the orientation tests that decide
+        whether r reaches it matter."""
         if self.done[v]:
             return False
         nd[0] = self.via(v, r, d)
-        return nd[0] <= self.g[v]
+        # the same distance from the same root again (a cutline's end, offered by the window
+        # on each side of it) changes nothing
+        return nd[0] < self.g[v] or (nd[0] == self.g[v] and self.parent[v] != r)
 
     cdef int relax(self, long long v, long long r, double d, double nd) except -1 nogil:
         """Offer corner v (not settled) the distance nd = ``via(v, r, d)`` through root r."""
