@@ -2,7 +2,8 @@
 
 Settling corner r reached from parent q reads only the side's list of r's fan: it must hold
 every reflex corner of the fan that lies in the taut wedge of q -> r, and every outer cutline
-of the fan that meets it, whatever q. Checked here against the wedge rebuilt from its
+of the fan that meets it, whatever q; and a corner whose wedge holds any of them must be
+queued (the list's tips must say so). Checked here against the wedge rebuilt from its
 definition with exact rational arithmetic, for every other corner of random maps as q (a
 parent need not see r for the wedge to be defined, so this covers more than any search).
 """
@@ -69,6 +70,22 @@ def meets(hs, p0, p1) -> bool:
     return lo <= hi
 
 
+def tips_reach(tip, q, r, side) -> bool:
+    """Whether a wedge from q -> r may hold something by the list's tips (as the search
+    decides whether to queue r): the reflex tip not behind the ray q -> r (exactly), or the
+    cutline tip not behind it by more than 1e-9 rad (or unbounded)."""
+    fq, fr = (Fraction(q[0]), Fraction(q[1])), (Fraction(r[0]), Fraction(r[1]))
+    if tip[0] == tip[0] and side * sign(cross(fq, fr, (Fraction(tip[0]), Fraction(tip[1])))) >= 0:
+        return True
+    if tip[2] != tip[2]:
+        return False
+    if not np.isfinite(tip[2]):
+        return True
+    d = np.subtract(r, q)
+    p = np.subtract(tip[2:], r)
+    return side * (d[0] * p[1] - d[1] * p[0]) >= -1e-9 * np.hypot(*d) * np.hypot(*p)
+
+
 def check_lists(topo) -> int:
     """Assert every exact wedge's content is in its list; returns the wedges checked."""
     graph = CellGraph.build(topo)
@@ -76,7 +93,7 @@ def check_lists(topo) -> int:
     xy = np.ascontiguousarray(np.vstack([graph.xy[:n], np.zeros((1, 2))]))
     prev, nxt = topo.ring_neighbours()
     block = bridge_blocks(graph.edge_ptr, graph.edge_cut, graph.edge_other)[0]
-    tr_ptr, tr, te_ptr, te, wide = taut_fans(
+    tr_ptr, tr, te_ptr, te, wide, nears, tips = taut_fans(
         xy, prev, nxt, graph.fan_ptr, graph.fan_cells, graph.reflex_ptr, graph.reflex_ids,
         graph.edge_ptr, graph.edge_cut, graph.edge_other, graph.lines, block,
     )  # fmt: skip
@@ -97,11 +114,14 @@ def check_lists(topo) -> int:
             j = 2 * r + (side < 0)
             have_r = {tuple(e) for e in tr[tr_ptr[j] : tr_ptr[j + 1]].tolist()}
             have_e = {tuple(e) for e in te[te_ptr[j] : te_ptr[j + 1]].tolist()}
+            assert pts[nears[j]] == near
             hs = half_planes(pts[q], pts[r], near, side)
+            held = False
             for cell in fan:
                 for v in graph.reflex_ids[graph.reflex_ptr[cell] : graph.reflex_ptr[cell + 1]]:
                     if v != r and all(h(pts[v]) >= 0 for h in hs):
                         assert (block[cell], v) in have_r, (r, q, int(v))
+                        held = True
                 for k in range(graph.edge_ptr[cell], graph.edge_ptr[cell + 1]):
                     other, c = int(graph.edge_other[k]), int(graph.edge_cut[k])
                     if other in fan:
@@ -109,6 +129,9 @@ def check_lists(topo) -> int:
                     a, b = topo.cutlines[c]
                     if meets(hs, pts[a], pts[b]):
                         assert (block[cell], c, other) in have_e, (r, q, c)
+                        held = True
+            if held:  # then the corner is queued: its tips say so
+                assert tips_reach(tips[j], topo.corners[q], topo.corners[r], side), (r, q)
             checked += 1
     return checked
 

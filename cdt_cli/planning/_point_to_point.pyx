@@ -75,6 +75,10 @@ cdef class Search(CellLocator):
     cdef const long long[::1] tr_ptr, te_ptr
     cdef const int[:, ::1] tr, te
     cdef const unsigned char[::1] wide  # no lists: settling loops over the fan's cells
+    cdef const int[::1] near  # per list: the nearer ring neighbour (the wedge's far edge)
+    # per list, the entries nearest the wedge's far edge (``taut_fans``): (x, y) of the
+    # reflex corner, (x, y) of the cutline end; NaN for none, an infinite x for every wedge
+    cdef const double[:, ::1] tips
     cdef double margin, min_width
     cdef Py_ssize_t n
     # roots
@@ -170,7 +174,7 @@ cdef class Search(CellLocator):
         # cells must form one tree (adjacent cells share a component, so equal counts suffice)
         if np.count_nonzero(np.asarray(self.block_parent) < 0) != len(np.unique(self.component)):
             raise RuntimeError("the cell graph of a free-space component is not connected")
-        self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide = taut_fans(
+        self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide, self.near, self.tips = taut_fans(
             self.xy, self.ring_prev, self.ring_next, self.fan_ptr, self.fan_cells,
             self.reflex_ptr, self.reflex_ids, self.edge_ptr, self.edge_cut, self.edge_other,
             self.lines, self.block,
@@ -432,19 +436,32 @@ cdef class Search(CellLocator):
 
     cdef inline bint reaches(self, long long q, long long r, int side) noexcept nogil:
         """Whether settling corner r, reached from q bending to ``side``, can relax a corner
-        or open a window: False when this side's lists (``taut_fans``) are empty and the
-        wedge is no half-plane (which settling reads beyond the lists)."""
+        or open a window: its wedge holds one of the side's list entries (``taut_fans``),
+        found from the entries nearest the wedge's far edge alone, or it is a half-plane
+        (which settling reads beyond the lists)."""
         cdef Py_ssize_t j = 2 * r + (side < 0)
-        cdef long long a, b, near
-        if self.wide[r] or self.tr_ptr[j] < self.tr_ptr[j + 1] or self.te_ptr[j] < self.te_ptr[j + 1]:
+        cdef long long n = self.near[j]
+        cdef double qx, qy, rx, ry, dx, dy, px, py
+        if self.wide[r]:
             return True
-        a, b = self.ring_prev[r], self.ring_next[r]
-        near = a
-        if side * orient(self.xy[r, 0], self.xy[r, 1], self.xy[a, 0], self.xy[a, 1],
-                         self.xy[b, 0], self.xy[b, 1]) < 0:
-            near = b
-        return orient(self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1],
-                      self.xy[near, 0], self.xy[near, 1]) == 0
+        qx, qy, rx, ry = self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1]
+        if orient(qx, qy, rx, ry, self.xy[n, 0], self.xy[n, 1]) == 0:
+            return True
+        # the wedge runs from the ray q -> r round to the far edge: an entry is in it when it
+        # is not behind that ray, and the one nearest the far edge is the last to leave it
+        if self.tips[j, 0] == self.tips[j, 0] and (
+            side * orient(qx, qy, rx, ry, self.tips[j, 0], self.tips[j, 1]) >= 0
+        ):
+            return True
+        if self.tips[j, 2] == self.tips[j, 2]:
+            if not isfinite(self.tips[j, 2]):
+                return True
+            dx, dy = rx - qx, ry - qy
+            px, py = self.tips[j, 2] - rx, self.tips[j, 3] - ry
+            return side * (dx * py - dy * px) >= -FAN_ANGLE * sqrt(
+                (dx * dx + dy * dy) * (px * px + py * py)
+            )
+        return False
 
     cdef inline int taut_side(self, long long q, long long r) noexcept nogil:
         """The side of line q -> r a path from q bends to around corner r's obstacle: the one
@@ -466,14 +483,11 @@ cdef class Search(CellLocator):
         beyond which lies the obstacle, then ground that a path cutting the corner reaches
         shorter. With the nearer edge on the line itself, the half-plane stays. Computed when
         r settles, not at each improvement of its g."""
-        cdef long long a = self.ring_prev[r], b = self.ring_next[r], near
+        cdef long long near = self.near[2 * r + (side < 0)]
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         w.side = side
         w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
         w.e0x, w.e0y = rx - qx, ry - qy
-        near = a
-        if w.side * orient(rx, ry, self.xy[a, 0], self.xy[a, 1], self.xy[b, 0], self.xy[b, 1]) < 0:
-            near = b
         w.nx, w.ny = self.xy[near, 0], self.xy[near, 1]
         w.half = orient(qx, qy, rx, ry, w.nx, w.ny) == 0
         if w.half:
@@ -898,7 +912,11 @@ def taut_fans(
     the order settling meets them, so that settling with a list does what its loops over the
     fan's cells did, and a corner whose list is empty need not be queued at all. A corner
     with no two distinct ring neighbours, or a list longer than ``cap``, gets none (``wide``).
-    Returns (tr_ptr, tr, te_ptr, te, wide)."""
+    ``near`` holds each list's nearer neighbour, and ``tips`` the reflex corner nearest the
+    far edge (the wedges that hold any of the list's corners hold that one) and the nearest
+    end of its cutlines (a wedge that misses it by FAN_ANGLE misses them all; an infinite x
+    when a cutline may reach the far edge itself): a corner whose wedge holds neither is not
+    queued. Returns (tr_ptr, tr, te_ptr, te, wide, near, tips)."""
     cdef Py_ssize_t n = fan_ptr.shape[0] - 1, r, f, k, si, j, kr, ke, r0, e0, nr = 0, ne = 0
     cdef long long cell, v, c, a, b, near, far
     cdef int side
@@ -914,6 +932,12 @@ def taut_fans(
         mr += 2 * min(cr, cap)
         me += 2 * min(ce, cap)
     wide_a = np.zeros(n, dtype=np.uint8)
+    near_a = np.full(2 * n, -1, dtype=np.int32)
+    tips_a = np.full((2 * n, 4), np.nan)
+    cdef int[::1] nears = near_a
+    cdef double[:, ::1] tips = tips_a
+    cdef long long rtip
+    cdef double etx, ety, ax_, ay_, bx_, by_
     tr_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
     te_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
     tr_a = np.empty((mr + 1, 2), dtype=np.int32)
@@ -926,6 +950,11 @@ def taut_fans(
         fits = a >= 0 and b >= 0
         if fits:
             rx, ry = xy[r, 0], xy[r, 1]
+            for si in range(2):  # as the wedge picks it, for every corner on a ring
+                nears[2 * r + si] = <int>(
+                    b if (1 - 2 * si) * orient(rx, ry, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1]) < 0
+                    else a
+                )
             fits = orient(rx, ry, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1]) != 0
         kr, ke = nr, ne
         for si in range(2):
@@ -938,6 +967,8 @@ def taut_fans(
                 near, far = b, a
             ux, uy = rx - xy[far, 0], ry - xy[far, 1]  # the ray far -> r, beyond r
             vx, vy = xy[near, 0] - rx, xy[near, 1] - ry  # the nearer edge r -> near
+            rtip = -1
+            etx = ety = NAN
             for f in range(fan_ptr[r], fan_ptr[r + 1]):
                 cell = fan_cells[f]
                 for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
@@ -951,6 +982,8 @@ def taut_fans(
                         tr[nr, 0] = <int>block[cell]
                         tr[nr, 1] = <int>v
                         nr += 1
+                        if rtip < 0 or side * orient(rx, ry, xy[rtip, 0], xy[rtip, 1], xy[v, 0], xy[v, 1]) > 0:
+                            rtip = v
                 if not fits:
                     break
             for f in range(fan_ptr[r], fan_ptr[r + 1]):
@@ -972,15 +1005,21 @@ def taut_fans(
                     te[ne, 1] = <int>c
                     te[ne, 2] = <int>edge_other[k]
                     ne += 1
+                    if etx != etx or isfinite(etx):
+                        etx, ety = nearer_end(ends, rx, ry, vx, vy, side, etx, ety)
             tr_ptr[2 * r + si + 1] = nr
             te_ptr[2 * r + si + 1] = ne
+            if rtip >= 0:
+                tips[2 * r + si, 0], tips[2 * r + si, 1] = xy[rtip, 0], xy[rtip, 1]
+            tips[2 * r + si, 2], tips[2 * r + si, 3] = etx, ety
         if not fits:
             wide[r] = 1
             nr, ne = kr, ke
+            tips[2 * r, 0] = tips[2 * r, 2] = tips[2 * r + 1, 0] = tips[2 * r + 1, 2] = NAN
             for j in range(2 * r + 1, 2 * r + 3):
                 tr_ptr[j] = nr
                 te_ptr[j] = ne
-    return tr_ptr_a, tr_a[:nr].copy(), te_ptr_a, te_a[:ne].copy(), wide_a
+    return tr_ptr_a, tr_a[:nr].copy(), te_ptr_a, te_a[:ne].copy(), wide_a, near_a, tips_a
 
 
 cdef bint outside(const double* ends, double rx, double ry, double ux, double uy, int side) noexcept nogil:
@@ -994,3 +1033,21 @@ cdef bint outside(const double* ends, double rx, double ry, double ux, double uy
         if side * (ux * py - uy * px) >= -FAN_ANGLE * lu * sqrt(px * px + py * py):
             return False
     return True
+
+
+cdef (double, double) nearer_end(
+    const double* ends, double rx, double ry, double vx, double vy, int side, double tx,
+    double ty,
+) noexcept nogil:
+    """The point nearest the far edge r -> r + v of a side's widest wedge among (tx, ty)
+    (NaN: none yet) and the ends of the segment; an infinite x when an end is not clearly
+    before that edge (by FAN_ANGLE), as the segment may then reach it."""
+    cdef Py_ssize_t i
+    cdef double px, py
+    for i in range(2):
+        px, py = ends[2 * i] - rx, ends[2 * i + 1] - ry
+        if not side * (vx * py - vy * px) < -FAN_ANGLE * sqrt((vx * vx + vy * vy) * (px * px + py * py)):
+            return INFINITY, INFINITY
+        if tx != tx or side * ((tx - rx) * py - (ty - ry) * px) > 0:
+            tx, ty = ends[2 * i], ends[2 * i + 1]
+    return tx, ty
