@@ -17,6 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from strategies import occupancy_grids, polygon_maps
 
 from cdt_cli.geometry.polygons import free_space_from_mask
+from cdt_cli.geometry.tolerances import FAN_ANGLE
 from cdt_cli.mesh.dissection import dissect
 from cdt_cli.planning._point_to_point import bridge_blocks, taut_fans
 from cdt_cli.planning.setinit import CellGraph
@@ -73,7 +74,7 @@ def meets(hs, p0, p1) -> bool:
 def tips_reach(tip, q, r, side) -> bool:
     """Whether a wedge from q -> r may hold something by the list's tips (as the search
     decides whether to queue r): the reflex tip not behind the ray q -> r (exactly), or the
-    cutline tip not behind it by more than 1e-9 rad (or unbounded)."""
+    cutline tip not behind it by more than FAN_ANGLE (or unbounded)."""
     fq, fr = (Fraction(q[0]), Fraction(q[1])), (Fraction(r[0]), Fraction(r[1]))
     if tip[0] == tip[0] and side * sign(cross(fq, fr, (Fraction(tip[0]), Fraction(tip[1])))) >= 0:
         return True
@@ -83,7 +84,7 @@ def tips_reach(tip, q, r, side) -> bool:
         return True
     d = np.subtract(r, q)
     p = np.subtract(tip[2:], r)
-    return side * (d[0] * p[1] - d[1] * p[0]) >= -1e-9 * np.hypot(*d) * np.hypot(*p)
+    return side * (d[0] * p[1] - d[1] * p[0]) >= -FAN_ANGLE * np.hypot(*d) * np.hypot(*p)
 
 
 def check_lists(topo) -> int:

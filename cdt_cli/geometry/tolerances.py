@@ -20,6 +20,11 @@ WINDOW_MARGIN = 1e-9
 #: zero-width window sees nothing that the corner at its tip does not see as a root itself.
 MIN_CONE_WIDTH = 1e-14
 
+#: The point-to-point search's per-corner lists (planning/_point_to_point.pyx, ``taut_fans``)
+#: leave out a cutline only when it misses the side's widest taut wedge by more than this angle
+#: (radians), and queue a corner unless its wedge misses the list's cutlines by as much.
+FAN_ANGLE = 1e-9
+
 # -- Envelopes of distance pieces (planning/_envelope.pyx) ------------------------------------
 #: A new root replaces the envelope only where it is shorter by this relative margin: a tied
 #: point is reached at least as well by the piece already there.

@@ -24,6 +24,8 @@ All arrays live in the ``Search`` workspace: each query resets only what the las
 
 import numpy as np
 
+from cdt_cli.geometry import tolerances as _tol
+
 from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
@@ -890,8 +892,9 @@ def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
 
 # An outer cutline of a corner's fan is left out of a side's list only when both its ends lie
 # outside the side's widest wedge by more than this angle (radians): the list is a filter that
-# keeps every cutline the settling's own clip (rounded) could open a window on.
-cdef double FAN_ANGLE = 1e-9
+# keeps every cutline the settling's own clip (rounded) could open a window on, and a corner
+# is queued unless its wedge misses every cutline of the list by as much.
+cdef double FAN_ANGLE = _tol.FAN_ANGLE
 
 
 def taut_fans(
