@@ -332,10 +332,16 @@ def test_oracle_paths_respect_the_raster(occupied, data):
 
 
 def _grid_point(h: int, w: int) -> st.SearchStrategy:
-    """Points of the image with many lattice and grid-line coordinates (the hard cases)."""
+    """Points of the image with many lattice and grid-line coordinates (the hard cases).
+
+    The others are multiples of 2^-20: shapely (GEOS) rounds the points where segments meet to
+    doubles, so a segment that a coordinate like 1e-250 tilts a sliver of that size into a
+    pixel would touch it for shapely and cross it for the exact raster walk. On this grid (at
+    most 2^24 steps across the image) the determinants of every crossing are exact in doubles,
+    so the two methods must agree."""
     coord = st.one_of(
         st.integers(0, 4 * 16).map(lambda k: k / 4),
-        st.floats(0, 16, allow_nan=False),
+        st.floats(0, 16, allow_nan=False).map(lambda v: round(v * 2**20) / 2**20),
     )
     return st.tuples(coord.map(lambda x: min(x, w)), coord.map(lambda y: min(y, h)))
 
