@@ -28,8 +28,8 @@ from cdt_cli.planning.result import GoalResult
 
 # A start with at most this many goals is answered by point-to-point searches, one with more by
 # one SetInit: the SetInit + GetGoal time of one start over one Map.path, measured on MovingAI
-# maps of four suites (bench/bench_point_to_point.py, docs/point_to_point.md), is 17-29.
-P2P_MAX_GOALS = 16
+# maps of four suites (bench/bench_point_to_point.py, docs/point_to_point.md), is 25-55.
+P2P_MAX_GOALS = 24
 METHODS = ("auto", "setinit", "p2p")
 
 # Groups per task sent to a worker: enough to keep every worker busy to the end, few enough
