@@ -965,9 +965,8 @@ def taut_fans(
                 break
             side = 1 - 2 * si
             r0, e0 = nr, ne
-            near, far = a, b
-            if side * orient(rx, ry, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1]) < 0:
-                near, far = b, a
+            near = nears[2 * r + si]
+            far = b if near == a else a
             ux, uy = rx - xy[far, 0], ry - xy[far, 1]  # the ray far -> r, beyond r
             vx, vy = xy[near, 0] - rx, xy[near, 1] - ry  # the nearer edge r -> near
             rtip = -1
