@@ -90,7 +90,7 @@ cdef class Search(CellLocator):
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
     cdef unsigned char[::1] queued  # an event of the corner's current g is in the queue
     # per corner: the side its path from its parent bends to at its last strict improvement
-    # (``taut_side``; 0: none, the corner continues nowhere)
+    # (``taut_side``; 0: none, the corner continues nowhere; +-2: its wedge is a half-plane)
     cdef signed char[::1] bend
     cdef long long[::1] touched
     cdef Py_ssize_t n_touched
@@ -436,19 +436,17 @@ cdef class Search(CellLocator):
             )
         return 0
 
-    cdef inline bint reaches(self, long long q, long long r, int side) noexcept nogil:
-        """Whether settling corner r, reached from q bending to ``side``, can relax a corner
-        or open a window: its wedge holds one of the side's list entries (``taut_fans``),
-        found from the entries nearest the wedge's far edge alone, or it is a half-plane
-        (which settling reads beyond the lists)."""
+    cdef inline bint reaches(self, long long q, long long r, int bend) noexcept nogil:
+        """Whether settling corner r, reached from q with ``bend`` (``taut_side``), can relax
+        a corner or open a window: its wedge holds one of the side's list entries
+        (``taut_fans``), found from the entries nearest the wedge's far edge alone, or it is a
+        half-plane (which settling reads beyond the lists)."""
+        cdef int side = 1 if bend > 0 else -1
         cdef Py_ssize_t j = 2 * r + (side < 0)
-        cdef long long n = self.near[j]
-        cdef double qx, qy, rx, ry, dx, dy, px, py
-        if self.wide[r]:
+        cdef double qx, qy, rx, ry
+        if self.wide[r] or bend == 2 or bend == -2:
             return True
         qx, qy, rx, ry = self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1]
-        if orient(qx, qy, rx, ry, self.xy[n, 0], self.xy[n, 1]) == 0:
-            return True
         # the wedge runs from the ray q -> r round to the far edge: an entry is in it when it
         # is not behind that ray, and the one nearest the far edge is the last to leave it
         if self.tips[j, 0] == self.tips[j, 0] and (
@@ -456,42 +454,44 @@ cdef class Search(CellLocator):
         ):
             return True
         if self.tips[j, 2] == self.tips[j, 2]:
-            if not isfinite(self.tips[j, 2]):
-                return True
-            dx, dy = rx - qx, ry - qy
-            px, py = self.tips[j, 2] - rx, self.tips[j, 3] - ry
-            return side * (dx * py - dy * px) >= -FAN_ANGLE * sqrt(
-                (dx * dx + dy * dy) * (px * px + py * py)
+            return not isfinite(self.tips[j, 2]) or not_behind(
+                rx - qx, ry - qy, self.tips[j, 2] - rx, self.tips[j, 3] - ry, side
             )
         return False
 
     cdef inline int taut_side(self, long long q, long long r) noexcept nogil:
         """The side of line q -> r a path from q bends to around corner r's obstacle: the one
         both of r's ring neighbours lie on (a path bending the other way, or at a corner the
-        line enters the obstacle at, is shortened by cutting the corner); 0 for none."""
+        line enters the obstacle at, is shortened by cutting the corner); 0 for none. Twice
+        the side when the nearer neighbour lies on the line (the wedge is a half-plane)."""
         cdef long long a = self.ring_prev[r], b = self.ring_next[r]
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
         cdef int sb = orient(qx, qy, rx, ry, self.xy[b, 0], self.xy[b, 1])
+        cdef int side
         if sa >= 0 and sb >= 0 and sa + sb > 0:
-            return 1
-        if sa <= 0 and sb <= 0 and sa + sb < 0:
-            return -1
-        return 0
+            side = 1
+        elif sa <= 0 and sb <= 0 and sa + sb < 0:
+            side = -1
+        else:
+            return 0
+        if (sa if self.near[2 * r + (side < 0)] == a else sb) == 0:
+            return 2 * side
+        return side
 
-    cdef void taut_wedge(self, long long q, long long r, int side, Wedge* w) noexcept nogil:
+    cdef void taut_wedge(self, long long q, long long r, int bend, Wedge* w) noexcept nogil:
         """The directions in which a path q -> r continues taut around corner r's obstacle,
-        bending to ``side`` (``taut_side``): no further than the nearer ring neighbour's edge,
+        with ``bend`` (``taut_side``): no further than the nearer ring neighbour's edge,
         beyond which lies the obstacle, then ground that a path cutting the corner reaches
         shorter. With the nearer edge on the line itself, the half-plane stays. Computed when
         r settles, not at each improvement of its g."""
-        cdef long long near = self.near[2 * r + (side < 0)]
+        w.side = 1 if bend > 0 else -1
+        cdef long long near = self.near[2 * r + (w.side < 0)]
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
-        w.side = side
         w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
         w.e0x, w.e0y = rx - qx, ry - qy
         w.nx, w.ny = self.xy[near, 0], self.xy[near, 1]
-        w.half = orient(qx, qy, rx, ry, w.nx, w.ny) == 0
+        w.half = bend == 2 or bend == -2
         if w.half:
             w.e1x, w.e1y = qx - rx, qy - ry
         else:
@@ -1024,17 +1024,19 @@ def taut_fans(
     return tr_ptr_a, tr_a[:nr].copy(), te_ptr_a, te_a[:ne].copy(), wide_a, near_a, tips_a
 
 
+cdef inline bint not_behind(double ux, double uy, double px, double py, int side) noexcept nogil:
+    """Whether the point p (relative to r) lies on the ``side`` of the line through r along u,
+    or on its other side by no more than FAN_ANGLE as seen from r."""
+    return side * (ux * py - uy * px) >= -FAN_ANGLE * sqrt((ux * ux + uy * uy) * (px * px + py * py))
+
+
 cdef bint outside(const double* ends, double rx, double ry, double ux, double uy, int side) noexcept nogil:
-    """Whether both ends of a segment lie strictly to the -side of the line through r along u,
-    by more than FAN_ANGLE as seen from r."""
-    cdef Py_ssize_t i
-    cdef double px, py
-    cdef double lu = sqrt(ux * ux + uy * uy)
-    for i in range(2):
-        px, py = ends[2 * i] - rx, ends[2 * i + 1] - ry
-        if side * (ux * py - uy * px) >= -FAN_ANGLE * lu * sqrt(px * px + py * py):
-            return False
-    return True
+    """Whether both ends of a segment lie to the -side of the line through r along u, by
+    more than FAN_ANGLE as seen from r."""
+    return not (
+        not_behind(ux, uy, ends[0] - rx, ends[1] - ry, side)
+        or not_behind(ux, uy, ends[2] - rx, ends[3] - ry, side)
+    )
 
 
 cdef (double, double) nearer_end(
@@ -1048,7 +1050,7 @@ cdef (double, double) nearer_end(
     cdef double px, py
     for i in range(2):
         px, py = ends[2 * i] - rx, ends[2 * i + 1] - ry
-        if not side * (vx * py - vy * px) < -FAN_ANGLE * sqrt((vx * vx + vy * vy) * (px * px + py * py)):
+        if not_behind(vx, vy, px, py, side):
             return INFINITY, INFINITY
         if tx != tx or side * ((tx - rx) * py - (ty - ry) * px) > 0:
             tx, ty = ends[2 * i], ends[2 * i + 1]
