@@ -4,7 +4,8 @@ SetInit (``_setinit.pyx``) settles roots in order of g and, on settling one, pus
 visibility windows through the whole map at once. Here roots *and* windows are events of one
 priority queue, keyed by a lower bound on any path to the goal through them (an A*):
 
-- a root r: g(r) + |r - x| (x the goal);
+- a root r: g(r) + h(r), h(r) at least |r - x| (x the goal) and, when the route from start
+  to goal is a chain of blocks, the bridges still to cross (``set_exits``);
 - a window of root r on an interval J of a cutline: g(r) + min over p in J of |r - p| + |p - x|,
   GetGoal's closed form (``_getgoal.pxd``), so a window toward the goal comes first and one
   leading away waits, usually for ever.
@@ -120,10 +121,16 @@ cdef class Search(CellLocator):
     cdef unsigned char[::1] goal_corner  # per corner: 1 for the goal cells' reflex corners
     # the bridge tree of the cell graph's blocks (``bridge_blocks``), and the blocks on the
     # query's path in it: the only ones a shortest path enters
-    cdef const long long[::1] block, block_parent, block_depth
+    cdef const long long[::1] block, block_parent, block_depth, block_bridge
     cdef unsigned char[::1] on_route
     cdef long long[::1] route
     cdef Py_ssize_t n_route
+    # when the route is one chain of blocks (the start's cells in one block, the goal's in
+    # one): per block on it, the bridge it is left by toward the goal (-1: none, the goal's
+    # block) and a lower bound on the path from that bridge to the goal (``set_exits``)
+    cdef long long[::1] exit_cut, chain, chain_back
+    cdef double[::1] exit_L
+    cdef const double[::1] gap_up  # per block: from its bridge to its parent's (``bridge_gaps``)
     # the answer: its candidate row (rx, ry, g, ax, ay, bx, by, ...), root, entry point
     cdef double[::1] row
     cdef double[:, ::1] work  # its waypoints while they are traced (the root chain and two)
@@ -169,7 +176,7 @@ cdef class Search(CellLocator):
         self.cut_mark = np.zeros(max(n_cut, 1), dtype=np.uint8)
         self.goal_cell = np.zeros(topo.n_cells, dtype=np.uint8)
         self.goal_corner = np.zeros(self.n, dtype=np.uint8)
-        self.block, self.block_parent, self.block_depth = bridge_blocks(
+        self.block, self.block_parent, self.block_depth, self.block_bridge = bridge_blocks(
             graph.edge_ptr, graph.edge_cut, graph.edge_other
         )
         # a query walks the tree between any two cells of one component: each component's
@@ -184,6 +191,11 @@ cdef class Search(CellLocator):
         self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
         self.route = np.empty(len(self.block_parent), dtype=np.int64)
         self.n_route = 0
+        self.gap_up = bridge_gaps(self.lines, self.block_parent, self.block_bridge)
+        self.exit_cut = np.full(len(self.block_parent), -1, dtype=np.int64)
+        self.exit_L = np.zeros(len(self.block_parent))
+        self.chain = np.empty(len(self.block_parent), dtype=np.int64)
+        self.chain_back = np.empty(len(self.block_parent), dtype=np.int64)
         self.row = np.zeros(11)
         self.work = np.empty((self.n + 3, 2))
         self.root = -1
@@ -272,8 +284,9 @@ cdef class Search(CellLocator):
         # on each side of it) changes nothing
         return nd[0] < self.g[v] or (nd[0] == self.g[v] and self.parent[v] != r)
 
-    cdef int relax(self, long long v, long long r, double d, double nd) except -1 nogil:
-        """Offer corner v (not settled) the distance nd = ``via(v, r, d)`` through root r."""
+    cdef int relax(self, long long v, long long r, double d, double nd, long long b) except -1 nogil:
+        """Offer corner v (not settled) the distance nd = ``via(v, r, d)`` through root r, from
+        a cell of block b."""
         cdef int q
         self.relaxed += 1
         if nd == self.g[v]:
@@ -285,7 +298,7 @@ cdef class Search(CellLocator):
             if before(d, r, self.g[q], q):
                 self.parent[v] = <int>r
             if self.tied[v] and not self.queued[v]:
-                self.queue_root(v)
+                self.queue_root(v, b)
             return 0
         if nd < self.g[v]:
             self.tied[v] = 0
@@ -302,7 +315,7 @@ cdef class Search(CellLocator):
             self.queued[v] = 0
             self.bend[v] = self.taut_side(r, v)
             if self.bend[v] and self.reaches(r, v, self.bend[v]):
-                self.queue_root(v)
+                self.queue_root(v, b)
         return 0
 
     cdef inline bint one_way(self, long long q, long long r, long long v) noexcept nogil:
@@ -318,10 +331,8 @@ cdef class Search(CellLocator):
             return (qy > vy) == (ry > vy)
         return False
 
-    cdef inline int queue_root(self, long long v) except -1 nogil:
-        cdef double k = self.g[v] + sqrt(
-            (self.xy[v, 0] - self.gx) ** 2 + (self.xy[v, 1] - self.gy) ** 2
-        )
+    cdef inline int queue_root(self, long long v, long long b) except -1 nogil:
+        cdef double k = self.g[v] + self.h_point(self.xy[v, 0], self.xy[v, 1], b)
         self.queued[v] = 1
         if k < self.best:
             self.push(k, -1 - v)
@@ -387,7 +398,7 @@ cdef class Search(CellLocator):
             v = self.tr[k, 1]
             if (self.on_route[self.tr[k, 0]] and self.may_improve(v, r, d, &nd)
                     and self.in_wedge(w, v)):
-                self.relax(v, r, d, nd)
+                self.relax(v, r, d, nd, self.tr[k, 0])
         for k in range(self.te_ptr[j], self.te_ptr[j + 1]):
             if self.on_route[self.te[k, 0]]:
                 self.wedge_window(w, self.te[k, 1], self.te[k, 2], r)
@@ -409,7 +420,7 @@ cdef class Search(CellLocator):
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
                 if v != r and self.may_improve(v, r, d, &nd) and (q < 0 or self.in_wedge(w, v)):
-                    self.relax(v, r, d, nd)
+                    self.relax(v, r, d, nd, self.block[cell])
         for f in range(f0, f1):
             cell = fan[f]
             if not self.on_route[self.block[cell]]:
@@ -538,7 +549,7 @@ cdef class Search(CellLocator):
             for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
                 v = self.reflex_ids[k]
                 if self.may_improve(v, r, d, &nd) and in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
-                    self.relax(v, r, d, nd)
+                    self.relax(v, r, d, nd, self.block[cell])
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 c2 = self.edge_cut[k]
                 if c2 == c:
@@ -642,6 +653,7 @@ cdef class Search(CellLocator):
                 if self.component[self.s_cells[i]] == self.component[self.g_cells[k]]:
                     self.mark_route(self.block[self.s_cells[i]], self.block[self.g_cells[k]])
         self.gx, self.gy = gx, gy
+        self.set_exits()
         self.best = INFINITY
         for i in range(self.n_g):
             self.goal_cell[self.g_cells[i]] = 1
@@ -656,7 +668,7 @@ cdef class Search(CellLocator):
         self.g[self.n] = 0.0
         self.touched[0] = self.n
         self.n_touched = 1
-        self.push(hypot(sx - gx, sy - gy), -1 - self.n)
+        self.push(self.h_point(sx, sy, self.block[self.s_cells[0]]), -1 - self.n)
         while self.holding or self.heap.size > 0:
             self.pop(&key, &ev)
             if key >= self.best:
@@ -683,8 +695,72 @@ cdef class Search(CellLocator):
     cdef inline void route_add(self, long long b) noexcept nogil:
         if not self.on_route[b]:
             self.on_route[b] = 1
+            self.exit_cut[b] = -1
             self.route[self.n_route] = b
             self.n_route += 1
+
+    cdef void set_exits(self) noexcept nogil:
+        """The route's exits and their bounds, when the route is one chain of blocks.
+
+        A shortest path leaves each block of the chain by its bridge toward the goal, once,
+        so from a point p of block k it is at least h(p) = max(|p - x|, dist(p, E_k) + L_k),
+        where E_k is that bridge and L_k = max(dist(E_k, x), dist(E_k, E_k+1) + L_k+1) bounds
+        the rest from any point of E_k. h is 1-Lipschitz inside a block and does not fall
+        where a path crosses a bridge forward (on E_k, h in block k is max(|p - x|, L_k),
+        which L_k's definition keeps below h in block k + 1), so keys built on it stay
+        consistent along every path a shortest path can take; a path crossing a bridge
+        backward (toward the start) is never shortest. Otherwise every block keeps -1
+        (route_add) and the keys the Euclidean bound alone."""
+        cdef long long a = self.block[self.s_cells[0]], b = self.block[self.g_cells[0]], u, w, e, x
+        cdef Py_ssize_t i, na = 0, nb = 0
+        cdef double L, gap
+        for i in range(self.n_s):
+            if self.block[self.s_cells[i]] != a:
+                return
+        for i in range(self.n_g):
+            if self.block[self.g_cells[i]] != b:
+                return
+        while a != b:
+            if self.block_depth[a] >= self.block_depth[b]:
+                self.chain[na] = a
+                na += 1
+                a = self.block_parent[a]
+            else:
+                self.chain_back[nb] = b
+                nb += 1
+                b = self.block_parent[b]
+        self.chain[na] = a
+        na += 1
+        for i in range(nb - 1, -1, -1):
+            self.chain[na] = self.chain_back[i]
+            na += 1
+        for i in range(na - 2, -1, -1):
+            u, w = self.chain[i], self.chain[i + 1]
+            e = self.block_bridge[u] if self.block_parent[u] == w else self.block_bridge[w]
+            L = seg_dist(self.gx, self.gy, &self.lines[e, 0])
+            if i < na - 2:
+                # the gap between w's two bridges on the chain: w's own and a child's, known
+                # from the map, or two children's where the chain turns down (once)
+                x = self.chain[i + 2]
+                if self.block_parent[w] == u:
+                    gap = self.gap_up[x]
+                elif self.block_parent[w] == x:
+                    gap = self.gap_up[u]
+                else:
+                    gap = seg_seg(&self.lines[e, 0], &self.lines[self.exit_cut[w], 0])
+                L = nb_max(L, gap + self.exit_L[w])
+            self.exit_cut[u] = e
+            self.exit_L[u] = L
+
+    cdef inline double h_point(self, double px, double py, long long b) noexcept nogil:
+        """The lower bound h (``set_exits``) on the path from (px, py), in block b, to the
+        goal."""
+        cdef double dx = px - self.gx, dy = py - self.gy
+        cdef double h = sqrt(dx * dx + dy * dy)
+        cdef long long e = self.exit_cut[b]
+        if e >= 0:
+            h = nb_max(h, seg_dist(px, py, &self.lines[e, 0]) + self.exit_L[b])
+        return h
 
     cdef void _sort(self, long long* a, Py_ssize_t n) noexcept nogil:
         cdef Py_ssize_t i, j
@@ -803,6 +879,19 @@ cdef inline double spacing(double x) noexcept nogil:
     return nextafter(x, INFINITY) - x
 
 
+def bridge_gaps(const double[:, ::1] lines, const long long[::1] parent,
+                const long long[::1] bridge):
+    """Per block of the bridge tree, the distance from its bridge to its parent's (0 where
+    either has none): consecutive bridges of a route, looked up by ``Search.set_exits``."""
+    cdef Py_ssize_t b, n = parent.shape[0]
+    gap_a = np.zeros(n)
+    cdef double[::1] gap = gap_a
+    for b in range(n):
+        if parent[b] >= 0 and bridge[parent[b]] >= 0:
+            gap[b] = seg_seg(&lines[bridge[b], 0], &lines[bridge[parent[b]], 0])
+    return gap_a
+
+
 def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
                   const long long[::1] edge_other):
     """The cell graph's 2-edge-connected blocks and the tree its bridges make of them.
@@ -810,7 +899,8 @@ def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
     A bridge is a cutline whose removal disconnects the free space: a shortest path never
     crosses one twice (the stretch between two crossings is longer than the cutline between
     them), so it enters a block only on the tree path between the start's and the goal's
-    blocks. Returns (block of each cell, parent block in its tree, -1 at a root, depth).
+    blocks. Returns (block of each cell, parent block in its tree, -1 at a root, depth, the
+    bridge to the parent, -1 at a root).
     Tarjan's low-link, iterative."""
     cdef Py_ssize_t n = edge_ptr.shape[0] - 1, timer = 0, top, k, i, head, tail
     cdef long long u, v, c, p
@@ -881,13 +971,15 @@ def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
         nb += 1
     parent_a = np.full(nb, -1, dtype=np.int64)
     depth_a = np.zeros(nb, dtype=np.int64)
-    cdef long long[::1] parent = parent_a, depth = depth_a
+    link_a = np.full(nb, -1, dtype=np.int64)
+    cdef long long[::1] parent = parent_a, depth = depth_a, link = link_a
     for i in range(n):
         u = order[i]
         if via[u] >= 0 and bridge[via[u]]:
             parent[block[u]] = block[up[u]]
             depth[block[u]] = depth[block[up[u]]] + 1
-    return block_a, parent_a, depth_a
+            link[block[u]] = via[u]
+    return block_a, parent_a, depth_a, link_a
 
 
 # An outer cutline of a corner's fan is left out of a side's list only when both its ends lie
@@ -1055,3 +1147,23 @@ cdef (double, double) nearer_end(
         if tx != tx or side * ((tx - rx) * py - (ty - ry) * px) > 0:
             tx, ty = ends[2 * i], ends[2 * i + 1]
     return tx, ty
+
+
+cdef inline double seg_dist(double px, double py, const double* e) noexcept nogil:
+    """The distance from (px, py) to cutline e (a row of ``lines``: ax, ay, dx, dy, d.d)."""
+    cdef double wx = px - e[0], wy = py - e[1]
+    cdef double t = (wx * e[2] + wy * e[3]) / e[4]
+    t = nb_min(1.0, nb_max(0.0, t))
+    wx -= t * e[2]
+    wy -= t * e[3]
+    return sqrt(wx * wx + wy * wy)
+
+
+cdef inline double seg_seg(const double* e, const double* f) noexcept nogil:
+    """The distance between two cutlines (which never cross: one of them is nearest at an
+    end)."""
+    return nb_min(
+        nb_min(seg_dist(e[0], e[1], f), seg_dist(e[5], e[6], f)),
+        nb_min(seg_dist(f[0], f[1], e), seg_dist(f[5], f[6], e)),
+    )
+
