@@ -30,7 +30,9 @@ from cdt_cli.api import Map, build_map
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.polygons import free_space_from_mask
 from cdt_cli.mesh.dissection import dissect
+from cdt_cli.planning._point_to_point import bridge_blocks
 from cdt_cli.planning.point_to_point import FOUND, UNREACHABLE
+from cdt_cli.planning.setinit import CellGraph
 
 SCENARIO_MAPS = ["dao/den403d", "dao/lak519d", "da2/ht_store", "da2/lt_gallowsprison_n"]
 
@@ -75,6 +77,36 @@ def test_every_scenario_line_has_polyanyas_length(name):
         r = m.path(s, g)
         if r.reachable:
             assert not path_crosses_blocked(occupied, r.path)
+
+
+def bridge_points(topo) -> list[tuple[float, float]]:
+    """The ends and midpoints of the cell graph's bridges: starts and goals whose cells lie in
+    two blocks (the route is then no chain), and corners a route's roots share with the
+    bridge they leave a block by."""
+    graph = CellGraph.build(topo)
+    block = bridge_blocks(graph.edge_ptr, graph.edge_cut, graph.edge_other)[0]
+    cells = np.asarray(topo.cutline_cells).reshape(-1, 2)
+    ends = topo.corners[np.asarray(topo.cutlines)]
+    pts = []
+    for c in np.flatnonzero(block[cells[:, 0]] != block[cells[:, 1]]):
+        a, b = ends[c]
+        pts += [tuple(a), tuple(b), tuple((a + b) / 2)]
+    return [(float(x), float(y)) for x, y in pts]
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_starts_and_goals_on_bridges_like_setinit(data):
+    # the root keys count the bridges still to cross when the route is one chain of blocks;
+    # on a bridge (its ends, its middle) the start or goal lies in two blocks and they do not
+    occupied, cases = load_cases(data_file("movingai-polyanya/dao/den403d.map"))
+    m = grid_map(occupied)
+    on_bridges = bridge_points(m.topology)
+    scenario = [p for s, g, _ in cases for p in (tuple(s), tuple(g))]
+    points = st.sampled_from(on_bridges) | st.sampled_from(scenario)
+    start = data.draw(points)
+    goals = data.draw(st.lists(points, min_size=20, max_size=40))
+    check_like_setinit(m, start, goals)
 
 
 def check_against_oracle(polys, bounds, start, goals) -> None:
