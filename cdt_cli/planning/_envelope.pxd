@@ -1,6 +1,8 @@
 # The exact encoding sets' lower envelopes (see envelope.pyx), declared here so that SetInit's
 # propagation (setinit.pyx) calls them directly.
 
+from libc.math cimport sqrt
+
 # Python's (and numba's) max / min of two floats: the first argument unless the second is
 # strictly greater / smaller (so ties, signed zeros and NaNs resolve exactly as they always did).
 cdef inline double nb_max(double a, double b) noexcept nogil:
@@ -11,7 +13,22 @@ cdef inline double nb_min(double a, double b) noexcept nogil:
     return b if b < a else a
 
 
-cdef double dist(const double* line, double t, double x, double y) noexcept nogil
+cdef inline double dist(const double* line, double t, double x, double y) noexcept nogil:
+    # sqrt of the squared sum, as relax computes g (hypot's care for overflow costs 4x and
+    # coordinates in the local frame are far from it)
+    cdef double dx = line[0] + t * line[2] - x, dy = line[1] + t * line[3] - y
+    return sqrt(dx * dx + dy * dy)
+
+
+cdef inline double nearest(
+    const double* line, double s0, double s1, double x, double y
+) noexcept nogil:
+    """Distance from (x, y) to the part [s0, s1] of the line (a row of cutline ``lines``:
+    ax, ay, dx, dy, d.d)."""
+    cdef double t = ((x - line[0]) * line[2] + (y - line[1]) * line[3]) / line[4]
+    return dist(line, nb_min(nb_max(t, s0), s1), x, y)
+
+
 cdef int crossings(
     const double* line, double rx, double ry, double gr, double qx, double qy, double gq,
     double lo, double hi, double* out,

@@ -37,21 +37,6 @@ cdef double DISCRIMINANT_SLACK = _tol.DISCRIMINANT_SLACK
 cdef double SLIVER = _tol.ENVELOPE_SLIVER
 
 
-cdef double dist(const double* line, double t, double x, double y) noexcept nogil:
-    # sqrt of the squared sum, as relax computes g (hypot's care for overflow costs 4x and
-    # coordinates in the local frame are far from it)
-    cdef double dx = line[0] + t * line[2] - x, dy = line[1] + t * line[3] - y
-    return sqrt(dx * dx + dy * dy)
-
-
-cdef double nearest(
-    const double* line, double s0, double s1, double x, double y
-) noexcept nogil:
-    """Distance from (x, y) to the part [s0, s1] of the line."""
-    cdef double t = ((x - line[0]) * line[2] + (y - line[1]) * line[3]) / line[4]
-    return dist(line, nb_min(nb_max(t, s0), s1), x, y)
-
-
 cdef double polish(
     const double* line, double t, double rx, double ry, double gr,
     double qx, double qy, double gq,

@@ -31,7 +31,7 @@ from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
-from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
+from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, traced
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -737,7 +737,7 @@ cdef class Search(CellLocator):
         for i in range(na - 2, -1, -1):
             u, w = self.chain[i], self.chain[i + 1]
             e = self.block_bridge[u] if self.block_parent[u] == w else self.block_bridge[w]
-            L = seg_dist(self.gx, self.gy, &self.lines[e, 0])
+            L = nearest(&self.lines[e, 0], 0.0, 1.0, self.gx, self.gy)
             if i < na - 2:
                 # the gap between w's two bridges on the chain: w's own and a child's, known
                 # from the map, or two children's where the chain turns down (once)
@@ -759,7 +759,7 @@ cdef class Search(CellLocator):
         cdef double h = sqrt(dx * dx + dy * dy)
         cdef long long e = self.exit_cut[b]
         if e >= 0:
-            h = nb_max(h, seg_dist(px, py, &self.lines[e, 0]) + self.exit_L[b])
+            h = nb_max(h, nearest(&self.lines[e, 0], 0.0, 1.0, px, py) + self.exit_L[b])
         return h
 
     cdef void _sort(self, long long* a, Py_ssize_t n) noexcept nogil:
@@ -1149,21 +1149,11 @@ cdef (double, double) nearer_end(
     return tx, ty
 
 
-cdef inline double seg_dist(double px, double py, const double* e) noexcept nogil:
-    """The distance from (px, py) to cutline e (a row of ``lines``: ax, ay, dx, dy, d.d)."""
-    cdef double wx = px - e[0], wy = py - e[1]
-    cdef double t = (wx * e[2] + wy * e[3]) / e[4]
-    t = nb_min(1.0, nb_max(0.0, t))
-    wx -= t * e[2]
-    wy -= t * e[3]
-    return sqrt(wx * wx + wy * wy)
-
-
 cdef inline double seg_seg(const double* e, const double* f) noexcept nogil:
     """The distance between two cutlines (which never cross: one of them is nearest at an
     end)."""
     return nb_min(
-        nb_min(seg_dist(e[0], e[1], f), seg_dist(e[5], e[6], f)),
-        nb_min(seg_dist(f[0], f[1], e), seg_dist(f[5], f[6], e)),
+        nb_min(nearest(f, 0.0, 1.0, e[0], e[1]), nearest(f, 0.0, 1.0, e[5], e[6])),
+        nb_min(nearest(e, 0.0, 1.0, f[0], f[1]), nearest(e, 0.0, 1.0, f[5], f[6])),
     )
 
