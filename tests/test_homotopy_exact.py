@@ -245,6 +245,32 @@ def test_movingai_alternatives_1_is_get_goal_and_every_encoding_round_trips():
             assert not path_crosses_blocked(occupied, a.path)
 
 
+def test_a_start_on_a_pinch_that_is_also_the_goal_stays_put_once():
+    """Walks from both sides of a pinch end on the start when it is the goal: the path that
+    does not move is one class (it leaves by neither side), listed once; the other classes are
+    the reference's, one per curve, shortest first."""
+    boxes = [shapely.box(0.5, 0.75, 1.5, 1.25), shapely.box(1.5, 1.25, 2.5, 2.25)]
+    free = shapely.difference(shapely.box(0, 0, 8, 8), shapely.union_all(boxes))
+    m = Map(topology=dissect([free], (0, 0, 8, 8)), frame=Frame.identity())
+    p = (1.5, 1.25)
+    alts = m.set_init(p).alternatives(p, 4)
+    curves = [tuple(map(tuple, a.path.tolist())) for a in alts]
+    assert len(set(curves)) == len(curves) == 4
+    assert [a.length for a in alts].count(0.0) == 1
+    graph = graph_of(m)
+    origins = sides(graph, m.locator.cells_at(p))
+    assert len(origins) == 2
+    ref, seen = [], set()
+    for _, walk in k_shortest_classes(graph, origins, origins, p, p, 8):
+        portals = [graph.portals[a][b] for a, b in zip(walk[:-1], walk[1:], strict=True)]
+        length, path = sleeve_path(p, p, portals)
+        curve = tuple((float(x), float(y)) for x, y in path)
+        if curve not in seen:
+            seen.add(curve)
+            ref.append(length)
+    assert [a.length for a in alts] == pytest.approx(ref[:4], rel=1e-9)
+
+
 def test_alternatives_come_shortest_first_past_two_holes_touching_at_a_point():
     """A sample of a gate that rounds back into the cell the walk leaves, with the apex at the
     gate's other end, once made the funnel go out to the gate's far end and back: that walk's

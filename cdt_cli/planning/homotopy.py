@@ -238,6 +238,9 @@ def alternatives(
     if len(found) >= k:
         return found
     skip = {tuple(first[2])} if first is not None else set()
+    # one curve is one class: walks from both sides of a pinch give the one path that does not
+    # move (a start on the pinch that is also the goal), which leaves by neither side
+    seen = {_curve(first[1])} if first is not None else set()
     if to_goal is None:
         to_goal = lambda x, y: path_length([(x, y), goal])  # noqa: E731
     # walks leave from, and end in, the canonical cell of each side of the start and of the
@@ -254,7 +257,8 @@ def alternatives(
     while heap and len(found) < k and expansions < max_expansions:
         value, _, walk, gates, state, samples, rounds, done = heapq.heappop(heap)
         if done is not None:
-            if walk not in skip:  # a finished class: nothing left can beat it
+            if walk not in skip and _curve(done) not in seen:  # a finished class: nothing
+                seen.add(_curve(done))  # left can beat it
                 found.append((value, np.array(done, dtype=np.float64), list(walk)))
             continue
         if rounds < REFINE:
@@ -279,6 +283,11 @@ def alternatives(
             entry = (bound, counter, (*walk, nb), child_gates, child, samples, 0, None)
             heapq.heappush(heap, entry)
     return found
+
+
+def _curve(path) -> tuple:
+    """A path's waypoints as a hashable key."""
+    return tuple(map(tuple, np.asarray(path, dtype=np.float64).tolist()))
 
 
 def _refine(gates, state: Funnel, samples: list[tuple[float, float]], to_goal):
