@@ -333,6 +333,28 @@ def test_forged_file_matches_the_layout(tmp_path: Path) -> None:
     assert encode_document(doc) == forge({"format": "t", "version": 1}, valid_payload())
 
 
+@pytest.mark.parametrize("nbytes", [0, 1, 255, 256, 65_535, 65_536, 200_003])
+def test_arrays_written_from_views_are_the_bytes_msgpack_packs(nbytes: int) -> None:
+    """Each array goes to the file as a view of its own memory behind a bin header written
+    here: the file is byte for byte msgpack's own packing of the same document, at each size
+    where msgpack's bin header changes form."""
+    rng = np.random.default_rng(nbytes)
+    arrays = {
+        "u": rng.integers(0, 256, nbytes, dtype=np.uint8),
+        "f": rng.random((3, nbytes // 24 + 1)),  # a 2-d float array alongside
+    }
+    meta = {"stats": {"pieces": nbytes}, "frame": [1.5, None]}
+    doc = Document({"format": "t", "version": 1}, arrays, meta)
+    payload = {
+        "arrays": {
+            k: {"dtype": a.dtype.str, "shape": list(a.shape), "data": a.tobytes()}
+            for k, a in arrays.items()
+        },
+        "meta": meta,
+    }
+    assert encode_document(doc) == forge({"format": "t", "version": 1}, payload)
+
+
 @pytest.mark.parametrize(
     "change",
     [

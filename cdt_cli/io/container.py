@@ -143,17 +143,36 @@ def _meta_default(obj: object) -> object:
     raise TypeError(f"cannot store {type(obj).__name__} in a cdt file header or meta")
 
 
-def _array_entry(name: str, a: np.ndarray) -> dict:
+def _array_parts(packer: msgpack.Packer, name: str, a: np.ndarray) -> list:
+    """The payload bytes of one array entry ``{"dtype", "shape", "data"}``, its data a view of
+    the array itself (no copy of it is packed)."""
     a = np.asarray(a)
     if a.dtype.kind not in _NUMERIC_KINDS or a.dtype.fields is not None:
         raise TypeError(f"array {name!r} has non-numeric dtype {a.dtype}")
     a = np.asarray(a, dtype=a.dtype.newbyteorder("<"), order="C")  # keeps 0-d arrays 0-d
-    data = memoryview(a).cast("B") if a.size else b""
-    return {"dtype": a.dtype.str, "shape": list(a.shape), "data": data}
+    data = memoryview(a).cast("B") if a.size else memoryview(b"")
+    head = packer.pack(name) + packer.pack_map_header(3)
+    head += packer.pack("dtype") + packer.pack(a.dtype.str)
+    head += packer.pack("shape") + packer.pack(list(a.shape)) + packer.pack("data")
+    return [head + _bin_header(data.nbytes), data]
 
 
-def _encode_parts(doc: Document) -> tuple[bytes, bytes]:
-    """Header and payload bytes of ``doc``, kept apart so writing needs no concatenated copy."""
+def _bin_header(n: int) -> bytes:
+    """The msgpack bin header of ``n`` bytes, as msgpack packs one (the smallest format that
+    holds n): msgpack has no call that packs the header without copying the bytes behind it."""
+    if n < 1 << 8:
+        return b"\xc4" + n.to_bytes(1, "big")
+    if n < 1 << 16:
+        return b"\xc5" + n.to_bytes(2, "big")
+    if n < 1 << 32:
+        return b"\xc6" + n.to_bytes(4, "big")
+    raise ValueError(f"an array of {n} bytes is too large for a cdt file")
+
+
+def _encode_parts(doc: Document) -> list:
+    """The file's bytes in parts: the header, then the payload's, with each array's data a view
+    of the array, so that writing a file needs no copy of its arrays (a SetInit's file is most
+    of its memory)."""
     header = dict(doc.header)
     if not isinstance(header.get("format"), str) or not header["format"]:
         raise ValueError("a document header needs a non-empty 'format' string")
@@ -162,15 +181,20 @@ def _encode_parts(doc: Document) -> tuple[bytes, bytes]:
     if any(key in header for key in _RESERVED):
         raise ValueError(f"header keys {_RESERVED} are reserved")
     packer = msgpack.Packer(default=_meta_default, use_bin_type=True)
-    arrays = {name: _array_entry(name, a) for name, a in doc.arrays.items()}
-    payload = packer.pack({"arrays": arrays, "meta": doc.meta})
-    header[_LENGTH_KEY] = len(payload)
+    # {"arrays": {name: entry, ...}, "meta": meta}, packed as msgpack packs that map
+    payload = [packer.pack_map_header(2) + packer.pack("arrays")]
+    payload.append(packer.pack_map_header(len(doc.arrays)))
+    for name, a in doc.arrays.items():
+        payload += _array_parts(packer, name, a)
+    payload.append(packer.pack("meta") + packer.pack(doc.meta))
+    header[_LENGTH_KEY] = sum(memoryview(p).nbytes for p in payload)
     header[_DIGEST_KEY] = bytes(_DIGEST_LEN)
     head = bytearray(packer.pack(header))
     digest = hashlib.sha256(head)
-    digest.update(payload)
+    for part in payload:
+        digest.update(part)
     head[-_DIGEST_LEN:] = digest.digest()
-    return bytes(head), payload
+    return [bytes(head), *payload]
 
 
 def encode_document(doc: Document) -> bytes:
