@@ -257,8 +257,10 @@ def alternatives(
     while heap and len(found) < k and expansions < max_expansions:
         value, _, walk, gates, state, samples, rounds, done = heapq.heappop(heap)
         if done is not None:
-            if walk not in skip and _curve(done) not in seen:  # a finished class: nothing
-                seen.add(_curve(done))  # left can beat it
+            # a finished class: nothing left can beat it (unless it is a curve found already)
+            curve = _curve(done)
+            if walk not in skip and curve not in seen:
+                seen.add(curve)
                 found.append((value, np.array(done, dtype=np.float64), list(walk)))
             continue
         if rounds < REFINE:
