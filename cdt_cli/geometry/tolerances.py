@@ -25,6 +25,12 @@ MIN_CONE_WIDTH = 1e-14
 #: (radians), and queue a corner unless its wedge misses the list's cutlines by as much.
 FAN_ANGLE = 1e-9
 
+#: The point-to-point search's bound through the bridges still to cross (planning/
+#: _point_to_point.pyx, ``h_point``) is taken this much smaller (relative): computed, it can
+#: land an ulp or two above a candidate whose path crosses the bridges straight, and a root
+#: keyed past the best answer would never settle (the answer would lose the ulps SetInit has).
+BRIDGE_SLACK = 1e-12
+
 # -- Envelopes of distance pieces (planning/_envelope.pyx) ------------------------------------
 #: A new root replaces the envelope only where it is shorter by this relative margin: a tied
 #: point is reached at least as well by the piece already there.

@@ -754,12 +754,16 @@ cdef class Search(CellLocator):
 
     cdef inline double h_point(self, double px, double py, long long b) noexcept nogil:
         """The lower bound h (``set_exits``) on the path from (px, py), in block b, to the
-        goal."""
+        goal. The bridges' part is taken BRIDGE_SLACK smaller: where a path crosses them
+        straight it equals that path's length, and computed it can come out an ulp or two
+        above the length the candidate computes, which would key the root past the answer
+        and leave it unsettled."""
         cdef double dx = px - self.gx, dy = py - self.gy
         cdef double h = sqrt(dx * dx + dy * dy)
         cdef long long e = self.exit_cut[b]
         if e >= 0:
-            h = nb_max(h, nearest(&self.lines[e, 0], 0.0, 1.0, px, py) + self.exit_L[b])
+            h = nb_max(h, (nearest(&self.lines[e, 0], 0.0, 1.0, px, py) + self.exit_L[b])
+                       * (1.0 - BRIDGE_SLACK))
         return h
 
     cdef void _sort(self, long long* a, Py_ssize_t n) noexcept nogil:
@@ -987,6 +991,8 @@ def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
 # keeps every cutline the settling's own clip (rounded) could open a window on, and a corner
 # is queued unless its wedge misses every cutline of the list by as much.
 cdef double FAN_ANGLE = _tol.FAN_ANGLE
+# the bridge bound is taken this much smaller (relative): see ``Search.h_point``
+cdef double BRIDGE_SLACK = _tol.BRIDGE_SLACK
 
 
 def taut_fans(
