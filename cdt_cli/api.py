@@ -483,7 +483,8 @@ class Init:
     map: Map
     arrays: dict[str, np.ndarray]
     stats: dict = field(default_factory=dict)
-    _root_xy: tuple[np.ndarray, np.ndarray, set] | None = None
+    _root_xy: tuple[np.ndarray, np.ndarray] | None = None
+    _corners: set | None = None
     _cand: Candidates | None = None
     _planner: GoalEvaluator | None = None
     _tracer: GoalTracer | None = None
@@ -491,8 +492,8 @@ class Init:
     def __getstate__(self) -> dict:
         """The map and the arrays; the compiled planner is rebuilt on first use after
         unpickling (it cannot be pickled itself)."""
-        state = {**self.__dict__, "_planner": None, "_root_xy": None, "_cand": None}
-        return {**state, "_tracer": None}
+        cached = ("_planner", "_root_xy", "_corners", "_cand", "_tracer")
+        return {**self.__dict__, **dict.fromkeys(cached)}
 
     @property
     def start(self) -> tuple[float, float]:
@@ -515,22 +516,35 @@ class Init:
         """The compiled GetGoal over this init's candidates and the map's cells."""
         if self._planner is None:
             c = self.candidates
-            sides = root_sides(self.map.topology, c.root)
+            xy, parent = self._roots()
+            sides = root_sides(self.map.topology, c.root, xy, parent)
             self._planner = GoalEvaluator(
-                self.map.locator.kernel_args(), c.ptr, c.kernel_rows, sides
+                self.map.locator.kernel_args(),
+                c.ptr,
+                c.kernel_rows,
+                sides,
+                np.ascontiguousarray(c.root, dtype=np.int32),
+                xy,
+                parent,
+                np.ascontiguousarray(self.arrays["g"], dtype=np.float64),
             )
         return self._planner
+
+    def _roots(self) -> tuple[np.ndarray, np.ndarray]:
+        """Root coordinates and their parents: the chain answers are traced and summed along."""
+        if self._root_xy is None:
+            xy = np.vstack([self.map.topology.corners, self._local_starts()])
+            parent = np.ascontiguousarray(self.arrays["parent"], dtype=np.int32)
+            self._root_xy = (np.ascontiguousarray(xy), parent)
+        return self._root_xy
 
     def _chain(self) -> tuple[np.ndarray, np.ndarray, set]:
         """Root coordinates, their parents and the set of corner coordinates, for tracing
         paths."""
-        if self._root_xy is None:
-            xy = np.vstack([self.map.topology.corners, self._local_starts()])
+        if self._corners is None:
             t = self.map.topology
-            corners = set(map(tuple, t.corners[t.ring_corners].tolist()))  # not Steiner points
-            parent = np.ascontiguousarray(self.arrays["parent"], dtype=np.int32)
-            self._root_xy = (np.ascontiguousarray(xy), parent, corners)
-        return self._root_xy
+            self._corners = set(map(tuple, t.corners[t.ring_corners].tolist()))  # not Steiner
+        return (*self._roots(), self._corners)
 
     def _local_starts(self) -> np.ndarray:
         """(K, 2) every start in the topology's frame (root V + k is start k)."""

@@ -1,8 +1,8 @@
 """The point-to-point search against a whole SetInit, Polyanya's lengths and the oracle.
 
 - every MovingAI scenario line: the search's length equals Polyanya's (to its printed digits)
-  and, on a sample, get_goal's from a full SetInit to 1e-12 relative, with a path that stays
-  off the blocked pixels and adds up to its length;
+  and, on a sample (on two maps every line), get_goal's from a full SetInit bit for bit, with
+  the same path, which stays off the blocked pixels and adds up to its length;
 - random polygon maps and grids (hypothesis): starts and goals inside, on edges, on vertices
   (cutline ends, pinches), in other components: the same answers as SetInit + GetGoal and the
   independent oracle's lengths;
@@ -44,8 +44,9 @@ def grid_map(occupied: np.ndarray) -> Map:
 
 
 def check_like_setinit(m: Map, start, goals) -> None:
-    """The search answers each goal as SetInit + GetGoal does: reachability, length to
-    1e-12 relative, and a path from the start to the goal whose segments add up to it."""
+    """The search answers each goal as SetInit + GetGoal does: reachability, the length and
+    the waypoints bit for bit, and a path from the start to the goal whose segments add up to
+    it."""
     init = m.set_init(start)
     for r in init.get_goals(goals):
         got = m.path(start, r.goal)
@@ -54,7 +55,8 @@ def check_like_setinit(m: Map, start, goals) -> None:
         if not r.reachable:
             assert got.path is None
             continue
-        assert got.length == pytest.approx(r.length, rel=1e-12, abs=1e-12)
+        assert got.length == r.length, (start, r.goal)  # the same bits, so the same bytes
+        assert np.array_equal(got.path, r.path), (start, r.goal)
         assert got.path[0].tolist() == list(start) and got.path[-1].tolist() == list(r.goal)
         seg = np.hypot(*np.diff(got.path, axis=0).T).sum()
         assert seg == pytest.approx(got.length, rel=1e-12, abs=1e-12)
@@ -77,6 +79,20 @@ def test_every_scenario_line_has_polyanyas_length(name):
         r = m.path(s, g)
         if r.reachable:
             assert not path_crosses_blocked(occupied, r.path)
+
+
+@pytest.mark.parametrize("name", ["dao/lak519d", "dao/brc000d"])
+def test_every_scenario_line_bit_for_bit_like_setinit(name):
+    # paths along wall lines pass corners that a drawn path drops; summed through them or
+    # straight past them a length rounds differently, and the search and SetInit reach such
+    # corners in different orders (on these maps that put lines an ulp apart)
+    occupied, cases = load_cases(data_file(f"movingai-polyanya/{name}.map"))
+    m = grid_map(occupied)
+    by_start: dict[tuple, list] = {}
+    for s, g, _ in cases:
+        by_start.setdefault(tuple(s), []).append(tuple(g))
+    for s, goals in by_start.items():
+        check_like_setinit(m, s, goals)
 
 
 def bridge_points(topo) -> list[tuple[float, float]]:

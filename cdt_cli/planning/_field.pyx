@@ -43,7 +43,7 @@ cdef inline double in_cell(GoalEvaluator p, Py_ssize_t cell, double x, double y)
     cdef double key = INFINITY, length = INFINITY, qx, qy
     cdef long long row = -1
     p.best_in_cell(cell, x, y, &key, &length, &row, &qx, &qy)
-    return length
+    return p.drawn(row, x, y, qx, qy, length) if row >= 0 else length
 
 
 def fill_rows(

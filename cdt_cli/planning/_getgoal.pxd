@@ -115,7 +115,12 @@ cdef class GoalEvaluator(CellLocator):
     """CellLocator plus the per-cell candidate columns of one SetInit (see cdt_cli/planning/getgoal.py)."""
     cdef const long long[::1] cand_ptr
     cdef const double[:, ::1] c  # (M, 11) candidate rows: Candidates.kernel_rows
-    cdef const double[:, ::1] side  # (M, 4) each row's root's ring neighbours (into_obstacle)
+    # (M, 6) each row's root's ring neighbours (into_obstacle) and parent (drawn_length)
+    cdef const double[:, ::1] side
+    cdef const int[::1] cand_root  # each row's root
+    cdef const double[:, ::1] root_xy  # the roots' coordinates, parents and g: the chain that
+    cdef const int[::1] parent  # ``_chain.drawn_length`` sums a length along
+    cdef const double[::1] g
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,
@@ -123,4 +128,7 @@ cdef class GoalEvaluator(CellLocator):
     ) noexcept nogil
     cdef void best(
         self, double x, double y, double* length, long long* row, double* qx, double* qy
+    ) noexcept nogil
+    cdef double drawn(
+        self, long long row, double x, double y, double qx, double qy, double length
     ) noexcept nogil

@@ -20,6 +20,7 @@ from math import hypot as _hypot
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.tolerances import TURN_SIN as _TURN_SIN
 from cdt_cli.geometry._predicates cimport orient
+from cdt_cli.planning._chain cimport drawn_length, on_segment
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
@@ -55,15 +56,20 @@ CLAMP_FACTOR = CLAMP
 cdef class GoalEvaluator(CellLocator):
     def __init__(
         self, cells_args: tuple, const long long[::1] cand_ptr, const double[:, ::1] rows,
-        const double[:, ::1] side,
+        const double[:, ::1] side, const int[::1] cand_root, const double[:, ::1] root_xy,
+        const int[::1] parent, const double[::1] g,
     ):
         """``rows``: ``Candidates.kernel_rows``, one row a candidate (its values share one or
         two cache lines, which is what goals scattered over a large map read at random);
-        ``side``: ``Candidates.root_sides``, for ``into_obstacle``."""
+        ``side``: ``root_sides``, for ``into_obstacle`` and ``drawn_length``; ``cand_root``
+        each row's root; ``root_xy``, ``parent`` (``Init._roots``) and ``g`` the roots', whose
+        chain an answer's length is summed along (``drawn_length``)."""
         CellLocator.__init__(self, *cells_args)
         self.cand_ptr = cand_ptr
         self.c = rows
         self.side = side
+        self.cand_root = cand_root
+        self.root_xy, self.parent, self.g = root_xy, parent, g
 
     cdef void best_in_cell(
         self, Py_ssize_t cell, double x, double y,
@@ -110,7 +116,25 @@ cdef class GoalEvaluator(CellLocator):
             if where != OUTSIDE:
                 self.best_in_cell(cell, x, y, &key, length, row, qx, qy)
                 if where == INSIDE:
-                    return
+                    break
+        cdef long long k = row[0]
+        if k >= 0:
+            length[0] = drawn_length(
+                &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], &self.g[0],
+                self.cand_root[k], self.side[k, 4], self.side[k, 5], &self.c[k, 0], x, y,
+                qx[0], qy[0], length[0],
+            )
+
+    cdef double drawn(
+        self, long long row, double x, double y, double qx, double qy, double length
+    ) noexcept nogil:
+        """The best candidate's ``length`` summed as its path is drawn (``drawn_length``: the
+        rows of ``side`` hold each root's parent beside its ring neighbours)."""
+        return drawn_length(
+            &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], &self.g[0],
+            self.cand_root[row], self.side[row, 4], self.side[row, 5], &self.c[row, 0], x, y,
+            qx, qy, length,
+        )
 
     def answer_one(self, double x, double y) -> tuple:
         """(length, row, via x, via y) for one local goal; row -1 when nothing reaches it."""
@@ -446,14 +470,3 @@ cdef bint is_turn(
         )
     cdef double cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
     return fabs(cross) > TURN_SIN * _hypot(lx - vx, ly - vy) * _hypot(gx - vx, gy - vy)
-
-
-cdef bint on_segment(
-    double ax, double ay, double px, double py, double bx, double by
-) noexcept:
-    """Whether p lies on the closed segment a-b (exactly), a and b distinct."""
-    if ax == bx and ay == by:
-        return False
-    if orient(ax, ay, bx, by, px, py) != 0:
-        return False
-    return min(ax, bx) <= px <= max(ax, bx) and min(ay, by) <= py <= max(ay, by)

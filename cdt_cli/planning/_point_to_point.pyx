@@ -31,6 +31,7 @@ from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
+from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, traced
 from cdt_cli.planning._heap cimport Heap, before
@@ -87,6 +88,7 @@ cdef class Search(CellLocator):
     # roots
     cdef double[::1] g
     cdef int[::1] parent
+    cdef long long[::1] walk, anchor  # the answer's chain, start first, and its anchors
     cdef unsigned char[::1] done
     cdef unsigned char[::1] tied  # offered the same g by two roots: not pruned as taut
     cdef unsigned char[::1] queued  # an event of the corner's current g is in the queue
@@ -161,6 +163,8 @@ cdef class Search(CellLocator):
         self.margin, self.min_width = margin, min_width
         self.g = np.full(self.n + 1, np.inf)
         self.parent = np.full(self.n + 1, -1, dtype=np.int32)
+        self.walk = np.empty(self.n + 1, dtype=np.int64)
+        self.anchor = np.empty(self.n + 1, dtype=np.int64)
         self.done = np.zeros(self.n + 1, dtype=np.uint8)
         self.tied = np.zeros(self.n + 1, dtype=np.uint8)
         self.queued = np.zeros(self.n + 1, dtype=np.uint8)
@@ -821,6 +825,38 @@ cdef class Search(CellLocator):
                 if self.s_cells[k] == cell:
                     self.consider(&key, self.n, self.xy[self.n, 0], self.xy[self.n, 1],
                                   self.xy[self.n, 0], self.xy[self.n, 1])
+        if self.root >= 0:
+            self.redraw()
+
+    cdef void redraw(self) noexcept nogil:
+        """The answer's length summed as SetInit + GetGoal sum it, as its path is drawn
+        (``_chain.pxd``): the g of each root of its chain summed again from the start over
+        the waypoints the path keeps (``chained``; the search sums g through every root, and a
+        corner on a wall line that the drawn path passes straight puts an ulp in), then the
+        last hop (``drawn_length``). Once per query, not at every offer."""
+        cdef Py_ssize_t m = 0, i
+        cdef long long r = self.root, v
+        cdef double pen, qx, qy  # the entry point, as before: it does not depend on g
+        while r >= 0:
+            self.walk[m] = r
+            m += 1
+            r = self.parent[r]
+        self.anchor[self.walk[m - 1]] = self.walk[m - 1]
+        for i in range(m - 2, -1, -1):
+            v, r = self.walk[i], self.walk[i + 1]
+            self.g[v] = chained(
+                &self.xy[0, 0], &self.g[0], self.anchor[r], r, v,
+                self.g[r] + segment(self.xy[r, 0], self.xy[r, 1], self.xy[v, 0], self.xy[v, 1]),
+                &self.anchor[v],
+            )
+        self.row[2] = self.g[self.root]  # a candidate row's one column that is its g
+        cdef double length = closed_form(&self.row[0], self.gx, self.gy, &qx, &qy, &pen)
+        r = self.parent[self.root]
+        self.length = drawn_length(
+            &self.xy[0, 0], &self.parent[0], self.n + 1, &self.g[0], self.root,
+            self.xy[r, 0] if r >= 0 else NAN, self.xy[r, 1] if r >= 0 else NAN, &self.row[0],
+            self.gx, self.gy, self.via_x, self.via_y, length,
+        )
 
     cdef inline void consider(
         self, double* key, long long q, double ax, double ay, double bx, double by

@@ -7,36 +7,47 @@ heap of Python's heapq, entries (g, root) ordered as tuples, so roots settle in 
 
 import numpy as np
 
-from libc.math cimport INFINITY, fabs, hypot, sqrt
-
-from cdt_cli.geometry._predicates cimport orient
+from cdt_cli.planning._chain cimport chained, segment
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min
 from cdt_cli.planning._heap cimport Heap
 
+from cdt_cli.geometry.tolerances import CHAIN_GATE as _CHAIN_GATE
 from cdt_cli.planning._heap import doubled
+
+cdef double CHAIN_GATE = _CHAIN_GATE
 
 
 cdef class Roots:
-    """Root distances, parents, settled flags and the heap of candidate (g, root) entries."""
+    """Root distances, parents, anchors (``_chain.pxd``), settled flags and the heap of
+    candidate (g, root) entries."""
     cdef const double[:, ::1] xy
     cdef double[::1] g
     cdef long long[::1] parent
+    cdef long long[::1] anchor
     cdef unsigned char[::1] done
     cdef Heap heap
 
     def __init__(self, const double[:, ::1] xy, double[::1] g, long long[::1] parent):
         self.xy, self.g, self.parent = xy, g, parent
+        self.anchor = np.arange(len(g), dtype=np.int64)
         self.done = np.zeros(len(g), dtype=np.uint8)
         self.heap = Heap(len(g))
 
     cdef int relax(self, long long v, long long r, double d) except -1 nogil:
-        """Offer corner v the distance d + |r - v| through root r (a segment's length is
-        sqrt(dx^2 + dy^2) everywhere a length is reported: GetGoal, homotopy.path_length)."""
-        cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
-        cdef double nd = d + sqrt(dx * dx + dy * dy)
-        if nd < self.g[v] and not self.done[v]:
+        """Offer corner v the distance d + |r - v| through root r, summed over the kept
+        waypoints (``chained``; a segment's length is ``segment`` everywhere a length is
+        reported: GetGoal, homotopy.path_length)."""
+        if self.done[v]:
+            return 0
+        cdef double nd = d + segment(self.xy[r, 0], self.xy[r, 1], self.xy[v, 0], self.xy[v, 1])
+        cdef long long a
+        if nd * (1.0 - CHAIN_GATE) >= self.g[v]:
+            return 0
+        nd = chained(&self.xy[0, 0], &self.g[0], self.anchor[r], r, v, nd, &a)
+        if nd < self.g[v]:
             self.g[v] = nd
             self.parent[v] = r
+            self.anchor[v] = a
             self.heap.push(nd, v)
         return 0
 

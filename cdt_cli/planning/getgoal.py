@@ -45,17 +45,23 @@ class Candidates:
         return self._rows
 
 
-def root_sides(topo: Topology, root: np.ndarray) -> np.ndarray:
-    """(M, 4) float64 the ring neighbours a, b (ax, ay, bx, by) of each candidate's root, NaN
-    for a start: what ``_getgoal.into_obstacle`` needs to keep a path out of its root's own
-    obstacle."""
+def root_sides(
+    topo: Topology, root: np.ndarray, root_xy: np.ndarray, parent: np.ndarray
+) -> np.ndarray:
+    """(M, 6) float64 per candidate: its root's ring neighbours a, b (ax, ay, bx, by; NaN for
+    a start), what ``_getgoal.into_obstacle`` needs to keep a path out of the root's own
+    obstacle; then the root's parent (NaN for none), what ``_chain.drawn_length`` needs to
+    tell whether the drawn path passes the root straight. ``root_xy`` and ``parent``: every
+    root's (``Init._roots``)."""
     prev, nxt = topo.ring_neighbours()
     root = np.asarray(root, dtype=np.int64)
-    out = np.full((len(root), 4), np.nan)
+    out = np.full((len(root), 6), np.nan)
     corner = root < len(topo.corners)
     r = root[corner]
-    out[corner, :2] = topo.corners[prev[r]]
-    out[corner, 2:] = topo.corners[nxt[r]]
+    out[corner, 0:2] = topo.corners[prev[r]]
+    out[corner, 2:4] = topo.corners[nxt[r]]
+    up = np.asarray(parent, dtype=np.int64)[root]
+    out[up >= 0, 4:6] = root_xy[up[up >= 0]]
     return out
 
 
