@@ -347,7 +347,8 @@ cdef class Search(CellLocator):
         double phi,
     ) except -1 nogil:
         """Queue root r's window [lo, hi] (propagated as [plo, phi]) on cutline c into
-        ``cell``, keyed by the shortest path to the goal through it."""
+        ``cell``, keyed by the shortest path to the goal through it; none into a cell off the
+        route (which ``spread`` and ``settle_fan`` skip before they clip, the cheaper)."""
         cdef const double* line = &self.lines[c, 0]
         cdef double length, qx, qy, k
         if not self.on_route[self.block[cell]]:
@@ -431,7 +432,7 @@ cdef class Search(CellLocator):
                 continue
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 other = self.edge_other[k]
-                if in_fan(fan, f0, f1, other):
+                if in_fan(fan, f0, f1, other) or not self.on_route[self.block[other]]:
                     continue
                 if q < 0:
                     self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
@@ -556,7 +557,7 @@ cdef class Search(CellLocator):
                     self.relax(v, r, d, nd, self.block[cell])
             for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
                 c2 = self.edge_cut[k]
-                if c2 == c:
+                if c2 == c or not self.on_route[self.block[self.edge_other[k]]]:
                     continue
                 if not project(&self.lines[c2, 0], rx, ry, &cone, ab, pq):
                     continue
