@@ -4,12 +4,14 @@ flat as the number of pairs grows (traced allocations, not time)."""
 
 from __future__ import annotations
 
+import json
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pytest
 from cli_run import error_line, run_cli
+from movingai_scen import load_cases
 
 import cdt_cli
 from cdt_cli.cli import pairs as pairs_cli
@@ -68,6 +70,28 @@ def test_a_scen_for_another_map_is_refused_unless_forced(den, tmp_path):
     scen.write_text(_scen_line("maps/dao/den403d.map", w, h))
     code, out, _ = run_cli("pairs", d / "den.cdtmap", "--scen", scen, "--jobs", "1")
     assert code == 0 and out.count("\n") == 1
+
+
+def test_a_start_over_max_pieces_fails_its_rows_with_exit_2(den, tmp_path):
+    # one start with many goals (a SetInit, over the budget), three with one each (searched):
+    # the budget is no fault of a goal's, so the exit is 2, not 4, and its reason said once
+    d, _ = den
+    _, cases = load_cases(DATA / "dao" / "den403d.map")
+    start = cases[0][0]
+    lines = [f"{start[0]},{start[1]},{g[0]},{g[1]}" for _, g, _ in cases[:40]]
+    lines += [f"{s[0]},{s[1]},{g[0]},{g[1]}" for s, g, _ in cases[-3:]]
+    pairs = tmp_path / "pairs.csv"
+    pairs.write_text("\n".join(lines) + "\n")
+    args = ("pairs", d / "den.cdtmap", "--pairs", pairs, "--jobs", "1", "--format", "jsonl")
+    code, out, err = run_cli(*args, "--max-pieces", "5")
+    got = [json.loads(x) for x in out.splitlines()]
+    assert code == 2 and len(got) == len(lines), err
+    assert err.count("--max-pieces 5") == 1, err
+    assert all("--max-pieces 5" in r["error"] for r in got[:40])
+    code, out, err = run_cli(*args)
+    want = [json.loads(x) for x in out.splitlines()]
+    assert code in (0, 3) and got[40:] == want[40:], err
+    assert all(r.get("error") is None for r in want)
 
 
 def test_output_file_holds_what_stdout_would(den, tmp_path):

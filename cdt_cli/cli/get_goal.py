@@ -190,29 +190,45 @@ def _csv_text(text: str) -> str:
 
 class Outcome:
     """Tallies answers for the exit code (EXIT_CODES) and, unless quiet, says on stderr why a
-    goal was not answered (through ``say``: a progress line's note, so as not to break it)."""
+    goal was not answered (through ``say``: a progress line's note, so as not to break it),
+    each reason once (the rows of one start that is not free, or over ``budget``, all give
+    the same). ``budget``: the error of a SetInit stopped by its pieces budget, which is no
+    fault of a goal's (exit 2, as set-init's)."""
 
-    def __init__(self, quiet: bool = False, say: Callable[[str], None] | None = None) -> None:
-        self.bad = self.unreachable = 0
+    def __init__(
+        self,
+        quiet: bool = False,
+        say: Callable[[str], None] | None = None,
+        budget: str | None = None,
+    ) -> None:
+        self.bad = self.unreachable = self.over_budget = 0
         self.quiet = quiet
         self.say = say if say is not None else lambda line: print(line, file=sys.stderr)
+        self.budget = budget
+        self.said: set[str] = set()
 
     def note(self, r) -> None:
         if r.error:
-            self.bad += 1
-            if not self.quiet:
+            if r.error == self.budget:
+                self.over_budget += 1
+            else:
+                self.bad += 1
+            if not self.quiet and r.error not in self.said:
+                self.said.add(r.error)
                 self.say(f"cdt: {r.error}")
         elif not r.reachable:
             self.unreachable += 1
 
     def exit(self) -> None:
+        if self.over_budget:
+            sys.exit(BAD_INPUT)
         if self.bad:
             sys.exit(NOT_FREE)
         if self.unreachable:
             sys.exit(UNREACHABLE)
 
 
-UNREACHABLE, NOT_FREE = 3, 4
+BAD_INPUT, UNREACHABLE, NOT_FREE = 2, 3, 4
 
 HELP = f"""Answer the globally optimal path to each goal (GetGoal).
 

@@ -7,7 +7,8 @@ must be the map's unless ``--force``). They are read and answered in chunks of `
 in each); a start with few goals in a chunk gets point-to-point searches, one with many a
 SetInit (planning/pairs.py). Rows come out in input order, each with its start; progress goes to
 stderr as build-map's (each chunk a stage, shown when it takes over a second); exit codes as
-get-goal (3: some unreachable, 4: some not free). The goal options are get-goal's
+get-goal (3: some unreachable, 4: some not free; 2 when a start's SetInit passed
+``--max-pieces``, whose rows say so). The goal options are get-goal's
 (cli.params): ``--snap`` moves a start or goal outside free space to the nearest free point
 before the pairs are grouped (the row says where it was given), ``--encoding`` adds each
 path's cells.
@@ -23,7 +24,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from cdt_cli.budget import DEFAULT_MAX_PIECES
+from cdt_cli.budget import DEFAULT_MAX_PIECES, pieces_error
 from cdt_cli.cli.get_goal import Outcome, _Writer
 from cdt_cli.cli.options import (
     atomic_output,
@@ -40,7 +41,7 @@ from cdt_cli.cli.params import (
     Format,
     FormatOption,
     MapArg,
-    MaxPieces,
+    PairsMaxPieces,
     QuietGoals,
     Snap,
     usage_error,
@@ -212,7 +213,7 @@ def pairs(
         ),
     ] = False,
     quiet: QuietGoals = False,
-    max_pieces: MaxPieces = DEFAULT_MAX_PIECES,
+    max_pieces: PairsMaxPieces = DEFAULT_MAX_PIECES,
 ) -> None:
     if (pairs_file is None) == (scen_file is None):
         raise usage_error("give one of --pairs FILE or --scen FILE.scen")
@@ -271,7 +272,7 @@ def run_pairs(
             source = pairs_file
         total = count_lines(source)
         of = f" of {total:,} lines" if total else ""
-        outcome = Outcome(quiet, say=stages.note)
+        outcome = Outcome(quiet, say=stages.note, budget=str(pieces_error(max_pieces)))
         done = 0
         with atomic_output(output) as out:
             writer = _Writer(Format(fmt), lead=("start",), encoding=encoding, out=out)

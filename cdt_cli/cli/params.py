@@ -229,6 +229,17 @@ MaxPieces = Annotated[
         f"{BYTES_PER_PIECE} bytes of memory a piece; see docs/profile.md).",
     ),
 ]
+PairsMaxPieces = Annotated[
+    int,
+    typer.Option(
+        "--max-pieces",
+        metavar="N",
+        click_type=WHOLE,
+        help=f"A start whose SetInit would pass N envelope pieces (about {BYTES_PER_PIECE} "
+        "bytes of memory a piece; see docs/profile.md) fails its rows, each saying so; the other "
+        "starts are answered, and the exit code is 2.",
+    ),
+]
 
 # -- the build options: build-map, plan ----------------------------------------------------------
 
