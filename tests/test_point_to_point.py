@@ -4,8 +4,9 @@
   and, on a sample (on two maps every line), get_goal's from a full SetInit bit for bit, with
   the same path, which stays off the blocked pixels and adds up to its length;
 - random polygon maps and grids (hypothesis): starts and goals inside, on edges, on vertices
-  (cutline ends, pinches), in other components: the same answers as SetInit + GetGoal and the
-  independent oracle's lengths;
+  (cutline ends, pinches), in other components: the same answers as SetInit + GetGoal (the
+  length bit for bit, the path unless another is exactly as short) and the independent
+  oracle's lengths;
 - ``cdt path`` writes the very bytes ``cdt get-goal`` writes from a SetInit, and
   ``Map.paths`` equals ``Map.path`` pair by pair.
 """
@@ -43,10 +44,12 @@ def grid_map(occupied: np.ndarray) -> Map:
     return Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
 
 
-def check_like_setinit(m: Map, start, goals) -> None:
-    """The search answers each goal as SetInit + GetGoal does: reachability, the length and
-    the waypoints bit for bit, and a path from the start to the goal whose segments add up to
-    it."""
+def check_like_setinit(m: Map, start, goals, *, same_path: bool = True) -> None:
+    """The search answers each goal as SetInit + GetGoal does: reachability and the length bit
+    for bit, the same waypoints (unless ``same_path`` is off), and a path from the start to the
+    goal whose segments add up to it. Random maps turn ``same_path`` off: there two different
+    paths can be exactly as short (round either side of a square met corner to corner), and
+    which one each takes is a tie."""
     init = m.set_init(start)
     for r in init.get_goals(goals):
         got = m.path(start, r.goal)
@@ -56,7 +59,7 @@ def check_like_setinit(m: Map, start, goals) -> None:
             assert got.path is None
             continue
         assert got.length == r.length, (start, r.goal)  # the same bits, so the same bytes
-        assert np.array_equal(got.path, r.path), (start, r.goal)
+        assert not same_path or np.array_equal(got.path, r.path), (start, r.goal)
         assert got.path[0].tolist() == list(start) and got.path[-1].tolist() == list(r.goal)
         seg = np.hypot(*np.diff(got.path, axis=0).T).sum()
         assert seg == pytest.approx(got.length, rel=1e-12, abs=1e-12)
@@ -133,7 +136,7 @@ def check_against_oracle(polys, bounds, start, goals) -> None:
         # walls do not match": holes touching at a pinch) are not the search's
         assume(False)
     m = Map(topology=topo, frame=Frame.identity("geojson"))
-    check_like_setinit(m, start, goals)
+    check_like_setinit(m, start, goals, same_path=False)
     want = oracle.shortest_lengths(polys, start, goals)
     for g, w in zip(goals, want, strict=True):
         r = m.path(start, g)
@@ -172,7 +175,7 @@ def test_random_grids_on_pixel_corners_like_setinit(grid, data):
     if len(free) < 2:
         return
     m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
-    check_like_setinit(m, free[0], free[1:])
+    check_like_setinit(m, free[0], free[1:], same_path=False)
     for r in m.path_results(free[0], free[1:]):
         if r.reachable:
             assert not path_crosses_blocked(grid, r.path)
