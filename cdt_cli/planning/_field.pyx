@@ -13,7 +13,7 @@ from cpython.exc cimport PyErr_CheckSignals
 from cython cimport floating
 from libc.math cimport INFINITY
 
-from cdt_cli.planning._getgoal cimport GoalEvaluator
+from cdt_cli.planning._getgoal cimport GoalEvaluator, drawn
 from cdt_cli.geometry._predicates cimport orient
 
 
@@ -43,7 +43,7 @@ cdef inline double in_cell(GoalEvaluator p, Py_ssize_t cell, double x, double y)
     cdef double key = INFINITY, length = INFINITY, qx, qy
     cdef long long row = -1
     p.best_in_cell(cell, x, y, &key, &length, &row, &qx, &qy)
-    return p.drawn(row, x, y, qx, qy, length) if row >= 0 else length
+    return drawn(p, row, x, y, qx, qy, length) if row >= 0 else length
 
 
 def fill_rows(

@@ -4,6 +4,7 @@
 from libc.math cimport sqrt
 
 from cdt_cli.geometry._predicates cimport orient
+from cdt_cli.planning._chain cimport drawn_length
 from cdt_cli.mesh._locate cimport CellLocator
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
@@ -129,6 +130,15 @@ cdef class GoalEvaluator(CellLocator):
     cdef void best(
         self, double x, double y, double* length, long long* row, double* qx, double* qy
     ) noexcept nogil
-    cdef double drawn(
-        self, long long row, double x, double y, double qx, double qy, double length
-    ) noexcept nogil
+
+
+cdef inline double drawn(
+    GoalEvaluator p, long long row, double x, double y, double qx, double qy, double length
+) noexcept nogil:
+    """The best candidate's ``length`` summed as its path is drawn (``drawn_length``: the rows
+    of ``side`` hold each root's parent beside its ring neighbours), for ``best`` and the
+    distance field alike."""
+    return drawn_length(
+        &p.root_xy[0, 0], &p.parent[0], p.parent.shape[0], &p.g[0], p.cand_root[row],
+        p.side[row, 4], p.side[row, 5], &p.c[row, 0], x, y, qx, qy, length,
+    )

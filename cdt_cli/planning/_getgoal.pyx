@@ -20,7 +20,7 @@ from math import hypot as _hypot
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.tolerances import TURN_SIN as _TURN_SIN
 from cdt_cli.geometry._predicates cimport orient
-from cdt_cli.planning._chain cimport drawn_length, on_segment
+from cdt_cli.planning._chain cimport on_segment
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
@@ -117,24 +117,8 @@ cdef class GoalEvaluator(CellLocator):
                 self.best_in_cell(cell, x, y, &key, length, row, qx, qy)
                 if where == INSIDE:
                     break
-        cdef long long k = row[0]
-        if k >= 0:
-            length[0] = drawn_length(
-                &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], &self.g[0],
-                self.cand_root[k], self.side[k, 4], self.side[k, 5], &self.c[k, 0], x, y,
-                qx[0], qy[0], length[0],
-            )
-
-    cdef double drawn(
-        self, long long row, double x, double y, double qx, double qy, double length
-    ) noexcept nogil:
-        """The best candidate's ``length`` summed as its path is drawn (``drawn_length``: the
-        rows of ``side`` hold each root's parent beside its ring neighbours)."""
-        return drawn_length(
-            &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], &self.g[0],
-            self.cand_root[row], self.side[row, 4], self.side[row, 5], &self.c[row, 0], x, y,
-            qx, qy, length,
-        )
+        if row[0] >= 0:
+            length[0] = drawn(self, row[0], x, y, qx[0], qy[0], length[0])
 
     def answer_one(self, double x, double y) -> tuple:
         """(length, row, via x, via y) for one local goal; row -1 when nothing reaches it."""
