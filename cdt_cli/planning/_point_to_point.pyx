@@ -272,8 +272,8 @@ cdef class Search(CellLocator):
             self.best = k
 
     cdef inline double via(self, long long v, long long r, double d) noexcept nogil:
-        """The distance d + |r - v| to corner v through root r (the segment length as
-        SetInit's relax computes it, so both give the same g bit for bit)."""
+        """The distance d + |r - v| to corner v through root r (``_chain.segment``'s formula,
+        as SetInit's relax sums it; written out, it compiles to fewer instructions here)."""
         cdef double dx = self.xy[v, 0] - self.xy[r, 0], dy = self.xy[v, 1] - self.xy[r, 1]
         return d + sqrt(dx * dx + dy * dy)
 
@@ -846,8 +846,7 @@ cdef class Search(CellLocator):
         for i in range(m - 2, -1, -1):
             v, r = self.walk[i], self.walk[i + 1]
             self.g[v] = chained(
-                &self.xy[0, 0], &self.g[0], self.anchor[r], r, v,
-                self.g[r] + segment(self.xy[r, 0], self.xy[r, 1], self.xy[v, 0], self.xy[v, 1]),
+                &self.xy[0, 0], &self.g[0], self.anchor[r], r, v, self.via(v, r, self.g[r]),
                 &self.anchor[v],
             )
         self.row[2] = self.g[self.root]  # a candidate row's one column that is its g
