@@ -31,10 +31,11 @@ FAN_ANGLE = 1e-9
 #: keyed past the best answer would never settle (the answer would lose the ulps SetInit has).
 BRIDGE_SLACK = 1e-12
 
-#: A corner's g is summed from its offering root's anchor (planning/_chain.pxd, ``chained``)
-#: only where the plain sum through the root comes within this relative margin of beating the
-#: corner's g: the two sums are one length rounded two ways, a few ulps apart, so the margin
-#: only spares the exact collinearity test on offers that cannot win (it changes no g).
+#: SetInit (planning/_setinit.pyx) sums a corner's g from its offering root's anchor
+#: (planning/_chain.pxd, ``chained``) only where the plain sum through the root comes within
+#: this relative margin of beating the corner's g: the two sums are one length rounded two
+#: ways, a few ulps apart, so the margin only spares the exact collinearity test on offers
+#: that cannot win (it changes no g).
 CHAIN_GATE = 1e-12
 
 # -- Envelopes of distance pieces (planning/_envelope.pyx) ------------------------------------
