@@ -232,6 +232,65 @@ def test_output_file_holds_what_stdout_would(rooms, tmp_path, command):
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["answers.csv"]
 
 
+def _goal_args(command, rooms, tmp_path):
+    """The command's answers to two goals from (5, 17), with no --format (pairs reads stdin)."""
+    goals = ("--goal", "30", "5", "--goal", "35", "30")
+    return {
+        "get-goal": ("get-goal", rooms / "m.cdtinit", *goals),
+        "path": ("path", rooms / "m.cdtmap", "--start", "5", "17", *goals),
+        "plan": (
+            "plan",
+            rooms / "rooms.png",
+            "--start",
+            "5",
+            "17",
+            *goals,
+            "--cache-dir",
+            tmp_path / "c",
+            "-q",
+        ),
+        "pairs": ("pairs", rooms / "m.cdtmap", "--pairs", "-", "--jobs", "1"),
+    }[command]
+
+
+PAIRS_STDIN = "5 17 30 5\n5 17 35 30\n"
+DEFAULT_FORMAT = {"get-goal": "text", "path": "text", "plan": "text", "pairs": "jsonl"}
+
+
+@pytest.mark.parametrize("command", GOAL_COMMANDS)
+@pytest.mark.parametrize(
+    ("name", "fmt"),
+    [
+        ("a.csv", "csv"),
+        ("a.JSON", "json"),
+        ("a.jsonl", "jsonl"),
+        ("a.ndjson", "jsonl"),
+        ("a.geojson", "geojson"),
+        ("a.txt", "text"),
+        ("a.out", None),
+    ],
+)
+def test_output_file_extension_names_the_format(rooms, tmp_path, command, name, fmt):
+    args = _goal_args(command, rooms, tmp_path)
+    fmt = fmt or DEFAULT_FORMAT[command]  # an extension that names no format: the default
+    code, expected, err = run_cli(*args, "--format", fmt, stdin=PAIRS_STDIN)
+    assert code == 0 and expected, err
+    out = tmp_path / name
+    code, stdout, err = run_cli(*args, "-o", out, stdin=PAIRS_STDIN)
+    assert code == 0 and stdout == "", err
+    assert out.read_text() == expected
+
+
+@pytest.mark.parametrize("command", GOAL_COMMANDS)
+def test_format_given_wins_over_the_output_extension(rooms, tmp_path, command):
+    args = _goal_args(command, rooms, tmp_path)
+    code, expected, _ = run_cli(*args, "--format", "jsonl", stdin=PAIRS_STDIN)
+    assert code == 0 and expected.startswith("{")
+    out = tmp_path / "answers.csv"
+    code, _, err = run_cli(*args, "--format", "jsonl", "-o", out, stdin=PAIRS_STDIN)
+    assert code == 0 and out.read_text() == expected, err
+
+
 def test_output_file_is_not_written_when_a_goal_line_is_bad(rooms, tmp_path):
     goals = tmp_path / "goals.txt"
     goals.write_text("30 5\n1 nan\n")

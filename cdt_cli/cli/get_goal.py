@@ -32,6 +32,7 @@ from cdt_cli.cli.params import (
     MapFile,
     QuietGoals,
     Snap,
+    output_format,
     usage_error,
 )
 from cdt_cli.errors import CdtError
@@ -274,7 +275,7 @@ def get_goal(
     ] = None,
     goal: Goals = [],  # noqa: B006 (typer's default, never mutated)
     goals_file: GoalsFile = None,
-    fmt: FormatOption = Format.text,
+    fmt: FormatOption = None,
     encoding: Encoding = False,
     snap: Snap = False,
     quiet: QuietGoals = False,
@@ -282,6 +283,7 @@ def get_goal(
 ) -> None:
     if in_class is not None and alternatives is not None:
         raise usage_error("--in-class and --alternatives exclude each other")
+    fmt = output_format(fmt, output, Format.text)
     goals = GoalQuery(goal, goals_file, fmt, encoding, snap, quiet, output)
     if output is not None:
         output_path(output, inputs=(init_file, map_file, goals_file))

@@ -39,11 +39,12 @@ from cdt_cli.cli.params import (
     AnswersFile,
     Encoding,
     Format,
-    FormatOption,
     MapArg,
+    PairsFormat,
     PairsMaxPieces,
     QuietGoals,
     Snap,
+    output_format,
     usage_error,
 )
 from cdt_cli.errors import CdtError
@@ -176,7 +177,7 @@ def pairs(
             help="A MovingAI scenario; its x y are corners of the map's pixel frame.",
         ),
     ] = None,
-    fmt: FormatOption = Format.jsonl,
+    fmt: PairsFormat = None,
     encoding: Encoding = False,
     snap: Snap = False,
     jobs: Annotated[
@@ -225,7 +226,7 @@ def pairs(
         map_file,
         pairs_file,
         scen_file,
-        fmt.value,
+        output_format(fmt, output, Format.jsonl).value,
         jobs,
         scheduler,
         quiet,

@@ -189,7 +189,44 @@ GoalsFile = Annotated[
         "(from a pipe, each line is answered as soon as it is read).",
     ),
 ]
-FormatOption = Annotated[Format, typer.Option("--format", help="Output format.")]
+# the format an answers file's extension names, when --format is not given
+FORMAT_OF_SUFFIX = {
+    ".txt": Format.text,
+    ".json": Format.json,
+    ".jsonl": Format.jsonl,
+    ".ndjson": Format.jsonl,
+    ".csv": Format.csv,
+    ".geojson": Format.geojson,
+}
+
+
+def _format_option(default: Format):
+    """--format, unset unless given: ``output_format`` then reads it from -o FILE."""
+    return Annotated[
+        Format | None,
+        typer.Option(
+            "--format",
+            help="Output format [default: the one -o FILE's extension names (.txt, .json, "
+            f".jsonl, .csv, .geojson), else {default.value}].",
+            show_default=False,
+        ),
+    ]
+
+
+FormatOption = _format_option(Format.text)
+PairsFormat = _format_option(Format.jsonl)
+
+
+def output_format(fmt: Format | None, output: Path | None, default: Format) -> Format:
+    """--format as given, else the format -o FILE's extension names, else ``default``: a
+    file named answers.csv gets CSV."""
+    if fmt is not None:
+        return fmt
+    if output is not None:
+        return FORMAT_OF_SUFFIX.get(output.suffix.lower(), default)
+    return default
+
+
 Encoding = Annotated[
     bool, _flag("--encoding", help="Add each path's CDT encoding (its sequence of cells).")
 ]

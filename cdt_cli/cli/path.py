@@ -24,6 +24,7 @@ from cdt_cli.cli.params import (
     QuietGoals,
     Snap,
     Start,
+    output_format,
 )
 
 HELP = f"""Optimal paths from a start to goals on a built map, searched goal by goal (no SetInit).
@@ -38,7 +39,7 @@ def path(
     start: Start,
     goal: Goals = [],  # noqa: B006 (typer's default, never mutated)
     goals_file: GoalsFile = None,
-    fmt: FormatOption = Format.text,
+    fmt: FormatOption = None,
     encoding: Encoding = False,
     snap: Snap = False,
     quiet: QuietGoals = False,
@@ -46,6 +47,7 @@ def path(
 ) -> None:
     if output is not None:
         output_path(output, inputs=(map_file, goals_file))
+    fmt = output_format(fmt, output, Format.text)
     answer(map_file, start, GoalQuery(goal, goals_file, fmt, encoding, snap, quiet, output))
 
 

@@ -47,6 +47,7 @@ from cdt_cli.cli.params import (
     Unknown,
     UnknownOption,
     build_kwargs,
+    output_format,
 )
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 
@@ -94,7 +95,7 @@ def plan(
     ] = False,
     goal: Goals = [],  # noqa: B006 (typer's default, never mutated)
     goals_file: GoalsFile = None,
-    fmt: FormatOption = Format.text,
+    fmt: FormatOption = None,
     encoding: Encoding = False,
     snap: Snap = False,
     quiet: QuietGoals = False,
@@ -120,6 +121,7 @@ def plan(
         fmt = Format.json
         if not quiet:
             print("cdt: note: plan --json is deprecated: use --format json", file=sys.stderr)
+    fmt = output_format(fmt, output, Format.text)
     goals = GoalQuery(goal, goals_file, fmt, encoding, snap, quiet, output)
     get_goal.check_goals(goals)  # bad goals are refused before any build
     if output is not None:
