@@ -204,34 +204,6 @@ def test_pairs_encoding_is_the_encoding_path_and_get_goal_give(rooms, tmp_path):
     assert out.splitlines()[0].endswith(",encoding,error"), out
 
 
-@pytest.mark.parametrize("command", GOAL_COMMANDS)
-def test_output_file_holds_what_stdout_would(rooms, tmp_path, command):
-    goals = ("--goal", "30", "5", "--goal", "35", "30", "--format", "csv")
-    args = {
-        "get-goal": ("get-goal", rooms / "m.cdtinit", *goals),
-        "path": ("path", rooms / "m.cdtmap", "--start", "5", "17", *goals),
-        "plan": (
-            "plan",
-            rooms / "rooms.png",
-            "--start",
-            "5",
-            "17",
-            *goals,
-            "--cache-dir",
-            tmp_path / "c",
-            "-q",
-        ),
-        "pairs": ("pairs", rooms / "m.cdtmap", "--pairs", "-", "--format", "csv", "--jobs", "1"),
-    }[command]
-    stdin = "5 17 30 5\n5 17 35 30\n"
-    expected = run_cli(*args, stdin=stdin)
-    assert expected[0] == 0 and expected[1], expected
-    out = tmp_path / "answers.csv"
-    code, stdout, _ = run_cli(*args, "-o", out, stdin=stdin)
-    assert code == 0 and stdout == "" and out.read_text() == expected[1]
-    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["answers.csv"]
-
-
 def _goal_args(command, rooms, tmp_path):
     """The command's answers to two goals from (5, 17), with no --format (pairs reads stdin)."""
     goals = ("--goal", "30", "5", "--goal", "35", "30")
@@ -255,6 +227,17 @@ def _goal_args(command, rooms, tmp_path):
 
 PAIRS_STDIN = "5 17 30 5\n5 17 35 30\n"
 DEFAULT_FORMAT = {"get-goal": "text", "path": "text", "plan": "text", "pairs": "jsonl"}
+
+
+@pytest.mark.parametrize("command", GOAL_COMMANDS)
+def test_output_file_holds_what_stdout_would(rooms, tmp_path, command):
+    args = (*_goal_args(command, rooms, tmp_path), "--format", "csv")
+    expected = run_cli(*args, stdin=PAIRS_STDIN)
+    assert expected[0] == 0 and expected[1], expected
+    out = tmp_path / "answers.csv"
+    code, stdout, _ = run_cli(*args, "-o", out, stdin=PAIRS_STDIN)
+    assert code == 0 and stdout == "" and out.read_text() == expected[1]
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["answers.csv"]
 
 
 @pytest.mark.parametrize("command", GOAL_COMMANDS)
