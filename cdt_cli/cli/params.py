@@ -206,8 +206,8 @@ def _format_option(default: Format):
         Format | None,
         typer.Option(
             "--format",
-            help="Output format [default: the one -o FILE's extension names (.txt, .json, "
-            f".jsonl, .csv, .geojson), else {default.value}].",
+            help="Output format [default: the one -o FILE's extension names "
+            f"({', '.join(FORMAT_OF_SUFFIX)}), else {default.value}].",
             show_default=False,
         ),
     ]
