@@ -50,6 +50,14 @@ cdef inline double chained(
     return nd
 
 
+cdef inline bint bends_at(const double* c, double px, double py) noexcept nogil:
+    """Whether entry (px, py) of candidate row ``c`` (``_getgoal.pxd``) is an end of its J
+    other than the root itself: the one entry where the path may turn."""
+    return ((px == c[3] and py == c[4]) or (px == c[5] and py == c[6])) and not (
+        px == c[0] and py == c[1]
+    )
+
+
 cdef inline double drawn_length(
     const double* xy, const int* parent, Py_ssize_t n_roots, const double* g, long long q,
     double fx, double fy, const double* c, double x, double y, double px, double py, double v,
@@ -67,9 +75,7 @@ cdef inline double drawn_length(
     cdef bint straight = False
     cdef long long a, b
     cdef Py_ssize_t steps = 0
-    if ((px == c[3] and py == c[4]) or (px == c[5] and py == c[6])) and not (
-        px == c[0] and py == c[1]
-    ):
+    if bends_at(c, px, py):
         if on_segment(c[0], c[1], px, py, x, y):
             straight = True
         else:

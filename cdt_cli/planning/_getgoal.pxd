@@ -4,7 +4,7 @@
 from libc.math cimport sqrt
 
 from cdt_cli.geometry._predicates cimport orient
-from cdt_cli.planning._chain cimport drawn_length
+from cdt_cli.planning._chain cimport bends_at, drawn_length
 from cdt_cli.mesh._locate cimport CellLocator
 
 # A candidate entering the goal's cell at an end of its interval J (a bent path) is ranked as if
@@ -96,9 +96,7 @@ cdef inline bint into_obstacle(
     cdef double px = x, py = y
     if side[0] != side[0]:
         return False
-    if ((qx == c[3] and qy == c[4]) or (qx == c[5] and qy == c[6])) and not (
-        qx == c[0] and qy == c[1]
-    ):
+    if bends_at(c, qx, qy):
         px, py = qx, qy
     return (
         orient(side[0], side[1], c[0], c[1], px, py) < 0
