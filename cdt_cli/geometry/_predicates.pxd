@@ -4,7 +4,7 @@
 # arithmetic (Shewchuk's two-product and two-sum), without the GIL. Inline, so every kernel that
 # needs it shares this one definition.
 
-from libc.math cimport fabs, floor
+from libc.math cimport fabs
 
 cdef extern from *:
     """
@@ -74,22 +74,46 @@ cdef extern from *:
         if (m == 0) return 0;
         return (h[m - 1] > 0) - (h[m - 1] < 0);
     }
+    /* orient where the float filter cannot tell and no factor is zero: on a lattice of step
+       1 / k (pixel corners, centres, a field at a finer scale; k = 1, 2, 4, 8) the scaled
+       coordinates are integers, and when their products stay below 2^52 every operation on
+       them is exact, so the sign is that of the scaled determinant; else the expansion. 2 when
+       neither can tell. Out of line, so that the inline test stays small. */
+    static __attribute__((noinline)) int cdt_orient_slow(double ax, double ay, double bx, double by,
+                                                          double px, double py) {
+        for (double k = 1.0; k <= 8.0; k *= 2.0) {
+            if (floor(k * ax) == k * ax && floor(k * ay) == k * ay && floor(k * bx) == k * bx
+                && floor(k * by) == k * by && floor(k * px) == k * px && floor(k * py) == k * py) {
+                double left = (k * ax - k * px) * (k * by - k * py);
+                double right = (k * ay - k * py) * (k * bx - k * px);
+                if (fabs(left) + fabs(right) < CDT_LATTICE_PRODUCT) {
+                    double det = left - right;
+                    return (det > 0) - (det < 0);
+                }
+                break;
+            }
+        }
+        return cdt_orient_exact(ax, ay, bx, by, px, py);
+    }
     """
     const double ERRBOUND "CDT_ERRBOUND"
-    const double LATTICE_PRODUCT "CDT_LATTICE_PRODUCT"
-    int orient_expansion "cdt_orient_exact"(
+    int orient_slow "cdt_orient_slow"(
         double ax, double ay, double bx, double by, double px, double py
     ) noexcept nogil
 
-# orient_filter's answer when floats cannot tell
+# cdt_orient_slow's answer when neither the lattice nor the expansion can tell
 cdef enum:
     UNSURE = 2
 
 
-cdef inline int orient_filter(
+cdef inline int orient(
     double ax, double ay, double bx, double by, double px, double py
 ) noexcept nogil:
-    """Sign of (a - p) x (b - p) when the float filter decides it, else UNSURE."""
+    """Exact sign of (a - p) x (b - p): +1 p left of a -> b, -1 right, 0 on the line.
+
+    Only the float filter and the zero factors (points collinear along an axis, common on grid
+    maps) are here, small enough for the compiler to inline into every caller; the rest is
+    out of line."""
     cdef double left = (ax - px) * (by - py)
     cdef double right = (ay - py) * (bx - px)
     cdef double det = left - right
@@ -100,49 +124,7 @@ cdef inline int orient_filter(
         return -1
     if (ax == px or by == py) and (ay == py or bx == px):
         return 0
-    cdef double k = 1.0
-    while k <= 8.0:
-        # on a lattice of step 1 / k (pixel corners, centres, a field at a finer scale), the
-        # scaled coordinates are integers, and when their products stay below 2^52 every
-        # operation on them is exact: the sign is that of the scaled determinant
-        if (
-            floor(k * ax) == k * ax and floor(k * ay) == k * ay
-            and floor(k * bx) == k * bx and floor(k * by) == k * by
-            and floor(k * px) == k * px and floor(k * py) == k * py
-        ):
-            left = (k * ax - k * px) * (k * by - k * py)
-            right = (k * ay - k * py) * (k * bx - k * px)
-            if fabs(left) + fabs(right) < LATTICE_PRODUCT:
-                det = left - right
-                return (det > 0) - (det < 0)
-            return UNSURE
-        k *= 2.0
-    return UNSURE
-
-
-cdef inline int orient(
-    double ax, double ay, double bx, double by, double px, double py
-) noexcept nogil:
-    """Exact sign of (a - p) x (b - p): +1 p left of a -> b, -1 right, 0 on the line."""
-    cdef double left = (ax - px) * (by - py)
-    cdef double right = (ay - py) * (bx - px)
-    cdef double det = left - right
-    cdef double bound = ERRBOUND * (fabs(left) + fabs(right))
-    if det > bound:  # the float filter decides nearly every call: keep that path small
-        return 1
-    if det < -bound:
-        return -1
-    return orient_unsure(ax, ay, bx, by, px, py)
-
-
-cdef inline int orient_unsure(
-    double ax, double ay, double bx, double by, double px, double py
-) noexcept nogil:
-    """``orient`` where the float filter cannot tell."""
-    cdef int s = orient_filter(ax, ay, bx, by, px, py)
-    if s != UNSURE:
-        return s
-    s = orient_expansion(ax, ay, bx, by, px, py)
+    cdef int s = orient_slow(ax, ay, bx, by, px, py)
     if s != UNSURE:
         return s
     return orient_python(ax, ay, bx, by, px, py)
