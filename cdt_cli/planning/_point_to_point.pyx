@@ -629,13 +629,15 @@ cdef class Search(CellLocator):
                     return True
         return False
 
-    def query(self, double sx, double sy, double gx, double gy) -> int:
-        """Search from (sx, sy) to (gx, gy) (local frame): FOUND (``length``, ``root``,
-        ``via_x/y``, ``answer_row`` set), UNREACHABLE, START_NOT_FREE or GOAL_NOT_FREE."""
+    def query(self, double sx, double sy, double gx, double gy) -> tuple:
+        """Search from (sx, sy) to (gx, gy) (local frame): (status, length), status FOUND
+        (``length``, ``root``, ``via_x/y``, ``answer_row`` set), UNREACHABLE, START_NOT_FREE or
+        GOAL_NOT_FREE, the length inf unless FOUND. Both in one return: a query on a small map
+        takes a few microseconds, and each Python step around it shows."""
         cdef int status
         with nogil:
             status = self.run(sx, sy, gx, gy)
-        return status
+        return status, (self.length if status == FOUND else INFINITY)
 
     cdef int run(self, double sx, double sy, double gx, double gy) except -1 nogil:
         cdef Py_ssize_t i, k

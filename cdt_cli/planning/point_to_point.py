@@ -14,7 +14,6 @@ kernel; only the path it returns is a new array.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,15 +48,13 @@ class PointToPoint:
 
     def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
         """(status, length) alone: no path is traced."""
-        s = self.search
-        status = s.query(start[0], start[1], goal[0], goal[1])
-        return status, (s.length if status == FOUND else math.inf)
+        return self.search.query(start[0], start[1], goal[0], goal[1])
 
     def query(self, start: tuple[float, float], goal: tuple[float, float]) -> Answer:
         """The optimal path from ``start`` to ``goal``, traced as GetGoal traces it."""
         s = self.search
-        status = s.query(start[0], start[1], goal[0], goal[1])
+        status, length = s.query(start[0], start[1], goal[0], goal[1])
         if status != FOUND:
-            return Answer(status, math.inf, None, s.settled, s.windows)
+            return Answer(status, length, None, s.settled, s.windows)
         path = s.path(goal[0], goal[1], self._corners)
-        return Answer(status, s.length, path, s.settled, s.windows)
+        return Answer(status, length, path, s.settled, s.windows)
