@@ -34,7 +34,7 @@ from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer
 from cdt_cli.planning._getgoal import get_goal as _get_goal
 from cdt_cli.planning.getgoal import Candidates, build_candidates, root_sides, trace_path
-from cdt_cli.planning.result import GoalResult
+from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, START_NOT_FREE, UNREACHABLE, GoalResult
 
 
 @dataclass
@@ -274,8 +274,6 @@ class Map:
     def path(self, start, goal, *, snap: bool = False) -> GoalResult:
         """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
         SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
-        from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, START_NOT_FREE
-
         if snap:
             return self.path_results(start, [_point(goal, "goal")], snap=snap)[0]
         start, goal = _point(start, "start"), _point(goal, "goal")
@@ -299,8 +297,6 @@ class Map:
     def pair_results(self, starts, goals, *, snap: bool = False) -> list[GoalResult]:
         """``path`` for each pair (starts[i], goals[i]) of (N, 2) arrays, checked in one
         vectorised pass; a start that is not free fails its own row (``error`` says why)."""
-        from cdt_cli.planning.point_to_point import FOUND
-
         s_user = _points(starts)
         s_local = self.to_local(s_user).tolist()
         s_free = self.locate(s_user) >= 0
@@ -330,8 +326,6 @@ class Map:
     def paths(self, starts, goals) -> Paths:
         """Point-to-point for every pair (starts[i], goals[i]): (N, 2) arrays in, a ``Paths``
         of arrays out (lengths, status, and every path in one CSR array)."""
-        from cdt_cli.planning.point_to_point import FOUND
-
         s = self.to_local(_points(starts))
         g = self.to_local(_points(goals))
         if len(s) != len(g):
@@ -742,8 +736,6 @@ class Init:
         ``Map.paths`` gives (status 0 found, 1 unreachable, 3 not in the free space), each
         length and path bit for bit ``get_goal``'s; the closed form and the tracing run
         compiled over the whole array, with no Python object per goal."""
-        from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, UNREACHABLE
-
         pts = _points(goals)
         local = np.ascontiguousarray(self.map.to_local(pts), dtype=np.float64)
         length, row, via = self._answer(local)

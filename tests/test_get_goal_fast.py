@@ -23,8 +23,7 @@ from cdt_cli.api import Map, Paths, build_map
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.mesh.dissection import dissect
-from cdt_cli.planning.point_to_point import FOUND, GOAL_NOT_FREE, UNREACHABLE
-from cdt_cli.planning.result import GoalResult
+from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, UNREACHABLE, GoalResult
 
 FRAMES = [
     Frame.identity("geojson"),  # the path is the local path itself

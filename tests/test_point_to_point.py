@@ -32,7 +32,7 @@ from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.polygons import free_space_from_mask
 from cdt_cli.mesh.dissection import dissect
 from cdt_cli.planning._point_to_point import bridge_blocks
-from cdt_cli.planning.point_to_point import FOUND, UNREACHABLE
+from cdt_cli.planning.result import FOUND, UNREACHABLE
 from cdt_cli.planning.setinit import CellGraph
 
 SCENARIO_MAPS = ["dao/den403d", "dao/lak519d", "da2/ht_store", "da2/lt_gallowsprison_n"]
@@ -125,7 +125,9 @@ def test_starts_and_goals_on_bridges_like_setinit(data):
     points = st.sampled_from(on_bridges) | st.sampled_from(scenario)
     start = data.draw(points)
     goals = data.draw(st.lists(points, min_size=20, max_size=40))
-    check_like_setinit(m, start, goals)
+    # same_path off: random pairs meet exact ties, from (71, 5) to (51, 41) by (64, 8) and then
+    # (60, 36) or (55, 13) (sqrt(800) + sqrt(106) both ways); the length is the same bits
+    check_like_setinit(m, start, goals, same_path=False)
 
 
 def check_against_oracle(polys, bounds, start, goals) -> None:

@@ -21,10 +21,8 @@ import numpy as np
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._point_to_point import Search
+from cdt_cli.planning.result import FOUND
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
-
-# what Search.query returns
-FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE = range(4)
 
 
 @dataclass

@@ -6,6 +6,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# how a point-to-point query ended (``Search.query``; the codes of its enum): here, beside the
+# answer, so that ``Map.path`` reads them without importing the search on every call
+FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE = range(4)
+
 
 @dataclass(slots=True)
 class GoalResult:
