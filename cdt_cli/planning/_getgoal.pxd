@@ -33,6 +33,14 @@ cdef inline void fill_row(
     c[10] = dx * (ry - ay) - dy * (rx - ax)
 
 
+cdef inline double straight(double g, double rx, double ry, double x, double y) noexcept nogil:
+    """g + |r - x|: a candidate whose path leaves root r straight for the goal x (as
+    ``closed_form`` ranks one, and as the search ranks a corner or the start of the goal's
+    cell without building a row)."""
+    cdef double ex = x - rx, ey = y - ry
+    return g + sqrt(ex * ex + ey * ey)
+
+
 cdef inline double closed_form(
     const double* c, double x, double y, double* qx, double* qy, double* pen
 ) noexcept nogil:
@@ -70,9 +78,7 @@ cdef inline double closed_form(
         # straight from the root through J: g + |r - x|, which does not depend on where J was
         # cut (so several sources give the minimum of single ones, bit for bit) and is the
         # traced path's own length (g sums its segments alike)
-        ex = x - c[0]
-        ey = y - c[1]
-        return c[2] + sqrt(ex * ex + ey * ey)
+        return straight(c[2], c[0], c[1], x, y)
     ex = px - c[0]
     ey = py - c[1]
     fx = x - px

@@ -33,7 +33,7 @@ from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min, nearest
-from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, traced
+from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, straight, traced
 from cdt_cli.planning._heap cimport Heap, before
 
 from cdt_cli.planning._heap import doubled
@@ -271,6 +271,13 @@ cdef class Search(CellLocator):
         if k < self.best:
             self.best = k
 
+    cdef inline void offer_point(self, double px, double py, double g) noexcept nogil:
+        """``offer`` of a corner or the start of the goal's cells: the one point as J, which
+        GetGoal ranks ``straight`` (its end is the root itself: no penalty)."""
+        cdef double k = straight(g, px, py, self.gx, self.gy)
+        if k < self.best:
+            self.best = k
+
     cdef inline double via(self, long long v, long long r, double d) noexcept nogil:
         """The distance d + |r - v| to corner v through root r (``_chain.segment``'s formula,
         as SetInit's relax sums it; written out, it compiles to fewer instructions here)."""
@@ -312,8 +319,7 @@ cdef class Search(CellLocator):
             self.g[v] = nd
             self.parent[v] = <int>r
             if self.goal_corner[v]:
-                self.offer(self.xy[v, 0], self.xy[v, 1], nd, self.xy[v, 0], self.xy[v, 1],
-                           self.xy[v, 0], self.xy[v, 1])
+                self.offer_point(self.xy[v, 0], self.xy[v, 1], nd)
             # a corner the path through r cannot bend around waits for no event: settling it
             # would continue nowhere (a later shorter or tied offer queues it again)
             self.queued[v] = 0
@@ -669,7 +675,7 @@ cdef class Search(CellLocator):
                     self.goal_corner[self.cell_corners[k]] = 1
             for k in range(self.n_s):
                 if self.s_cells[k] == self.g_cells[i]:
-                    self.offer(sx, sy, 0.0, sx, sy, sx, sy)
+                    self.offer_point(sx, sy, 0.0)
         self.xy[self.n, 0] = sx
         self.xy[self.n, 1] = sy
         self.g[self.n] = 0.0
