@@ -129,7 +129,7 @@ def check_lists(topo) -> int:
                         continue
                     a, b = topo.cutlines[c]
                     if meets(hs, pts[a], pts[b]):
-                        assert (block[cell], c, other) in have_e, (r, q, c)
+                        assert (block[cell], c, other, block[other]) in have_e, (r, q, c)
                         held = True
             if held:  # then the corner is queued: its tips say so
                 assert tips_reach(tips[j], topo.corners[q], topo.corners[r], side), (r, q)

@@ -67,22 +67,25 @@ cdef class Search(CellLocator):
     """The reusable workspace of point-to-point queries on one map."""
     # the map (CellGraph's arrays, plus what GetGoal's candidates need)
     cdef double[:, ::1] xy  # (V + 1, 2): corners, then the query's start
-    cdef const long long[::1] reflex_ptr, reflex_ids, edge_ptr, edge_cut, edge_other
     cdef const long long[::1] fan_ptr, fan_cells
+    # per cell, what a window into it or a root of its fan reads, in one run of ``adj`` from
+    # ``adj_at[cell]`` (``cell_runs``): its block, its reflex corners, its edges
+    cdef const int[::1] adj_at, adj
     cdef const double[:, ::1] lines
     cdef const double[:, ::1] cut_ab  # (E, 4) the cutlines' end corners
     cdef const int[::1] cell_corners, cell_edge_cut, cutline_cells, component
     cdef const unsigned char[::1] reflex
-    cdef const int[::1] ring_prev, ring_next  # each corner's neighbours on its ring
+    # per corner, read together when it is offered a distance, so kept in one row (``corner_rows``):
+    # its neighbours on its ring; per side (s = side < 0) the nearer of them (the taut
+    # wedge's far edge), at 2 + s; and per side, at 4 + 2 s and 5 + 2 s, the corners where
+    # its list's entries nearest that edge lie (``taut_fans``' tips): the reflex corner, the
+    # cutline end (-1 for none, -2 for a cutline that may reach the far edge itself)
+    cdef const int[:, ::1] ring
     # per corner and side, what its settling can reach (``taut_fans``): list 2 r + (side < 0)
-    # holds rows (block, reflex corner) and (block, cutline, cell beyond) of its fan
+    # holds rows (block, reflex corner) and (block, cutline, cell beyond, its block) of its fan
     cdef const long long[::1] tr_ptr, te_ptr
     cdef const int[:, ::1] tr, te
     cdef const unsigned char[::1] wide  # no lists: settling loops over the fan's cells
-    cdef const int[::1] near  # per list: the nearer ring neighbour (the wedge's far edge)
-    # per list, the entries nearest the wedge's far edge (``taut_fans``): (x, y) of the
-    # reflex corner, (x, y) of the cutline end; NaN for none, an infinite x for every wedge
-    cdef const double[:, ::1] tips
     cdef double margin, min_width
     cdef Py_ssize_t n
     # roots
@@ -146,10 +149,8 @@ cdef class Search(CellLocator):
         CellLocator.__init__(self, *cells_args)
         self.n = len(topo.corners)
         self.xy = np.vstack([graph.xy[: self.n], np.zeros((1, 2))])
-        self.reflex_ptr, self.reflex_ids = graph.reflex_ptr, graph.reflex_ids
-        self.edge_ptr, self.edge_cut, self.edge_other = graph.edge_ptr, graph.edge_cut, graph.edge_other
         self.fan_ptr, self.fan_cells = graph.fan_ptr, graph.fan_cells
-        self.lines = graph.lines
+        self.lines = cache_aligned(graph.lines, 8)
         ends = np.asarray(topo.cutlines, dtype=np.int64)
         self.cut_ab = np.ascontiguousarray(
             np.hstack([topo.corners[ends[:, 0]], topo.corners[ends[:, 1]]]), dtype=np.float64
@@ -159,7 +160,7 @@ cdef class Search(CellLocator):
         self.cutline_cells = np.ascontiguousarray(topo.cutline_cells, dtype=np.int32).reshape(-1)
         self.component = np.ascontiguousarray(topo.cell_component, dtype=np.int32)
         self.reflex = np.ascontiguousarray(topo.corner_reflex, dtype=np.uint8)
-        self.ring_prev, self.ring_next = topo.ring_neighbours()
+        ring_prev, ring_next = topo.ring_neighbours()
         self.margin, self.min_width = margin, min_width
         self.g = np.full(self.n + 1, np.inf)
         self.parent = np.full(self.n + 1, -1, dtype=np.int32)
@@ -187,11 +188,16 @@ cdef class Search(CellLocator):
         # cells must form one tree (adjacent cells share a component, so equal counts suffice)
         if np.count_nonzero(np.asarray(self.block_parent) < 0) != len(np.unique(self.component)):
             raise RuntimeError("the cell graph of a free-space component is not connected")
-        self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide, self.near, self.tips = taut_fans(
-            self.xy, self.ring_prev, self.ring_next, self.fan_ptr, self.fan_cells,
-            self.reflex_ptr, self.reflex_ids, self.edge_ptr, self.edge_cut, self.edge_other,
+        self.adj_at, self.adj = cell_runs(
+            graph.reflex_ptr, graph.reflex_ids, graph.edge_ptr, graph.edge_cut, graph.edge_other,
+            self.block,
+        )
+        self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide, near, tips = taut_fans(
+            self.xy, ring_prev, ring_next, self.fan_ptr, self.fan_cells,
+            graph.reflex_ptr, graph.reflex_ids, graph.edge_ptr, graph.edge_cut, graph.edge_other,
             self.lines, self.block,
         )
+        self.ring = corner_rows(np.asarray(self.xy[: self.n]), ring_prev, ring_next, near, tips)
         self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
         self.route = np.empty(len(self.block_parent), dtype=np.int64)
         self.n_route = 0
@@ -353,12 +359,10 @@ cdef class Search(CellLocator):
         double phi,
     ) except -1 nogil:
         """Queue root r's window [lo, hi] (propagated as [plo, phi]) on cutline c into
-        ``cell``, keyed by the shortest path to the goal through it; none into a cell off the
-        route (which ``spread`` and ``settle_fan`` skip before they clip, the cheaper)."""
+        ``cell`` (on the route: every caller skips a cell off it before it clips, the cheaper),
+        keyed by the shortest path to the goal through it."""
         cdef const double* line = &self.lines[c, 0]
         cdef double length, qx, qy, k
-        if not self.on_route[self.block[cell]]:
-            return 0
         k = self.rank(
             self.xy[r, 0], self.xy[r, 1], self.g[r], line[0] + lo * line[2],
             line[1] + lo * line[3], line[0] + hi * line[2], line[1] + hi * line[3],
@@ -411,7 +415,7 @@ cdef class Search(CellLocator):
                     and self.in_wedge(w, v)):
                 self.relax(v, r, d, nd, self.tr[k, 0])
         for k in range(self.te_ptr[j], self.te_ptr[j + 1]):
-            if self.on_route[self.te[k, 0]]:
+            if self.on_route[self.te[k, 0]] and self.on_route[self.te[k, 3]]:
                 self.wedge_window(w, self.te[k, 1], self.te[k, 2], r)
         return 0
 
@@ -422,28 +426,30 @@ cdef class Search(CellLocator):
         """Settling root r by loops over its cells fan[f0:f1]: into wedge w (from parent q),
         or every direction (q < 0)."""
         cdef Py_ssize_t f, k
-        cdef long long cell, other, v
+        cdef long long other, v
+        cdef const int* a
         cdef double d = self.g[r], nd
         for f in range(f0, f1):
-            cell = fan[f]
-            if not self.on_route[self.block[cell]]:
+            a = &self.adj[self.adj_at[fan[f]]]
+            if not self.on_route[a[0]]:
                 continue
-            for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
-                v = self.reflex_ids[k]
+            for k in range(2, 2 + a[1]):
+                v = a[k]
                 if v != r and self.may_improve(v, r, d, &nd) and (q < 0 or self.in_wedge(w, v)):
-                    self.relax(v, r, d, nd, self.block[cell])
+                    self.relax(v, r, d, nd, a[0])
         for f in range(f0, f1):
-            cell = fan[f]
-            if not self.on_route[self.block[cell]]:
+            a = &self.adj[self.adj_at[fan[f]]]
+            if not self.on_route[a[0]]:
                 continue
-            for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
-                other = self.edge_other[k]
-                if in_fan(fan, f0, f1, other) or not self.on_route[self.block[other]]:
+            a += 2 + a[1]
+            for k in range(1, 1 + 3 * a[0], 3):
+                other = a[k + 1]
+                if in_fan(fan, f0, f1, other) or not self.on_route[a[k + 2]]:
                     continue
                 if q < 0:
-                    self.window(self.edge_cut[k], other, r, 0.0, 1.0, 0.0, 1.0)
+                    self.window(a[k], other, r, 0.0, 1.0, 0.0, 1.0)
                 else:
-                    self.wedge_window(w, self.edge_cut[k], other, r)
+                    self.wedge_window(w, a[k], other, r)
         return 0
 
     cdef inline int wedge_window(
@@ -464,20 +470,18 @@ cdef class Search(CellLocator):
         (``taut_fans``), found from the entries nearest the wedge's far edge alone, or it is a
         half-plane (which settling reads beyond the lists)."""
         cdef int side = 1 if bend > 0 else -1
-        cdef Py_ssize_t j = 2 * r + (side < 0)
+        cdef const int* tip = &self.ring[r, 4 + 2 * (side < 0)]
         cdef double qx, qy, rx, ry
         if self.wide[r] or bend == 2 or bend == -2:
             return True
         qx, qy, rx, ry = self.xy[q, 0], self.xy[q, 1], self.xy[r, 0], self.xy[r, 1]
         # the wedge runs from the ray q -> r round to the far edge: an entry is in it when it
         # is not behind that ray, and the one nearest the far edge is the last to leave it
-        if self.tips[j, 0] == self.tips[j, 0] and (
-            side * orient(qx, qy, rx, ry, self.tips[j, 0], self.tips[j, 1]) >= 0
-        ):
+        if tip[0] >= 0 and side * orient(qx, qy, rx, ry, self.xy[tip[0], 0], self.xy[tip[0], 1]) >= 0:
             return True
-        if self.tips[j, 2] == self.tips[j, 2]:
-            return not isfinite(self.tips[j, 2]) or not_behind(
-                rx - qx, ry - qy, self.tips[j, 2] - rx, self.tips[j, 3] - ry, side
+        if tip[1] != -1:
+            return tip[1] == -2 or not_behind(
+                rx - qx, ry - qy, self.xy[tip[1], 0] - rx, self.xy[tip[1], 1] - ry, side
             )
         return False
 
@@ -486,7 +490,7 @@ cdef class Search(CellLocator):
         both of r's ring neighbours lie on (a path bending the other way, or at a corner the
         line enters the obstacle at, is shortened by cutting the corner); 0 for none. Twice
         the side when the nearer neighbour lies on the line (the wedge is a half-plane)."""
-        cdef long long a = self.ring_prev[r], b = self.ring_next[r]
+        cdef long long a = self.ring[r, 0], b = self.ring[r, 1]
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         cdef int sa = orient(qx, qy, rx, ry, self.xy[a, 0], self.xy[a, 1])
         cdef int sb = orient(qx, qy, rx, ry, self.xy[b, 0], self.xy[b, 1])
@@ -497,7 +501,7 @@ cdef class Search(CellLocator):
             side = -1
         else:
             return 0
-        if (sa if self.near[2 * r + (side < 0)] == a else sb) == 0:
+        if (sa if self.ring[r, 2 + (side < 0)] == a else sb) == 0:
             return 2 * side
         return side
 
@@ -508,7 +512,7 @@ cdef class Search(CellLocator):
         shorter. With the nearer edge on the line itself, the half-plane stays. Computed when
         r settles, not at each improvement of its g."""
         w.side = 1 if bend > 0 else -1
-        cdef long long near = self.near[2 * r + (w.side < 0)]
+        cdef long long near = self.ring[r, 2 + (w.side < 0)]
         cdef double qx = self.xy[q, 0], qy = self.xy[q, 1], rx = self.xy[r, 0], ry = self.xy[r, 1]
         w.qx, w.qy, w.rx, w.ry = qx, qy, rx, ry
         w.e0x, w.e0y = rx - qx, ry - qy
@@ -539,7 +543,9 @@ cdef class Search(CellLocator):
         cdef double ab[2]
         cdef double pq[2]
         cdef Py_ssize_t nwon, i, k
-        cdef long long v, c2
+        cdef long long v
+        cdef const int* a = &self.adj[self.adj_at[cell]]
+        cdef const int* e = a + 2 + a[1]
         self.windows += 1
         nwon = self.pool.improve(c, line, lo, hi, r, &self.xy[0, 0], &self.g[0])
         if nwon == 0:
@@ -557,17 +563,16 @@ cdef class Search(CellLocator):
                            line[0] + u1 * line[2], line[1] + u1 * line[3])
             if not cone_of(line, rx, ry, u0, u1, plo, phi, self.margin, self.min_width, &cone):
                 continue
-            for k in range(self.reflex_ptr[cell], self.reflex_ptr[cell + 1]):
-                v = self.reflex_ids[k]
+            for k in range(2, 2 + a[1]):
+                v = a[k]
                 if self.may_improve(v, r, d, &nd) and in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
-                    self.relax(v, r, d, nd, self.block[cell])
-            for k in range(self.edge_ptr[cell], self.edge_ptr[cell + 1]):
-                c2 = self.edge_cut[k]
-                if c2 == c or not self.on_route[self.block[self.edge_other[k]]]:
+                    self.relax(v, r, d, nd, a[0])
+            for k in range(1, 1 + 3 * e[0], 3):
+                if e[k] == c or not self.on_route[e[k + 2]]:
                     continue
-                if not project(&self.lines[c2, 0], rx, ry, &cone, ab, pq):
+                if not project(&self.lines[e[k], 0], rx, ry, &cone, ab, pq):
                     continue
-                self.window(c2, self.edge_other[k], r, ab[0], ab[1], pq[0], pq[1])
+                self.window(e[k], e[k + 1], r, ab[0], ab[1], pq[0], pq[1])
         return 0
 
     # -- one query ------------------------------------------------------------------------
@@ -884,8 +889,8 @@ cdef class Search(CellLocator):
         if q == self.n:  # the start: no obstacle of its own
             side[0] = NAN
         else:
-            side[0], side[1] = self.xy[self.ring_prev[q], 0], self.xy[self.ring_prev[q], 1]
-            side[2], side[3] = self.xy[self.ring_next[q], 0], self.xy[self.ring_next[q], 1]
+            side[0], side[1] = self.xy[self.ring[q, 0], 0], self.xy[self.ring[q, 0], 1]
+            side[2], side[3] = self.xy[self.ring[q, 1], 0], self.xy[self.ring[q, 1], 1]
         if not into_obstacle(c, side, self.gx, self.gy, qx, qy):
             key[0] = v * pen
             self.length = v
@@ -925,6 +930,62 @@ cdef inline void on_cutline(const double* ab, double t, double* p) noexcept nogi
 
 cdef inline double spacing(double x) noexcept nogil:
     return nextafter(x, INFINITY) - x
+
+
+def corner_rows(xy, ring_prev, ring_next, near, tips):
+    """The rows of ``Search.ring``, 64-byte aligned: a tip (a point of ``taut_fans``, NaN for
+    none, an infinite x for an unbounded cutline tip) is the corner at that point (every tip
+    is a corner or a cutline's end, which is a corner; coinciding corners are alike here)."""
+    at = {(x, y): v for v, (x, y) in reversed(list(enumerate(xy.tolist())))}
+
+    def corner(x, y):
+        return -1 if x != x else -2 if not np.isfinite(x) else at[(x, y)]
+
+    tip = [[corner(*t[:2]), corner(*t[2:])] for t in np.asarray(tips).tolist()]
+    tip = np.asarray(tip, dtype=np.int32).reshape(-1, 4)
+    rows = np.column_stack([ring_prev, ring_next, near[0::2], near[1::2], tip])
+    return cache_aligned(rows.astype(np.int32), 8)
+
+
+def cache_aligned(a, Py_ssize_t width):
+    """A copy of the 2-D array ``a`` with rows of ``width`` columns (zeros after a's own)
+    starting on a 64-byte boundary: a row of 4 or 8 doubles then takes one cache line, not
+    two where it straddles them."""
+    a = np.asarray(a)
+    raw = np.zeros(a.shape[0] * width + 64 // a.itemsize, dtype=a.dtype)
+    skip = (-raw.ctypes.data % 64) // a.itemsize
+    out = raw[skip : skip + a.shape[0] * width].reshape(a.shape[0], width)
+    out[:, : a.shape[1]] = a
+    return out
+
+
+def cell_runs(const long long[::1] reflex_ptr, const long long[::1] reflex_ids,
+              const long long[::1] edge_ptr, const long long[::1] edge_cut,
+              const long long[::1] edge_other, const long long[::1] block):
+    """Per cell, one run of 32-bit integers: its block, its reflex corners (count, ids), its
+    edges (count, then cutline, cell beyond, that cell's block for each). A window into a
+    cell reads all of them, and from one place they take a cache line or two instead of one
+    from each of five arrays. Returns (the runs' starts, the runs)."""
+    cdef Py_ssize_t n = reflex_ptr.shape[0] - 1, cell, k, o = 0
+    at_a = np.empty(n, dtype=np.int32)
+    adj_a = np.empty(3 * n + reflex_ids.shape[0] + 3 * edge_cut.shape[0], dtype=np.int32)
+    cdef int[::1] at = at_a, adj = adj_a
+    for cell in range(n):
+        at[cell] = <int>o
+        adj[o] = <int>block[cell]
+        adj[o + 1] = <int>(reflex_ptr[cell + 1] - reflex_ptr[cell])
+        o += 2
+        for k in range(reflex_ptr[cell], reflex_ptr[cell + 1]):
+            adj[o] = <int>reflex_ids[k]
+            o += 1
+        adj[o] = <int>(edge_ptr[cell + 1] - edge_ptr[cell])
+        o += 1
+        for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
+            adj[o] = <int>edge_cut[k]
+            adj[o + 1] = <int>edge_other[k]
+            adj[o + 2] = <int>block[edge_other[k]]
+            o += 3
+    return at_a, adj_a
 
 
 def bridge_gaps(const double[:, ::1] lines, const long long[::1] parent,
@@ -1086,7 +1147,7 @@ def taut_fans(
     tr_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
     te_ptr_a = np.zeros(2 * n + 1, dtype=np.int64)
     tr_a = np.empty((mr + 1, 2), dtype=np.int32)
-    te_a = np.empty((me + 1, 3), dtype=np.int32)
+    te_a = np.empty((me + 1, 4), dtype=np.int32)
     cdef unsigned char[::1] wide = wide_a
     cdef long long[::1] tr_ptr = tr_ptr_a, te_ptr = te_ptr_a
     cdef int[:, ::1] tr = tr_a, te = te_a
@@ -1148,6 +1209,7 @@ def taut_fans(
                     te[ne, 0] = <int>block[cell]
                     te[ne, 1] = <int>c
                     te[ne, 2] = <int>edge_other[k]
+                    te[ne, 3] = <int>block[edge_other[k]]
                     ne += 1
                     if etx != etx or isfinite(etx):
                         etx, ety = nearer_end(ends, rx, ry, vx, vy, side, etx, ety)
