@@ -35,12 +35,20 @@ cdef int crossings(
 ) noexcept nogil
 
 
+cdef enum:
+    # the columns of ``Pool.slot``
+    START = 0
+    COUNT = 1
+    CAP = 2
+
+
 cdef class Pool:
     """Every cutline's envelope in one growable pool whose dead rows are reclaimed, and the
     won intervals of the last ``improve``."""
     cdef double[:, ::1] pt
     cdef long long[::1] proot
-    cdef long long[::1] start, count, cap
+    cdef long long[:, ::1] slot  # per cutline: start, count, cap (and a pad)
+    cdef long long* sl  # slot's rows, as a pointer (a memoryview's stride is not constant)
     cdef Py_ssize_t used, dead
     cdef public Py_ssize_t live  # pieces in every envelope
     cdef double[:, ::1] won

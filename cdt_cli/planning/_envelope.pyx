@@ -7,14 +7,15 @@ path: the root is the apex of the homotopy class's funnel (the paper's Algorithm
 closed form). ``Pool.improve`` answers "where does a new root strictly improve this envelope?"
 exactly, splitting at the crossovers of two pieces (at most two per pair).
 
-Envelopes live in one ``Pool`` of plain arrays: ``pt`` (rows (t0, t1)) and ``proot`` (each
-row's root); cutline c's pieces, sorted by t0, are rows ``start[c] : start[c] + count[c]`` of
-its slot of ``cap[c]`` rows. ``Pool.replace`` writes an updated list past the last slot (``used``
-rows so far, the pool doubling when full), then copies it back into the cutline's slot if it
-fits, or else keeps it there as the cutline's new slot and counts the old one as ``dead``. When
-the dead rows outnumber the live ones the pool is compacted in place (live slots moved to the
-front, in storage order), so it holds O(live pieces) rows however many updates there were,
-and where a piece is stored never changes its value or its place in its cutline's list.
+Envelopes live in one ``Pool`` of plain arrays: ``pt`` (rows (t0, t1)) and ``proot`` (each row's
+root); cutline c's pieces, sorted by t0, are rows ``start : start + count`` of its slot of
+``cap`` rows, the first three columns of ``slot[c]``. ``Pool.replace`` writes an updated list
+past the last slot (``used`` rows so far, the pool doubling when full), then copies it back into
+the cutline's slot if it fits, or else keeps it there as the cutline's new slot and counts the
+old one as ``dead``. When the dead rows outnumber the live ones the pool is compacted in place
+(live slots moved to the front, in storage order), so it holds O(live pieces) rows however many
+updates there were, and where a piece is stored never changes its value or its place in its
+cutline's list.
 A ``line`` is a cutline's row of five doubles: ax, ay, dx, dy, dx^2 + dy^2.
 """
 
@@ -161,9 +162,12 @@ cdef class Pool:
         cdef Py_ssize_t cap = 4 * n_cut + 16
         self.pt = np.empty((cap, 2))
         self.proot = np.empty(cap, dtype=np.int64)
-        self.start = np.zeros(n_cut, dtype=np.int64)
-        self.count = np.zeros(n_cut, dtype=np.int64)
-        self.cap = np.zeros(n_cut, dtype=np.int64)
+        # rows of 32 bytes, 64-byte aligned: one cache line holds two cutlines' slots
+        raw = np.zeros(4 * n_cut + 8, dtype=np.int64)
+        cdef long long[::1] at = raw
+        cdef Py_ssize_t skip = ((64 - <size_t>&at[0] % 64) % 64) // 8
+        self.slot = raw[skip : skip + 4 * n_cut].reshape(n_cut, 4)
+        self.sl = &self.slot[0, 0] if n_cut else NULL
         self.used = 0
         self.dead = 0
         self.live = 0
@@ -181,18 +185,18 @@ cdef class Pool:
         every call.
         """
         cdef double rx = xy[2 * r], ry = xy[2 * r + 1], gr = g[r]
-        cdef Py_ssize_t nwon = 0, s = self.start[c], k, i, q
+        cdef Py_ssize_t nwon = 0, s = self.sl[4 * c + START], n = self.sl[4 * c + COUNT], k, i, q
         cdef int nc
         cdef double cursor = lo, t0, t1, s0, s1, qx, qy, gq, new_hi, old_hi, u0, u1, tm, new, old
         cdef double cuts[4]
         cdef double tmp[2]
-        if self.won.shape[0] < 3 * self.count[c] + 4:
+        if self.won.shape[0] < 3 * n + 4:
             with gil:
-                self.won = np.empty((3 * self.count[c] + 4, 2))
+                self.won = np.empty((3 * n + 4, 2))
         cdef double* won = &self.won[0, 0]  # rows of (u0, u1); a pointer, not a memoryview
-        if self.count[c] == 0:  # nothing here yet: the root wins all of it (no sliver to trim)
+        if n == 0:  # nothing here yet: the root wins all of it (no sliver to trim)
             return add(won, 0, lo, hi)
-        for k in range(self.ending_after(s, s + self.count[c], lo), s + self.count[c]):
+        for k in range(self.ending_after(s, s + n, lo), s + n):
             t0 = self.pt[k, 0]
             t1 = self.pt[k, 1]
             q = self.proot[k]
@@ -255,7 +259,8 @@ cdef class Pool:
         by MARGIN, already cover it."""
         cdef double* won = &self.won[0, 0]
         cdef double eps = SLIVER / sqrt(line[4])
-        cdef Py_ssize_t s = self.start[c], e = s + self.count[c], k = s, j, i, m = 0
+        cdef Py_ssize_t s = self.sl[4 * c + START], e = s + self.sl[4 * c + COUNT]
+        cdef Py_ssize_t k = s, j, i, m = 0
         cdef double u0, u1
         cdef long long left, right
         for i in range(nwon):
@@ -320,7 +325,7 @@ cdef class Pool:
         and so are the won intervals, so a won interval starts inside at most one piece and
         splits off at most one extra fragment: the new list has at most n + 2 nwon rows.
         """
-        cdef Py_ssize_t s, n = self.count[c], out, out0, w, k, i, m, lo_k, hi_k, e, mm, ns
+        cdef Py_ssize_t s, n = self.sl[4 * c + COUNT], out, out0, w, k, i, m, lo_k, hi_k, e, mm, ns
         # room for the new rows past the last slot, and for the headroom of a new slot there
         cdef Py_ssize_t need = self.used + 2 * (n + 2 * nwon) + 4
         cdef double t0, t1, cur, u0, u1
@@ -328,27 +333,27 @@ cdef class Pool:
         if need > self.pt.shape[0]:
             with gil:
                 # a full pool that is a quarter dead is compacted rather than doubled
-                if 4 * self.dead > self.used and self.dead > self.start.shape[0] + 4096:
+                if 4 * self.dead > self.used and self.dead > self.slot.shape[0] + 4096:
                     self._compact()
                     need = self.used + 2 * (n + 2 * nwon) + 4
                 if need > self.pt.shape[0]:
                     self._grow(max(2 * self.pt.shape[0], need))
-        s = self.start[c]
+        s = self.sl[4 * c + START]
         e = s + n
         # pointers, not memoryviews: a memoryview local is acquired and released atomically
         cdef double* pt = &self.pt[0, 0]
         cdef const double* won = &self.won[0, 0]
         cdef long long* proot = &self.proot[0]
-        if n == 0 and self.cap[c] == 0:
+        if n == 0 and self.sl[4 * c + CAP] == 0:
             # a first list: the won rows go straight to a new slot past the last one (as
             # below, with nothing to keep around them)
             w = 0
             emit_won(pt, proot, self.used, won, &w, nwon, INFINITY, r)
             self.live += nwon
-            self.count[c] = nwon
-            self.start[c] = self.used
-            self.cap[c] = nwon + nwon // 2 + 2
-            self.used += self.cap[c]
+            self.sl[4 * c + COUNT] = nwon
+            self.sl[4 * c + START] = self.used
+            self.sl[4 * c + CAP] = nwon + nwon // 2 + 2
+            self.used += self.sl[4 * c + CAP]
             return self._reclaim()
         # rows lo_k..hi_k-1 overlap a won interval; those before and after stay as they are
         lo_k = self.ending_after(s, e, won[0])
@@ -390,8 +395,8 @@ cdef class Pool:
         ns = e - hi_k
         m = (lo_k - s) + mm + ns
         self.live += m - n
-        self.count[c] = m
-        if m <= self.cap[c]:
+        self.sl[4 * c + COUNT] = m
+        if m <= self.sl[4 * c + CAP]:
             if ns and mm != hi_k - lo_k:
                 memmove(&pt[2 * (lo_k + mm)], &pt[2 * hi_k], ns * 2 * sizeof(double))
                 memmove(&proot[lo_k + mm], &proot[hi_k], ns * sizeof(long long))
@@ -405,18 +410,18 @@ cdef class Pool:
         if ns:
             memcpy(&pt[2 * out], &pt[2 * hi_k], ns * 2 * sizeof(double))
             memcpy(&proot[out], &proot[hi_k], ns * sizeof(long long))
-        self.dead += self.cap[c]
-        self.start[c] = self.used
+        self.dead += self.sl[4 * c + CAP]
+        self.sl[4 * c + START] = self.used
         # a list that outgrew its slot is likely to grow again: half as much again in
         # headroom, so a growing list moves O(log) times, not at every update
-        self.cap[c] = m + m // 2 + 2
-        self.used += self.cap[c]
+        self.sl[4 * c + CAP] = m + m // 2 + 2
+        self.used += self.sl[4 * c + CAP]
         return self._reclaim()
 
     cdef inline int _reclaim(self) except -1 nogil:
         """Compact once the dead rows outnumber the live ones (and the cutlines, so that the
         sort in _compact is paid for by the rows it frees)."""
-        if self.dead > self.used - self.dead and self.dead > self.start.shape[0] + 4096:
+        if self.dead > self.used - self.dead and self.dead > self.slot.shape[0] + 4096:
             with gil:
                 self._compact()
         return 0
@@ -424,22 +429,22 @@ cdef class Pool:
     cdef int _compact(self) except -1:
         """Move every live slot to the front, in storage order (so no slot is overwritten
         before it has moved), trimming each to its pieces."""
-        cdef long long[::1] order = np.argsort(self.start, kind="stable")
+        cdef long long[::1] order = np.argsort(np.asarray(self.slot)[:, 0], kind="stable")
         cdef double[:, ::1] pt = self.pt
         cdef long long[::1] proot = self.proot
         cdef Py_ssize_t j, k, c, s, m, o = 0
         with nogil:
             for j in range(order.shape[0]):
                 c = order[j]
-                s = self.start[c]
-                m = self.count[c]
+                s = self.sl[4 * c + START]
+                m = self.sl[4 * c + COUNT]
                 if s != o:
                     for k in range(m):
                         pt[o + k, 0] = pt[s + k, 0]
                         pt[o + k, 1] = pt[s + k, 1]
                         proot[o + k] = proot[s + k]
-                self.start[c] = o
-                self.cap[c] = m
+                self.sl[4 * c + START] = o
+                self.sl[4 * c + CAP] = m
                 o += m
         self.used = o
         self.dead = 0
@@ -456,10 +461,10 @@ cdef class Pool:
 
     def pieces(self):
         """(piece_ptr, piece_t, piece_root): every cutline's envelope, in cutline order."""
-        cdef Py_ssize_t n_cut = self.start.shape[0], c, k, o = 0
+        cdef Py_ssize_t n_cut = self.slot.shape[0], c, k, s, o = 0
         cdef long long total = 0
         for c in range(n_cut):
-            total += self.count[c]
+            total += self.sl[4 * c + COUNT]
         piece_ptr_a = np.zeros(n_cut + 1, dtype=np.int64)
         piece_t_a = np.empty((total, 2))
         piece_root_a = np.empty(total, dtype=np.int64)
@@ -467,7 +472,8 @@ cdef class Pool:
         cdef double[:, ::1] piece_t = piece_t_a
         with nogil:
             for c in range(n_cut):
-                for k in range(self.start[c], self.start[c] + self.count[c]):
+                s = self.sl[4 * c + START]
+                for k in range(s, s + self.sl[4 * c + COUNT]):
                     piece_t[o, 0] = self.pt[k, 0]
                     piece_t[o, 1] = self.pt[k, 1]
                     piece_root[o] = self.proot[k]

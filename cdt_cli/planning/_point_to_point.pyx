@@ -32,7 +32,7 @@ from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
-from cdt_cli.planning._envelope cimport Pool, nb_max, nb_min, nearest
+from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, straight, traced
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -53,6 +53,19 @@ cdef struct Wedge:
     double e0x, e0y, e1x, e1y  # its edge directions, for clipping cutlines to it
     int side
     bint half
+
+
+cdef packed struct Window:
+    # root r's window [lo, hi] (propagated as [plo, phi]) on cutline c into cell ``cell``:
+    # one 48-byte row, written once and read once
+    double lo, hi, plo, phi
+    int c, cell, r, pad
+
+
+WINDOW = np.dtype(
+    [("lo", "f8"), ("hi", "f8"), ("plo", "f8"), ("phi", "f8"), ("c", "i4"), ("cell", "i4"),
+     ("r", "i4"), ("pad", "i4")]
+)
 
 
 cdef enum:
@@ -79,11 +92,11 @@ cdef class Search(CellLocator):
     # its neighbours on its ring; per side (s = side < 0) the nearer of them (the taut
     # wedge's far edge), at 2 + s; and per side, at 4 + 2 s and 5 + 2 s, the corners where
     # its list's entries nearest that edge lie (``taut_fans``' tips): the reflex corner, the
-    # cutline end (-1 for none, -2 for a cutline that may reach the far edge itself)
+    # cutline end (-1 for none, -2 for a cutline that may reach the far edge itself); at 8 + s
+    # and 9 + s the bounds of its side's rows in ``tr``, at 11 + s and 12 + s in ``te``
     cdef const int[:, ::1] ring
-    # per corner and side, what its settling can reach (``taut_fans``): list 2 r + (side < 0)
-    # holds rows (block, reflex corner) and (block, cutline, cell beyond, its block) of its fan
-    cdef const long long[::1] tr_ptr, te_ptr
+    # per corner and side, what its settling can reach (``taut_fans``): rows (block, reflex
+    # corner) and (block, cutline, cell beyond, its block) of its fan
     cdef const int[:, ::1] tr, te
     cdef const unsigned char[::1] wide  # no lists: settling loops over the fan's cells
     cdef double margin, min_width
@@ -108,9 +121,7 @@ cdef class Search(CellLocator):
     cdef double held_key
     cdef long long held
     cdef bint holding
-    # windows: (cutline, cell entered, root), (lo, hi, plo, phi)
-    cdef long long[:, ::1] wi
-    cdef double[:, ::1] wf
+    cdef Window[::1] win
     cdef Py_ssize_t nwin
     # envelopes and the cutlines they were written on
     cdef Pool pool
@@ -173,8 +184,7 @@ cdef class Search(CellLocator):
         self.touched = np.empty(self.n + 1, dtype=np.int64)
         self.n_touched = 0
         self.heap = Heap(256)
-        self.wi = np.empty((256, 3), dtype=np.int64)
-        self.wf = np.empty((256, 4))
+        self.win = np.empty(256, dtype=WINDOW)
         n_cut = len(graph.lines)
         self.pool = Pool(n_cut)
         self.cut_touched = np.empty(max(n_cut, 1), dtype=np.int64)
@@ -192,12 +202,14 @@ cdef class Search(CellLocator):
             graph.reflex_ptr, graph.reflex_ids, graph.edge_ptr, graph.edge_cut, graph.edge_other,
             self.block,
         )
-        self.tr_ptr, self.tr, self.te_ptr, self.te, self.wide, near, tips = taut_fans(
+        tr_ptr, self.tr, te_ptr, self.te, self.wide, near, tips = taut_fans(
             self.xy, ring_prev, ring_next, self.fan_ptr, self.fan_cells,
             graph.reflex_ptr, graph.reflex_ids, graph.edge_ptr, graph.edge_cut, graph.edge_other,
             self.lines, self.block,
         )
-        self.ring = corner_rows(np.asarray(self.xy[: self.n]), ring_prev, ring_next, near, tips)
+        self.ring = corner_rows(
+            np.asarray(self.xy[: self.n]), ring_prev, ring_next, near, tips, tr_ptr, te_ptr
+        )
         self.on_route = np.zeros(len(self.block_parent), dtype=np.uint8)
         self.route = np.empty(len(self.block_parent), dtype=np.int64)
         self.n_route = 0
@@ -252,7 +264,7 @@ cdef class Search(CellLocator):
             self.heap.pop(k, ev)
 
     cdef int _grow_windows(self) except -1:
-        self.wi, self.wf = doubled(self.wi), doubled(self.wf)
+        self.win = doubled(self.win)
         return 0
 
     # -- candidates and events ------------------------------------------------------------
@@ -370,16 +382,12 @@ cdef class Search(CellLocator):
         )
         if length >= self.best:
             return 0
-        if self.nwin == self.wi.shape[0]:
+        if self.nwin == self.win.shape[0]:
             with gil:
                 self._grow_windows()
-        self.wi[self.nwin, 0] = c
-        self.wi[self.nwin, 1] = cell
-        self.wi[self.nwin, 2] = r
-        self.wf[self.nwin, 0] = lo
-        self.wf[self.nwin, 1] = hi
-        self.wf[self.nwin, 2] = plo
-        self.wf[self.nwin, 3] = phi
+        cdef Window* row = &self.win[self.nwin]
+        row.lo, row.hi, row.plo, row.phi = lo, hi, plo, phi
+        row.c, row.cell, row.r = <int>c, <int>cell, <int>r
         self.push(length, self.nwin)
         self.nwin += 1
         return 0
@@ -388,7 +396,7 @@ cdef class Search(CellLocator):
         """SetInit's settling of root r: its fan's reflex corners, then its first windows,
         both only where a path from r's parent can bend around r's obstacle (``taut_wedge``),
         read from the lists of ``taut_fans`` where the corner has them."""
-        cdef Py_ssize_t k, j
+        cdef Py_ssize_t k
         cdef long long v
         cdef double d = self.g[r], nd
         cdef Wedge wedge
@@ -408,13 +416,13 @@ cdef class Search(CellLocator):
             return self.settle_fan(
                 r, self.parent[r], w, self.fan_ptr[r], self.fan_ptr[r + 1], &self.fan_cells[0]
             )
-        j = 2 * r + (self.bend[r] < 0)
-        for k in range(self.tr_ptr[j], self.tr_ptr[j + 1]):
+        cdef const int* row = &self.ring[r, 8 + (self.bend[r] < 0)]
+        for k in range(row[0], row[1]):
             v = self.tr[k, 1]
             if (self.on_route[self.tr[k, 0]] and self.may_improve(v, r, d, &nd)
                     and self.in_wedge(w, v)):
                 self.relax(v, r, d, nd, self.tr[k, 0])
-        for k in range(self.te_ptr[j], self.te_ptr[j + 1]):
+        for k in range(row[3], row[4]):
             if self.on_route[self.te[k, 0]] and self.on_route[self.te[k, 3]]:
                 self.wedge_window(w, self.te[k, 1], self.te[k, 2], r)
         return 0
@@ -533,9 +541,9 @@ cdef class Search(CellLocator):
     cdef int spread(self, Py_ssize_t w) except -1 nogil:
         """SetInit's step for one window: improve the cutline's envelope, relax the reflex
         corners in the cone, queue the cone's parts on the cell's other cutlines."""
-        cdef long long c = self.wi[w, 0], cell = self.wi[w, 1], r = self.wi[w, 2]
-        cdef double lo = self.wf[w, 0], hi = self.wf[w, 1], plo = self.wf[w, 2]
-        cdef double phi = self.wf[w, 3]
+        cdef const Window* row = &self.win[w]
+        cdef long long c = row.c, cell = row.cell, r = row.r
+        cdef double lo = row.lo, hi = row.hi, plo = row.plo, phi = row.phi
         cdef const double* line = &self.lines[c, 0]
         cdef double rx = self.xy[r, 0], ry = self.xy[r, 1], d = self.g[r], nd
         cdef double u0, u1
@@ -589,9 +597,9 @@ cdef class Search(CellLocator):
         for i in range(self.n_cut_touched):
             c = self.cut_touched[i]
             self.cut_mark[c] = 0
-            self.pool.start[c] = 0
-            self.pool.count[c] = 0
-            self.pool.cap[c] = 0
+            self.pool.sl[4 * c + START] = 0
+            self.pool.sl[4 * c + COUNT] = 0
+            self.pool.sl[4 * c + CAP] = 0
         self.n_cut_touched = 0
         self.pool.used = 0
         self.pool.dead = 0
@@ -820,8 +828,8 @@ cdef class Search(CellLocator):
                 for j in range(ne):
                     c, e = cuts[j], edges[j]
                     line = &self.lines[c, 0]
-                    s = self.pool.start[c]
-                    for k in range(s, s + self.pool.count[c]):
+                    s = self.pool.sl[4 * c + START]
+                    for k in range(s, s + self.pool.sl[4 * c + COUNT]):
                         q = self.pool.proot[k]
                         if orient(
                             self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2],
@@ -932,8 +940,8 @@ cdef inline double spacing(double x) noexcept nogil:
     return nextafter(x, INFINITY) - x
 
 
-def corner_rows(xy, ring_prev, ring_next, near, tips):
-    """The rows of ``Search.ring``, 64-byte aligned: a tip (a point of ``taut_fans``, NaN for
+def corner_rows(xy, ring_prev, ring_next, near, tips, tr_ptr, te_ptr):
+    """The rows of ``Search.ring``, one 64-byte line each: a tip (a point of ``taut_fans``, NaN for
     none, an infinite x for an unbounded cutline tip) is the corner at that point (every tip
     is a corner or a cutline's end, which is a corner; coinciding corners are alike here)."""
     at = {(x, y): v for v, (x, y) in reversed(list(enumerate(xy.tolist())))}
@@ -943,8 +951,9 @@ def corner_rows(xy, ring_prev, ring_next, near, tips):
 
     tip = [[corner(*t[:2]), corner(*t[2:])] for t in np.asarray(tips).tolist()]
     tip = np.asarray(tip, dtype=np.int32).reshape(-1, 4)
-    rows = np.column_stack([ring_prev, ring_next, near[0::2], near[1::2], tip])
-    return cache_aligned(rows.astype(np.int32), 8)
+    lists = [p[k : len(p) - 2 + k : 2] for p in (tr_ptr, te_ptr) for k in range(3)]
+    rows = np.column_stack([ring_prev, ring_next, near[0::2], near[1::2], tip, *lists])
+    return cache_aligned(rows.astype(np.int32), 16)
 
 
 def cache_aligned(a, Py_ssize_t width):
