@@ -323,13 +323,17 @@ class Map:
             out.append(GoalResult(goal, True, a.length * self.unit, path, None, moved, a.path))
         return out
 
-    def paths(self, starts, goals) -> Paths:
-        """Point-to-point for every pair (starts[i], goals[i]): (N, 2) arrays in, a ``Paths``
-        of arrays out (lengths, status, and every path in one CSR array)."""
+    def _local_pairs(self, starts, goals) -> tuple[np.ndarray, np.ndarray]:
         s = self.to_local(_points(starts))
         g = self.to_local(_points(goals))
         if len(s) != len(g):
-            raise CdtError(f"{len(s)} starts but {len(g)} goals: paths need one of each")
+            raise CdtError(f"{len(s)} starts but {len(g)} goals: pairs need one of each")
+        return np.ascontiguousarray(s), np.ascontiguousarray(g)
+
+    def paths(self, starts, goals) -> Paths:
+        """Point-to-point for every pair (starts[i], goals[i]): (N, 2) arrays in, a ``Paths``
+        of arrays out (lengths, status, and every path in one CSR array)."""
+        s, g = self._local_pairs(starts, goals)
         p2p = self.point_to_point
         status = np.empty(len(s), dtype=np.int8)
         length = np.full(len(s), np.inf)
@@ -345,6 +349,15 @@ class Map:
                 counts[i + 1] = len(parts[-1])
         xy = np.concatenate(parts) if parts else np.empty((0, 2))
         return Paths(length, status, status == FOUND, np.cumsum(counts), xy)
+
+    def lengths(self, starts, goals) -> tuple[np.ndarray, np.ndarray]:
+        """``paths``' ``length`` and ``status`` alone, for distance tables where no path is
+        wanted: the searches run in one compiled loop, with no Python between them."""
+        s, g = self._local_pairs(starts, goals)
+        status = np.empty(len(s), dtype=np.int8)
+        length = np.empty(len(s))
+        self.point_to_point.search.lengths(s, g, status, length)
+        return length * self.unit, status
 
     def set_init(self, start, *, snap: bool = False, max_pieces: int = DEFAULT_MAX_PIECES) -> Init:
         """SetInit: exact encoding sets of every cutline for ``start``.

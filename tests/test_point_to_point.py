@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import oracle
@@ -28,6 +29,7 @@ from raster_check import path_crosses_blocked
 from strategies import free_points, occupancy_grids, polygon_maps
 
 from cdt_cli.api import Map, build_map
+from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.polygons import free_space_from_mask
 from cdt_cli.mesh.dissection import dissect
@@ -35,6 +37,7 @@ from cdt_cli.planning._point_to_point import bridge_blocks
 from cdt_cli.planning.result import FOUND, UNREACHABLE
 from cdt_cli.planning.setinit import CellGraph
 
+ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_MAPS = ["dao/den403d", "dao/lak519d", "da2/ht_store", "da2/lt_gallowsprison_n"]
 
 
@@ -211,6 +214,39 @@ def test_map_paths_equal_map_path_pair_by_pair():
         else:
             assert out.path(i) is None and np.isinf(out.length[i])
     assert out.status[-1] == 3  # goal not free
+
+
+@pytest.mark.parametrize("which", ["grid", "walled", "ros"])
+def test_map_lengths_equal_map_paths(which):
+    """``Map.lengths`` runs the searches in one compiled loop; its lengths and statuses are
+    ``Map.paths``' bit for bit, in the map's own frame and units (a ROS map in metres), with
+    starts and goals in obstacles, outside the map, not finite, and in another component."""
+    if which == "grid":
+        occupied, cases = load_cases(data_file("movingai-polyanya/da2/ht_store.map"))
+        m = grid_map(occupied)
+        pts = np.array([p for s, g, _ in cases[-40:] for p in (s, g)])
+    elif which == "walled":
+        occupied = np.zeros((20, 40), bool)
+        occupied[:, 19:21] = True  # a wall from top to bottom: two components
+        m = grid_map(occupied)
+        pts = np.random.default_rng(5).uniform([0, 0], [40, 20], size=(60, 2))
+    else:
+        m = build_map(ROOT / "maps" / "real" / "turtlebot3_world" / "turtlebot3_world.yaml")
+        x0, y0, x1, y1 = m.user_bounds
+        rng = np.random.default_rng(7)
+        pts = rng.uniform([x0, y0], [x1, y1], size=(4000, 2))
+        free = m.locate(pts) >= 0
+        pts = np.vstack([pts[free][:60], pts[~free][:20]])  # mostly free, some blocked
+    pts = np.vstack([pts, [[-1e6, 0.0], [np.nan, 1.0]]])
+    rng = np.random.default_rng(3)
+    starts, goals = pts[rng.permutation(len(pts))], pts[rng.permutation(len(pts))]
+    length, status = m.lengths(starts, goals)
+    want = m.paths(starts, goals)
+    assert np.array_equal(status, want.status)
+    assert np.array_equal(length, want.length)
+    assert set(status.tolist()) >= ({0, 1, 2, 3} if which == "walled" else {0, 2, 3})
+    with pytest.raises(CdtError, match="pairs need one of each"):
+        m.lengths(starts, goals[:-1])
 
 
 def test_cdt_path_writes_the_bytes_get_goal_writes(tmp_path):

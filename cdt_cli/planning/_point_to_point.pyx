@@ -658,6 +658,21 @@ cdef class Search(CellLocator):
             status = self.run(sx, sy, gx, gy)
         return status, (self.length if status == FOUND else INFINITY)
 
+    def lengths(
+        self, const double[:, ::1] starts, const double[:, ::1] goals,
+        signed char[::1] status, double[::1] length,
+    ):
+        """``query`` for each pair (starts[i], goals[i]) (local frame) into ``status`` and
+        ``length``, in one compiled loop: no Python runs between the queries, so the search's
+        code and data stay in the caches from one to the next."""
+        cdef Py_ssize_t i
+        cdef int st
+        with nogil:
+            for i in range(starts.shape[0]):
+                st = self.run(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
+                status[i] = st
+                length[i] = self.length if st == FOUND else INFINITY
+
     cdef int run(self, double sx, double sy, double gx, double gy) except -1 nogil:
         cdef Py_ssize_t i, k
         cdef double key
