@@ -174,15 +174,26 @@ def bench_map(name: str, lines: int, repeat: int, rounds: int, polyanya: tuple |
         mesh = src / "dataset" / "merged-mesh" / suite / f"{stem}-merged.mesh"
     kernel = [float("inf")] * len(cases)
     peer = [float("inf")] * len(cases)
-    lengths, ratios = None, []
+    starts = np.array([s for s, _, _ in cases], dtype=float)
+    goals = np.array([g for _, g, _ in cases], dtype=float)
+    lengths, ratios, in_order, in_order_ratios = None, [], [np.inf, np.inf], []
     for _ in range(rounds if mesh is not None else 1):
         if mesh is not None:
             lengths, us = run_polyanya(exe, mesh, cases, repeat)
             peer = [min(a, b) for a, b in zip(peer, us, strict=True)]
+            # each line once, in order, the second time through in one process
+            _, once = run_polyanya(exe, mesh, cases + cases, 1)
+            peer_once = statistics.fmean(once[len(cases) :])
+            in_order[1] = min(in_order[1], peer_once)
         this = [best_of(lambda s=s, g=g: p2p.length(s, g), repeat) for s, g, _ in cases]
         kernel = [min(a, b) for a, b in zip(kernel, this, strict=True)]
+        t0 = time.perf_counter()
+        m.lengths(starts, goals)
+        cdt_once = 1e6 * (time.perf_counter() - t0) / len(cases)
+        in_order[0] = min(in_order[0], cdt_once)
         if mesh is not None:
             ratios.append(1e6 * statistics.median(this) / statistics.median(us))
+            in_order_ratios.append(cdt_once / peer_once)
     if lengths is not None:
         cases = [(s, g, w) for (s, g, _), w in zip(cases, lengths, strict=True)]
     public, worst = [], 0.0
@@ -203,8 +214,15 @@ def bench_map(name: str, lines: int, repeat: int, rounds: int, polyanya: tuple |
         "published": statistics.median(poly_us),
         "polyanya": statistics.median(peer) if mesh is not None else None,
         "ratios": ratios,
+        "in_order": in_order,
+        "in_order_ratios": in_order_ratios,
         "worst": worst,
     }
+
+
+def figure(v: float, unit: str = "") -> str:
+    """A figure of the in-order columns ("-" where there is none: no Polyanya)."""
+    return f"{v:.1f}{unit}" if np.isfinite(v) else "-"
 
 
 def spread(ratios: list[float]) -> str:
@@ -249,17 +267,22 @@ def main() -> None:
         print(
             "| map | lines | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
             "Polyanya µs (this run) | Polyanya µs (published) | search / Polyanya | "
-            "rounds' ratios | max rel. diff |"
+            "rounds' ratios | in order: cdt µs | Polyanya µs | cdt / Polyanya | rounds' ratios "
+            "| max rel. diff |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in args.maps:
             r = bench_map(name, args.lines, args.repeat, args.rounds, polyanya)
             peer = r["polyanya"] if r["polyanya"] is not None else r["published"]
             here = f"{r['polyanya']:.1f}" if r["polyanya"] is not None else "-"
+            cdt_once, peer_once = r["in_order"]  # Polyanya's inf without it
+            once_ratio = cdt_once / peer_once if np.isfinite(peer_once) else np.nan
             print(
                 f"| {r['map']} | {r['lines']} | {r['kernel']:.1f} | {r['path']:.1f} | "
                 f"{r['setinit']:,.0f} | {here} | {r['published']:.1f} | "
-                f"{r['kernel'] / peer:.1f}x | {spread(r['ratios'])} | {r['worst']:.1e} |",
+                f"{r['kernel'] / peer:.1f}x | {spread(r['ratios'])} | {cdt_once:.1f} | "
+                f"{figure(peer_once)} | {figure(once_ratio, 'x')} | "
+                f"{spread(r['in_order_ratios'])} | {r['worst']:.1e} |",
                 flush=True,
             )
 
