@@ -33,8 +33,8 @@ from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.polygons import free_space_from_mask
 from cdt_cli.mesh.dissection import dissect
-from cdt_cli.planning._point_to_point import bridge_blocks
-from cdt_cli.planning.result import FOUND, UNREACHABLE
+from cdt_cli.planning._point_to_point import STATUSES, bridge_blocks
+from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, START_NOT_FREE, UNREACHABLE
 from cdt_cli.planning.setinit import CellGraph
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -184,6 +184,11 @@ def test_random_grids_on_pixel_corners_like_setinit(grid, data):
     for r in m.path_results(free[0], free[1:]):
         if r.reachable:
             assert not path_crosses_blocked(grid, r.path)
+
+
+def test_the_compiled_search_codes_its_outcomes_as_python_names_them():
+    # the search's cdef enum and planning/result.py's constants are two definitions of one code
+    assert STATUSES == (FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE)
 
 
 def test_goal_in_another_component_is_unreachable_without_a_search():

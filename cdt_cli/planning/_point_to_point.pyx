@@ -69,11 +69,14 @@ WINDOW = np.dtype(
 
 
 cdef enum:
-    # query outcomes
+    # query outcomes, as ``planning/result.py`` names them for Python (``STATUSES``)
     FOUND = 0
     UNREACHABLE = 1
     START_NOT_FREE = 2
     GOAL_NOT_FREE = 3
+
+# the outcomes' codes in the compiled search, which tests compare with result.py's
+STATUSES = (FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE)
 
 
 cdef class Search(CellLocator):
