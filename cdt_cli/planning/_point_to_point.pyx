@@ -27,6 +27,8 @@ import numpy as np
 
 from cdt_cli.geometry import tolerances as _tol
 
+from cpython.exc cimport PyErr_CheckSignals
+
 from libc.math cimport INFINITY, NAN, fabs, hypot, isfinite, nextafter, sqrt
 
 from cdt_cli.geometry._predicates cimport orient
@@ -42,6 +44,9 @@ from cdt_cli.planning._setinit cimport Cone, clip, cone_of, in_cone, in_fan, pro
 cdef enum:
     # how many cells may hold one point (a corner shared by many cells)
     MAX_CELLS = 64
+    # queries between two checks for Ctrl-C in ``Search.lengths`` (a query takes microseconds
+    # to a few milliseconds)
+    QUERIES_PER_SIGNAL_CHECK = 64
     # longest list of one corner's side in ``taut_fans``; a corner with more loops over its
     # fan's cells instead (bounds the lists' memory for the corners of very large cells)
     FAN_CAP = 48
@@ -666,15 +671,19 @@ cdef class Search(CellLocator):
         signed char[::1] status, double[::1] length,
     ):
         """``query`` for each pair (starts[i], goals[i]) (local frame) into ``status`` and
-        ``length``, in one compiled loop: no Python runs between the queries, so the search's
-        code and data stay in the caches from one to the next."""
-        cdef Py_ssize_t i
+        ``length``, in one compiled loop with no Python between the queries; Ctrl-C is
+        serviced every QUERIES_PER_SIGNAL_CHECK queries."""
+        cdef Py_ssize_t i, j, n = starts.shape[0]
         cdef int st
-        with nogil:
-            for i in range(starts.shape[0]):
-                st = self.run(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
-                status[i] = st
-                length[i] = self.length if st == FOUND else INFINITY
+        if goals.shape[0] != n or status.shape[0] != n or length.shape[0] != n:
+            raise ValueError("lengths: starts, goals, status and length need one row a pair")
+        for i in range(0, n, QUERIES_PER_SIGNAL_CHECK):
+            PyErr_CheckSignals()
+            with nogil:
+                for j in range(i, min(i + QUERIES_PER_SIGNAL_CHECK, n)):
+                    st = self.run(starts[j, 0], starts[j, 1], goals[j, 0], goals[j, 1])
+                    status[j] = st
+                    length[j] = self.length if st == FOUND else INFINITY
 
     cdef int run(self, double sx, double sy, double gx, double gy) except -1 nogil:
         cdef Py_ssize_t i, k
