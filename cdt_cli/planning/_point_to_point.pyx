@@ -468,6 +468,13 @@ cdef class Search(CellLocator):
                     self.wedge_window(w, a[k], other, r)
         return 0
 
+    cdef inline bint own_cell(self, long long r, long long cell) noexcept nogil:
+        """Whether ``cell`` is one of root r's own (the start's cells, a corner's fan), which
+        no ray from r comes back into (SetInit's propagation drops such windows too)."""
+        if r == self.n:
+            return in_fan(&self.s_cells[0], 0, self.n_s, cell)
+        return in_fan(&self.fan_cells[0], self.fan_ptr[r], self.fan_ptr[r + 1], cell)
+
     cdef inline int wedge_window(
         self, const Wedge* w, long long c, long long other, long long r
     ) except -1 nogil:
@@ -584,7 +591,7 @@ cdef class Search(CellLocator):
                 if self.may_improve(v, r, d, &nd) and in_cone(&cone, self.xy[v, 0], self.xy[v, 1]):
                     self.relax(v, r, d, nd, a[0])
             for k in range(1, 1 + 3 * e[0], 3):
-                if e[k] == c or not self.on_route[e[k + 2]]:
+                if e[k] == c or not self.on_route[e[k + 2]] or self.own_cell(r, e[k + 1]):
                     continue
                 if not project(&self.lines[e[k], 0], rx, ry, &cone, ab, pq):
                     continue

@@ -189,7 +189,10 @@ def propagate(
                             roots.relax(v, r, d)
                     for k in range(edge_ptr[cell], edge_ptr[cell + 1]):
                         c2 = edge_cut[k]
-                        if c2 == c:
+                        # no ray from r comes back into a cell of r's own (convex, holding
+                        # r): such a window is an artefact of rounding and margins, and
+                        # written first on a cutline it would prune r's real one there
+                        if c2 == c or in_fan(fan, f0, f1, edge_other[k]):
                             continue
                         if not project(&lines[c2, 0], rx, ry, &cone, ab, pq):
                             continue
