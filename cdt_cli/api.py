@@ -81,8 +81,9 @@ class Map:
     def __getstate__(self) -> dict:
         """What another process (a Dask worker) needs: topology, frame, meta and the point
         location (its arrays; its compiled kernel is rebuilt on unpickling). The compiled
-        graphs of SetInit and of homotopy are caches, rebuilt there on first use."""
-        state = {**self.__dict__, "_graph": None}
+        graphs of SetInit and of homotopy, and the point-to-point search's workspace, are
+        caches, rebuilt there on first use."""
+        state = {**self.__dict__, "_graph": None, "_p2p": None}
         state.pop("_homotopy_graph", None)
         state.pop("_homotopy_cells", None)
         return state

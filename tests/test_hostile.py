@@ -1052,7 +1052,9 @@ def test_a_map_and_an_init_pickle_and_answer_the_same(built):
     m = api.load_map(built / "m.cdtmap")
     init = m.set_init((5, 17))
     goals = [(35, 35), (30, 5), (55, 20)]
+    m.path((5, 17), goals[0])  # a map that has run the search (a compiled workspace) pickles too
     m2, init2 = pickle.loads(pickle.dumps((m, init)))
+    assert m2.path((5, 17), goals[1]).to_json() == m.path((5, 17), goals[1]).to_json()
     assert [r.to_json() for r in init2.get_goals(goals)] == [
         r.to_json() for r in init.get_goals(goals)
     ]
