@@ -157,16 +157,22 @@ cdef inline Py_ssize_t emit_won(
     return out
 
 
+def aligned_zeros(Py_ssize_t rows, Py_ssize_t width, dtype):
+    """A zeroed (rows, width) array whose first row starts on a 64-byte boundary, so that a
+    row of 32 or 64 bytes takes one cache line, not two where it would straddle them."""
+    dtype = np.dtype(dtype)
+    raw = np.zeros(rows * width + 64 // dtype.itemsize, dtype=dtype)
+    skip = (-raw.__array_interface__["data"][0] % 64) // dtype.itemsize
+    return raw[skip : skip + rows * width].reshape(rows, width)
+
+
 cdef class Pool:
     def __init__(self, Py_ssize_t n_cut):
         cdef Py_ssize_t cap = 4 * n_cut + 16
         self.pt = np.empty((cap, 2))
         self.proot = np.empty(cap, dtype=np.int64)
         # rows of 32 bytes, 64-byte aligned: one cache line holds two cutlines' slots
-        raw = np.zeros(4 * n_cut + 8, dtype=np.int64)
-        cdef long long[::1] at = raw
-        cdef Py_ssize_t skip = ((64 - <size_t>&at[0] % 64) % 64) // 8
-        self.slot = raw[skip : skip + 4 * n_cut].reshape(n_cut, 4)
+        self.slot = aligned_zeros(n_cut, 4, np.int64)
         self.sl = &self.slot[0, 0] if n_cut else NULL
         self.used = 0
         self.dead = 0

@@ -38,6 +38,7 @@ from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min,
 from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, straight, traced
 from cdt_cli.planning._heap cimport Heap, before
 
+from cdt_cli.planning._envelope import aligned_zeros
 from cdt_cli.planning._heap import doubled
 from cdt_cli.planning._setinit cimport Cone, clip, cone_of, in_cone, in_fan, project
 
@@ -991,13 +992,10 @@ def corner_rows(xy, ring_prev, ring_next, near, tips, tr_ptr, te_ptr):
 
 
 def cache_aligned(a, Py_ssize_t width):
-    """A copy of the 2-D array ``a`` with rows of ``width`` columns (zeros after a's own)
-    starting on a 64-byte boundary: a row of 4 or 8 doubles then takes one cache line, not
-    two where it straddles them."""
+    """A copy of the 2-D array ``a`` in rows of ``width`` columns (zeros after a's own),
+    64-byte aligned (``aligned_zeros``)."""
     a = np.asarray(a)
-    raw = np.zeros(a.shape[0] * width + 64 // a.itemsize, dtype=a.dtype)
-    skip = (-raw.ctypes.data % 64) // a.itemsize
-    out = raw[skip : skip + a.shape[0] * width].reshape(a.shape[0], width)
+    out = aligned_zeros(a.shape[0], width, a.dtype)
     out[:, : a.shape[1]] = a
     return out
 
