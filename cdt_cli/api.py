@@ -31,7 +31,7 @@ from cdt_cli.io.cdtmap import save_map as _save_map_file
 from cdt_cli.io.readers import DEFAULT_MAX_PIXELS
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
-from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer
+from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer, UserResults
 from cdt_cli.planning._getgoal import get_goal as _get_goal
 from cdt_cli.planning.getgoal import Candidates, build_candidates, root_sides, trace_path
 from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, START_NOT_FREE, UNREACHABLE, GoalResult
@@ -259,7 +259,9 @@ class Map:
 
             if self._graph is None:
                 self._graph = CellGraph.build(self.topology)
-            self._p2p = PointToPoint(self.topology, self._graph, self.locator)
+            frame = None if self._projection is not None else self.frame
+            results = UserResults(frame, self.unit, GoalResult)
+            self._p2p = PointToPoint(self.topology, self._graph, self.locator, results)
         return self._p2p
 
     def _free_start(self, start, snap: bool) -> tuple[tuple[float, float], list | None]:
@@ -275,6 +277,14 @@ class Map:
     def path(self, start, goal, *, snap: bool = False) -> GoalResult:
         """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
         SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
+        if not snap:  # two points of two numbers, both free: one compiled call
+            r = self.point_to_point.answer(start, goal)
+            if r is not None:
+                return r
+        return self._path_checked(start, goal, snap=snap)
+
+    def _path_checked(self, start, goal, *, snap: bool) -> GoalResult:
+        """``path`` with every check: the points parsed, errors and snapping."""
         if snap:
             return self.path_results(start, [_point(goal, "goal")], snap=snap)[0]
         start, goal = _point(start, "start"), _point(goal, "goal")

@@ -17,85 +17,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
+from result_check import FRAMES, as_given, goal_points, outcome, same
 from strategies import free_points, polygon_maps
 
 from cdt_cli.api import Map, Paths, build_map
-from cdt_cli.errors import CdtError
-from cdt_cli.geometry.frame import Frame
 from cdt_cli.mesh.dissection import dissect
 from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, UNREACHABLE, GoalResult
-
-FRAMES = [
-    Frame.identity("geojson"),  # the path is the local path itself
-    Frame("geojson", (-3.5, 7.0), (2.0**-3, 2.0**-3)),  # exact: a power of two, a short shift
-    Frame("world", (12.3, 45.6), (0.05, -0.05)),  # a ROS map's y flip, every conversion rounds
-]
-
-
-@st.composite
-def goal_points(draw: st.DrawFn, m: Map, polys) -> tuple[float, float]:
-    """A local-frame point: in the free space, a corner, on a cutline or a cell's edge, or
-    anywhere around the map (in obstacles, outside it)."""
-    t = m.topology
-    kind = draw(st.sampled_from(["free", "corner", "cutline", "cell edge", "around"]))
-    if kind == "free":
-        return draw(free_points(polys))
-    if kind == "corner":
-        return tuple(t.corners[draw(st.integers(0, len(t.corners) - 1))].tolist())
-    if kind == "around":
-        x0, y0, x1, y1 = t.bounds
-        w, h = x1 - x0, y1 - y0
-        return draw(st.floats(x0 - w / 4, x1 + w / 4)), draw(st.floats(y0 - h / 4, y1 + h / 4))
-    if kind == "cutline" and len(t.cutlines):
-        a, b = t.corners[t.cutlines[draw(st.integers(0, len(t.cutlines) - 1))]]
-    else:
-        cell = t.cell_polygon(draw(st.integers(0, t.n_cells - 1)))
-        i = draw(st.integers(0, len(cell) - 1))
-        a, b = cell[i], cell[(i + 1) % len(cell)]
-    f = (
-        draw(st.sampled_from([0.0, 0.25, 0.5, 1.0]))
-        if draw(st.booleans())
-        else draw(st.floats(0, 1))
-    )
-    return tuple((a + f * (b - a)).tolist())
-
-
-def as_given(draw: st.DrawFn, x: float, y: float):
-    """The goal the way a caller may pass it: tuple or list of floats, numpy floats, ints, an
-    array, or something that is not two numbers."""
-    kind = draw(st.sampled_from(["tuple", "tuple", "list", "numpy", "int", "array", "bad"]))
-    if kind == "list":
-        return [x, y]
-    if kind == "numpy":
-        return np.float64(x), np.float64(y)
-    if kind == "int" and math.isfinite(x) and math.isfinite(y):
-        return round(x), round(y)
-    if kind == "array":
-        return np.array([x, y])
-    if kind == "bad":
-        return draw(st.sampled_from([(x,), (x, y, 0.0), (str(x), y), (True, y), (10**400, y)]))
-    return x, y
-
-
-def same(a: GoalResult, b: GoalResult) -> None:
-    """Equal bit for bit: every field, the arrays' bytes, which arrays are shared, repr, JSON."""
-    assert type(a) is type(b) is GoalResult
-    assert a.goal == b.goal and [type(v) for v in a.goal] == [float, float]
-    assert (a.reachable, a.error, a.snapped_from, a.turns) == (
-        b.reachable,
-        b.error,
-        b.snapped_from,
-        b.turns,
-    )
-    assert a.length == b.length or (math.isnan(a.length) and math.isnan(b.length))
-    for p, q in ((a.path, b.path), (a.local_path, b.local_path)):
-        assert (p is None) == (q is None)
-        if p is not None:
-            assert p.dtype == q.dtype and p.shape == q.shape and p.tobytes() == q.tobytes()
-    assert (a.path is a.local_path) == (b.path is b.local_path)
-    assert repr(a) == repr(b)
-    if a.path is None or np.isfinite(a.path).all():
-        assert a.to_json() == b.to_json()
 
 
 def same_row(paths: Paths, i: int, want) -> None:
@@ -116,14 +43,6 @@ def same_row(paths: Paths, i: int, want) -> None:
         assert p.tobytes() == want.path.tobytes()
 
 
-def outcome(fn, goal, snap: bool):
-    """fn's result, or the type and message of the error it raised."""
-    try:
-        return fn(goal, snap=snap)
-    except (CdtError, OverflowError) as e:
-        return type(e), str(e)
-
-
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_the_compiled_get_goal_answers_as_the_checked_one(data):
@@ -139,12 +58,12 @@ def test_the_compiled_get_goal_answers_as_the_checked_one(data):
     user = [tuple(float(v) for v in m.to_user(np.asarray(p, np.float64))) for p in goals]
     as_arrays = init.paths(np.asarray(user))
     for i, goal in enumerate(user):
-        same_row(as_arrays, i, outcome(init.get_goal, goal, False))
+        same_row(as_arrays, i, outcome(init.get_goal, goal, snap=False))
     for x, y in user:
         goal = as_given(data.draw, x, y)
         snap = data.draw(st.booleans())
-        want = outcome(init._get_goal_checked, goal, snap)
-        got = outcome(init.get_goal, goal, snap)
+        want = outcome(init._get_goal_checked, goal, snap=snap)
+        got = outcome(init.get_goal, goal, snap=snap)
         if isinstance(want, GoalResult):
             same(got, want)
             if type(goal) is tuple and [type(v) for v in goal] == [float, float]:
@@ -204,7 +123,7 @@ def test_arrays_answer_as_get_goal_on_a_projected_map(crs, tmp_path):
     as_arrays = init.paths(goals)
     batch = init.get_goals(goals)
     for i, goal in enumerate(map(tuple, goals.tolist())):
-        want = outcome(init.get_goal, goal, False)
+        want = outcome(init.get_goal, goal, snap=False)
         same_row(as_arrays, i, want)
         if isinstance(want, GoalResult):
             same(batch[i], want)

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -22,10 +23,11 @@ import pytest
 import shapely
 from cli_run import run_cli
 from data_paths import data_file
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from movingai_scen import load_cases
 from raster_check import path_crosses_blocked
+from result_check import FRAMES, as_given, goal_points, outcome, same
 from strategies import free_points, occupancy_grids, polygon_maps
 
 from cdt_cli.api import Map, build_map
@@ -34,7 +36,7 @@ from cdt_cli.geometry.frame import Frame
 from cdt_cli.geometry.polygons import free_space_from_mask
 from cdt_cli.mesh.dissection import dissect
 from cdt_cli.planning._point_to_point import STATUSES, bridge_blocks
-from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, START_NOT_FREE, UNREACHABLE
+from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, START_NOT_FREE, UNREACHABLE, GoalResult
 from cdt_cli.planning.setinit import CellGraph
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -219,6 +221,70 @@ def test_map_paths_equal_map_path_pair_by_pair():
         else:
             assert out.path(i) is None and np.isinf(out.length[i])
     assert out.status[-1] == 3  # goal not free
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_the_compiled_path_answers_as_the_checked_one(data):
+    """``Map.path``'s common case runs in one compiled call (``Search.path_result``); every
+    other pair goes through ``Map._path_checked``. On random maps in several frames, with
+    points on corners, cutlines and cell edges, in obstacles, outside, not finite, given as
+    tuples, lists, numpy floats, ints or not as two numbers: the same ``GoalResult`` bit for
+    bit, or the same error."""
+    polys, bounds = data.draw(polygon_maps(max_obstacles=5))
+    m = Map(topology=dissect(polys, bounds), frame=data.draw(st.sampled_from(FRAMES)))
+    local = [data.draw(goal_points(m, polys)) for _ in range(data.draw(st.integers(2, 8)))]
+    user = [tuple(float(v) for v in m.to_user(np.asarray(p, np.float64))) for p in local]
+    user += [(math.nan, 1.0), (1e300, -1e300)]
+    for _ in range(8):
+        start = as_given(data.draw, *data.draw(st.sampled_from(user)))
+        goal = as_given(data.draw, *data.draw(st.sampled_from(user)))
+        snap = data.draw(st.booleans())
+        want = outcome(m._path_checked, start, goal, snap=snap)
+        assert _same_outcome(outcome(m.path, start, goal, snap=snap), want)
+        if not snap:
+            r = m.point_to_point.answer(start, goal)
+            event("compiled" if r is not None else "checked")
+            assert r is None or (isinstance(want, GoalResult) and _same_outcome(r, want))
+
+
+def _same_outcome(got, want) -> bool:
+    """``same`` for results; equal error types and messages otherwise."""
+    if isinstance(want, GoalResult):
+        same(got, want)
+        return True
+    return got == want
+
+
+@pytest.mark.parametrize("which", ["walled", "ros"])
+def test_the_compiled_path_answers_unreachable_and_world_frames_as_the_checked_one(which):
+    """Two components (a goal no path reaches, answered compiled) and a ROS map in metres
+    (a y flip, every conversion rounds): ``Map.path`` equals ``Map._path_checked`` bit for bit
+    on every pair, compiled where both points are free."""
+    if which == "walled":
+        occupied = np.zeros((20, 40), bool)
+        occupied[:, 19:21] = True  # a wall from top to bottom: two components
+        m = grid_map(occupied)
+        pts = np.random.default_rng(5).uniform([0, 0], [40, 20], size=(24, 2))
+    else:
+        m = build_map(ROOT / "maps" / "real" / "turtlebot3_world" / "turtlebot3_world.yaml")
+        x0, y0, x1, y1 = m.user_bounds
+        pts = np.random.default_rng(7).uniform([x0, y0], [x1, y1], size=(24, 2))
+    pts = [tuple(p) for p in pts.tolist()]
+    kinds = set()
+    for start in pts:
+        for goal in pts:
+            want = outcome(m._path_checked, start, goal, snap=False)
+            assert _same_outcome(outcome(m.path, start, goal, snap=False), want)
+            r = m.point_to_point.answer(start, goal)
+            if r is not None:
+                assert _same_outcome(r, want)
+                kinds.add("found" if r.reachable else "unreachable")
+            else:
+                kinds.add("checked")
+    assert kinds == (
+        {"found", "unreachable", "checked"} if which == "walled" else {"found", "checked"}
+    )
 
 
 @pytest.mark.parametrize("which", ["grid", "walled", "ros"])

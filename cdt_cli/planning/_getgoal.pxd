@@ -3,6 +3,10 @@
 
 from libc.math cimport sqrt
 
+from cpython.object cimport PyObject
+
+cimport numpy as cnp
+
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._chain cimport bends_at, drawn_length
 from cdt_cli.mesh._locate cimport CellLocator
@@ -108,6 +112,25 @@ cdef inline bint into_obstacle(
         orient(side[0], side[1], c[0], c[1], px, py) < 0
         and orient(c[0], c[1], side[2], side[3], px, py) < 0
     )
+
+
+cdef enum:
+    N_FIELDS = 7  # GoalResult's fields
+
+
+cdef class UserResults:
+    """A compiled answer's ends in the map's frame (see _getgoal.pyx)."""
+    cdef object result, float64
+    cdef Py_ssize_t offset[N_FIELDS]  # where each of GoalResult's slots lies in an instance
+    cdef double ox, oy, sx, sy, unit
+    cdef bint identity, planar
+
+    cdef bint local(self, p, double* x, double* y, double* lx, double* ly) except -1
+    cdef object found(self, goal, double x, double y, cnp.ndarray local, double length)
+    cdef object unreachable(self, goal, double x, double y)
+    cdef object as_given(self, goal, double x, double y)
+    cdef object new_result(self, PyObject** values)
+    cdef bint number(self, v, double* out) except -1
 
 
 cdef object traced(

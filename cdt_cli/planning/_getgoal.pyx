@@ -43,7 +43,6 @@ cdef extern from "Python.h":
     PyObject* PyType_GenericAlloc(PyTypeObject* tp, Py_ssize_t n)  # object's tp_alloc
 
 cdef enum:
-    N_FIELDS = 7  # GoalResult's fields
     OBJECT_EX = 16  # T_OBJECT_EX (Py_T_OBJECT_EX): a slot holding any object
 
 cnp.import_array()
@@ -139,38 +138,19 @@ cdef class GoalEvaluator(CellLocator):
             self.best(goals[i, 0], goals[i, 1], &length[i], &row[i], &via[i, 0], &via[i, 1])
 
 
-cdef class GoalTracer:
-    """``Init.get_goal``'s common case in one compiled call: a goal given as two numbers in
-    the map's frame, finite, in the free space and reached. It converts the point to the local
-    frame (a translation and scale, as ``Frame.point_to_pixel``), finds its best candidate
-    (``GoalEvaluator.best``), traces the path (``trace_into``) and builds the ``GoalResult``
-    that ``Init.get_goal`` would, bit for bit; every other goal is answered None and left to
-    ``Init.get_goal``'s checks (every goal, on a map planned in a projection). ``trace_many``
-    traces the paths of a whole array of answered goals, for ``Init.get_goals`` and
-    ``Init.paths``."""
+cdef class UserResults:
+    """A compiled answer's two ends in the map's frame: a point given as two numbers
+    converted to the local frame (a translation and scale, as ``Frame.point_to_pixel``), and
+    the ``GoalResult`` of a path found to it, made as the checked Python path makes it, bit for
+    bit (the path converted as ``Map.to_user`` converts it, ending at the goal as given). For
+    ``GoalTracer`` (``Init.get_goal``) and the point-to-point search (``Map.path``) alike."""
 
-    cdef GoalEvaluator ev
-    cdef const int[::1] cand_root
-    cdef const double[:, ::1] root_xy
-    cdef const int[::1] parent
-    cdef double[:, ::1] work  # one path's waypoints before they are copied out
-    cdef object corners, result, float64
-    cdef Py_ssize_t offset[N_FIELDS]  # where each of GoalResult's slots lies in an instance
-    cdef double ox, oy, sx, sy, unit
-    cdef bint identity, planar
-
-    def __init__(
-        self, GoalEvaluator ev, const int[::1] cand_root, const double[:, ::1] root_xy,
-        const int[::1] parent, corners, frame, double unit, result,
-    ):
-        """``ev``, ``cand_root``: ``Init.planner`` and the candidates' roots; ``root_xy``,
-        ``parent``, ``corners``: ``Init._chain()``; ``frame``: the map's ``Frame``, None for
-        a map planned in a projection (``answer`` then leaves every goal to the checks);
-        ``unit``: ``Map.unit``; ``result``: the ``GoalResult`` class."""
+    def __init__(self, frame, double unit, result):
+        """``frame``: the map's ``Frame``, None for a map planned in a projection (then no
+        point is converted here: ``local`` refuses all); ``unit``: ``Map.unit``; ``result``:
+        the ``GoalResult`` class."""
         import numpy as np
 
-        self.ev, self.cand_root = ev, cand_root
-        self.root_xy, self.parent, self.corners = root_xy, parent, corners
         self.planar = frame is not None
         origin, scale = (frame.origin, frame.scale) if self.planar else ((0.0, 0.0), (1.0, 1.0))
         self.ox, self.oy = origin
@@ -180,31 +160,26 @@ cdef class GoalTracer:
         for i, off in enumerate(slot_offsets(result)):
             self.offset[i] = off
         self.float64 = np.float64
-        self.work = np.empty((parent.shape[0] + 2, 2))
 
-    cpdef answer(self, goal):
-        """The ``GoalResult`` of ``goal`` (a tuple or list of two floats or ints) when it is
-        in the free space and reached, else None."""
-        cdef double x, y, lx, ly, length, qx, qy
-        cdef long long row
-        cdef Py_ssize_t k, i
-        if not self.planar or not (type(goal) is tuple or type(goal) is list) or len(goal) != 2:
-            return None
-        gx, gy = goal[0], goal[1]
-        if not (self.number(gx, &x) and self.number(gy, &y) and isfinite(x) and isfinite(y)):
-            return None
-        lx = (x - self.ox) / self.sx
-        ly = (y - self.oy) / self.sy
-        self.ev.best(lx, ly, &length, &row, &qx, &qy)
-        if row < 0:
-            return None
-        cdef double* w = &self.work[0, 0]
-        cdef cnp.ndarray local = traced(
-            &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], self.cand_root[row],
-            &self.ev.c[row, 0], lx, ly, qx, qy, self.corners, w,
-        ), path
-        k = cnp.PyArray_DIM(local, 0)
+    cdef bint local(self, p, double* x, double* y, double* lx, double* ly) except -1:
+        """Whether ``p`` is a tuple or list of two numbers (``number``), finite, in a planar
+        frame: then (x, y) as given and (lx, ly) in the local frame."""
+        if not self.planar or not (type(p) is tuple or type(p) is list) or len(p) != 2:
+            return False
+        if not (self.number(p[0], x) and self.number(p[1], y) and isfinite(x[0])
+                and isfinite(y[0])):
+            return False
+        lx[0] = (x[0] - self.ox) / self.sx
+        ly[0] = (y[0] - self.oy) / self.sy
+        return True
+
+    cdef object found(self, goal, double x, double y, cnp.ndarray local, double length):
+        """``GoalResult(goal, True, length * unit, path, None, None, local)`` for the local
+        waypoints ``local`` of a path to ``goal`` (read by ``local`` as (x, y))."""
+        cdef Py_ssize_t k = cnp.PyArray_DIM(local, 0), i
+        cdef const double* w = <const double*>cnp.PyArray_DATA(local)
         cdef double* o
+        cdef cnp.ndarray path
         if self.identity:  # to_user shares the local path, which ends at the goal
             path = local
         else:
@@ -214,15 +189,31 @@ cdef class GoalTracer:
                 o[2 * i] = self.ox + self.sx * w[2 * i]
                 o[2 * i + 1] = self.oy + self.sy * w[2 * i + 1]
             o[2 * k - 2], o[2 * k - 1] = x, y
-        if type(goal) is not tuple or type(gx) is not float or type(gy) is not float:
-            goal = (x, y)
-        # GoalResult(goal, True, length, path, None, None, local)
         cdef object distance = length * self.unit, reached = True  # objects, not C values
         cdef PyObject* values[N_FIELDS]
+        goal = self.as_given(goal, x, y)
         values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
         values[3], values[4], values[5] = <PyObject*>path, <PyObject*>None, <PyObject*>None
         values[6] = <PyObject*>local
         return self.new_result(values)
+
+    cdef object unreachable(self, goal, double x, double y):
+        """``GoalResult(goal, False, inf, None)``: a goal in the free space that no path
+        reaches."""
+        cdef object distance = INFINITY, reached = False
+        cdef PyObject* values[N_FIELDS]
+        goal = self.as_given(goal, x, y)
+        values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
+        values[3], values[4], values[5] = <PyObject*>None, <PyObject*>None, <PyObject*>None
+        values[6] = <PyObject*>None
+        return self.new_result(values)
+
+    cdef object as_given(self, goal, double x, double y):
+        """The goal as the checked path records it (``api._point``): a tuple of two floats,
+        the very object when it already is one."""
+        if type(goal) is not tuple or type(goal[0]) is not float or type(goal[1]) is not float:
+            return (x, y)
+        return goal
 
     cdef object new_result(self, PyObject** values):
         """``GoalResult(*values)``, made as its dataclass ``__init__`` makes it (every slot
@@ -238,6 +229,68 @@ cdef class GoalTracer:
             Py_INCREF(<object>values[i])
             (<PyObject**>(<char*>o + self.offset[i]))[0] = values[i]
         return r
+
+    cdef bint number(self, v, double* out) except -1:
+        """Whether ``v`` is a float, a numpy float64 or an int that ``float()`` converts
+        exactly as it does here (into ``out``); anything else is left to the checks."""
+        if type(v) is float or type(v) is self.float64:
+            out[0] = v
+            return True
+        if type(v) is int:
+            try:
+                out[0] = v
+            except OverflowError:
+                return False
+            return True
+        return False
+
+
+cdef class GoalTracer:
+    """``Init.get_goal``'s common case in one compiled call: a goal given as two numbers in
+    the map's frame, finite, in the free space and reached. It converts the point to the local
+    frame, finds its best candidate (``GoalEvaluator.best``), traces the path (``trace_into``)
+    and builds the ``GoalResult`` that ``Init.get_goal`` would, bit for bit (``UserResults``);
+    every other goal is answered None and left to ``Init.get_goal``'s checks (every goal, on a
+    map planned in a projection). ``trace_many`` traces the paths of a whole array of answered
+    goals, for ``Init.get_goals`` and ``Init.paths``."""
+
+    cdef GoalEvaluator ev
+    cdef const int[::1] cand_root
+    cdef const double[:, ::1] root_xy
+    cdef const int[::1] parent
+    cdef double[:, ::1] work  # one path's waypoints before they are copied out
+    cdef object corners
+    cdef UserResults out
+
+    def __init__(
+        self, GoalEvaluator ev, const int[::1] cand_root, const double[:, ::1] root_xy,
+        const int[::1] parent, corners, frame, double unit, result,
+    ):
+        """``ev``, ``cand_root``: ``Init.planner`` and the candidates' roots; ``root_xy``,
+        ``parent``, ``corners``: ``Init._chain()``; ``frame``, ``unit``, ``result``: see
+        ``UserResults``."""
+        import numpy as np
+
+        self.ev, self.cand_root = ev, cand_root
+        self.root_xy, self.parent, self.corners = root_xy, parent, corners
+        self.out = UserResults(frame, unit, result)
+        self.work = np.empty((parent.shape[0] + 2, 2))
+
+    cpdef answer(self, goal):
+        """The ``GoalResult`` of ``goal`` (a tuple or list of two floats or ints) when it is
+        in the free space and reached, else None."""
+        cdef double x, y, lx, ly, length, qx, qy
+        cdef long long row
+        if not self.out.local(goal, &x, &y, &lx, &ly):
+            return None
+        self.ev.best(lx, ly, &length, &row, &qx, &qy)
+        if row < 0:
+            return None
+        local = traced(
+            &self.root_xy[0, 0], &self.parent[0], self.parent.shape[0], self.cand_root[row],
+            &self.ev.c[row, 0], lx, ly, qx, qy, self.corners, &self.work[0, 0],
+        )
+        return self.out.found(goal, x, y, local, length)
 
     def trace_many(
         self, const double[:, ::1] goals, const long long[::1] row, const double[:, ::1] via
@@ -269,20 +322,6 @@ cdef class GoalTracer:
                 )
             p[i + 1] = p[i] + k
         return ptr, xy[: p[n]]
-
-    cdef bint number(self, v, double* out) except -1:
-        """Whether ``v`` is a float, a numpy float64 or an int that ``float()`` converts
-        exactly as it does here (into ``out``); anything else is left to the checks."""
-        if type(v) is float or type(v) is self.float64:
-            out[0] = v
-            return True
-        if type(v) is int:
-            try:
-                out[0] = v
-            except OverflowError:
-                return False
-            return True
-        return False
 
 
 cdef inline cnp.ndarray waypoints(Py_ssize_t k):

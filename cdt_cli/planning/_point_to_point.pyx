@@ -35,7 +35,9 @@ from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
-from cdt_cli.planning._getgoal cimport CLAMP, closed_form, fill_row, into_obstacle, straight, traced
+from cdt_cli.planning._getgoal cimport (
+    CLAMP, UserResults, closed_form, fill_row, into_obstacle, straight, traced,
+)
 from cdt_cli.planning._heap cimport Heap, before
 
 from cdt_cli.planning._envelope import aligned_zeros
@@ -242,10 +244,30 @@ cdef class Search(CellLocator):
         coordinates), from the workspace itself: no array of it is made."""
         if self.root < 0:
             raise RuntimeError("the last query found no path")
+        return self._trace(gx, gy, corners)
+
+    cdef object _trace(self, double gx, double gy, corners):
         return traced(
             &self.xy[0, 0], &self.parent[0], self.n + 1, self.root, &self.row[0], gx, gy,
             self.via_x, self.via_y, corners, &self.work[0, 0],
         )
+
+    def path_result(self, UserResults out, corners, start, goal):
+        """``Map.path``'s common case in one compiled call: a start and a goal of two numbers
+        each (``UserResults.local``), the start free and the goal in the free space: the
+        ``GoalResult`` that ``Map.path``'s checks give, bit for bit (found, or unreachable);
+        else None, and those checks answer (and say why)."""
+        cdef double sx, sy, lsx, lsy, x, y, lgx, lgy
+        cdef int status
+        if not (out.local(start, &sx, &sy, &lsx, &lsy) and out.local(goal, &x, &y, &lgx, &lgy)):
+            return None
+        with nogil:
+            status = self.run(lsx, lsy, lgx, lgy)
+        if status == FOUND:
+            return out.found(goal, x, y, self._trace(lgx, lgy, corners), self.length)
+        if status == UNREACHABLE:
+            return out.unreachable(goal, x, y)
+        return None
 
     cdef int push(self, double k, long long ev) except -1 nogil:
         """Queue event ``ev`` with key ``k``: into the held slot when it comes before the

@@ -20,8 +20,9 @@ import numpy as np
 
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
+from cdt_cli.planning._getgoal import UserResults
 from cdt_cli.planning._point_to_point import Search
-from cdt_cli.planning.result import FOUND
+from cdt_cli.planning.result import FOUND, GoalResult
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
 
 
@@ -40,9 +41,18 @@ class Answer:
 class PointToPoint:
     """Point-to-point queries on one map's topology (local frame)."""
 
-    def __init__(self, topo: Topology, graph: CellGraph, locator: Locator) -> None:
+    def __init__(
+        self, topo: Topology, graph: CellGraph, locator: Locator, results: UserResults
+    ) -> None:
+        """``results``: the map's frame for ``answer`` (``_getgoal.UserResults``)."""
         self.search = Search(locator.kernel_args(), graph, topo, MARGIN, MIN_WIDTH)
         self._corners = set(map(tuple, topo.corners[topo.ring_corners].tolist()))
+        self._results = results
+
+    def answer(self, start, goal) -> GoalResult | None:
+        """``Map.path``'s common case, compiled (``Search.path_result``): start and goal in the map's
+        frame, as two numbers each; None where the checks must answer."""
+        return self.search.path_result(self._results, self._corners, start, goal)
 
     def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
         """(status, length) alone: no path is traced."""
