@@ -50,8 +50,8 @@ class PointToPoint:
         self._results = results
 
     def answer(self, start, goal) -> GoalResult | None:
-        """``Map.path``'s common case, compiled (``Search.path_result``): start and goal in the map's
-        frame, as two numbers each; None where the checks must answer."""
+        """``Map.path``'s common case, compiled (``Search.path_result``): start and goal in
+        the map's frame, two numbers each; None where the checks must answer."""
         return self.search.path_result(self._results, self._corners, start, goal)
 
     def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
