@@ -343,23 +343,18 @@ class Map:
 
     def paths(self, starts, goals) -> Paths:
         """Point-to-point for every pair (starts[i], goals[i]): (N, 2) arrays in, a ``Paths``
-        of arrays out (lengths, status, and every path in one CSR array)."""
+        of arrays out (lengths, status, and every path in one CSR array), each row
+        ``path``'s answer bit for bit; the searches and the tracing run in one compiled loop."""
         s, g = self._local_pairs(starts, goals)
         p2p = self.point_to_point
         status = np.empty(len(s), dtype=np.int8)
-        length = np.full(len(s), np.inf)
-        counts = np.zeros(len(s) + 1, dtype=np.int64)
-        parts = []
-        user_goals = _points(goals)
-        for i, (a, b) in enumerate(zip(s.tolist(), g.tolist(), strict=True)):
-            ans = p2p.query(a, b)
-            status[i] = ans.status
-            if ans.status == FOUND:
-                length[i] = ans.length * self.unit
-                parts.append(_user_path(self, user_goals[i], ans.path))
-                counts[i + 1] = len(parts[-1])
-        xy = np.concatenate(parts) if parts else np.empty((0, 2))
-        return Paths(length, status, status == FOUND, np.cumsum(counts), xy)
+        length = np.empty(len(s))
+        ptr, local = p2p.search.paths(s, g, status, length, p2p._corners)
+        found = status == FOUND
+        xy = self.to_user(local)
+        if xy is not local:  # each path ends at its goal as given (``_user_path``)
+            xy[ptr[1:][found] - 1] = _points(goals)[found]
+        return Paths(length * self.unit, status, found, ptr, xy)
 
     def lengths(self, starts, goals) -> tuple[np.ndarray, np.ndarray]:
         """``paths``' ``length`` and ``status`` alone, for distance tables where no path is

@@ -783,7 +783,7 @@ import sys, numpy as np
 from cdt_cli import api
 init = api.load_init(sys.argv[1])
 init.planner
-if sys.argv[2] == "pairs":
+if sys.argv[2] in ("pairs", "paths"):
     m = init.map
     pts = np.random.default_rng(0).uniform(0, 40, (4_000_000, 2))
     m.lengths(pts[:10], pts[10:20])  # the search's workspace, before the clock starts
@@ -791,8 +791,9 @@ print("ready", flush=True)
 try:
     if sys.argv[2] == "goals":
         init.distances(np.random.default_rng(0).uniform(0, 40, (10_000_000, 2)))
-    elif sys.argv[2] == "pairs":
-        m.lengths(pts[: len(pts) // 2], pts[len(pts) // 2 :])
+    elif sys.argv[2] in ("pairs", "paths"):
+        run = m.lengths if sys.argv[2] == "pairs" else m.paths
+        run(pts[: len(pts) // 2], pts[len(pts) // 2 :])
     else:
         init.distance_field(scale=300)
 except KeyboardInterrupt:
@@ -826,7 +827,7 @@ def _interrupt(cmd: list, *, wait_line: bool, after: float = 1.0) -> tuple[int, 
             p.wait()
 
 
-@pytest.mark.parametrize("work", ["goals", "field", "pairs"])
+@pytest.mark.parametrize("work", ["goals", "field", "pairs", "paths"])
 def test_ctrl_c_stops_the_compiled_loops_within_a_second(built, work):
     code, took = _interrupt(
         [sys.executable, "-c", _INTERRUPTED, str(built / "m.cdtinit"), work], wait_line=True

@@ -289,9 +289,10 @@ def test_the_compiled_path_answers_unreachable_and_world_frames_as_the_checked_o
 
 @pytest.mark.parametrize("which", ["grid", "walled", "ros"])
 def test_map_lengths_equal_map_paths(which):
-    """``Map.lengths`` runs the searches in one compiled loop; its lengths and statuses are
-    ``Map.paths``' bit for bit, in the map's own frame and units (a ROS map in metres), with
-    starts and goals in obstacles, outside the map, not finite, and in another component."""
+    """``Map.lengths`` and ``Map.paths`` run the searches in one compiled loop; their lengths
+    and statuses are equal bit for bit, and each row of ``Map.paths`` is ``Map.path``'s, in
+    the map's own frame and units (a ROS map in metres), with starts and goals in obstacles,
+    outside the map, not finite, and in another component."""
     if which == "grid":
         occupied, cases = load_cases(data_file("movingai-polyanya/da2/ht_store.map"))
         m = grid_map(occupied)
@@ -315,6 +316,16 @@ def test_map_lengths_equal_map_paths(which):
     want = m.paths(starts, goals)
     assert np.array_equal(status, want.status)
     assert np.array_equal(length, want.length)
+    for i, (s, g) in enumerate(zip(starts.tolist(), goals.tolist(), strict=True)):
+        one = outcome(m.path, s, g, snap=False)  # Map.paths' rows are Map.path's, bit for bit
+        if not isinstance(one, GoalResult):  # a start not free, a goal not a finite point
+            which = START_NOT_FREE if one[1].startswith("start") else GOAL_NOT_FREE
+            assert status[i] == which and want.path(i) is None
+            continue
+        assert (bool(want.reachable[i]), want.length[i]) == (one.reachable, one.length)
+        p = want.path(i)
+        assert (p is None) == (one.path is None)
+        assert p is None or (p.shape == one.path.shape and p.tobytes() == one.path.tobytes())
     assert set(status.tolist()) >= ({0, 1, 2, 3} if which == "walled" else {0, 2, 3})
     with pytest.raises(CdtError, match="pairs need one of each"):
         m.lengths(starts, goals[:-1])

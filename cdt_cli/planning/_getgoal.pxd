@@ -133,6 +133,12 @@ cdef class UserResults:
     cdef bint number(self, v, double* out) except -1
 
 
+cdef Py_ssize_t trace_into(
+    const double* xy, const int* parent, Py_ssize_t n_roots, Py_ssize_t root, const double* c,
+    double gx, double gy, double vx, double vy, corners, double* out,
+) except -1
+
+
 cdef object traced(
     const double* xy, const int* parent, Py_ssize_t n_roots, Py_ssize_t root, const double* c,
     double gx, double gy, double vx, double vy, corners, double* work,

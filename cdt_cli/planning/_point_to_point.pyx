@@ -36,7 +36,7 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport (
-    CLAMP, UserResults, closed_form, fill_row, into_obstacle, straight, traced,
+    CLAMP, UserResults, closed_form, fill_row, into_obstacle, straight, trace_into, traced,
 )
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -714,6 +714,40 @@ cdef class Search(CellLocator):
                     st = self.run(starts[j, 0], starts[j, 1], goals[j, 0], goals[j, 1])
                     status[j] = st
                     length[j] = self.length if st == FOUND else INFINITY
+
+    def paths(
+        self, const double[:, ::1] starts, const double[:, ::1] goals,
+        signed char[::1] status, double[::1] length, corners,
+    ):
+        """``lengths``, with each found pair's waypoints traced as ``path`` traces them
+        (local frame): (ptr, xy), pair i's waypoints ``xy[ptr[i]:ptr[i + 1]]`` (none unless
+        found). One compiled loop; the tracing holds the GIL (``corners`` is a set)."""
+        cdef Py_ssize_t i, n = starts.shape[0], k, room = self.n + 3
+        cdef int st
+        if goals.shape[0] != n or status.shape[0] != n or length.shape[0] != n:
+            raise ValueError("paths: starts, goals, status and length need one row a pair")
+        ptr = np.zeros(n + 1, dtype=np.int64)
+        cdef long long[::1] p = ptr
+        xy = np.empty((max(4 * n, room), 2))
+        cdef double[:, ::1] o = xy
+        for i in range(n):
+            if i % QUERIES_PER_SIGNAL_CHECK == 0:
+                PyErr_CheckSignals()
+            with nogil:
+                st = self.run(starts[i, 0], starts[i, 1], goals[i, 0], goals[i, 1])
+            status[i] = st
+            length[i] = self.length if st == FOUND else INFINITY
+            k = 0
+            if st == FOUND:
+                if p[i] + room > o.shape[0]:
+                    xy = np.concatenate([xy[: p[i]], np.empty((p[i] + room, 2))])
+                    o = xy
+                k = trace_into(
+                    &self.xy[0, 0], &self.parent[0], self.n + 1, self.root, &self.row[0],
+                    goals[i, 0], goals[i, 1], self.via_x, self.via_y, corners, &o[p[i], 0],
+                )
+            p[i + 1] = p[i] + k
+        return ptr, xy[: p[n]].copy()
 
     cdef int run(self, double sx, double sy, double gx, double gy) except -1 nogil:
         cdef Py_ssize_t i, k
