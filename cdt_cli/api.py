@@ -314,18 +314,24 @@ class Map:
         pts, given, local, errors = self._checked_goals(goals, snap)
         g_local = local.tolist()
         p2p, out = self.point_to_point, []
-        for i in range(len(pts)):
-            goal, moved = (float(pts[i, 0]), float(pts[i, 1])), _moved(given[i], pts[i], snap)
+        # Python floats, not numpy scalars, in the loop (as Init.get_goals)
+        for i, (s_xy, g_xy) in enumerate(zip(s_user.tolist(), pts.tolist(), strict=True)):
+            start, goal = (s_xy[0], s_xy[1]), (g_xy[0], g_xy[1])
+            moved = _moved(given[i], pts[i], snap) if snap else None
             if not s_free[i]:
-                sx, sy = float(s_user[i, 0]), float(s_user[i, 1])
-                why = self.describe_point((sx, sy))
+                why = self.describe_point(start)
                 if why is not None:
-                    error = f"start {point_text((sx, sy))} is {why}"
+                    error = f"start {point_text(start)} is {why}"
                     out.append(GoalResult(goal, False, math.inf, None, error))
                     continue
             if i in errors:
                 out.append(GoalResult(goal, False, math.inf, None, errors[i]))
                 continue
+            if moved is None:  # the compiled case of ``path``, to the same result
+                r = p2p.answer(start, goal)
+                if r is not None:
+                    out.append(r)
+                    continue
             a = p2p.query(s_local[i], g_local[i])
             if a.status != FOUND:
                 out.append(GoalResult(goal, False, math.inf, None, None, moved))
