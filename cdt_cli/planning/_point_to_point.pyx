@@ -728,7 +728,7 @@ cdef class Search(CellLocator):
             raise ValueError("paths: starts, goals, status and length need one row a pair")
         ptr = np.zeros(n + 1, dtype=np.int64)
         cdef long long[::1] p = ptr
-        xy = np.empty((max(4 * n, room), 2))
+        xy = np.empty((max(min(4 * n, 1 << 16), room), 2))  # doubled as it fills
         cdef double[:, ::1] o = xy
         for i in range(n):
             if i % QUERIES_PER_SIGNAL_CHECK == 0:
