@@ -352,10 +352,9 @@ class Map:
         of arrays out (lengths, status, and every path in one CSR array), each row
         ``path``'s answer bit for bit; the searches and the tracing run in one compiled loop."""
         s, g = self._local_pairs(starts, goals)
-        p2p = self.point_to_point
         status = np.empty(len(s), dtype=np.int8)
         length = np.empty(len(s))
-        ptr, local = p2p.search.paths(s, g, status, length, p2p._corners)
+        ptr, local = self.point_to_point.paths(s, g, status, length)
         found = status == FOUND
         xy = self.to_user(local)
         if xy is not local:  # each path ends at its goal as given (``_user_path``)

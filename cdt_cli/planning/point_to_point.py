@@ -54,6 +54,11 @@ class PointToPoint:
         the map's frame, two numbers each; None where the checks must answer."""
         return self.search.path_result(self._results, self._corners, start, goal)
 
+    def paths(self, starts: np.ndarray, goals: np.ndarray, status: np.ndarray, length: np.ndarray):
+        """``Search.paths``: every pair of (N, 2) local-frame arrays searched and traced in one
+        compiled loop, into ``status`` and ``length``; returns (ptr, xy), the CSR paths."""
+        return self.search.paths(starts, goals, status, length, self._corners)
+
     def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
         """(status, length) alone: no path is traced."""
         return self.search.query(start[0], start[1], goal[0], goal[1])
