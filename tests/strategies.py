@@ -109,7 +109,7 @@ def cutline_points(draw: st.DrawFn, topo) -> tuple[float, float]:
     """A point of one of ``topo``'s cutlines: a + f (b - a) rounds exactly onto the segment or
     a hair to either side of it (a start beside a cutline sees almost half a turn through it)."""
     a, b = topo.corners[topo.cutlines[draw(st.integers(0, len(topo.cutlines) - 1))]]
-    f = draw(st.sampled_from([1 / 2, 1 / 8, 1 / 3, 1 / 1000, 999 / 1000]))
+    f = draw(st.sampled_from([1 / 2, 1 / 8, 1 / 3, 1 / 1000, 999 / 1000, 2.0**-20, 1 - 2.0**-20]))
     return float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1]))
 
 

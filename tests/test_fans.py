@@ -203,6 +203,47 @@ def test_a_start_a_rounding_off_a_cutline_keeps_its_window_across_it():
         assert m.path(start, g).length == init.get_goal(g).length
 
 
+# A start 3.8e-16 off the cutline from the domain's corner (28, 43) to a Steiner point of a
+# ring, 0.03 from that point: it sees through the cutline almost half a turn. The cone's edge
+# to the Steiner point, 0.03 long, is rounded by 6e-14 of its length, so the rounded cross
+# product of the two edges, outside the band where the exact side decides, had the wrong sign:
+# the cone was taken the wrong way round and nothing was seen through it. The goal (0, 0) was
+# answered 24.023 by SetInit and 26.598 by the search, against 23.256.
+CIRCLE_HOLE = [
+    (13.697003292671024, 12.955783700730114),
+    (12.753282010727304, 14.699627890375233),
+    (11.294468868151665, 16.042559992456766),
+    (9.478648904760334, 16.83905247597563),
+    (7.502594388936504, 17.0027930214883),
+    (5.580441489114675, 16.516037800192134),
+    (3.9204852972657926, 15.431534293100022),
+    (2.7026078236508173, 13.866805283011136),
+    (2.058784989851996, 11.991413437440777),
+    (2.058784989851995, 10.008586562559225),
+    (2.7026078236508155, 8.133194716988868),
+    (3.920485297265791, 6.568465706899978),
+    (5.580441489114678, 5.483962199807865),
+    (7.502594388936501, 4.9972069785116995),
+    (9.478648904760332, 5.160947524024368),
+    (11.294468868151663, 5.957440007543233),
+    (12.753282010727304, 7.300372109624771),
+    (13.697003292671024, 9.044216299269884),
+    (14.023365869739782, 11.0),
+]
+
+
+def test_a_start_a_rounding_off_a_cutline_near_its_end_sees_through_it():
+    polys = [shapely.Polygon([(0, 0), (0, 43), (28, 43), (28, 0)], [CIRCLE_HOLE])]
+    bounds, start = (0.0, 0.0, 28.0, 43.0), (13.80238671225155, 15.532612230728482)
+    goals = [(0.0, 0.0), (0.0, 5.375), (27.0, 1.0), (1.0, 42.0)]
+    for chain in (None, LOW):
+        check_against_oracle(polys, bounds, start, goals, fan_chain=chain)
+    m = Map(topology=dissect(polys, bounds, fan_chain=LOW), frame=Frame.identity())
+    init = m.set_init(start)
+    for g in goals:  # the point-to-point search shares the cone: it answers as SetInit does
+        assert m.path(start, g).length == init.get_goal(g).length
+
+
 def _ring_map(name: str, chain: int | None = LOW) -> Map:
     polys = _free(*CASES[name])
     return Map(topology=dissect(polys, (0, 0, 40, 40), fan_chain=chain), frame=Frame.identity())

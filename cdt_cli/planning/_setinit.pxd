@@ -96,6 +96,12 @@ cdef inline bint cone_of(
         if k.side == 0 or k.px0 * k.px1 + k.py0 * k.py1 > 0:
             return False
         k.sg = k.side
+    elif k.side != 0:
+        # the exact side, not the rounded cross product's sign: an edge to a window's end a
+        # hair from the root is rounded far more, relative to its length, than min_width
+        # allows for (a start 4e-16 off a cutline, 0.03 from its end, saw almost half a turn
+        # the wrong way round, and nothing through it)
+        k.sg = k.side
     else:
         k.sg = 1.0 if width > 0 else -1.0
     return True
