@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from movingai_scen import load_cases
 from raster_check import path_crosses_blocked
 from result_check import FRAMES, as_given, goal_points, outcome, same
-from strategies import free_points, occupancy_grids, polygon_maps
+from strategies import cutline_points, fan_maps, free_points, occupancy_grids, polygon_maps
 
 from cdt_cli.api import Map, build_map
 from cdt_cli.errors import CdtError
@@ -166,6 +166,24 @@ def test_random_polygon_maps_like_setinit_and_the_oracle(data):
     start = data.draw(free_points(polys))
     goals = [data.draw(free_points(polys)) for _ in range(data.draw(st.integers(1, 5)))]
     check_against_oracle(polys, bounds, start, goals)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_starts_on_or_beside_cutlines_like_setinit_and_the_oracle(data):
+    # a start on a cutline or a rounding beside it (near its ends too) sees through it almost
+    # half a turn: the cone the search shares with SetInit was once taken the wrong way round
+    polys, bounds = data.draw(fan_maps())
+    chain = data.draw(st.sampled_from([None, 8]))
+    m = Map(topology=dissect(polys, bounds, fan_chain=chain), frame=Frame.identity("geojson"))
+    start = data.draw(cutline_points(m.topology))
+    assume(any(p.covers(shapely.Point(start)) for p in polys))
+    goals = [data.draw(free_points(polys)) for _ in range(6)]
+    check_like_setinit(m, start, goals, same_path=False)
+    for g, w in zip(goals, oracle.shortest_lengths(polys, start, goals), strict=True):
+        r = m.path(start, g)
+        assert r.reachable == np.isfinite(w), (start, g, r.length, w)
+        assert not r.reachable or r.length <= w * (1 + 1e-9) + 1e-12, (start, g, r.length, w)
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
