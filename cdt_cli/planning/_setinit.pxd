@@ -90,17 +90,15 @@ cdef inline bint cone_of(
         scale = sqrt(s0) * sqrt(s1)
     else:
         scale = hypot(k.px0, k.py0) * hypot(k.px1, k.py1)
-    if fabs(width) <= min_width * scale:
-        # edges nearly parallel: a narrow cone when they point the same way, else almost
-        # half a turn, oriented by the exact side
+    # Nearly parallel edges, or edges whose rounded cross product disagrees with the exact
+    # side (an edge to a window's end a hair from the root is rounded by far more than
+    # min_width of its length: a start 3.8e-16 off a cutline, 0.03 from its end, saw almost
+    # half a turn through it the wrong way round, and nothing beyond): a narrow cone when
+    # they point the same way (its width is rounding's), else almost half a turn, oriented by
+    # the exact side.
+    if fabs(width) <= min_width * scale or (k.side != 0 and (width > 0) != (k.side > 0)):
         if k.side == 0 or k.px0 * k.px1 + k.py0 * k.py1 > 0:
             return False
-        k.sg = k.side
-    elif k.side != 0:
-        # the exact side, not the rounded cross product's sign: an edge to a window's end a
-        # hair from the root is rounded far more, relative to its length, than min_width
-        # allows for (a start 4e-16 off a cutline, 0.03 from its end, saw almost half a turn
-        # the wrong way round, and nothing through it)
         k.sg = k.side
     else:
         k.sg = 1.0 if width > 0 else -1.0
