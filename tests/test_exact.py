@@ -77,6 +77,27 @@ def test_maps_with_vertices_a_rounding_error_apart_match_the_oracle(wkt):
     check_against_oracle([poly], (0.0, 0.0, 16.0, 16.0), (0.0, 0.0), [(8.0, 8.0), (5.0, 0.9)])
 
 
+def test_a_start_and_a_goal_a_rounding_beside_one_cutline_are_joined_straight():
+    """(3.005, 0.4995) and (6.333333333333334, 1/6) lie a rounding to either side of the cutline
+    from the hole's corner (3, 0.5) to (8, 0): the straight segment between them runs along
+    it. Where that segment meets the cutline's line was computed as the intersection of two
+    lines nearly parallel, which is noise: it fell beyond the corner, and the path was bent
+    round it (3.35498 against 3.34493), by SetInit and by the search alike."""
+    polys = [
+        shapely.Polygon(
+            [(0, 0), (0, 8), (8, 8), (8, 0)], [[(3, 1.5), (1, 1.5), (1, 0.5), (3, 0.5)]]
+        )
+    ]
+    start, goals = (3.005, 0.4995), [(6.333333333333334, 1 / 6), (5.5, 0.25), (8.0, 0.0)]
+    for chain in (None, 8):
+        check_against_oracle(polys, (0, 0, 8, 8), start, goals, fan_chain=chain)
+    m = Map(topology=dissect(polys, (0, 0, 8, 8)), frame=Frame.identity("geojson"))
+    init = m.set_init(start)
+    for g in goals:
+        assert m.path(start, g).length == init.get_goal(g).length
+        assert len(init.get_goal(g).path) == 2  # straight
+
+
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_random_polygon_maps_match_the_oracle(data):

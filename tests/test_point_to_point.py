@@ -170,15 +170,30 @@ def test_random_polygon_maps_like_setinit_and_the_oracle(data):
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
-def test_starts_on_or_beside_cutlines_like_setinit_and_the_oracle(data):
+def test_starts_and_goals_on_or_beside_cutlines_like_setinit_and_the_oracle(data):
     # a start on a cutline or a rounding beside it (near its ends too) sees through it almost
-    # half a turn: the cone the search shares with SetInit was once taken the wrong way round
-    polys, bounds = data.draw(fan_maps())
+    # half a turn: the cone the search shares with SetInit was once taken the wrong way round;
+    # a start and a goal beside one cutline are joined along it, and where that segment met
+    # the cutline's line was once noise
+    polys, bounds = data.draw(fan_maps() | polygon_maps(max_obstacles=4))
     chain = data.draw(st.sampled_from([None, 8]))
-    m = Map(topology=dissect(polys, bounds, fan_chain=chain), frame=Frame.identity("geojson"))
-    start = data.draw(cutline_points(m.topology))
-    assume(any(p.covers(shapely.Point(start)) for p in polys))
-    goals = [data.draw(free_points(polys)) for _ in range(6)]
+    try:
+        topo = dissect(polys, bounds, fan_chain=chain)
+    except RuntimeError:  # the dissection's own failures at pinches (see check_against_oracle)
+        assume(False)
+    assume(len(topo.cutlines) > 0)
+    m = Map(topology=topo, frame=Frame.identity("geojson"))
+
+    def on_cutline():
+        p = data.draw(cutline_points(topo))
+        return p if any(q.covers(shapely.Point(p)) for q in polys) else None
+
+    start = on_cutline()
+    assume(start is not None)
+    goals = [
+        (on_cutline() if data.draw(st.booleans()) else None) or data.draw(free_points(polys))
+        for _ in range(6)
+    ]
     check_like_setinit(m, start, goals, same_path=False)
     for g, w in zip(goals, oracle.shortest_lengths(polys, start, goals), strict=True):
         r = m.path(start, g)

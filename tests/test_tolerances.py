@@ -68,3 +68,9 @@ def test_the_kernels_inlined_clamp_is_the_named_one():
     from cdt_cli.planning._getgoal import CLAMP_FACTOR
 
     assert CLAMP_FACTOR == 1.0 + tolerances.CLAMP_PENALTY
+
+
+def test_the_kernels_inlined_near_parallel_is_the_named_one():
+    from cdt_cli.planning._getgoal import NEAR_PARALLEL_SIN2
+
+    assert NEAR_PARALLEL_SIN2 == tolerances.NEAR_PARALLEL

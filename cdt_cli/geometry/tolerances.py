@@ -57,6 +57,10 @@ ENVELOPE_SLIVER = 1e-9
 #: A candidate entering the goal's cell at an end of its interval ranks as if this much longer
 #: (relative), so that among candidates tied to rounding the straight segment wins.
 CLAMP_PENALTY = 1e-12
+#: Where r -> goal and a candidate's interval are this near parallel (sin^2 of their angle),
+#: the closed form does not intersect their lines (noise there) but averages the two points'
+#: projections onto the interval's line, weighted by distance.
+NEAR_PARALLEL = 1e-12
 #: A returned path's waypoint inside a cutline (not a corner) whose turn is below this |sin|
 #: is straightened: the exact path is straight there.
 TURN_SIN = 1e-12

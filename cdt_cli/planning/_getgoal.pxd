@@ -1,7 +1,7 @@
 # GetGoal's closed form, compiled: declared here so that other kernels (the distance field)
 # evaluate the very same formula.
 
-from libc.math cimport sqrt
+from libc.math cimport fabs, sqrt
 
 from cpython.object cimport PyObject
 
@@ -21,8 +21,12 @@ from cdt_cli.mesh._locate cimport CellLocator
 cdef extern from *:
     """
     #define CDT_CLAMP (1.0 + 1e-12)
+    #define CDT_NEAR_PARALLEL 1e-12
     """
     const double CLAMP "CDT_CLAMP"
+    # sin^2 of the angle between r -> x and J below which ``closed_form`` does not intersect
+    # the two lines (a relative error of eps / sin in where they meet) but averages
+    const double NEAR_PARALLEL "CDT_NEAR_PARALLEL"
 
 
 cdef inline void fill_row(
@@ -49,8 +53,9 @@ cdef inline double closed_form(
     const double* c, double x, double y, double* qx, double* qy, double* pen
 ) noexcept nogil:
     """g + min over p in J of |r - p| + |p - x| for candidate row ``c`` and goal (x, y):
-    reflect x across J's line when it is on r's side, intersect r -> x' with the line and
-    clamp to J. Writes the entry point p and the rank penalty (CLAMP at an end of J)."""
+    reflect x across J's line when it is on r's side, meet r -> x' with the line (the
+    projections' average where the two are nearly parallel) and clamp to J. Writes the entry
+    point p and the rank penalty (CLAMP at an end of J)."""
     cdef double xa = x - c[3], ya = y - c[4]
     cdef double sx = c[7] * ya - c[8] * xa
     cdef double kk = 2.0 * sx * c[9] if c[10] * sx > 0 else 0.0
@@ -58,11 +63,20 @@ cdef inline double closed_form(
     cdef double wx = xa + kk * c[8] - rax
     cdef double wy = ya - kk * c[7] - ray
     cdef double den = c[7] * wy - c[8] * wx
-    cdef double t, px, py, ex, ey, fx, fy
-    if den != 0.0:
-        t = (rax * wy - ray * wx) / den
+    cdef double dr, dg, t, px, py, ex, ey, fx, fy
+    if den * den * c[9] > NEAR_PARALLEL * (wx * wx + wy * wy):  # c[9]: 1 / |J|^2
+        t = (rax * wy - ray * wx) / den  # where r -> x (x reflected) crosses J's line
     else:
+        # r -> x runs along J's line (both a rounding from it, say), and where the two lines
+        # meet is noise (it clamped a straight path to J's end): the same point as the
+        # average of the projections of r and x onto the line, each weighted by the other's
+        # distance from it, which is well conditioned and does not depend on the side
+        # rounding put x on
+        dr, dg = fabs(c[10]), fabs(sx)
         t = (xa * c[7] + ya * c[8]) * c[9]
+        if dr + dg > 0.0:
+            t = (rax * c[7] + ray * c[8]) * dg + (xa * c[7] + ya * c[8]) * dr
+            t /= (dr + dg) * (c[7] * c[7] + c[8] * c[8])
     if 0.0 < t < 1.0:
         px = c[3] + t * c[7]
         py = c[4] + t * c[8]

@@ -50,6 +50,8 @@ cnp.import_array()
 #: ``CLAMP`` (``_getgoal.pxd``) for Python, where tests check it against
 #: ``geometry.tolerances.CLAMP_PENALTY``.
 CLAMP_FACTOR = CLAMP
+#: ``NEAR_PARALLEL`` (``_getgoal.pxd``) for Python, checked against the named tolerance too.
+NEAR_PARALLEL_SIN2 = NEAR_PARALLEL
 
 
 cdef class GoalEvaluator(CellLocator):
