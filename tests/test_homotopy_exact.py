@@ -6,6 +6,7 @@ alternative is get-goal's answer, and several sources give the minimum of single
 from __future__ import annotations
 
 import json
+import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -177,17 +178,23 @@ def test_alternatives_are_the_k_shortest_classes_of_a_brute_force_reference(data
     if any(m.locate([p])[0] < 0 for p in pts) or pts[0] == pts[1]:
         return
     s, g = pts
-    graph = graph_of(m)
     origin, target = min(m.locator.cells_at(s)), min(m.locator.cells_at(g))
     if m.topology.cell_component[origin] != m.topology.cell_component[target]:
         return
-    k = 4
+    assume(check_alternatives(m, grid, s, g, 4))
+
+
+def check_alternatives(m: Map, grid, s, g, k: int) -> bool:
+    """``alternatives(g, k)`` from s are the k shortest classes of the brute-force reference
+    (False where the reference would walk too deep to run)."""
+    graph = graph_of(m)
     alts = m.set_init(s).alternatives(g, k)
     # the reference enumerates every reduced walk as long as the longest alternative's, so
     # it sees them all, and any shorter class the search would have missed; from each side of
     # a start or goal on a pinch
     depth = max(len(a.encoding) for a in alts)
-    assume(depth <= 11)
+    if depth > 11:
+        return False
     origins, targets = sides(graph, m.locator.cells_at(s)), sides(graph, m.locator.cells_at(g))
     ref = k_shortest_classes(graph, origins, targets, s, g, depth)
     k = min(k, len(ref))
@@ -203,6 +210,23 @@ def test_alternatives_are_the_k_shortest_classes_of_a_brute_force_reference(data
         assert sleeve_path(s, g, portals)[0] == pytest.approx(a.length, rel=1e-9, abs=1e-9)
         if grid is not None:
             assert not path_crosses_blocked(grid, a.path)
+    return True
+
+
+def test_alternatives_from_a_pinch_end_when_one_side_cannot_reach_the_goal():
+    """The start (1, 5) is a pinch (two blocked pixels touch at their corners) and the goal
+    (0.625, 5) beside it lies on one side only: no walk from the other side reaches it, and
+    the walks round that side's hole never ended (minutes, to the expansion budget)."""
+    rows = ["######", ".....#", "#.##.#", "..##.#", "#....#", ".#.#.#", ".#.#.#", ".#.#.#"]
+    grid = np.array([[c == "#" for c in r] for r in rows])  # a 2x2 hole, free all round it
+    m = Map(
+        topology=dissect(free_space_from_mask(grid, simplify=0), (0, 0, 6, 8)),
+        frame=Frame.identity(),
+    )
+    assert len(m.locator.cells_at((1.0, 5.0))) == 2  # on the pinch
+    t0 = time.perf_counter()
+    assert check_alternatives(m, grid, (1.0, 5.0), (0.625, 5.0), 4)
+    assert time.perf_counter() - t0 < 10.0
 
 
 @slow(40)

@@ -246,8 +246,12 @@ def alternatives(
     # walks leave from, and end in, the canonical cell of each side of the start and of the
     # goal: a point on a pinch lies in cells on both sides of it, and a walk reaches it only
     # from its own side (elsewhere there is one side, its least cell)
-    origins = sorted({_around(graph, s_cells, c)[0] for c in s_cells})
     targets = {_around(graph, g_cells, c)[0] for c in g_cells}
+    # only from a side joined to the goal's by cutlines: from the other side of a pinch the
+    # start lies on, no walk reaches the goal, and the walks round its holes never end (the
+    # search ran on to its expansion budget, minutes, with the answer already found)
+    joined = _joined(graph, targets)
+    origins = sorted({_around(graph, s_cells, c)[0] for c in s_cells} & joined)
     # (bound, tie, walk, gates, funnel state, samples [(t, h)], rounds, class path once done)
     heap: list = [
         (0.0, i, (c,), ((start, start),), _start_funnel(start), [], REFINE, None)
@@ -285,6 +289,17 @@ def alternatives(
             entry = (bound, counter, (*walk, nb), child_gates, child, samples, 0, None)
             heapq.heappush(heap, entry)
     return found
+
+
+def _joined(graph: PortalGraph, cells: set[int]) -> set[int]:
+    """The cells a walk of the portal graph reaches from ``cells`` (their own included)."""
+    out, todo = set(cells), list(cells)
+    while todo:
+        for nb in graph.portals[todo.pop()]:
+            if nb not in out:
+                out.add(nb)
+                todo.append(nb)
+    return out
 
 
 def _curve(path) -> tuple:
