@@ -289,20 +289,26 @@ def _same_outcome(got, want) -> bool:
     return got == want
 
 
+def walled_or_ros(which: str, count: int) -> tuple[Map, np.ndarray]:
+    """A grid split by a wall from top to bottom (two components), or a ROS map in metres,
+    and ``count`` random points over its bounds."""
+    if which == "walled":
+        occupied = np.zeros((20, 40), bool)
+        occupied[:, 19:21] = True
+        m, lo, hi, seed = grid_map(occupied), (0, 0), (40, 20), 5
+    else:
+        m = build_map(ROOT / "maps" / "real" / "turtlebot3_world" / "turtlebot3_world.yaml")
+        x0, y0, x1, y1 = m.user_bounds
+        lo, hi, seed = (x0, y0), (x1, y1), 7
+    return m, np.random.default_rng(seed).uniform(lo, hi, size=(count, 2))
+
+
 @pytest.mark.parametrize("which", ["walled", "ros"])
 def test_the_compiled_path_answers_unreachable_and_world_frames_as_the_checked_one(which):
     """Two components (a goal no path reaches, answered compiled) and a ROS map in metres
     (a y flip, every conversion rounds): ``Map.path`` equals ``Map._path_checked`` bit for bit
     on every pair, compiled where both points are free."""
-    if which == "walled":
-        occupied = np.zeros((20, 40), bool)
-        occupied[:, 19:21] = True  # a wall from top to bottom: two components
-        m = grid_map(occupied)
-        pts = np.random.default_rng(5).uniform([0, 0], [40, 20], size=(24, 2))
-    else:
-        m = build_map(ROOT / "maps" / "real" / "turtlebot3_world" / "turtlebot3_world.yaml")
-        x0, y0, x1, y1 = m.user_bounds
-        pts = np.random.default_rng(7).uniform([x0, y0], [x1, y1], size=(24, 2))
+    m, pts = walled_or_ros(which, 24)
     pts = [tuple(p) for p in pts.tolist()]
     kinds = set()
     for start in pts:
@@ -331,15 +337,9 @@ def test_map_lengths_equal_map_paths(which):
         m = grid_map(occupied)
         pts = np.array([p for s, g, _ in cases[-40:] for p in (s, g)])
     elif which == "walled":
-        occupied = np.zeros((20, 40), bool)
-        occupied[:, 19:21] = True  # a wall from top to bottom: two components
-        m = grid_map(occupied)
-        pts = np.random.default_rng(5).uniform([0, 0], [40, 20], size=(60, 2))
+        m, pts = walled_or_ros(which, 60)
     else:
-        m = build_map(ROOT / "maps" / "real" / "turtlebot3_world" / "turtlebot3_world.yaml")
-        x0, y0, x1, y1 = m.user_bounds
-        rng = np.random.default_rng(7)
-        pts = rng.uniform([x0, y0], [x1, y1], size=(4000, 2))
+        m, pts = walled_or_ros(which, 4000)
         free = m.locate(pts) >= 0
         pts = np.vstack([pts[free][:60], pts[~free][:20]])  # mostly free, some blocked
     pts = np.vstack([pts, [[-1e6, 0.0], [np.nan, 1.0]]])
