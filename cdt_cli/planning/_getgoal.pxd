@@ -134,7 +134,7 @@ cdef enum:
 
 cdef class UserResults:
     """A compiled answer's ends in the map's frame (see _getgoal.pyx)."""
-    cdef object result, float64
+    cdef object result_type, float64
     cdef Py_ssize_t offset[N_FIELDS]  # where each of GoalResult's slots lies in an instance
     cdef double ox, oy, sx, sy, unit
     cdef bint identity, planar
@@ -142,8 +142,7 @@ cdef class UserResults:
     cdef bint local(self, p, double* x, double* y, double* lx, double* ly) except -1
     cdef object found(self, goal, double x, double y, cnp.ndarray local, double length)
     cdef object unreachable(self, goal, double x, double y)
-    cdef object as_given(self, goal, double x, double y)
-    cdef object new_result(self, PyObject** values)
+    cdef object result(self, goal, double x, double y, reached, distance, path, local)
     cdef bint number(self, v, double* out) except -1
 
 

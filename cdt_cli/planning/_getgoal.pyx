@@ -158,7 +158,7 @@ cdef class UserResults:
         self.ox, self.oy = origin
         self.sx, self.sy = scale
         self.identity = origin == (0.0, 0.0) and scale == (1.0, 1.0)  # as Frame.to_frame
-        self.unit, self.result = unit, result
+        self.unit, self.result_type = unit, result
         for i, off in enumerate(slot_offsets(result)):
             self.offset[i] = off
         self.float64 = np.float64
@@ -177,7 +177,7 @@ cdef class UserResults:
 
     cdef object found(self, goal, double x, double y, cnp.ndarray local, double length):
         """``GoalResult(goal, True, length * unit, path, None, None, local)`` for the local
-        waypoints ``local`` of a path to ``goal`` (read by ``local`` as (x, y))."""
+        waypoints ``local`` of a path to ``goal`` as given ((x, y) as ``local`` read it)."""
         cdef Py_ssize_t k = cnp.PyArray_DIM(local, 0), i
         cdef const double* w = <const double*>cnp.PyArray_DATA(local)
         cdef double* o
@@ -191,37 +191,25 @@ cdef class UserResults:
                 o[2 * i] = self.ox + self.sx * w[2 * i]
                 o[2 * i + 1] = self.oy + self.sy * w[2 * i + 1]
             o[2 * k - 2], o[2 * k - 1] = x, y
-        cdef object distance = length * self.unit, reached = True  # objects, not C values
-        cdef PyObject* values[N_FIELDS]
-        goal = self.as_given(goal, x, y)
-        values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
-        values[3], values[4], values[5] = <PyObject*>path, <PyObject*>None, <PyObject*>None
-        values[6] = <PyObject*>local
-        return self.new_result(values)
+        return self.result(goal, x, y, True, length * self.unit, path, local)
 
     cdef object unreachable(self, goal, double x, double y):
         """``GoalResult(goal, False, inf, None)``: a goal in the free space that no path
         reaches."""
-        cdef object distance = INFINITY, reached = False
-        cdef PyObject* values[N_FIELDS]
-        goal = self.as_given(goal, x, y)
-        values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
-        values[3], values[4], values[5] = <PyObject*>None, <PyObject*>None, <PyObject*>None
-        values[6] = <PyObject*>None
-        return self.new_result(values)
+        return self.result(goal, x, y, False, INFINITY, None, None)
 
-    cdef object as_given(self, goal, double x, double y):
-        """The goal as the checked path records it (``api._point``): a tuple of two floats,
-        the very object when it already is one."""
+    cdef object result(self, goal, double x, double y, reached, distance, path, local):
+        """``GoalResult(goal, reached, distance, path, None, None, local)``, the goal as the
+        checked path records it (``api._point``: a tuple of two floats, the very object when
+        it is one), made as the dataclass ``__init__`` makes it (every slot set from its
+        argument, see ``slot_offsets``) without that Python frame: a third of a get_goal."""
         if type(goal) is not tuple or type(goal[0]) is not float or type(goal[1]) is not float:
-            return (x, y)
-        return goal
-
-    cdef object new_result(self, PyObject** values):
-        """``GoalResult(*values)``, made as its dataclass ``__init__`` makes it (every slot
-        set from its argument, see ``slot_offsets``) without that Python frame: a third of a
-        get_goal."""
-        cdef PyObject* o = PyType_GenericAlloc(<PyTypeObject*>self.result, 0)
+            goal = (x, y)
+        cdef PyObject* values[N_FIELDS]
+        values[0], values[1], values[2] = <PyObject*>goal, <PyObject*>reached, <PyObject*>distance
+        values[3], values[4], values[5] = <PyObject*>path, <PyObject*>None, <PyObject*>None
+        values[6] = <PyObject*>local
+        cdef PyObject* o = PyType_GenericAlloc(<PyTypeObject*>self.result_type, 0)
         if o == NULL:
             raise MemoryError()
         r = <object>o
