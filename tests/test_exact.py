@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import json
 from collections import defaultdict
 
 import numpy as np
@@ -96,6 +97,20 @@ def test_a_start_and_a_goal_a_rounding_beside_one_cutline_are_joined_straight():
     for g in goals:
         assert m.path(start, g).length == init.get_goal(g).length
         assert len(init.get_goal(g).path) == 2  # straight
+
+
+@pytest.mark.parametrize("row", range(5))
+def test_starts_and_goals_beside_cutlines_a_fuzz_run_found_answered_long(row):
+    """Random polygon and fan maps with a start and a goal drawn on or a rounding beside
+    cutlines (``tests/data/cutline_cases.jsonl``), answered 0.2 % to 28.6 % long by SetInit and
+    the search alike until the closed form stopped intersecting nearly parallel lines."""
+    d = json.loads(data_file("cutline_cases.jsonl").read_text().splitlines()[row])
+    polys, bounds = [shapely.from_wkt(w) for w in d["polys"]], tuple(d["bounds"])
+    start, goal = tuple(d["start"]), tuple(d["goal"])
+    check_against_oracle(polys, bounds, start, [goal], fan_chain=d["chain"])
+    m = Map(topology=dissect(polys, bounds, fan_chain=d["chain"]), frame=Frame.identity("geojson"))
+    want = m.set_init(start).get_goal(goal).length
+    assert m.path(start, goal).length == pytest.approx(want, rel=1e-12)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
