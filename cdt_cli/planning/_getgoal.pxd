@@ -73,10 +73,12 @@ cdef inline double closed_form(
         # distance from it, which is well conditioned and does not depend on the side
         # rounding put x on
         dr, dg = fabs(c[10]), fabs(sx)
-        t = (xa * c[7] + ya * c[8]) * c[9]
+        t = xa * c[7] + ya * c[8]  # x's projection, times |J|^2
         if dr + dg > 0.0:
-            t = (rax * c[7] + ray * c[8]) * dg + (xa * c[7] + ya * c[8]) * dr
+            t = (rax * c[7] + ray * c[8]) * dg + t * dr
             t /= (dr + dg) * (c[7] * c[7] + c[8] * c[8])
+        else:
+            t *= c[9]
     if 0.0 < t < 1.0:
         px = c[3] + t * c[7]
         py = c[4] + t * c[8]

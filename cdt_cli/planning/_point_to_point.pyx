@@ -241,7 +241,7 @@ cdef class Search(CellLocator):
     def path(self, double gx, double gy, corners):
         """The waypoints (local frame) of the last query's answer (FOUND) to goal (gx, gy),
         traced as GetGoal traces them (``_getgoal.traced``; ``corners``: the set of corner
-        coordinates), from the workspace itself: no array of it is made."""
+        coordinates), from the workspace itself: no array but the path's is made."""
         if self.root < 0:
             raise RuntimeError("the last query found no path")
         return self._trace(gx, gy, corners)
