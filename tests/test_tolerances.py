@@ -74,3 +74,9 @@ def test_the_kernels_inlined_near_parallel_is_the_named_one():
     from cdt_cli.planning._getgoal import NEAR_PARALLEL_SIN2
 
     assert NEAR_PARALLEL_SIN2 == tolerances.NEAR_PARALLEL
+
+
+def test_the_kernels_inlined_shadow_band_is_the_named_one():
+    from cdt_cli.planning._getgoal import SHADOW_BAND_FRACTION
+
+    assert SHADOW_BAND_FRACTION == tolerances.SHADOW_BAND

@@ -61,6 +61,12 @@ CLAMP_PENALTY = 1e-12
 #: the closed form does not intersect their lines (noise there) but averages the two points'
 #: projections onto the interval's line, weighted by distance.
 NEAR_PARALLEL = 1e-12
+#: A candidate's straight path from its root whose entry into the goal's cell comes this near
+#: an end of its interval (relative to the interval's, the path's and the coordinates' extent)
+#: is walked through the cells exactly before it answers: an interval's ends are computed
+#: (where a shadow ray of an occluding corner meets a cutline), so a goal a rounding behind
+#: that ray could be reached straight past the corner's wrong side.
+SHADOW_BAND = 1e-8
 #: A returned path's waypoint inside a cutline (not a corner) whose turn is below this |sin|
 #: is straightened: the exact path is straight there.
 TURN_SIN = 1e-12

@@ -16,6 +16,8 @@ cdef class CellLocator:
     cdef const int[::1] bucket_cells
     cdef const long long[::1] cell_ptr
     cdef const double[:, ::1] edge_xy
+    cdef const int[::1] edge_across
 
     cdef Py_ssize_t bucket(self, double x, double y) noexcept nogil
     cdef int holds(self, Py_ssize_t cell, double x, double y) noexcept nogil
+    cdef bint sees(self, Py_ssize_t cell, double x, double y, double rx, double ry) noexcept nogil

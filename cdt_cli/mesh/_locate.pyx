@@ -22,11 +22,12 @@ cdef class CellLocator:
         const int[::1] bucket_cells,
         const long long[::1] cell_ptr,
         const double[:, ::1] edge_xy,
+        const int[::1] edge_across,
     ):
         self.ox, self.oy, self.size = origin[0], origin[1], size
         self.nx, self.ny = nx, ny
         self.bucket_ptr, self.bucket_cells = bucket_ptr, bucket_cells
-        self.cell_ptr, self.edge_xy = cell_ptr, edge_xy
+        self.cell_ptr, self.edge_xy, self.edge_across = cell_ptr, edge_xy, edge_across
 
     cdef Py_ssize_t bucket(self, double x, double y) noexcept nogil:
         """The grid bucket of (x, y), clamped to the grid; -1 for a point more than a bucket
@@ -57,6 +58,38 @@ cdef class CellLocator:
             if s == 0:
                 where = ON_BOUNDARY
         return where
+
+    cdef bint sees(self, Py_ssize_t cell, double x, double y, double rx, double ry) noexcept nogil:
+        """Whether the segment from (x, y), held by ``cell``, to (rx, ry) stays in the free
+        space, decided exactly: it is walked from cell to cell through the cutlines it crosses
+        (the edge it leaves a convex cell by has its first end strictly right of x -> r and its
+        second strictly left), and it is not seen where it leaves one through a wall. A walk
+        that reaches a cell holding r, or runs exactly through a corner (a touch, which no
+        rounding error makes), sees it."""
+        cdef Py_ssize_t e, out, steps
+        cdef int sa, sb
+        cdef const double* p
+        for steps in range(self.cell_ptr.shape[0]):
+            if self.holds(cell, rx, ry) != OUTSIDE:
+                return True
+            out = -1
+            for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+                p = &self.edge_xy[e, 0]
+                sa = orient(x, y, rx, ry, p[0], p[1])
+                sb = orient(x, y, rx, ry, p[2], p[3])
+                if sa < 0 and sb > 0:
+                    out = e
+                    break
+                if (sa == 0 and sb > 0) or (sa < 0 and sb == 0):
+                    return True
+            if out < 0 or self.edge_across[out] < 0:
+                return out < 0  # (no way out: a point not in the cell, nothing to decide)
+            cell = self.edge_across[out]
+        return True
+
+    def segment_seen(self, Py_ssize_t cell, double x, double y, double rx, double ry) -> bool:
+        """``sees``, for tests."""
+        return self.sees(cell, x, y, rx, ry)
 
     def locate_one(self, double x, double y) -> list:
         """Every cell holding the point, in bucket order ([] for none, or a non-finite point)."""

@@ -36,6 +36,7 @@ class Locator:
     bucket_cells: np.ndarray  # cell ids
     cell_ptr: np.ndarray  # (C + 1,) the topology's cell CSR
     edge_xy: np.ndarray  # (sum, 4) ax, ay, bx, by of every cell edge, counter-clockwise
+    edge_across: np.ndarray  # (sum,) the cell beyond each edge, -1 for a wall
 
     def __post_init__(self) -> None:
         self.cells = CellLocator(*self.kernel_args())
@@ -61,6 +62,7 @@ class Locator:
             np.ascontiguousarray(self.bucket_cells, dtype=np.int32),
             np.ascontiguousarray(self.cell_ptr, dtype=np.int64),
             np.ascontiguousarray(self.edge_xy, dtype=np.float64),
+            np.ascontiguousarray(self.edge_across, dtype=np.int32),
         )
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -85,6 +87,7 @@ class Locator:
             bucket_cells=a["loc_bucket_cells"],
             cell_ptr=np.asarray(topo.cell_ptr, dtype=np.int64),
             edge_xy=topo.cell_edges(),
+            edge_across=topo.cell_edge_across(),
         )
 
     @classmethod
@@ -144,6 +147,7 @@ class Locator:
             bucket_cells=owner[order],
             cell_ptr=cell_ptr,
             edge_xy=edges,
+            edge_across=topo.cell_edge_across(),
         )
 
     def locate(self, pts: np.ndarray) -> np.ndarray:

@@ -83,6 +83,17 @@ class Topology:
         ``cell_corners[cell_edge_next()[k]]``, the next corner of its cell."""
         return next_in_polygon(self.cell_ptr)
 
+    def cell_edge_across(self) -> np.ndarray:
+        """(sum,) int32 the cell on the other side of each cell edge: the cutline's other cell,
+        -1 for a wall (what a walk along a segment from cell to cell reads)."""
+        cut = np.asarray(self.cell_edge_cutline, dtype=np.int64)
+        own = np.repeat(np.arange(self.n_cells), np.diff(self.cell_ptr))
+        across = np.full(len(cut), -1, dtype=np.int32)
+        joined = cut >= 0
+        pair = np.asarray(self.cutline_cells, dtype=np.int32)[cut[joined]]
+        across[joined] = np.where(pair[:, 0] == own[joined], pair[:, 1], pair[:, 0])
+        return across
+
     def ring_edge_next(self) -> np.ndarray:
         """As ``cell_edge_next``, along the boundary rings (``ring_corners``)."""
         return next_in_polygon(self.ring_ptr)

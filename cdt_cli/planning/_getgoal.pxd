@@ -22,8 +22,11 @@ cdef extern from *:
     """
     #define CDT_CLAMP (1.0 + 1e-12)
     #define CDT_NEAR_PARALLEL 1e-12
+    #define CDT_SHADOW_BAND 1e-8
     """
     const double CLAMP "CDT_CLAMP"
+    # how near an end of J a straight path's entry has to be for ``seen`` to walk it
+    const double SHADOW_BAND "CDT_SHADOW_BAND"
     # sin^2 of the angle between r -> x and J below which ``closed_form`` does not intersect
     # the two lines (a relative error of eps / sin in where they meet) but averages
     const double NEAR_PARALLEL "CDT_NEAR_PARALLEL"
@@ -130,8 +133,42 @@ cdef inline bint into_obstacle(
     )
 
 
+cdef inline bint near_end(
+    const double* c, double x, double y, double qx, double qy
+) noexcept nogil:
+    """Whether candidate row ``c``'s entry (qx, qy) for goal (x, y) is within SHADOW_BAND of
+    an end of its J, relative to J's, the path's and the coordinates' extent (L1): where a
+    computed end of J could be a rounding off the shadow ray it stands for."""
+    cdef double band = SHADOW_BAND * (
+        fabs(c[7]) + fabs(c[8]) + fabs(x - c[0]) + fabs(y - c[1]) + fabs(c[3]) + fabs(c[4])
+    )
+    return (
+        fabs(qx - c[3]) + fabs(qy - c[4]) <= band or fabs(qx - c[5]) + fabs(qy - c[6]) <= band
+    )
+
+
+cdef inline bint seen(
+    CellLocator cells, Py_ssize_t cell, const double* c, double x, double y, double qx,
+    double qy,
+) noexcept nogil:
+    """Whether candidate row ``c``'s path to goal (x, y) in ``cell``, entering J at (qx, qy),
+    leaves its root on a segment that stays in the free space: walked exactly through the
+    cells (``CellLocator.sees``) where the entry is ``near_end``, else so by construction. A
+    J of one point is a corner or the start of the goal's own convex cell."""
+    cdef double px = x, py = y
+    if c[7] == 0.0 and c[8] == 0.0:
+        return True
+    if bends_at(c, qx, qy):
+        px, py = qx, qy
+    elif not near_end(c, x, y, qx, qy):
+        return True
+    return cells.sees(cell, px, py, c[0], c[1])
+
+
 cdef enum:
     N_FIELDS = 7  # GoalResult's fields
+    # candidates one cell's answer may turn down as not ``seen`` (each a tie to rounding)
+    MAX_UNSEEN = 8
 
 
 cdef class UserResults:

@@ -52,6 +52,38 @@ cnp.import_array()
 CLAMP_FACTOR = CLAMP
 #: ``NEAR_PARALLEL`` (``_getgoal.pxd``) for Python, checked against the named tolerance too.
 NEAR_PARALLEL_SIN2 = NEAR_PARALLEL
+#: ``SHADOW_BAND`` (``_getgoal.pxd``) for Python, checked against the named tolerance too.
+SHADOW_BAND_FRACTION = SHADOW_BAND
+
+
+cdef inline void rank_cell(
+    GoalEvaluator self, Py_ssize_t cell, double x, double y,
+    double* key, double* length, long long* row, double* qx, double* qy,
+    const long long* unseen, Py_ssize_t n_unseen,
+) noexcept nogil:
+    """``GoalEvaluator.best_in_cell``'s ranking of one cell, without the rows ``unseen`` (inline:
+    the first ranking, with none, compiles to the loop alone)."""
+    cdef Py_ssize_t k, i
+    cdef double ux, uy, px, py, pen, v, straight
+    cdef const double* c
+    for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
+        c = &self.c[k, 0]  # a pointer, not a memoryview: no reference counting per call
+        ux = x - c[0]
+        uy = y - c[1]
+        straight = c[2] + sqrt(ux * ux + uy * uy)
+        if straight >= key[0]:
+            continue
+        v = closed_form(c, x, y, &px, &py, &pen)
+        if v * pen < key[0] and not into_obstacle(c, &self.side[k, 0], x, y, px, py):
+            for i in range(n_unseen):
+                if unseen[i] == k:
+                    break
+            else:
+                key[0] = v * pen
+                length[0] = v
+                row[0] = k
+                qx[0] = px
+                qy[0] = py
 
 
 cdef class GoalEvaluator(CellLocator):
@@ -79,24 +111,20 @@ cdef class GoalEvaluator(CellLocator):
         """Improve (key, length, row, q) with cell ``cell``'s candidates for goal (x, y).
 
         A candidate whose lower bound g + |r - x| cannot beat ``key`` is skipped; one entering
-        at an end of J is ranked CLAMP behind (``key`` = length x penalty)."""
-        cdef Py_ssize_t k
-        cdef double ux, uy, px, py, pen, v, straight
-        cdef const double* c
-        for k in range(self.cand_ptr[cell], self.cand_ptr[cell + 1]):
-            c = &self.c[k, 0]  # a pointer, not a memoryview: no reference counting per call
-            ux = x - c[0]
-            uy = y - c[1]
-            straight = c[2] + sqrt(ux * ux + uy * uy)
-            if straight >= key[0]:
-                continue
-            v = closed_form(c, x, y, &px, &py, &pen)
-            if v * pen < key[0] and not into_obstacle(c, &self.side[k, 0], x, y, px, py):
-                key[0] = v * pen
-                length[0] = v
-                row[0] = k
-                qx[0] = px
-                qy[0] = py
+        at an end of J is ranked CLAMP behind (``key`` = length x penalty). A winner whose
+        path is not ``seen`` is turned down and the cell ranked again without it (a candidate
+        tied to rounding, round the occluding corner, then answers)."""
+        cdef double key0 = key[0], length0 = length[0], qx0 = qx[0], qy0 = qy[0]
+        cdef long long row0 = row[0]
+        cdef long long unseen[MAX_UNSEEN]
+        cdef Py_ssize_t n_unseen = 0
+        rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, 0)
+        while (row[0] != row0 and n_unseen < MAX_UNSEEN
+               and not seen(self, cell, &self.c[row[0], 0], x, y, qx[0], qy[0])):
+            unseen[n_unseen] = row[0]
+            n_unseen += 1
+            key[0], length[0], row[0], qx[0], qy[0] = key0, length0, row0, qx0, qy0
+            rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, n_unseen)
 
     cdef void best(
         self, double x, double y, double* length, long long* row, double* qx, double* qy
@@ -483,3 +511,4 @@ cdef bint is_turn(
         )
     cdef double cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
     return fabs(cross) > TURN_SIN * _hypot(lx - vx, ly - vy) * _hypot(gx - vx, gy - vy)
+

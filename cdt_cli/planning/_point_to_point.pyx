@@ -36,7 +36,8 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport (
-    CLAMP, UserResults, closed_form, fill_row, into_obstacle, straight, trace_into, traced,
+    CLAMP, MAX_UNSEEN, UserResults, closed_form, fill_row, into_obstacle, seen, straight,
+    trace_into, traced,
 )
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -162,6 +163,7 @@ cdef class Search(CellLocator):
     cdef double[::1] row
     cdef double[:, ::1] work  # its waypoints while they are traced (the root chain and two)
     cdef public long long root
+    cdef long long won  # the answer's candidate (``answer_cell``'s ids)
     cdef public double length, via_x, via_y
     cdef public long long settled, windows, pushed, relaxed
 
@@ -312,12 +314,17 @@ cdef class Search(CellLocator):
         return length[0] * pen
 
     cdef inline void offer(
-        self, double rx, double ry, double g, double ax, double ay, double bx, double by
+        self, long long cell, double rx, double ry, double g, double ax, double ay, double bx,
+        double by,
     ) noexcept nogil:
-        """Lower the best rank with a candidate of the goal's cells."""
-        cdef double length, qx, qy
-        cdef double k = self.rank(rx, ry, g, ax, ay, bx, by, &length, &qx, &qy)
-        if k < self.best:
+        """Lower the best rank with a candidate of goal cell ``cell`` whose path is ``seen``
+        (one that ``answer`` would turn down must not stop the search before the candidate
+        that answers in its place arrives)."""
+        cdef double c[11]
+        cdef double pen, qx, qy, k
+        fill_row(c, rx, ry, g, ax, ay, bx, by)
+        k = closed_form(c, self.gx, self.gy, &qx, &qy, &pen) * pen
+        if k < self.best and seen(self, cell, c, self.gx, self.gy, qx, qy):
             self.best = k
 
     cdef inline void offer_point(self, double px, double py, double g) noexcept nogil:
@@ -605,7 +612,7 @@ cdef class Search(CellLocator):
             u0 = self.pool.won[i, 0]
             u1 = self.pool.won[i, 1]
             if self.goal_cell[cell]:
-                self.offer(rx, ry, d, line[0] + u0 * line[2], line[1] + u0 * line[3],
+                self.offer(cell, rx, ry, d, line[0] + u0 * line[2], line[1] + u0 * line[3],
                            line[0] + u1 * line[2], line[1] + u1 * line[3])
             if not cone_of(line, rx, ry, u0, u1, plo, phi, self.margin, self.min_width, &cone):
                 continue
@@ -896,50 +903,73 @@ cdef class Search(CellLocator):
 
     cdef void answer(self) noexcept nogil:
         """GetGoal's closed form over the goal cells' candidates, in GetGoal's order (per
-        cell: envelope pieces by side and cutline id, then reflex corners, then the start)."""
-        cdef double key = INFINITY
-        cdef Py_ssize_t i, side, e, k, s, ne, j
-        cdef long long cell, c, q, v
-        cdef long long cuts[MAX_CELLS]
-        cdef long long edges[MAX_CELLS]
-        cdef const double* line
-        cdef double pa[2]
-        cdef double pb[2]
+        cell: envelope pieces by side and cutline id, then reflex corners, then the start),
+        each cell's winner turned down, as ``GoalEvaluator.best_in_cell`` turns it down,
+        where its path is not ``seen``."""
+        cdef double key = INFINITY, key0, length0, via_x0, via_y0
+        cdef long long root0, won0, cell
+        cdef long long unseen[MAX_UNSEEN]
+        cdef Py_ssize_t i, n_unseen
+        self.won = -1
         for i in range(self.n_g):
             cell = self.g_cells[i]
-            for side in range(2):
-                ne = 0
-                for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
-                    c = self.cell_edge_cut[e]
-                    if c >= 0 and self.cutline_cells[2 * c + side] == cell and ne < MAX_CELLS:
-                        cuts[ne] = c
-                        edges[ne] = e
-                        ne += 1
-                self._sort_by(cuts, edges, ne)
-                for j in range(ne):
-                    c, e = cuts[j], edges[j]
-                    line = &self.lines[c, 0]
-                    s = self.pool.sl[4 * c + START]
-                    for k in range(s, s + self.pool.sl[4 * c + COUNT]):
-                        q = self.pool.proot[k]
-                        if orient(
-                            self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2],
-                            self.edge_xy[e, 3], self.xy[q, 0], self.xy[q, 1],
-                        ) >= 0:
-                            continue  # the root is not strictly beyond the cutline
-                        on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 0], pa)
-                        on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 1], pb)
-                        self.consider(&key, q, pa[0], pa[1], pb[0], pb[1])
-            for k in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
-                v = self.cell_corners[k]
-                if self.reflex[v] and isfinite(self.g[v]):
-                    self.consider(&key, v, self.xy[v, 0], self.xy[v, 1], self.xy[v, 0], self.xy[v, 1])
-            for k in range(self.n_s):
-                if self.s_cells[k] == cell:
-                    self.consider(&key, self.n, self.xy[self.n, 0], self.xy[self.n, 1],
-                                  self.xy[self.n, 0], self.xy[self.n, 1])
+            key0, length0, root0, won0 = key, self.length, self.root, self.won
+            via_x0, via_y0 = self.via_x, self.via_y
+            n_unseen = 0
+            self.answer_cell(cell, &key, unseen, 0)
+            while (self.won != won0 and n_unseen < MAX_UNSEEN
+                   and not seen(self, cell, &self.row[0], self.gx, self.gy, self.via_x,
+                                self.via_y)):
+                unseen[n_unseen] = self.won
+                n_unseen += 1
+                key, self.length, self.root, self.won = key0, length0, root0, won0
+                self.via_x, self.via_y = via_x0, via_y0
+                self.answer_cell(cell, &key, unseen, n_unseen)
         if self.root >= 0:
             self.redraw()
+
+    cdef void answer_cell(
+        self, long long cell, double* key, const long long* unseen, Py_ssize_t n_unseen
+    ) noexcept nogil:
+        """``answer``'s ranking of one goal cell's candidates, without those ``unseen``
+        (ids: an envelope piece's pool row, -2 - v for corner v, -1 for the start)."""
+        cdef Py_ssize_t side, e, k, s, ne, j
+        cdef long long c, q, v
+        cdef long long cuts[MAX_CELLS]
+        cdef long long edges[MAX_CELLS]
+        cdef double pa[2]
+        cdef double pb[2]
+        for side in range(2):
+            ne = 0
+            for e in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+                c = self.cell_edge_cut[e]
+                if c >= 0 and self.cutline_cells[2 * c + side] == cell and ne < MAX_CELLS:
+                    cuts[ne] = c
+                    edges[ne] = e
+                    ne += 1
+            self._sort_by(cuts, edges, ne)
+            for j in range(ne):
+                c, e = cuts[j], edges[j]
+                s = self.pool.sl[4 * c + START]
+                for k in range(s, s + self.pool.sl[4 * c + COUNT]):
+                    q = self.pool.proot[k]
+                    if orient(
+                        self.edge_xy[e, 0], self.edge_xy[e, 1], self.edge_xy[e, 2],
+                        self.edge_xy[e, 3], self.xy[q, 0], self.xy[q, 1],
+                    ) >= 0:
+                        continue  # the root is not strictly beyond the cutline
+                    on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 0], pa)
+                    on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 1], pb)
+                    self.consider(key, q, k, pa[0], pa[1], pb[0], pb[1], unseen, n_unseen)
+        for k in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
+            v = self.cell_corners[k]
+            if self.reflex[v] and isfinite(self.g[v]):
+                self.consider(key, v, -2 - v, self.xy[v, 0], self.xy[v, 1], self.xy[v, 0],
+                              self.xy[v, 1], unseen, n_unseen)
+        for k in range(self.n_s):
+            if self.s_cells[k] == cell:
+                self.consider(key, self.n, -1, self.xy[self.n, 0], self.xy[self.n, 1],
+                              self.xy[self.n, 0], self.xy[self.n, 1], unseen, n_unseen)
 
     cdef void redraw(self) noexcept nogil:
         """The answer's length summed as SetInit + GetGoal sum it, as its path is drawn
@@ -971,7 +1001,8 @@ cdef class Search(CellLocator):
         )
 
     cdef inline void consider(
-        self, double* key, long long q, double ax, double ay, double bx, double by
+        self, double* key, long long q, long long id, double ax, double ay, double bx,
+        double by, const long long* unseen, Py_ssize_t n_unseen,
     ) noexcept nogil:
         cdef double c[11]
         cdef double side[4]
@@ -990,8 +1021,12 @@ cdef class Search(CellLocator):
         else:
             side[0], side[1] = self.xy[self.ring[q, 0], 0], self.xy[self.ring[q, 0], 1]
             side[2], side[3] = self.xy[self.ring[q, 1], 0], self.xy[self.ring[q, 1], 1]
+        for k in range(n_unseen):
+            if unseen[k] == id:
+                return
         if not into_obstacle(c, side, self.gx, self.gy, qx, qy):
             key[0] = v * pen
+            self.won = id
             self.length = v
             self.root = q
             self.via_x = qx
