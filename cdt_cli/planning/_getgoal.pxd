@@ -165,9 +165,23 @@ cdef inline bint seen(
     return cells.sees(cell, px, py, c[0], c[1])
 
 
+cdef inline bint answers(
+    CellLocator cells, Py_ssize_t cell, const double* c, const double* side, double x,
+    double y, double qx, double qy,
+) noexcept nogil:
+    """Whether candidate row ``c`` (its root's ``side``) may answer goal (x, y) in ``cell``,
+    entering J at (qx, qy): its path neither leaves the root into the root's own obstacle
+    (``into_obstacle``) nor is unseen (``seen``). Asked of a cell's winner only: both are exact
+    tests, the first often of a point within rounding of a line (an interval ending on the
+    extension of its root's edge), so asking each candidate that leads for a moment cost a
+    third of GetGoal's instructions on the bundled cluttered map."""
+    return not into_obstacle(c, side, x, y, qx, qy) and seen(cells, cell, c, x, y, qx, qy)
+
+
 cdef enum:
     N_FIELDS = 7  # GoalResult's fields
-    # candidates one cell's answer may turn down as not ``seen`` (each a tie to rounding)
+    # winners one cell's answer turns down (each a tie to rounding) before it ranks the cell
+    # once more asking ``answers`` of every candidate that leads
     MAX_UNSEEN = 8
 
 

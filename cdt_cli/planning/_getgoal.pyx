@@ -59,10 +59,11 @@ SHADOW_BAND_FRACTION = SHADOW_BAND
 cdef inline void rank_cell(
     GoalEvaluator self, Py_ssize_t cell, double x, double y,
     double* key, double* length, long long* row, double* qx, double* qy,
-    const long long* unseen, Py_ssize_t n_unseen,
+    const long long* unseen, Py_ssize_t n_unseen, bint check,
 ) noexcept nogil:
-    """``GoalEvaluator.best_in_cell``'s ranking of one cell, without the rows ``unseen`` (inline:
-    the first ranking, with none, compiles to the loop alone)."""
+    """``GoalEvaluator.best_in_cell``'s ranking of one cell, without the rows ``unseen``, and
+    with ``check`` only of candidates that ``answers`` (inline: the first ranking, with none
+    and no check, compiles to the loop alone)."""
     cdef Py_ssize_t k, i
     cdef double ux, uy, px, py, pen, v, straight
     cdef const double* c
@@ -74,11 +75,13 @@ cdef inline void rank_cell(
         if straight >= key[0]:
             continue
         v = closed_form(c, x, y, &px, &py, &pen)
-        if v * pen < key[0] and not into_obstacle(c, &self.side[k, 0], x, y, px, py):
-            for i in range(n_unseen):
-                if unseen[i] == k:
-                    break
-            else:
+        if v * pen >= key[0]:
+            continue
+        for i in range(n_unseen):
+            if unseen[i] == k:
+                break
+        else:
+            if not check or answers(self, cell, c, &self.side[k, 0], x, y, px, py):
                 key[0] = v * pen
                 length[0] = v
                 row[0] = k
@@ -111,20 +114,25 @@ cdef class GoalEvaluator(CellLocator):
         """Improve (key, length, row, q) with cell ``cell``'s candidates for goal (x, y).
 
         A candidate whose lower bound g + |r - x| cannot beat ``key`` is skipped; one entering
-        at an end of J is ranked CLAMP behind (``key`` = length x penalty). A winner whose
-        path is not ``seen`` is turned down and the cell ranked again without it (a candidate
-        tied to rounding, round the occluding corner, then answers)."""
+        at an end of J is ranked CLAMP behind (``key`` = length x penalty). The cell's winner
+        answers only if it ``answers``: else it is turned down and the cell ranked again
+        without it (the same winner as asking each candidate in turn: the first of the least
+        key among those that answer)."""
         cdef double key0 = key[0], length0 = length[0], qx0 = qx[0], qy0 = qy[0]
         cdef long long row0 = row[0]
         cdef long long unseen[MAX_UNSEEN]
         cdef Py_ssize_t n_unseen = 0
-        rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, 0)
-        while (row[0] != row0 and n_unseen < MAX_UNSEEN
-               and not seen(self, cell, &self.c[row[0], 0], x, y, qx[0], qy[0])):
+        rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, 0, False)
+        while row[0] != row0 and not answers(
+            self, cell, &self.c[row[0], 0], &self.side[row[0], 0], x, y, qx[0], qy[0]
+        ):
             unseen[n_unseen] = row[0]
             n_unseen += 1
             key[0], length[0], row[0], qx[0], qy[0] = key0, length0, row0, qx0, qy0
-            rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, n_unseen)
+            if n_unseen == MAX_UNSEEN:
+                rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, 0, True)
+                return
+            rank_cell(self, cell, x, y, key, length, row, qx, qy, unseen, n_unseen, False)
 
     cdef void best(
         self, double x, double y, double* length, long long* row, double* qx, double* qy

@@ -36,8 +36,8 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport (
-    CLAMP, MAX_UNSEEN, UserResults, closed_form, fill_row, into_obstacle, seen, straight,
-    trace_into, traced,
+    CLAMP, MAX_UNSEEN, UserResults, answers, closed_form, fill_row, seen, straight, trace_into,
+    traced,
 )
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -904,9 +904,10 @@ cdef class Search(CellLocator):
     cdef void answer(self) noexcept nogil:
         """GetGoal's closed form over the goal cells' candidates, in GetGoal's order (per
         cell: envelope pieces by side and cutline id, then reflex corners, then the start),
-        each cell's winner turned down, as ``GoalEvaluator.best_in_cell`` turns it down,
-        where its path is not ``seen``."""
+        each cell's winner turned down where it does not ``answers``, as
+        ``GoalEvaluator.best_in_cell`` turns it down."""
         cdef double key = INFINITY, key0, length0, via_x0, via_y0
+        cdef double side[4]
         cdef long long root0, won0, cell
         cdef long long unseen[MAX_UNSEEN]
         cdef Py_ssize_t i, n_unseen
@@ -916,23 +917,39 @@ cdef class Search(CellLocator):
             key0, length0, root0, won0 = key, self.length, self.root, self.won
             via_x0, via_y0 = self.via_x, self.via_y
             n_unseen = 0
-            self.answer_cell(cell, &key, unseen, 0)
-            while (self.won != won0 and n_unseen < MAX_UNSEEN
-                   and not seen(self, cell, &self.row[0], self.gx, self.gy, self.via_x,
-                                self.via_y)):
+            self.answer_cell(cell, &key, unseen, 0, False)
+            while self.won != won0:
+                self.root_side(self.root, side)
+                if answers(self, cell, &self.row[0], side, self.gx, self.gy, self.via_x,
+                           self.via_y):
+                    break
                 unseen[n_unseen] = self.won
                 n_unseen += 1
                 key, self.length, self.root, self.won = key0, length0, root0, won0
                 self.via_x, self.via_y = via_x0, via_y0
-                self.answer_cell(cell, &key, unseen, n_unseen)
+                if n_unseen == MAX_UNSEEN:
+                    self.answer_cell(cell, &key, unseen, 0, True)
+                    break
+                self.answer_cell(cell, &key, unseen, n_unseen, False)
         if self.root >= 0:
             self.redraw()
 
+    cdef inline void root_side(self, long long q, double* side) noexcept nogil:
+        """Root q's ring neighbours as ``into_obstacle`` reads them (NaN: the start, which
+        has no obstacle of its own)."""
+        if q == self.n:
+            side[0] = NAN
+        else:
+            side[0], side[1] = self.xy[self.ring[q, 0], 0], self.xy[self.ring[q, 0], 1]
+            side[2], side[3] = self.xy[self.ring[q, 1], 0], self.xy[self.ring[q, 1], 1]
+
     cdef void answer_cell(
-        self, long long cell, double* key, const long long* unseen, Py_ssize_t n_unseen
+        self, long long cell, double* key, const long long* unseen, Py_ssize_t n_unseen,
+        bint check,
     ) noexcept nogil:
         """``answer``'s ranking of one goal cell's candidates, without those ``unseen``
-        (ids: an envelope piece's pool row, -2 - v for corner v, -1 for the start)."""
+        (ids: an envelope piece's pool row, -2 - v for corner v, -1 for the start), and with
+        ``check`` only of those that ``answers``."""
         cdef Py_ssize_t side, e, k, s, ne, j
         cdef long long c, q, v
         cdef long long cuts[MAX_CELLS]
@@ -960,16 +977,17 @@ cdef class Search(CellLocator):
                         continue  # the root is not strictly beyond the cutline
                     on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 0], pa)
                     on_cutline(&self.cut_ab[c, 0], self.pool.pt[k, 1], pb)
-                    self.consider(key, q, k, pa[0], pa[1], pb[0], pb[1], unseen, n_unseen)
+                    self.consider(key, cell, q, k, pa[0], pa[1], pb[0], pb[1], unseen,
+                                  n_unseen, check)
         for k in range(self.cell_ptr[cell], self.cell_ptr[cell + 1]):
             v = self.cell_corners[k]
             if self.reflex[v] and isfinite(self.g[v]):
-                self.consider(key, v, -2 - v, self.xy[v, 0], self.xy[v, 1], self.xy[v, 0],
-                              self.xy[v, 1], unseen, n_unseen)
+                self.consider(key, cell, v, -2 - v, self.xy[v, 0], self.xy[v, 1],
+                              self.xy[v, 0], self.xy[v, 1], unseen, n_unseen, check)
         for k in range(self.n_s):
             if self.s_cells[k] == cell:
-                self.consider(key, self.n, -1, self.xy[self.n, 0], self.xy[self.n, 1],
-                              self.xy[self.n, 0], self.xy[self.n, 1], unseen, n_unseen)
+                self.consider(key, cell, self.n, -1, self.xy[self.n, 0], self.xy[self.n, 1],
+                              self.xy[self.n, 0], self.xy[self.n, 1], unseen, n_unseen, check)
 
     cdef void redraw(self) noexcept nogil:
         """The answer's length summed as SetInit + GetGoal sum it, as its path is drawn
@@ -1001,8 +1019,8 @@ cdef class Search(CellLocator):
         )
 
     cdef inline void consider(
-        self, double* key, long long q, long long id, double ax, double ay, double bx,
-        double by, const long long* unseen, Py_ssize_t n_unseen,
+        self, double* key, long long cell, long long q, long long id, double ax, double ay,
+        double bx, double by, const long long* unseen, Py_ssize_t n_unseen, bint check,
     ) noexcept nogil:
         cdef double c[11]
         cdef double side[4]
@@ -1016,23 +1034,21 @@ cdef class Search(CellLocator):
         v = closed_form(c, self.gx, self.gy, &qx, &qy, &pen)
         if v * pen >= key[0]:
             return
-        if q == self.n:  # the start: no obstacle of its own
-            side[0] = NAN
-        else:
-            side[0], side[1] = self.xy[self.ring[q, 0], 0], self.xy[self.ring[q, 0], 1]
-            side[2], side[3] = self.xy[self.ring[q, 1], 0], self.xy[self.ring[q, 1], 1]
         for k in range(n_unseen):
             if unseen[k] == id:
                 return
-        if not into_obstacle(c, side, self.gx, self.gy, qx, qy):
-            key[0] = v * pen
-            self.won = id
-            self.length = v
-            self.root = q
-            self.via_x = qx
-            self.via_y = qy
-            for k in range(11):
-                self.row[k] = c[k]
+        if check:
+            self.root_side(q, side)
+            if not answers(self, cell, c, side, self.gx, self.gy, qx, qy):
+                return
+        key[0] = v * pen
+        self.won = id
+        self.length = v
+        self.root = q
+        self.via_x = qx
+        self.via_y = qy
+        for k in range(11):
+            self.row[k] = c[k]
 
     cdef void _sort_by(self, long long* a, long long* b, Py_ssize_t n) noexcept nogil:
         cdef Py_ssize_t i, j
