@@ -33,7 +33,9 @@ from cdt_cli.mesh.dissection import dissect
 # rounding beside the shadow ray of a corner: the first beside the domain's corner (0, 0); in
 # the next two the straight segment from the start passed a blocked pixel's corner on its
 # wrong side; in the last, the search once stopped on a candidate it then turned down, and
-# answered 3.0730 for 3.0442 (the corner's candidate had not arrived).
+# answered 3.0730 for 3.0442 (the corner's candidate had not arrived); in the fifth, the
+# search's answer bent at its interval's end, a shadow ray's, by a turn slight enough for the
+# traced path to drop the bend and run straight past the corner.
 CASES = [
     (
         "01101 01010 00101 00010 00101 00010 11000 00000 01000 00100 00000",
@@ -55,6 +57,11 @@ CASES = [
         " 0000100000 1010101000",
         (1.7857187817437192, 3.5663054599528783),
         (2.235709340081909, 6.577063994051834),
+    ),
+    (
+        "010101000101 010000010101 000101010000",
+        (7.7414468433392685, 0.5377896871087064),
+        (3.244810833695766, 1.7312751758705756),
     ),
 ]
 

@@ -80,3 +80,9 @@ def test_the_kernels_inlined_shadow_band_is_the_named_one():
     from cdt_cli.planning._getgoal import SHADOW_BAND_FRACTION
 
     assert SHADOW_BAND_FRACTION == tolerances.SHADOW_BAND
+
+
+def test_the_kernels_inlined_turn_sin_is_the_named_one():
+    from cdt_cli.planning._getgoal import TURN_SIN_BOUND
+
+    assert TURN_SIN_BOUND == tolerances.TURN_SIN

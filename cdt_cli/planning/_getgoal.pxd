@@ -1,7 +1,7 @@
 # GetGoal's closed form, compiled: declared here so that other kernels (the distance field)
 # evaluate the very same formula.
 
-from libc.math cimport fabs, sqrt
+from libc.math cimport fabs, hypot, sqrt
 
 from cpython.object cimport PyObject
 
@@ -23,10 +23,13 @@ cdef extern from *:
     #define CDT_CLAMP (1.0 + 1e-12)
     #define CDT_NEAR_PARALLEL 1e-12
     #define CDT_SHADOW_BAND 1e-8
+    #define CDT_TURN_SIN 1e-12
     """
     const double CLAMP "CDT_CLAMP"
     # how near an end of J a straight path's entry has to be for ``seen`` to walk it
     const double SHADOW_BAND "CDT_SHADOW_BAND"
+    # |sin| of a turn at a crossover below which a traced path goes straight on
+    const double TURN_SIN "CDT_TURN_SIN"
     # sin^2 of the angle between r -> x and J below which ``closed_form`` does not intersect
     # the two lines (a relative error of eps / sin in where they meet) but averages
     const double NEAR_PARALLEL "CDT_NEAR_PARALLEL"
@@ -147,19 +150,42 @@ cdef inline bint near_end(
     )
 
 
+cdef inline bint slight_turn(
+    double lx, double ly, double gx, double gy, double vx, double vy
+) noexcept nogil:
+    """Whether the turn last -> v -> goal is below rounding (``TURN_SIN``): where v is a
+    crossover of two envelope pieces in open free space, the traced path drops it
+    (``is_turn``), so the path drawn is last -> goal."""
+    cdef double cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
+    return fabs(cross) <= TURN_SIN * hypot(lx - vx, ly - vy) * hypot(gx - vx, gy - vy)
+
+
+cdef inline bint corner_of(CellLocator cells, Py_ssize_t cell, double x, double y) noexcept nogil:
+    """Whether (x, y) is one of the cell's corners (exactly)."""
+    cdef Py_ssize_t e
+    for e in range(cells.cell_ptr[cell], cells.cell_ptr[cell + 1]):
+        if cells.edge_xy[e, 0] == x and cells.edge_xy[e, 1] == y:
+            return True
+    return False
+
+
 cdef inline bint seen(
     CellLocator cells, Py_ssize_t cell, const double* c, double x, double y, double qx,
     double qy,
 ) noexcept nogil:
     """Whether candidate row ``c``'s path to goal (x, y) in ``cell``, entering J at (qx, qy),
-    leaves its root on a segment that stays in the free space: walked exactly through the
-    cells (``CellLocator.sees``) where the entry is ``near_end``, else so by construction. A
-    J of one point is a corner or the start of the goal's own convex cell."""
+    leaves its root on a segment that stays in the free space, as the path is drawn: from the
+    root to the goal (a straight entry, or a bend at a crossover slight enough to be dropped:
+    an end of J inside a cutline can be a shadow ray's, not a crossover), else to the bend.
+    Walked exactly through the cells (``CellLocator.sees``) where the entry is ``near_end``,
+    else so by construction. A J of one point is a corner or the start of the goal's own
+    convex cell."""
     cdef double px = x, py = y
     if c[7] == 0.0 and c[8] == 0.0:
         return True
     if bends_at(c, qx, qy):
-        px, py = qx, qy
+        if corner_of(cells, cell, qx, qy) or not slight_turn(c[0], c[1], x, y, qx, qy):
+            px, py = qx, qy
     elif not near_end(c, x, y, qx, qy):
         return True
     return cells.sees(cell, px, py, c[0], c[1])

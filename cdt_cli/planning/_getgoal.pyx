@@ -15,10 +15,7 @@ from libc.string cimport memcpy
 
 cimport numpy as cnp
 
-from math import hypot as _hypot
-
 from cdt_cli.errors import CdtError
-from cdt_cli.geometry.tolerances import TURN_SIN as _TURN_SIN
 from cdt_cli.geometry._predicates cimport orient
 from cdt_cli.planning._chain cimport on_segment
 from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
@@ -26,8 +23,6 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 # Compiled loops over many goals check for Ctrl-C every this many (a few milliseconds of work).
 cdef enum:
     SIGNAL_EVERY = 4096
-
-cdef double TURN_SIN = _TURN_SIN
 
 
 cdef extern from "Python.h":
@@ -54,6 +49,8 @@ CLAMP_FACTOR = CLAMP
 NEAR_PARALLEL_SIN2 = NEAR_PARALLEL
 #: ``SHADOW_BAND`` (``_getgoal.pxd``) for Python, checked against the named tolerance too.
 SHADOW_BAND_FRACTION = SHADOW_BAND
+#: ``TURN_SIN`` (``_getgoal.pxd``) for Python, checked against the named tolerance too.
+TURN_SIN_BOUND = TURN_SIN
 
 
 cdef inline void rank_cell(
@@ -517,6 +514,5 @@ cdef bint is_turn(
         return orient(lx, ly, gx, gy, vx, vy) != 0 or not (
             min(lx, gx) <= vx <= max(lx, gx) and min(ly, gy) <= vy <= max(ly, gy)
         )
-    cdef double cross = (lx - vx) * (gy - vy) - (ly - vy) * (gx - vx)
-    return fabs(cross) > TURN_SIN * _hypot(lx - vx, ly - vy) * _hypot(gx - vx, gy - vy)
+    return not slight_turn(lx, ly, gx, gy, vx, vy)
 
