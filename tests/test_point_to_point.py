@@ -49,12 +49,14 @@ def grid_map(occupied: np.ndarray) -> Map:
     return Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
 
 
-def check_like_setinit(m: Map, start, goals, *, same_path: bool = True) -> None:
+def check_like_setinit(
+    m: Map, start, goals, *, same_path: bool = True, same_bits: bool = True
+) -> None:
     """The search answers each goal as SetInit + GetGoal does: reachability and the length bit
-    for bit, the same waypoints (unless ``same_path`` is off), and a path from the start to the
-    goal whose segments add up to it. Random maps turn ``same_path`` off: there two different
-    paths can be exactly as short (round either side of a square met corner to corner), and
-    which one each takes is a tie."""
+    for bit (to 1e-12 relative unless ``same_bits``), the same waypoints (unless ``same_path``
+    is off), and a path from the start to the goal whose segments add up to it. Random maps
+    turn ``same_path`` off: there two different paths can be exactly as short (round either
+    side of a square met corner to corner), and which one each takes is a tie."""
     init = m.set_init(start)
     for r in init.get_goals(goals):
         got = m.path(start, r.goal)
@@ -63,7 +65,9 @@ def check_like_setinit(m: Map, start, goals, *, same_path: bool = True) -> None:
         if not r.reachable:
             assert got.path is None
             continue
-        assert got.length == r.length, (start, r.goal)  # the same bits, so the same bytes
+        if same_bits:
+            assert got.length == r.length, (start, r.goal)  # the same bits, so the same bytes
+        assert got.length == pytest.approx(r.length, rel=1e-12), (start, r.goal)
         assert not same_path or np.array_equal(got.path, r.path), (start, r.goal)
         assert got.path[0].tolist() == list(start) and got.path[-1].tolist() == list(r.goal)
         seg = np.hypot(*np.diff(got.path, axis=0).T).sum()
@@ -194,7 +198,12 @@ def test_starts_and_goals_on_or_beside_cutlines_like_setinit_and_the_oracle(data
         (on_cutline() if data.draw(st.booleans()) else None) or data.draw(free_points(polys))
         for _ in range(6)
     ]
-    check_like_setinit(m, start, goals, same_path=False)
+    # same_bits off too: a goal a rounding beside the ray from the start past a corner is
+    # reached straight by one and round the corner by the other, an ulp apart (start
+    # (36.65625, 0.34375), goal (34.083333333333336, 2.9166666666666665), corner (34.25, 2.75)
+    # 5e-15 off that segment; found at 5x this test's examples, before and after
+    # tests/test_shadow_rays.py's fixes)
+    check_like_setinit(m, start, goals, same_path=False, same_bits=False)
     for g, w in zip(goals, oracle.shortest_lengths(polys, start, goals), strict=True):
         r = m.path(start, g)
         assert r.reachable == np.isfinite(w), (start, g, r.length, w)
