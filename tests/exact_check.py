@@ -27,7 +27,8 @@ def _cross(a, b, p) -> Fraction:
     return (a[0] - p[0]) * (b[1] - p[1]) - (a[1] - p[1]) * (b[0] - p[0])
 
 
-def _on_segment(a, b, p) -> bool:
+def on_segment(a, b, p) -> bool:
+    """p on the closed segment a -> b (rational points)."""
     return (
         _cross(a, b, p) == 0
         and min(a[0], b[0]) <= p[0] <= max(a[0], b[0])
@@ -40,7 +41,7 @@ def _ring_position(ring: Ring, p) -> int:
     inside = False
     for i, a in enumerate(ring):
         b = ring[(i + 1) % len(ring)]
-        if _on_segment(a, b, p):
+        if on_segment(a, b, p):
             return 0
         if (a[1] > p[1]) != (b[1] > p[1]):
             x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
@@ -79,7 +80,7 @@ def segment_free(polys: Sequence[Rings], a, b) -> bool:
                 else:  # parallel: the edge's ends where they lie on the segment
                     dd = d[0] * d[0] + d[1] * d[1]
                     for q in (u, v):
-                        if dd and _on_segment(a, b, q):
+                        if dd and on_segment(a, b, q):
                             ts.add(((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / dd)
     ts = sorted(ts)
     mids = [(t0 + t1) / 2 for t0, t1 in zip(ts, ts[1:], strict=False)]

@@ -18,6 +18,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 import shapely
+from exact_check import on_segment
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from oracle import shortest_lengths, shortest_path
@@ -66,15 +67,22 @@ CASES = [
 ]
 
 
+def pixel_map(grid: np.ndarray) -> tuple[list, Map | None]:
+    """The grid's pixel-exact free space and its map in the pixel frame (None: no free space)."""
+    polys = free_space_from_mask(grid, simplify=0)
+    h, w = grid.shape
+    if not polys:
+        return polys, None
+    return polys, Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+
+
 def check_answers(grid: np.ndarray, start, goals) -> None:
     """Every goal's path from SetInit + GetGoal and from the search stays off the blocked
     pixels, and their lengths agree, with each other and with the oracle's. The oracle's
     floating-point predicates cannot place a goal a rounding beside a ray through a corner
     either: where it answers shorter, its own path must cross a blocked pixel (it passed a
     corner, or a pinch, on the wrong side)."""
-    polys = free_space_from_mask(grid, simplify=0)
-    h, w = grid.shape
-    m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+    polys, m = pixel_map(grid)
     init = m.set_init(start)
     want = shortest_lengths(polys, start, goals)
     for goal, length in zip(goals, want, strict=True):
@@ -131,24 +139,16 @@ def test_goals_on_shadow_rays_of_grid_corners_stay_off_blocked_pixels(grid, seed
         check_answers(grid, start, goals)
 
 
-def on_segment(a, b, p) -> bool:
-    """p on the closed segment a -> b, in exact rationals."""
-    (ax, ay), (bx, by), (px, py) = ([Fraction(float(v)) for v in q] for q in (a, b, p))
-    cross = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
-    return cross == 0 and min(ax, bx) <= px <= max(ax, bx) and min(ay, by) <= py <= max(ay, by)
-
-
 @settings(max_examples=100, deadline=None)
 @given(grid=occupancy_grids(max_side=10), seed=st.integers(0, 2**32 - 1))
 def test_the_cell_walk_turns_a_segment_down_only_where_it_crosses_a_wall(grid, seed):
     # the exact check GetGoal and the search walk a near answer with (CellLocator.sees): a
     # segment from a point of a cell to a corner is seen unless it leaves through a wall, and
     # one that crosses a blocked pixel without running exactly through a corner is not seen
-    polys = free_space_from_mask(grid, simplify=0)
+    polys, m = pixel_map(grid)
     if not polys:
         return
     h, w = grid.shape
-    m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
     rng = np.random.default_rng(seed)
     corners = m.topology.corners
     cells = m.locator.cells
@@ -160,6 +160,9 @@ def test_the_cell_walk_turns_a_segment_down_only_where_it_crosses_a_wall(grid, s
         r = corners[rng.integers(len(corners))]
         seen = cells.segment_seen(held[0], x[0], x[1], float(r[0]), float(r[1]))
         crosses = path_crosses_blocked(grid, [x, tuple(r)])
-        through_a_corner = any(on_segment(x, r, c) for c in corners if (c != r).any())
+        exact = [(Fraction(float(p[0])), Fraction(float(p[1]))) for p in (x, r)]
+        through_a_corner = any(
+            on_segment(*exact, (Fraction(c[0]), Fraction(c[1]))) for c in corners if (c != r).any()
+        )
         assert seen or crosses, (x, tuple(r))
         assert not crosses or not seen or through_a_corner, (x, tuple(r))
