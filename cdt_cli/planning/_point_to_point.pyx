@@ -88,6 +88,10 @@ cdef enum:
 STATUSES = (FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE)
 
 
+# ``Search.won`` before any candidate leads (every id is -2 - V or more)
+cdef long long NO_CANDIDATE = -(1LL << 62)
+
+
 cdef class Search(CellLocator):
     """The reusable workspace of point-to-point queries on one map."""
     # the map (CellGraph's arrays, plus what GetGoal's candidates need)
@@ -163,7 +167,7 @@ cdef class Search(CellLocator):
     cdef double[::1] row
     cdef double[:, ::1] work  # its waypoints while they are traced (the root chain and two)
     cdef public long long root
-    cdef long long won  # the answer's candidate (``answer_cell``'s ids)
+    cdef long long won  # the answer's candidate (``answer_cell``'s ids, or NO_CANDIDATE)
     cdef public double length, via_x, via_y
     cdef public long long settled, windows, pushed, relaxed
 
@@ -911,7 +915,7 @@ cdef class Search(CellLocator):
         cdef long long root0, won0, cell
         cdef long long unseen[MAX_UNSEEN]
         cdef Py_ssize_t i, n_unseen
-        self.won = -1
+        self.won = NO_CANDIDATE
         for i in range(self.n_g):
             cell = self.g_cells[i]
             key0, length0, root0, won0 = key, self.length, self.root, self.won
