@@ -36,8 +36,7 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport (
-    CLAMP, MAX_UNSEEN, UserResults, answers, closed_form, fill_row, seen, straight, trace_into,
-    traced,
+    CLAMP, MAX_UNSEEN, UserResults, answers, closed_form, fill_row, straight, trace_into, traced,
 )
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -318,18 +317,20 @@ cdef class Search(CellLocator):
         return length[0] * pen
 
     cdef inline void offer(
-        self, long long cell, double rx, double ry, double g, double ax, double ay, double bx,
-        double by,
+        self, long long cell, long long r, double ax, double ay, double bx, double by
     ) noexcept nogil:
-        """Lower the best rank with a candidate of goal cell ``cell`` whose path is ``seen``
-        (one that ``answer`` would turn down must not stop the search before the candidate
-        that answers in its place arrives)."""
+        """Lower the best rank with root r's candidate of goal cell ``cell`` if it
+        ``answers`` (one that ``answer`` would turn down must not stop the search before the
+        candidate that answers in its place arrives)."""
         cdef double c[11]
+        cdef double side[4]
         cdef double pen, qx, qy, k
-        fill_row(c, rx, ry, g, ax, ay, bx, by)
+        fill_row(c, self.xy[r, 0], self.xy[r, 1], self.g[r], ax, ay, bx, by)
         k = closed_form(c, self.gx, self.gy, &qx, &qy, &pen) * pen
-        if k < self.best and seen(self, cell, c, self.gx, self.gy, qx, qy):
-            self.best = k
+        if k < self.best:
+            self.root_side(r, side)
+            if answers(self, cell, c, side, self.gx, self.gy, qx, qy):
+                self.best = k
 
     cdef inline void offer_point(self, double px, double py, double g) noexcept nogil:
         """``offer`` of a corner or the start of the goal's cells: the one point as J, which
@@ -616,7 +617,7 @@ cdef class Search(CellLocator):
             u0 = self.pool.won[i, 0]
             u1 = self.pool.won[i, 1]
             if self.goal_cell[cell]:
-                self.offer(cell, rx, ry, d, line[0] + u0 * line[2], line[1] + u0 * line[3],
+                self.offer(cell, r, line[0] + u0 * line[2], line[1] + u0 * line[3],
                            line[0] + u1 * line[2], line[1] + u1 * line[3])
             if not cone_of(line, rx, ry, u0, u1, plo, phi, self.margin, self.min_width, &cone):
                 continue
