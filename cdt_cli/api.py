@@ -34,6 +34,7 @@ from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import GoalEvaluator, GoalTracer, UserResults
 from cdt_cli.planning._getgoal import get_goal as _get_goal
 from cdt_cli.planning.getgoal import Candidates, build_candidates, root_sides, trace_path
+from cdt_cli.planning.landmarks import LANDMARKS
 from cdt_cli.planning.result import FOUND, GOAL_NOT_FREE, START_NOT_FREE, UNREACHABLE, GoalResult
 
 
@@ -264,6 +265,24 @@ class Map:
             self._p2p = PointToPoint(self.topology, self._graph, self.locator, results)
         return self._p2p
 
+    def use_landmarks(self, k: int = LANDMARKS, *, after: int | None = None) -> None:
+        """Give the point-to-point search k landmarks now (one SetInit each; 0: none), rather
+        than after LANDMARK_QUERIES queries (``planning/landmarks.py``), read by a query from
+        its ``after``-th settled root on (default LANDMARKS_AFTER). Answers do not change; a
+        long query settles fewer roots."""
+        p2p = self.point_to_point
+        p2p.use_landmarks(self._landmark, k, *([] if after is None else [after]))
+
+    def _landmark(self, local) -> tuple[np.ndarray, GoalEvaluator]:
+        init = self._init_local(local, None, None, DEFAULT_MAX_PIECES)
+        return init.arrays["g"], init.planner
+
+    def _p2p_for(self, n: int):
+        """The point-to-point workspace, for n more queries (``PointToPoint.expect``)."""
+        p2p = self.point_to_point
+        p2p.expect(n, self._landmark)
+        return p2p
+
     def _free_start(self, start, snap: bool) -> tuple[tuple[float, float], list | None]:
         """The start (snapped when asked), and where it was given when snapping moved it."""
         start = _point(start, "start")
@@ -278,7 +297,7 @@ class Map:
         """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
         SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
         if not snap:  # two points of two numbers, both free: one compiled call
-            r = self.point_to_point.answer(start, goal)
+            r = self._p2p_for(1).answer(start, goal)
             if r is not None:
                 return r
         return self._path_checked(start, goal, snap=snap)
@@ -313,7 +332,7 @@ class Map:
         s_free = self.locate(s_user) >= 0
         pts, given, local, errors = self._checked_goals(goals, snap)
         g_local = local.tolist()
-        p2p, out = self.point_to_point, []
+        p2p, out = self._p2p_for(len(pts)), []
         # Python floats, not numpy scalars, in the loop (as Init.get_goals)
         for i, (s_xy, g_xy) in enumerate(zip(s_user.tolist(), pts.tolist(), strict=True)):
             start, goal = (s_xy[0], s_xy[1]), (g_xy[0], g_xy[1])
@@ -354,7 +373,7 @@ class Map:
         s, g = self._local_pairs(starts, goals)
         status = np.empty(len(s), dtype=np.int8)
         length = np.empty(len(s))
-        ptr, local = self.point_to_point.paths(s, g, status, length)
+        ptr, local = self._p2p_for(len(s)).paths(s, g, status, length)
         found = status == FOUND
         xy = self.to_user(local)
         if xy is not local:  # each path ends at its goal as given (``_user_path``)
@@ -367,7 +386,7 @@ class Map:
         s, g = self._local_pairs(starts, goals)
         status = np.empty(len(s), dtype=np.int8)
         length = np.empty(len(s))
-        self.point_to_point.search.lengths(s, g, status, length)
+        self._p2p_for(len(s)).search.lengths(s, g, status, length)
         return length * self.unit, status
 
     def set_init(self, start, *, snap: bool = False, max_pieces: int = DEFAULT_MAX_PIECES) -> Init:
@@ -377,8 +396,6 @@ class Map:
         ``max_pieces``: a CdtError stops an init whose envelopes grow past that many pieces
         (about ``cdt_cli.budget.BYTES_PER_PIECE`` bytes each), before its memory does.
         """
-        from cdt_cli.planning.setinit import CellGraph, set_init
-
         if np.ndim(start) == 2:
             return self.set_init_sources(start, snap=snap, max_pieces=max_pieces)
         start = _point(start, "start")
@@ -388,10 +405,16 @@ class Map:
             if not snap or why == "not a finite point":
                 raise CdtError(f"start {point_text(start)} is {why}")
             moved, start = start, self.snap(start)
+        return self._init_local(tuple(self.to_local(start)), start, moved, max_pieces)
+
+    def _init_local(self, local, start, moved, max_pieces: int) -> Init:
+        """``set_init`` from a free local-frame point (``start`` as the user gave it, for a
+        map planned in a projection; ``moved`` where snapping moved it)."""
+        from cdt_cli.planning.setinit import CellGraph, set_init
+
         if self._graph is None:
             self._graph = CellGraph.build(self.topology)
         t0 = time.perf_counter()
-        local = tuple(self.to_local(start))
         enc = set_init(self.topology, self._graph, self.locator, local, max_pieces=max_pieces)
         piece_ptr, piece_t, piece_root = enc.piece_ptr, enc.piece_t, enc.piece_root
         cand = build_candidates(
@@ -399,7 +422,7 @@ class Map:
         )
         elapsed = time.perf_counter() - t0
         stats = {**enc.stats, "seconds": elapsed}
-        if self._projection is not None:  # the start as given: projecting back rounds it
+        if self._projection is not None and start is not None:  # as given: projecting rounds
             stats["start"] = [float(start[0]), float(start[1])]
         if moved is not None:
             stats["snapped_from"] = list(moved)

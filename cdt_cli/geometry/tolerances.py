@@ -31,6 +31,12 @@ FAN_ANGLE = 1e-9
 #: keyed past the best answer would never settle (the answer would lose the ulps SetInit has).
 BRIDGE_SLACK = 1e-12
 
+#: The point-to-point search's landmark bound |d(L, x) - d(L, v)| (planning/
+#: _point_to_point.pyx, ``lm_bound``) is taken this much x (d(L, x) + d(L, v)) smaller: both
+#: distances are sums of many rounded segments, and their difference must stay below the
+#: true rest of the path, or a root could be keyed past the best answer.
+LANDMARK_SLACK = 1e-12
+
 #: SetInit (planning/_setinit.pyx) sums a corner's g from its offering root's anchor
 #: (planning/_chain.pxd, ``chained``) only where the plain sum through the root comes within
 #: this relative margin of beating the corner's g: the two sums are one length rounded two

@@ -36,7 +36,8 @@ from cdt_cli.mesh._locate cimport INSIDE, OUTSIDE, CellLocator
 from cdt_cli.planning._chain cimport chained, drawn_length, segment
 from cdt_cli.planning._envelope cimport CAP, COUNT, START, Pool, nb_max, nb_min, nearest
 from cdt_cli.planning._getgoal cimport (
-    CLAMP, MAX_UNSEEN, UserResults, answers, closed_form, fill_row, straight, trace_into, traced,
+    CLAMP, MAX_UNSEEN, GoalEvaluator, UserResults, answers, closed_form, fill_row, straight,
+    trace_into, traced,
 )
 from cdt_cli.planning._heap cimport Heap, before
 
@@ -53,6 +54,8 @@ cdef enum:
     # longest list of one corner's side in ``taut_fans``; a corner with more loops over its
     # fan's cells instead (bounds the lists' memory for the corners of very large cells)
     FAN_CAP = 48
+    # most landmarks a search reads (``set_landmarks``)
+    MAX_LANDMARKS = 8
 
 cdef struct Wedge:
     # the taut continuations of a path q -> r at corner r: the points p with
@@ -86,6 +89,11 @@ cdef enum:
 # the outcomes' codes in the compiled search, which tests compare with result.py's
 STATUSES = (FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE)
 
+
+# roots a query settles before its landmarks join in (``landmarks_on``): one that ends sooner
+# would spend more on their GetGoals (and their cache lines) than they spare it (on
+# dao/den403d, 8 settled roots a query on average, 4 made it slower)
+LANDMARKS_AFTER = 8
 
 # ``Search.won`` before any candidate leads (every id is -2 - V or more)
 cdef long long NO_CANDIDATE = -(1LL << 62)
@@ -169,6 +177,16 @@ cdef class Search(CellLocator):
     cdef long long won  # the answer's candidate (``answer_cell``'s ids, or NO_CANDIDATE)
     cdef public double length, via_x, via_y
     cdef public long long settled, windows, pushed, relaxed
+    # landmarks (``set_landmarks``): each one's GetGoal (borrowed pointers: ``lm_keep`` holds
+    # the objects) and every corner's distance from each, row by corner
+    cdef Py_ssize_t n_lm
+    cdef void* lm_eval[MAX_LANDMARKS]
+    cdef object lm_keep
+    cdef const double[:, ::1] lm_d
+    cdef double lm_x[MAX_LANDMARKS]  # this query: each landmark's distance to the goal
+    cdef bint lm_on  # this query reads them (``landmarks_on``)
+    cdef long long lm_after  # once it has settled this many roots
+    cdef double[::1] h_lm  # this query: each queued root's landmark bound (``lm_bound``)
 
     def __init__(
         self, cells_args, graph, topo, double margin, double min_width,
@@ -237,6 +255,33 @@ cdef class Search(CellLocator):
         self.row = np.zeros(11)
         self.work = np.empty((self.n + 3, 2))
         self.root = -1
+        self.h_lm = np.zeros(self.n + 1)
+        self.set_landmarks([], np.zeros((self.n, 0)))
+
+    def set_landmarks(
+        self, evaluators, const double[:, ::1] dist, long long after=LANDMARKS_AFTER
+    ):
+        """Bound each root's rest of the path by landmarks as well (``lm_bound``):
+        ``evaluators`` each landmark's GetGoal (a ``GoalEvaluator`` of an init from it on
+        this map), ``dist`` (V, K) every corner's distance from each (inf: unreached), from
+        the ``after``-th root a query settles on (``landmarks_on``). No evaluators: none (the
+        bounds of ``h_point`` alone)."""
+        cdef Py_ssize_t i, k = len(evaluators)
+        if k > MAX_LANDMARKS or dist.shape[0] != self.n or dist.shape[1] != k:
+            raise ValueError(f"set_landmarks: at most {MAX_LANDMARKS}, with (V, K) distances")
+        keep = list(evaluators)
+        for i in range(k):
+            if not isinstance(keep[i], GoalEvaluator):
+                raise TypeError("set_landmarks: each landmark is a GoalEvaluator")
+            self.lm_eval[i] = <void*>keep[i]
+        if after < 1:
+            raise ValueError("set_landmarks: after counts settled roots, from 1")
+        self.lm_keep, self.lm_d, self.n_lm, self.lm_after = keep, dist, k, after
+
+    @property
+    def landmarks(self) -> int:
+        """How many landmarks the search reads."""
+        return self.n_lm
 
     @property
     def g_array(self):
@@ -403,7 +448,11 @@ cdef class Search(CellLocator):
         return False
 
     cdef inline int queue_root(self, long long v, long long b) except -1 nogil:
-        cdef double k = self.g[v] + self.h_point(self.xy[v, 0], self.xy[v, 1], b)
+        cdef double h = self.h_point(self.xy[v, 0], self.xy[v, 1], b), k
+        if self.lm_on:
+            self.h_lm[v] = self.lm_bound(v)
+            h = nb_max(h, self.h_lm[v])
+        k = self.g[v] + h
         self.queued[v] = 1
         if k < self.best:
             self.push(k, -1 - v)
@@ -423,6 +472,8 @@ cdef class Search(CellLocator):
             line[1] + lo * line[3], line[0] + hi * line[2], line[1] + hi * line[3],
             &length, &qx, &qy,
         )
+        if self.lm_on:  # every path through the window passes its root
+            length = nb_max(length, self.g[r] + self.h_lm[r])
         if length >= self.best:
             return 0
         if self.nwin == self.win.shape[0]:
@@ -783,6 +834,7 @@ cdef class Search(CellLocator):
                     self.mark_route(self.block[self.s_cells[i]], self.block[self.g_cells[k]])
         self.gx, self.gy = gx, gy
         self.set_exits()
+        self.lm_on = False
         self.best = INFINITY
         for i in range(self.n_g):
             self.goal_cell[self.g_cells[i]] = 1
@@ -807,6 +859,8 @@ cdef class Search(CellLocator):
                     self.settle(-1 - ev)
             else:
                 self.spread(ev)
+            if self.n_lm and not self.lm_on and self.settled >= self.lm_after:
+                self.landmarks_on()
         self.answer()
         return FOUND if self.root >= 0 else UNREACHABLE
 
@@ -880,6 +934,61 @@ cdef class Search(CellLocator):
                 L = nb_max(L, gap + self.exit_L[w])
             self.exit_cut[u] = e
             self.exit_L[u] = L
+
+    cdef int landmarks_on(self) except -1 nogil:
+        """Let the landmarks bound this query from now on: each one's distance to the goal,
+        the bound of every root reached so far, and every queued event keyed again by the
+        larger bound. Keys only rise, and each stays a lower bound on any path through its
+        event, so the queue is as if the landmarks had keyed it from the start."""
+        cdef Py_ssize_t i, n
+        cdef long long ev, r
+        for i in range(self.n_lm):
+            self.lm_x[i] = self.landmark_distance(i)
+        for i in range(self.n_touched):
+            if self.touched[i] != self.n:
+                self.h_lm[self.touched[i]] = self.lm_bound(self.touched[i])
+        self.h_lm[self.n] = 0.0
+        self.lm_on = True
+        if self.holding:
+            self.held_key = self.rekeyed(self.held_key, self.held)
+        n = self.heap.size
+        self.heap.size = 0
+        for i in range(n):  # pushed back in place: a push writes below i and rises
+            ev = self.heap.ids[i]
+            self.heap.push(self.rekeyed(self.heap.key[i], ev), ev)
+        return 0
+
+    cdef inline double rekeyed(self, double k, long long ev) noexcept nogil:
+        """Event ev's key k with the landmarks' bound of its root (a root event's own)."""
+        cdef long long r = -1 - ev if ev < 0 else self.win[ev].r
+        return nb_max(k, self.g[r] + self.h_lm[r])
+
+    cdef double landmark_distance(self, Py_ssize_t k) noexcept nogil:
+        """Landmark k's distance to the goal: its GetGoal's closed form over the goal's cells
+        (``best_in_cell``, in GetGoal's order), inf where it reaches none of them."""
+        cdef double key = INFINITY, length = INFINITY, qx = NAN, qy = NAN
+        cdef long long row = -1
+        cdef Py_ssize_t i
+        for i in range(self.n_g):
+            (<GoalEvaluator>self.lm_eval[k]).best_in_cell(
+                self.g_cells[i], self.gx, self.gy, &key, &length, &row, &qx, &qy
+            )
+        return length
+
+    cdef inline double lm_bound(self, long long v) noexcept nogil:
+        """The landmarks' bound on the path from corner v to the goal: the largest
+        |d(L, x) - d(L, v)| (no path from v to x is shorter, by the triangle inequality),
+        each taken LANDMARK_SLACK x (d(L, x) + d(L, v)) smaller, which covers the rounding of
+        both sums; 0 where no landmark reaches both (inf - inf is NaN, and never larger)."""
+        cdef Py_ssize_t k
+        cdef double h = 0.0, a, b, t
+        for k in range(self.n_lm):
+            a = self.lm_x[k]
+            b = self.lm_d[v, k]
+            t = fabs(a - b) - LANDMARK_SLACK * (a + b)
+            if t > h:
+                h = t
+        return h
 
     cdef inline double h_point(self, double px, double py, long long b) noexcept nogil:
         """The lower bound h (``set_exits``) on the path from (px, py), in block b, to the
@@ -1251,6 +1360,8 @@ def bridge_blocks(const long long[::1] edge_ptr, const long long[::1] edge_cut,
 cdef double FAN_ANGLE = _tol.FAN_ANGLE
 # the bridge bound is taken this much smaller (relative): see ``Search.h_point``
 cdef double BRIDGE_SLACK = _tol.BRIDGE_SLACK
+# the landmarks' bound is taken this much smaller (relative): see ``Search.lm_bound``
+cdef double LANDMARK_SLACK = _tol.LANDMARK_SLACK
 
 
 def taut_fans(

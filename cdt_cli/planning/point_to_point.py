@@ -4,7 +4,8 @@ The convex cells are a navigation mesh and the cutlines its portals. The search
 (``_point_to_point.pyx``) is SetInit made goal-directed: roots and their visibility windows are
 events of one priority queue keyed by a lower bound on the path to the goal through them
 (g + the Euclidean distance, or GetGoal's closed form over a window's interval), and it stops
-once nothing still queued can beat the best candidate of the goal's cells. The answer is
+once nothing still queued can beat the best candidate of the goal's cells. A map that answers
+many queries adds a few landmarks' bounds (``landmarks.py``). The answer is
 GetGoal's closed form over those candidates, so it equals ``Init.get_goal`` from a full SetInit
 (docs/point_to_point.md has the method, the alternative measured and the figures).
 
@@ -21,7 +22,8 @@ import numpy as np
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import UserResults
-from cdt_cli.planning._point_to_point import Search
+from cdt_cli.planning._point_to_point import LANDMARKS_AFTER, Search
+from cdt_cli.planning.landmarks import LANDMARK_QUERIES, LANDMARKS, choose
 from cdt_cli.planning.result import FOUND, GoalResult
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
 
@@ -48,6 +50,21 @@ class PointToPoint:
         self.search = Search(locator.kernel_args(), graph, topo, MARGIN, MIN_WIDTH)
         self._corners = set(map(tuple, topo.corners[topo.ring_corners].tolist()))
         self._results = results
+        self._topo = topo
+        self.queries = 0  # asked for so far (``expect``)
+
+    def use_landmarks(self, solve, k: int = LANDMARKS, after: int = LANDMARKS_AFTER) -> None:
+        """Search with k landmarks (``landmarks.choose``; ``solve``: local point -> (every
+        corner's distance from it, its GetGoal)) from a query's ``after``-th settled root;
+        k = 0: with none."""
+        evaluators, dists = choose(self._topo, solve, k)
+        self.search.set_landmarks(evaluators, dists, after)
+
+    def expect(self, n: int, solve) -> None:
+        """Count n more queries; at LANDMARK_QUERIES in all, build the landmarks first."""
+        self.queries += n
+        if self.queries >= LANDMARK_QUERIES > self.queries - n and not self.search.landmarks:
+            self.use_landmarks(solve)
 
     def answer(self, start, goal) -> GoalResult | None:
         """``Map.path``'s common case, compiled (``Search.path_result``): start and goal in

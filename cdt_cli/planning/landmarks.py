@@ -1,0 +1,67 @@
+"""Landmarks for the point-to-point search: a second lower bound on the rest of a path.
+
+A landmark is a point L whose distance d(L, v) to every corner v is known (one SetInit from
+it) and whose distance to a query's goal x is one GetGoal. By the triangle inequality no path
+from a corner v to x is shorter than |d(L, x) - d(L, v)| (ALT: Goldberg & Harrison, "Computing
+the shortest path: A* search meets graph theory", SODA 2005). Where walls stand between v and
+x, that bound is far above |v - x|, so the search (``_point_to_point.pyx``, ``lm_bound``)
+leaves the roots that lead away from the goal unsettled: on bgmaps/AR0306SR a third fewer
+events a query (docs/point_to_point.md).
+
+The landmarks cost one SetInit each, once per map, and a GetGoal each per query; the map
+builds them when it has answered LANDMARK_QUERIES point-to-point queries (or is asked for as
+many in one call), where they have paid for themselves (docs/point_to_point.md).
+"""
+
+from collections.abc import Callable
+
+import numpy as np
+
+from cdt_cli.mesh.topology import Topology
+
+#: landmarks a map builds: 8 settled 4 % fewer roots than 4 on bgmaps/AR0306SR, at twice the
+#: SetInits and GetGoals
+LANDMARKS = 4
+#: point-to-point queries on a map after which it builds its landmarks (about where their
+#: SetInits have paid for themselves: docs/point_to_point.md)
+LANDMARK_QUERIES = 1000
+
+
+def corner_components(topo: Topology) -> np.ndarray:
+    """Each corner's free-space component (from the ring it lies on)."""
+    comp = np.full(len(topo.corners), -1, dtype=np.int64)
+    counts = np.diff(topo.ring_ptr)
+    comp[topo.ring_corners] = np.repeat(topo.ring_component, counts)
+    return comp
+
+
+def choose(
+    topo: Topology, solve: Callable[[tuple[float, float]], tuple[np.ndarray, object]], k: int
+) -> tuple[list, np.ndarray]:
+    """Up to k landmarks at reflex corners of the component with most of them, each as far
+    (by path) from those chosen before as any (farthest-point order, the classic choice: a
+    landmark behind the goal, seen from the start, gives the tightest bound): ``solve``
+    (local point -> (every corner's distance from it, its GetGoal)). Returns the GetGoals
+    and the (V, k) distances, row by corner."""
+    comp = corner_components(topo)
+    reflex = np.flatnonzero(topo.corner_reflex & (comp >= 0))
+    if k <= 0 or len(reflex) == 0:
+        return [], np.zeros((len(topo.corners), 0))
+    biggest = np.bincount(comp[reflex]).argmax()
+    cand = reflex[comp[reflex] == biggest]
+    xy = topo.corners[cand]
+    # the first: the corner farthest from the others' centre (no SetInit spent on finding it)
+    first = cand[np.argmax(np.hypot(*(xy - xy.mean(axis=0)).T))]
+    evaluators, dists = [], []
+    nearest = np.full(len(cand), np.inf)
+    pick = first
+    for _ in range(k):
+        g, evaluator = solve((float(topo.corners[pick, 0]), float(topo.corners[pick, 1])))
+        evaluators.append(evaluator)
+        dists.append(np.asarray(g[: len(topo.corners)], dtype=np.float64))
+        nearest = np.minimum(nearest, dists[-1][cand])
+        far = np.where(np.isfinite(nearest), nearest, -1.0)
+        if far.max() <= 0:
+            break
+        pick = cand[np.argmax(far)]
+    return evaluators, np.ascontiguousarray(np.stack(dists, axis=1))
