@@ -139,7 +139,9 @@ def test_starts_and_goals_on_bridges_like_setinit(data):
     check_like_setinit(m, start, goals, same_path=False)
 
 
-def check_against_oracle(polys, bounds, start, goals) -> None:
+def check_against_oracle(polys, bounds, start, goals, *, landmarks: int = 0) -> None:
+    """``check_like_setinit`` and the oracle's lengths, the search given ``landmarks``
+    landmarks read from a query's first settled root on (tests/test_landmarks.py)."""
     try:
         topo = dissect(polys, bounds)
     except RuntimeError:
@@ -147,6 +149,8 @@ def check_against_oracle(polys, bounds, start, goals) -> None:
         # walls do not match": holes touching at a pinch) are not the search's
         assume(False)
     m = Map(topology=topo, frame=Frame.identity("geojson"))
+    if landmarks:
+        m.use_landmarks(landmarks, after=1)
     check_like_setinit(m, start, goals, same_path=False)
     want = oracle.shortest_lengths(polys, start, goals)
     for g, w in zip(goals, want, strict=True):

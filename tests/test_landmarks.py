@@ -1,0 +1,101 @@
+"""The point-to-point search with landmarks answers as without them, and as a whole SetInit.
+
+Landmarks (planning/landmarks.py) only raise the keys of the search's queue, by a lower bound
+on the rest of each path that holds by the triangle inequality; the answers must not move:
+
+- every scenario line of four MovingAI maps, bit for bit like SetInit + GetGoal (lengths and
+  paths), with landmarks read from a query's first settled root and from the default one on,
+  and with fewer roots settled over the lines than without them;
+- random polygon maps (hypothesis), with 1-4 landmarks and components the landmarks do not
+  reach, against SetInit and the independent oracle;
+- a map builds its landmarks at LANDMARK_QUERIES queries, and refuses malformed ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from data_paths import data_file
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from movingai_scen import load_cases
+from strategies import free_points, polygon_maps
+from test_point_to_point import check_against_oracle, check_like_setinit, grid_map
+
+from cdt_cli.api import Map
+from cdt_cli.geometry.frame import Frame
+from cdt_cli.mesh.dissection import dissect
+from cdt_cli.planning._point_to_point import LANDMARKS_AFTER
+from cdt_cli.planning.landmarks import LANDMARK_QUERIES, LANDMARKS
+
+
+def settled_over(m: Map, cases) -> int:
+    """Roots the search settles over every scenario line."""
+    p2p, total = m.point_to_point, 0
+    for s, g, _ in cases:
+        p2p.length(s, g)
+        total += p2p.search.settled
+    return total
+
+
+@pytest.mark.parametrize("after", [1, LANDMARKS_AFTER])
+@pytest.mark.parametrize("name", ["dao/lak519d", "dao/brc000d", "dao/orz303d", "da2/ht_keep"])
+def test_every_scenario_line_with_landmarks_bit_for_bit_like_setinit(name, after):
+    occupied, cases = load_cases(data_file(f"movingai-polyanya/{name}.map"))
+    plain = settled_over(grid_map(occupied), cases)
+    m = grid_map(occupied)
+    m.use_landmarks(after=after)
+    assert m.point_to_point.search.landmarks == LANDMARKS
+    by_start: dict[tuple, list] = {}
+    for s, g, _ in cases:
+        by_start.setdefault(tuple(s), []).append(tuple(g))
+    for s, goals in by_start.items():
+        check_like_setinit(m, s, goals)
+    assert settled_over(m, cases) < plain  # the bound is read, and it prunes
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_random_polygon_maps_with_landmarks_like_setinit_and_the_oracle(data):
+    # obstacles touching at corners split the free space: landmarks in the largest component
+    # bound nothing in the others (their distances there are inf)
+    polys, bounds = data.draw(polygon_maps())
+    start = data.draw(free_points(polys))
+    goals = [data.draw(free_points(polys)) for _ in range(data.draw(st.integers(1, 5)))]
+    k = data.draw(st.integers(1, LANDMARKS))
+    check_against_oracle(polys, bounds, start, goals, landmarks=k)
+
+
+def test_a_map_builds_its_landmarks_after_many_queries():
+    occupied, cases = load_cases(data_file("movingai-polyanya/da2/ht_store.map"))
+    m = grid_map(occupied)
+    starts = np.array([s for s, _, _ in cases], dtype=float)
+    goals = np.array([g for _, g, _ in cases], dtype=float)
+    before, _ = m.lengths(starts, goals)
+    assert m.point_to_point.search.landmarks == 0  # fewer queries: no SetInit spent on them
+    n = LANDMARK_QUERIES - len(cases)
+    reps = -(-n // len(cases))
+    m.lengths(np.tile(starts, (reps, 1))[:n], np.tile(goals, (reps, 1))[:n])
+    assert m.point_to_point.search.landmarks == LANDMARKS
+    after, _ = m.lengths(starts, goals)
+    assert np.array_equal(before, after)
+
+
+def test_landmarks_that_do_not_fit_the_map_are_refused():
+    m = grid_map(np.zeros((6, 6), bool))
+    search = m.point_to_point.search
+    n = len(m.topology.corners)
+    with pytest.raises(ValueError, match="set_landmarks"):
+        search.set_landmarks([], np.zeros((n + 1, 0)))
+    with pytest.raises(TypeError, match="GoalEvaluator"):
+        search.set_landmarks([object()], np.zeros((n, 1)))
+    with pytest.raises(ValueError, match="after"):
+        search.set_landmarks([], np.zeros((n, 0)), 0)
+
+
+def test_no_landmarks_on_a_map_without_reflex_corners():
+    m = Map(topology=dissect([shapely.box(0, 0, 10, 5)], (0, 0, 10, 5)), frame=Frame.identity())
+    m.use_landmarks()
+    assert m.point_to_point.search.landmarks == 0
+    assert m.path((1.0, 1.0), (9.0, 4.0)).length == pytest.approx(np.hypot(8, 3))
