@@ -1,7 +1,7 @@
 """Time cdt's point-to-point search on MovingAI scenarios, line by line, beside Polyanya.
 
 Usage: python bench/bench_point_to_point.py [--polyanya-src DIR] [--maps da2/ht_keep ...]
-       [--lines N] [--repeat R] [--instructions]
+       [--lines N] [--repeat R] [--landmarks K] [--instructions]
 
 ``--polyanya-src DIR``: a checkout of the EHL repository (github goldi1027/EHL, which holds
 Polyanya's MIT C++ and the authors' merged meshes under dataset/merged-mesh/<suite>/); its
@@ -14,7 +14,10 @@ the run moves both.
 
 For each map (``<suite>/<name>`` under tests/data/movingai-polyanya or
 ../shared/maps/real/movingai-polyanya, built pixel-exact with ``--simplify 0``, not timed), on
-the last ``--lines`` scenario lines (the longest buckets):
+the last ``--lines`` scenario lines (the longest buckets), after the map's ``--landmarks``
+landmarks are built (``Map.use_landmarks``, default 4, 0 for none: what a map does by itself
+after 1,000 queries; one SetInit each, the "landmarks ms" column, not in the per-query times,
+as Polyanya's mesh loading is not in its):
 
 - ``Map.point_to_point.length(s, g)``: the compiled search alone (best of ``--repeat``);
 - ``Map.path(s, g)``: the public call, with the traced path in the map's frame;
@@ -112,19 +115,21 @@ def callgrind(cmd: list[str], toggle: str, stdin: str | None = None) -> dict[str
     raise RuntimeError("callgrind wrote no summary")
 
 
-def run_cdt_lines(name: str, lines: int) -> None:
+def run_cdt_lines(name: str, lines: int, landmarks: int) -> None:
     """The compiled search once on each of the map's last ``lines`` lines (for callgrind)."""
     from movingai_scen import load_cases
 
     import cdt_cli
 
     map_path = find_map(name)
-    p2p = cdt_cli.build_map(map_path, simplify=0).point_to_point
+    m = cdt_cli.build_map(map_path, simplify=0)
+    m.use_landmarks(landmarks)
+    p2p = m.point_to_point
     for s, g, _ in load_cases(map_path)[1][-lines:]:
         p2p.length(s, g)
 
 
-def count_instructions(name: str, lines: int, polyanya: tuple) -> dict:
+def count_instructions(name: str, lines: int, landmarks: int, polyanya: tuple) -> dict:
     """Instructions per query of cdt's search and of Polyanya's on the same lines."""
     from movingai_scen import load_cases
 
@@ -134,6 +139,7 @@ def count_instructions(name: str, lines: int, polyanya: tuple) -> dict:
     cases = load_cases(find_map(name))[1][-lines:]
     queries = "".join(f"{s[0]} {s[1]} {g[0]} {g[1]}\n" for s, g, _ in cases)
     me = [sys.executable, __file__, "--run-lines", name, "--lines", str(lines)]
+    me += ["--landmarks", str(landmarks)]
     cdt = callgrind(me, "*Search*run*")
     peer = callgrind([str(exe), str(mesh), "1"], "polyanya::SearchInstance::search()", queries)
     n = len(cases)
@@ -152,7 +158,9 @@ def best_of(fn, repeat: int) -> float:
     return best
 
 
-def bench_map(name: str, lines: int, repeat: int, rounds: int, polyanya: tuple | None) -> dict:
+def bench_map(
+    name: str, lines: int, repeat: int, rounds: int, landmarks: int, polyanya: tuple | None
+) -> dict:
     """One map's row. With Polyanya, ``rounds`` alternating passes (Polyanya over every line,
     then cdt's search over every line) and each line's best over all of them, so that a
     shared machine slowing down mid-run slows both; each round's own ratio is kept too."""
@@ -166,6 +174,9 @@ def bench_map(name: str, lines: int, repeat: int, rounds: int, polyanya: tuple |
     poly_us = published_times(map_path)[-lines:]
     cases = cases[-lines:]
     p2p = m.point_to_point
+    t0 = time.perf_counter()
+    m.use_landmarks(landmarks)
+    landmark_ms = 1e3 * (time.perf_counter() - t0)
     m.path(cases[0][0], cases[0][1])  # build the workspace before timing
     mesh = None
     if polyanya is not None:
@@ -208,6 +219,7 @@ def bench_map(name: str, lines: int, repeat: int, rounds: int, polyanya: tuple |
     return {
         "map": name,
         "lines": len(cases),
+        "landmarks": landmark_ms,
         "kernel": 1e6 * statistics.median(kernel),
         "path": 1e6 * statistics.median(public),
         "setinit": 1e6 * statistics.median(setinit),
@@ -237,11 +249,12 @@ def main() -> None:
     ap.add_argument("--lines", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=3, help="alternating passes with Polyanya")
+    ap.add_argument("--landmarks", type=int, default=4, help="landmarks built first (0: none)")
     ap.add_argument("--instructions", action="store_true", help="count instructions (valgrind)")
     ap.add_argument("--run-lines", metavar="MAP", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.run_lines:
-        run_cdt_lines(args.run_lines, args.lines)
+        run_cdt_lines(args.run_lines, args.lines, args.landmarks)
         return
     if args.instructions and args.polyanya_src is None:
         sys.exit("bench_point_to_point: --instructions needs --polyanya-src")
@@ -256,7 +269,7 @@ def main() -> None:
             )
             print("|---|---|---|---|---|---|---|---|")
             for name in args.maps:
-                r = count_instructions(name, args.lines, polyanya)
+                r = count_instructions(name, args.lines, args.landmarks, polyanya)
                 print(
                     f"| {r['map']} | {r['lines']} | {r['cdt']:,.0f} | {r['polyanya']:,.0f} | "
                     f"{r['cdt'] / r['polyanya']:.2f}x | {r['cdt_miss']:,.0f} | "
@@ -265,20 +278,21 @@ def main() -> None:
                 )
             return
         print(
-            "| map | lines | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
+            "| map | lines | landmarks ms | cdt search µs | cdt Map.path µs | SetInit+GetGoal µs | "
             "Polyanya µs (this run) | Polyanya µs (published) | search / Polyanya | "
             "rounds' ratios | in order: cdt µs | Polyanya µs | cdt / Polyanya | rounds' ratios "
             "| max rel. diff |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in args.maps:
-            r = bench_map(name, args.lines, args.repeat, args.rounds, polyanya)
+            r = bench_map(name, args.lines, args.repeat, args.rounds, args.landmarks, polyanya)
             peer = r["polyanya"] if r["polyanya"] is not None else r["published"]
             here = f"{r['polyanya']:.1f}" if r["polyanya"] is not None else "-"
             cdt_once, peer_once = r["in_order"]  # Polyanya's inf without it
             once_ratio = cdt_once / peer_once if np.isfinite(peer_once) else np.nan
             print(
-                f"| {r['map']} | {r['lines']} | {r['kernel']:.1f} | {r['path']:.1f} | "
+                f"| {r['map']} | {r['lines']} | {r['landmarks']:.1f} | {r['kernel']:.1f} | "
+                f"{r['path']:.1f} | "
                 f"{r['setinit']:,.0f} | {here} | {r['published']:.1f} | "
                 f"{r['kernel'] / peer:.1f}x | {spread(r['ratios'])} | {cdt_once:.1f} | "
                 f"{figure(peer_once)} | {figure(once_ratio, 'x')} | "

@@ -4,8 +4,9 @@ SetInit (``_setinit.pyx``) settles roots in order of g and, on settling one, pus
 visibility windows through the whole map at once. Here roots *and* windows are events of one
 priority queue, keyed by a lower bound on any path to the goal through them (an A*):
 
-- a root r: g(r) + h(r), h(r) at least |r - x| (x the goal) and, when the route from start
-  to goal is a chain of blocks, the bridges still to cross (``set_exits``);
+- a root r: g(r) + h(r), h(r) at least |r - x| (x the goal), when the route from start
+  to goal is a chain of blocks the bridges still to cross (``set_exits``), and with landmarks
+  (``set_landmarks``) |d(L, x) - d(L, r)| for each landmark L (``lm_bound``);
 - a window of root r on an interval J of a cutline: g(r) + min over p in J of |r - p| + |p - x|,
   GetGoal's closed form (``_getgoal.pxd``), so a window toward the goal comes first and one
   leading away waits, usually for ever.
