@@ -24,6 +24,7 @@ from strategies import free_points, polygon_maps
 from test_point_to_point import check_against_oracle, check_like_setinit, grid_map
 
 from cdt_cli.api import Map
+from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.mesh.dissection import dissect
 from cdt_cli.planning._point_to_point import LANDMARKS_AFTER
@@ -80,6 +81,43 @@ def test_a_map_builds_its_landmarks_after_many_queries():
     assert m.point_to_point.search.landmarks == LANDMARKS
     after, _ = m.lengths(starts, goals)
     assert np.array_equal(before, after)
+
+
+def many_queries(m: Map) -> np.ndarray:
+    """LANDMARK_QUERIES queries on ``m`` in one call (a corner of the map to its others)."""
+    h, w = 6, 6
+    goals = np.array([[x + 0.5, y + 0.5] for x in range(w) for y in range(h)], dtype=float)
+    goals = np.tile(goals, (-(-LANDMARK_QUERIES // len(goals)), 1))[:LANDMARK_QUERIES]
+    length, _ = m.lengths(np.tile([0.5, 0.5], (len(goals), 1)), goals)
+    return length
+
+
+def walled() -> Map:
+    occupied = np.zeros((6, 6), bool)
+    occupied[1:5, 2] = occupied[1, 2:5] = True
+    return grid_map(occupied)
+
+
+def test_a_large_map_builds_no_landmarks_by_itself(monkeypatch):
+    # four landmarks hold some 1.3 kB a corner: past LANDMARK_MAX_CORNERS only when asked
+    monkeypatch.setattr("cdt_cli.planning.point_to_point.LANDMARK_MAX_CORNERS", 4)
+    m = walled()
+    want = many_queries(walled())
+    assert np.array_equal(many_queries(m), want)
+    assert m.point_to_point.search.landmarks == 0
+    m.use_landmarks()
+    assert m.point_to_point.search.landmarks == LANDMARKS
+
+
+def test_landmarks_over_the_setinit_budget_leave_the_answers_alone(monkeypatch):
+    def over_budget(self, local):
+        raise CdtError("the init needs more than 10 envelope pieces")
+
+    want = many_queries(walled())
+    monkeypatch.setattr(Map, "_landmark", over_budget)
+    m = walled()
+    assert np.array_equal(many_queries(m), want)
+    assert m.point_to_point.search.landmarks == 0
 
 
 def test_landmarks_that_do_not_fit_the_map_are_refused():

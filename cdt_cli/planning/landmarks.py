@@ -10,7 +10,8 @@ events a query (docs/point_to_point.md).
 
 The landmarks cost one SetInit each, once per map, and a GetGoal each per query; the map
 builds them when it has answered LANDMARK_QUERIES point-to-point queries (or is asked for as
-many in one call), where they have paid for themselves (docs/point_to_point.md).
+many in one call), where they have paid for themselves (docs/point_to_point.md), unless it
+has more than LANDMARK_MAX_CORNERS corners.
 """
 
 from collections.abc import Callable
@@ -25,6 +26,10 @@ LANDMARKS = 4
 #: point-to-point queries on a map after which it builds its landmarks (about where their
 #: SetInits have paid for themselves: docs/point_to_point.md)
 LANDMARK_QUERIES = 1000
+#: the most corners of a map that builds its landmarks by itself: each landmark's SetInit and
+#: GetGoal hold some 320 bytes a corner (sc1/IceFloes, bgmaps/AR0306SR), so four hold 64 MB
+#: here, and a larger map gets them only when asked (``Map.use_landmarks``)
+LANDMARK_MAX_CORNERS = 50_000
 
 
 def corner_components(topo: Topology) -> np.ndarray:

@@ -15,15 +15,17 @@ kernel; only the path it returns is a new array.
 
 from __future__ import annotations
 
+from contextlib import suppress
 from dataclasses import dataclass
 
 import numpy as np
 
+from cdt_cli.errors import CdtError
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import UserResults
 from cdt_cli.planning._point_to_point import LANDMARKS_AFTER, Search
-from cdt_cli.planning.landmarks import LANDMARK_QUERIES, LANDMARKS, choose
+from cdt_cli.planning.landmarks import LANDMARK_MAX_CORNERS, LANDMARK_QUERIES, LANDMARKS, choose
 from cdt_cli.planning.result import FOUND, GoalResult
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
 
@@ -61,9 +63,15 @@ class PointToPoint:
         self.search.set_landmarks(evaluators, dists, after)
 
     def expect(self, n: int, solve) -> None:
-        """Count n more queries; at LANDMARK_QUERIES in all, build the landmarks first."""
+        """Count n more queries; at LANDMARK_QUERIES in all, build the landmarks first (on a
+        map of at most LANDMARK_MAX_CORNERS corners)."""
         self.queries += n
-        if self.queries >= LANDMARK_QUERIES > self.queries - n and not self.search.landmarks:
+        if not self.queries >= LANDMARK_QUERIES > self.queries - n or self.search.landmarks:
+            return
+        if len(self._topo.corners) > LANDMARK_MAX_CORNERS:
+            return
+        # a landmark's SetInit over its pieces budget: the same answers without them
+        with suppress(CdtError):
             self.use_landmarks(solve)
 
     def answer(self, start, goal) -> GoalResult | None:
