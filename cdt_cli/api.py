@@ -262,7 +262,9 @@ class Map:
                 self._graph = CellGraph.build(self.topology)
             frame = None if self._projection is not None else self.frame
             results = UserResults(frame, self.unit, GoalResult)
-            self._p2p = PointToPoint(self.topology, self._graph, self.locator, results)
+            self._p2p = PointToPoint(
+                self.topology, self._graph, self.locator, results, self._landmark
+            )
         return self._p2p
 
     def use_landmarks(self, k: int = LANDMARKS, *, after: int | None = None) -> None:
@@ -270,18 +272,12 @@ class Map:
         than after LANDMARK_QUERIES queries (``planning/landmarks.py``), read by a query from
         its ``after``-th settled root on (default LANDMARKS_AFTER). Answers do not change; a
         long query settles fewer roots."""
-        p2p = self.point_to_point
-        p2p.use_landmarks(self._landmark, k, *([] if after is None else [after]))
+        self.point_to_point.use_landmarks(k, *([] if after is None else [after]))
 
     def _landmark(self, local) -> tuple[np.ndarray, GoalEvaluator]:
+        """A landmark's SetInit from a local point (``PointToPoint``'s ``solve``)."""
         init = self._init_local(local, None, None, DEFAULT_MAX_PIECES)
         return init.arrays["g"], init.planner
-
-    def _p2p_for(self, n: int):
-        """The point-to-point workspace, for n more queries (``PointToPoint.expect``)."""
-        p2p = self.point_to_point
-        p2p.expect(n, self._landmark)
-        return p2p
 
     def _free_start(self, start, snap: bool) -> tuple[tuple[float, float], list | None]:
         """The start (snapped when asked), and where it was given when snapping moved it."""
@@ -297,7 +293,7 @@ class Map:
         """The optimal path from ``start`` to one ``goal`` by the point-to-point search (no
         SetInit): the same answer as ``set_init(start).get_goal(goal)``."""
         if not snap:  # two points of two numbers, both free: one compiled call
-            r = self._p2p_for(1).answer(start, goal)
+            r = self.point_to_point.answer(start, goal)
             if r is not None:
                 return r
         return self._path_checked(start, goal, snap=snap)
@@ -332,7 +328,7 @@ class Map:
         s_free = self.locate(s_user) >= 0
         pts, given, local, errors = self._checked_goals(goals, snap)
         g_local = local.tolist()
-        p2p, out = self._p2p_for(len(pts)), []
+        p2p, out = self.point_to_point, []
         # Python floats, not numpy scalars, in the loop (as Init.get_goals)
         for i, (s_xy, g_xy) in enumerate(zip(s_user.tolist(), pts.tolist(), strict=True)):
             start, goal = (s_xy[0], s_xy[1]), (g_xy[0], g_xy[1])
@@ -373,7 +369,7 @@ class Map:
         s, g = self._local_pairs(starts, goals)
         status = np.empty(len(s), dtype=np.int8)
         length = np.empty(len(s))
-        ptr, local = self._p2p_for(len(s)).paths(s, g, status, length)
+        ptr, local = self.point_to_point.paths(s, g, status, length)
         found = status == FOUND
         xy = self.to_user(local)
         if xy is not local:  # each path ends at its goal as given (``_user_path``)
@@ -386,7 +382,7 @@ class Map:
         s, g = self._local_pairs(starts, goals)
         status = np.empty(len(s), dtype=np.int8)
         length = np.empty(len(s))
-        self._p2p_for(len(s)).search.lengths(s, g, status, length)
+        self.point_to_point.lengths(s, g, status, length)
         return length * self.unit, status
 
     def set_init(self, start, *, snap: bool = False, max_pieces: int = DEFAULT_MAX_PIECES) -> Init:

@@ -15,6 +15,7 @@ kernel; only the path it returns is a new array.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from contextlib import suppress
 from dataclasses import dataclass
 
@@ -46,43 +47,63 @@ class PointToPoint:
     """Point-to-point queries on one map's topology (local frame)."""
 
     def __init__(
-        self, topo: Topology, graph: CellGraph, locator: Locator, results: UserResults
+        self,
+        topo: Topology,
+        graph: CellGraph,
+        locator: Locator,
+        results: UserResults,
+        solve: Callable[[tuple[float, float]], tuple[np.ndarray, object]],
     ) -> None:
-        """``results``: the map's frame for ``answer`` (``_getgoal.UserResults``)."""
+        """``results``: the map's frame for ``answer`` (``_getgoal.UserResults``); ``solve``:
+        a SetInit from a local point, as (every corner's distance from it, its GetGoal), for
+        the landmarks (``landmarks.choose``)."""
         self.search = Search(locator.kernel_args(), graph, topo, MARGIN, MIN_WIDTH)
         self._corners = set(map(tuple, topo.corners[topo.ring_corners].tolist()))
         self._results = results
         self._topo = topo
-        self.queries = 0  # asked for so far (``expect``)
+        self._solve = solve
+        self.queries = 0  # asked of ``answer``, ``paths``, ``lengths`` and ``query`` so far
 
-    def use_landmarks(self, solve, k: int = LANDMARKS, after: int = LANDMARKS_AFTER) -> None:
-        """Search with k landmarks (``landmarks.choose``; ``solve``: local point -> (every
-        corner's distance from it, its GetGoal)) from a query's ``after``-th settled root;
-        k = 0: with none."""
-        evaluators, dists = choose(self._topo, solve, k)
+    def use_landmarks(self, k: int = LANDMARKS, after: int = LANDMARKS_AFTER) -> None:
+        """Search with k landmarks (``landmarks.choose``) from a query's ``after``-th settled
+        root; k = 0: with none."""
+        evaluators, dists = choose(self._topo, self._solve, k)
         self.search.set_landmarks(evaluators, dists, after)
 
-    def expect(self, n: int, solve) -> None:
+    def expect(self, n: int) -> None:
         """Count n more queries; at LANDMARK_QUERIES in all, build the landmarks first (on a
         map of at most LANDMARK_MAX_CORNERS corners)."""
         self.queries += n
-        if not self.queries >= LANDMARK_QUERIES > self.queries - n or self.search.landmarks:
-            return
-        if len(self._topo.corners) > LANDMARK_MAX_CORNERS:
+        if self.queries >= LANDMARK_QUERIES > self.queries - n:
+            self._landmarks_due()
+
+    def _landmarks_due(self) -> None:
+        if self.search.landmarks or len(self._topo.corners) > LANDMARK_MAX_CORNERS:
             return
         # a landmark's SetInit over its pieces budget: the same answers without them
         with suppress(CdtError):
-            self.use_landmarks(solve)
+            self.use_landmarks()
 
     def answer(self, start, goal) -> GoalResult | None:
         """``Map.path``'s common case, compiled (``Search.path_result``): start and goal in
         the map's frame, two numbers each; None where the checks must answer."""
+        self.queries += 1  # ``expect(1)``, written out: this call takes a few microseconds
+        if self.queries == LANDMARK_QUERIES:
+            self._landmarks_due()
         return self.search.path_result(self._results, self._corners, start, goal)
 
     def paths(self, starts: np.ndarray, goals: np.ndarray, status: np.ndarray, length: np.ndarray):
         """``Search.paths``: every pair of (N, 2) local-frame arrays searched and traced in one
         compiled loop, into ``status`` and ``length``; returns (ptr, xy), the CSR paths."""
+        self.expect(len(starts))
         return self.search.paths(starts, goals, status, length, self._corners)
+
+    def lengths(
+        self, starts: np.ndarray, goals: np.ndarray, status: np.ndarray, length: np.ndarray
+    ) -> None:
+        """``Search.lengths``: ``paths`` without the paths, into ``status`` and ``length``."""
+        self.expect(len(starts))
+        self.search.lengths(starts, goals, status, length)
 
     def length(self, start: tuple[float, float], goal: tuple[float, float]) -> tuple[int, float]:
         """(status, length) alone: no path is traced."""
@@ -90,6 +111,7 @@ class PointToPoint:
 
     def query(self, start: tuple[float, float], goal: tuple[float, float]) -> Answer:
         """The optimal path from ``start`` to ``goal``, traced as GetGoal traces it."""
+        self.expect(1)
         s = self.search
         status, length = s.query(start[0], start[1], goal[0], goal[1])
         if status != FOUND:
