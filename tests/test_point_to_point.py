@@ -214,10 +214,12 @@ def test_starts_and_goals_on_or_beside_cutlines_like_setinit_and_the_oracle(data
         assert not r.reachable or r.length <= w * (1 + 1e-9) + 1e-12, (start, g, r.length, w)
 
 
+@pytest.mark.parametrize("landmarks", [0, 2])
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(grid=occupancy_grids(), data=st.data())
-def test_random_grids_on_pixel_corners_like_setinit(grid, data):
-    # pixel corners: cutline ends, reflex corners and the pinches of diagonal touches
+def test_random_grids_on_pixel_corners_like_setinit(landmarks, grid, data):
+    # pixel corners: cutline ends, reflex corners and the pinches of diagonal touches; with
+    # landmarks (tests/test_landmarks.py) read from the first settled root on too
     polys = free_space_from_mask(grid, simplify=0)
     if not polys:
         return
@@ -228,6 +230,8 @@ def test_random_grids_on_pixel_corners_like_setinit(grid, data):
     if len(free) < 2:
         return
     m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
+    if landmarks:
+        m.use_landmarks(landmarks, after=1)
     check_like_setinit(m, free[0], free[1:], same_path=False)
     for r in m.path_results(free[0], free[1:]):
         if r.reachable:
