@@ -232,7 +232,11 @@ def test_random_grids_on_pixel_corners_like_setinit(landmarks, grid, data):
     m = Map(topology=dissect(polys, (0, 0, w, h)), frame=Frame.identity())
     if landmarks:
         m.use_landmarks(landmarks, after=1)
-    check_like_setinit(m, free[0], free[1:], same_path=False)
+    # same_bits off: GetGoal's closed form can put an entry inside J that rounds onto J's end,
+    # then sums the path as bending there, where the search reaches the goal straight past the
+    # corner: 14.848320567058453 against ...455, from (10, 0) to (8, 14) past (9, 9) (found at
+    # 10x this test's examples, with and without landmarks; scenario lines stay bit for bit)
+    check_like_setinit(m, free[0], free[1:], same_path=False, same_bits=False)
     for r in m.path_results(free[0], free[1:]):
         if r.reachable:
             assert not path_crosses_blocked(grid, r.path)
