@@ -13,6 +13,8 @@ on the rest of each path that holds by the triangle inequality; the answers must
 
 from __future__ import annotations
 
+import gc
+
 import numpy as np
 import pytest
 import shapely
@@ -130,6 +132,21 @@ def test_landmarks_that_do_not_fit_the_map_are_refused():
         search.set_landmarks([object()], np.zeros((n, 1)))
     with pytest.raises(ValueError, match="after"):
         search.set_landmarks([], np.zeros((n, 0)), 0)
+
+
+def test_a_refused_landmark_leaves_the_ones_in_use():
+    # the search borrows each landmark's GetGoal: a refused call must not have swapped any
+    m = walled()
+    m.use_landmarks(2, after=1)
+    want = many_queries(walled())
+    search = m.point_to_point.search
+    other = m.set_init((5.5, 5.5)).planner  # a GetGoal from another point than landmark 0
+    with pytest.raises(TypeError):
+        search.set_landmarks([other, object()], np.zeros((len(m.topology.corners), 2)))
+    del other
+    gc.collect()
+    assert search.landmarks == 2
+    assert np.array_equal(many_queries(m), want)
 
 
 def test_no_landmarks_on_a_map_without_reflex_corners():

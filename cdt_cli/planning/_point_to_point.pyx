@@ -268,15 +268,16 @@ cdef class Search(CellLocator):
         the ``after``-th root a query settles on (``landmarks_on``). No evaluators: none (the
         bounds of ``h_point`` alone)."""
         cdef Py_ssize_t i, k = len(evaluators)
+        keep = list(evaluators)
+        # every check before any pointer is written: ``lm_eval`` borrows from ``lm_keep``
         if k > MAX_LANDMARKS or dist.shape[0] != self.n or dist.shape[1] != k:
             raise ValueError(f"set_landmarks: at most {MAX_LANDMARKS}, with (V, K) distances")
-        keep = list(evaluators)
-        for i in range(k):
-            if not isinstance(keep[i], GoalEvaluator):
-                raise TypeError("set_landmarks: each landmark is a GoalEvaluator")
-            self.lm_eval[i] = <void*>keep[i]
+        if not all(isinstance(e, GoalEvaluator) for e in keep):
+            raise TypeError("set_landmarks: each landmark is a GoalEvaluator")
         if after < 1:
             raise ValueError("set_landmarks: after counts settled roots, from 1")
+        for i in range(k):
+            self.lm_eval[i] = <void*>keep[i]
         self.lm_keep, self.lm_d, self.n_lm, self.lm_after = keep, dist, k, after
 
     @property
@@ -942,7 +943,7 @@ cdef class Search(CellLocator):
         larger bound. Keys only rise, and each stays a lower bound on any path through its
         event, so the queue is as if the landmarks had keyed it from the start."""
         cdef Py_ssize_t i, n
-        cdef long long ev, r
+        cdef long long ev
         for i in range(self.n_lm):
             self.lm_x[i] = self.landmark_distance(i)
         for i in range(self.n_touched):
