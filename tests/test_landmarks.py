@@ -8,6 +8,7 @@ on the rest of each path that holds by the triangle inequality; the answers must
   and with fewer roots settled over the lines than without them;
 - random polygon maps (hypothesis), with 1-4 landmarks and components the landmarks do not
   reach, against SetInit and the independent oracle;
+- a goal at a pinch, where the triangle inequality fails (it reads no landmark);
 - a map builds its landmarks at LANDMARK_QUERIES queries, and refuses malformed ones.
 """
 
@@ -70,6 +71,21 @@ def test_random_polygon_maps_with_landmarks_like_setinit_and_the_oracle(data):
     check_against_oracle(polys, bounds, start, goals, landmarks=k)
 
 
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_a_goal_at_a_pinch_reads_no_landmark(k):
+    # a hole touching the outer wall at (2, 1.5): a landmark above the hole reaches that point
+    # from one wedge, and no path goes on through it into the other, so |d(L, x) - d(L, v)|
+    # bounds nothing there (it keyed the corner (3, 1) past the answer, which then went round
+    # by (2.25, 1.25): 4.3237 for 4.2976; found by the random test above)
+    free = shapely.from_wkt(
+        "POLYGON ((0 8, 8 8, 8 0, 0 0, 0 0.5, 2 0.5, 2 1.125, 3 1, 2.25 1.25, 2 1.25, 2 1.5,"
+        " 0 1.5, 0 8), (3 1.5, 3 2.5, 2 2.5, 2 1.5, 3 1.5))"
+    )
+    pinch = (2.0, 1.5)
+    check_against_oracle([free], (0, 0, 8, 8), (0.0, 0.0), [pinch, (2.0, 1.25)], landmarks=k)
+    check_against_oracle([free], (0, 0, 8, 8), (5.0, 5.0), [pinch, (0.0, 0.0)], landmarks=k)
+
+
 def test_a_map_builds_its_landmarks_after_many_queries():
     occupied, cases = load_cases(data_file("movingai-polyanya/da2/ht_store.map"))
     m = grid_map(occupied)
@@ -126,12 +142,15 @@ def test_landmarks_that_do_not_fit_the_map_are_refused():
     m = grid_map(np.zeros((6, 6), bool))
     search = m.point_to_point.search
     n = len(m.topology.corners)
+    pinch = np.zeros(n, dtype=np.uint8)
     with pytest.raises(ValueError, match="set_landmarks"):
-        search.set_landmarks([], np.zeros((n + 1, 0)))
+        search.set_landmarks([], np.zeros((n + 1, 0)), pinch)
+    with pytest.raises(ValueError, match="set_landmarks"):
+        search.set_landmarks([], np.zeros((n, 0)), pinch[1:])
     with pytest.raises(TypeError, match="GoalEvaluator"):
-        search.set_landmarks([object()], np.zeros((n, 1)))
+        search.set_landmarks([object()], np.zeros((n, 1)), pinch)
     with pytest.raises(ValueError, match="after"):
-        search.set_landmarks([], np.zeros((n, 0)), 0)
+        search.set_landmarks([], np.zeros((n, 0)), pinch, 0)
 
 
 def test_a_refused_landmark_leaves_the_ones_in_use():
@@ -142,7 +161,8 @@ def test_a_refused_landmark_leaves_the_ones_in_use():
     search = m.point_to_point.search
     other = m.set_init((5.5, 5.5)).planner  # a GetGoal from another point than landmark 0
     with pytest.raises(TypeError):
-        search.set_landmarks([other, object()], np.zeros((len(m.topology.corners), 2)))
+        n = len(m.topology.corners)
+        search.set_landmarks([other, object()], np.zeros((n, 2)), np.zeros(n, dtype=np.uint8))
     del other
     gc.collect()
     assert search.landmarks == 2

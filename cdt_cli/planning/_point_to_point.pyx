@@ -185,6 +185,8 @@ cdef class Search(CellLocator):
     cdef object lm_keep
     cdef const double[:, ::1] lm_d
     cdef double lm_x[MAX_LANDMARKS]  # this query: each landmark's distance to the goal
+    cdef const unsigned char[::1] lm_pinch  # per corner: a pinch (``landmarks.pinch_corners``)
+    cdef bint lm_tried  # this query has reached its ``lm_after``-th root
     cdef bint lm_on  # this query reads them (``landmarks_on``)
     cdef long long lm_after  # once it has settled this many roots
     cdef double[::1] h_lm  # this query: each queued root's landmark bound (``lm_bound``)
@@ -257,20 +259,23 @@ cdef class Search(CellLocator):
         self.work = np.empty((self.n + 3, 2))
         self.root = -1
         self.h_lm = np.zeros(self.n + 1)
-        self.set_landmarks([], np.zeros((self.n, 0)))
+        self.set_landmarks([], np.zeros((self.n, 0)), np.zeros(self.n, dtype=np.uint8))
 
     def set_landmarks(
-        self, evaluators, const double[:, ::1] dist, long long after=LANDMARKS_AFTER
+        self, evaluators, const double[:, ::1] dist, const unsigned char[::1] pinch,
+        long long after=LANDMARKS_AFTER,
     ):
         """Bound each root's rest of the path by landmarks as well (``lm_bound``):
         ``evaluators`` each landmark's GetGoal (a ``GoalEvaluator`` of an init from it on
-        this map), ``dist`` (V, K) every corner's distance from each (inf: unreached), from
-        the ``after``-th root a query settles on (``landmarks_on``). No evaluators: none (the
+        this map), ``dist`` (V, K) every corner's distance from each (inf: unreached),
+        ``pinch`` (V,) 1 for a corner at a pinch (a goal there reads none), from the
+        ``after``-th root a query settles on (``landmarks_on``). No evaluators: none (the
         bounds of ``h_point`` alone)."""
         cdef Py_ssize_t i, k = len(evaluators)
         keep = list(evaluators)
         # every check before any pointer is written: ``lm_eval`` borrows from ``lm_keep``
-        if k > MAX_LANDMARKS or dist.shape[0] != self.n or dist.shape[1] != k:
+        if (k > MAX_LANDMARKS or dist.shape[0] != self.n or dist.shape[1] != k
+                or pinch.shape[0] != self.n):
             raise ValueError(f"set_landmarks: at most {MAX_LANDMARKS}, with (V, K) distances")
         if not all(isinstance(e, GoalEvaluator) for e in keep):
             raise TypeError("set_landmarks: each landmark is a GoalEvaluator")
@@ -279,6 +284,7 @@ cdef class Search(CellLocator):
         for i in range(k):
             self.lm_eval[i] = <void*>keep[i]
         self.lm_keep, self.lm_d, self.n_lm, self.lm_after = keep, dist, k, after
+        self.lm_pinch = pinch
 
     @property
     def landmarks(self) -> int:
@@ -836,7 +842,7 @@ cdef class Search(CellLocator):
                     self.mark_route(self.block[self.s_cells[i]], self.block[self.g_cells[k]])
         self.gx, self.gy = gx, gy
         self.set_exits()
-        self.lm_on = False
+        self.lm_tried = self.lm_on = False
         self.best = INFINITY
         for i in range(self.n_g):
             self.goal_cell[self.g_cells[i]] = 1
@@ -861,8 +867,10 @@ cdef class Search(CellLocator):
                     self.settle(-1 - ev)
             else:
                 self.spread(ev)
-            if self.n_lm and not self.lm_on and self.settled >= self.lm_after:
-                self.landmarks_on()
+            if self.n_lm and not self.lm_tried and self.settled >= self.lm_after:
+                self.lm_tried = True
+                if not self.goal_at_pinch():
+                    self.landmarks_on()
         self.answer()
         return FOUND if self.root >= 0 else UNREACHABLE
 
@@ -936,6 +944,21 @@ cdef class Search(CellLocator):
                 L = nb_max(L, gap + self.exit_L[w])
             self.exit_cut[u] = e
             self.exit_L[u] = L
+
+    cdef bint goal_at_pinch(self) noexcept nogil:
+        """Whether the goal is a pinch corner of its cells: there a path from one wedge does
+        not go on into the other, the triangle inequality fails, and the landmarks' bound
+        with it (a landmark reaching the goal from one wedge bounds nothing beyond the
+        other)."""
+        cdef Py_ssize_t i, k
+        cdef long long c, v
+        for i in range(self.n_g):
+            c = self.g_cells[i]
+            for k in range(self.cell_ptr[c], self.cell_ptr[c + 1]):
+                v = self.cell_corners[k]
+                if self.lm_pinch[v] and self.xy[v, 0] == self.gx and self.xy[v, 1] == self.gy:
+                    return True
+        return False
 
     cdef int landmarks_on(self) except -1 nogil:
         """Let the landmarks bound this query from now on: each one's distance to the goal,

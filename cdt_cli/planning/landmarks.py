@@ -40,16 +40,25 @@ def corner_components(topo: Topology) -> np.ndarray:
     return comp
 
 
+def pinch_corners(corners: np.ndarray) -> np.ndarray:
+    """Whether each corner shares its point with another: a pinch, where two obstacles (or
+    one) touch and the free space is two wedges that no path crosses between. The
+    triangle inequality fails through such a point (a path to it from one wedge does not go
+    on into the other), so no landmark stands there and no goal there reads them."""
+    _, inverse, counts = np.unique(corners, axis=0, return_inverse=True, return_counts=True)
+    return counts[inverse.reshape(-1)] > 1
+
+
 def choose(
     topo: Topology, solve: Callable[[tuple[float, float]], tuple[np.ndarray, object]], k: int
 ) -> tuple[list, np.ndarray]:
-    """Up to k landmarks at reflex corners of the component with most of them, each as far
-    (by path) from those chosen before as any (farthest-point order, the classic choice: a
-    landmark behind the goal, seen from the start, gives the tightest bound): ``solve``
+    """Up to k landmarks at reflex corners (no pinch) of the component with most of them,
+    each as far (by path) from those chosen before as any (farthest-point order, the classic
+    choice: a landmark behind the goal, seen from the start, gives the tightest bound): ``solve``
     (local point -> (every corner's distance from it, its GetGoal)). Returns the GetGoals
     and the (V, k) distances, row by corner."""
     comp = corner_components(topo)
-    reflex = np.flatnonzero(topo.corner_reflex & (comp >= 0))
+    reflex = np.flatnonzero(topo.corner_reflex & (comp >= 0) & ~pinch_corners(topo.corners))
     if k <= 0 or len(reflex) == 0:
         return [], np.zeros((len(topo.corners), 0))
     biggest = np.bincount(comp[reflex]).argmax()

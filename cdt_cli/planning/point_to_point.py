@@ -26,7 +26,13 @@ from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import UserResults
 from cdt_cli.planning._point_to_point import LANDMARKS_AFTER, Search
-from cdt_cli.planning.landmarks import LANDMARK_MAX_CORNERS, LANDMARK_QUERIES, LANDMARKS, choose
+from cdt_cli.planning.landmarks import (
+    LANDMARK_MAX_CORNERS,
+    LANDMARK_QUERIES,
+    LANDMARKS,
+    choose,
+    pinch_corners,
+)
 from cdt_cli.planning.result import FOUND, GoalResult
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
 
@@ -68,7 +74,8 @@ class PointToPoint:
         """Search with k landmarks (``landmarks.choose``) from a query's ``after``-th settled
         root; k = 0: with none."""
         evaluators, dists = choose(self._topo, self._solve, k)
-        self.search.set_landmarks(evaluators, dists, after)
+        pinch = pinch_corners(self._topo.corners).astype(np.uint8)
+        self.search.set_landmarks(evaluators, dists, pinch, after)
 
     def expect(self, n: int) -> None:
         """Count n more queries; at LANDMARK_QUERIES in all, build the landmarks first (on a
