@@ -30,7 +30,7 @@ from cdt_cli.api import Map
 from cdt_cli.errors import CdtError
 from cdt_cli.geometry.frame import Frame
 from cdt_cli.mesh.dissection import dissect
-from cdt_cli.planning._point_to_point import LANDMARKS_AFTER
+from cdt_cli.planning._point_to_point import LANDMARKS_AFTER, LANDMARKS_MAX
 from cdt_cli.planning.landmarks import LANDMARK_QUERIES, LANDMARKS
 
 
@@ -151,6 +151,18 @@ def test_landmarks_that_do_not_fit_the_map_are_refused():
         search.set_landmarks([object()], np.zeros((n, 1)), pinch)
     with pytest.raises(ValueError, match="after"):
         search.set_landmarks([], np.zeros((n, 0)), pinch, 0)
+
+
+@pytest.mark.parametrize(("k", "after"), [(-1, 8), (LANDMARKS_MAX + 1, 8), (4, 0)])
+def test_a_landmark_count_out_of_range_is_refused_before_any_setinit(k, after, monkeypatch):
+    def no_setinit(self, local):
+        raise AssertionError("a SetInit was spent on a call that is refused")
+
+    m = walled()
+    monkeypatch.setattr(Map, "_landmark", no_setinit)
+    with pytest.raises(ValueError, match="landmarks"):
+        m.use_landmarks(k, after=after)
+    assert m.point_to_point.search.landmarks == 0
 
 
 def test_a_refused_landmark_leaves_the_ones_in_use():

@@ -91,6 +91,9 @@ cdef enum:
 STATUSES = (FOUND, UNREACHABLE, START_NOT_FREE, GOAL_NOT_FREE)
 
 
+# the most landmarks ``Search.set_landmarks`` takes, for Python
+LANDMARKS_MAX = MAX_LANDMARKS
+
 # roots a query settles before its landmarks join in (``landmarks_on``): one that ends sooner
 # would spend more on their GetGoals (and their cache lines) than they spare it (on
 # dao/den403d, 8 settled roots a query on average, 4 made it slower)

@@ -25,7 +25,7 @@ from cdt_cli.errors import CdtError
 from cdt_cli.mesh.locate import Locator
 from cdt_cli.mesh.topology import Topology
 from cdt_cli.planning._getgoal import UserResults
-from cdt_cli.planning._point_to_point import LANDMARKS_AFTER, Search
+from cdt_cli.planning._point_to_point import LANDMARKS_AFTER, LANDMARKS_MAX, Search
 from cdt_cli.planning.landmarks import (
     LANDMARK_MAX_CORNERS,
     LANDMARK_QUERIES,
@@ -72,7 +72,9 @@ class PointToPoint:
 
     def use_landmarks(self, k: int = LANDMARKS, after: int = LANDMARKS_AFTER) -> None:
         """Search with k landmarks (``landmarks.choose``) from a query's ``after``-th settled
-        root; k = 0: with none."""
+        root; k = 0: with none. Checked before any SetInit is spent."""
+        if not 0 <= k <= LANDMARKS_MAX or after < 1:
+            raise ValueError(f"landmarks: 0 to {LANDMARKS_MAX}, read from a settled root (1 on)")
         evaluators, dists = choose(self._topo, self._solve, k)
         pinch = pinch_corners(self._topo.corners).astype(np.uint8)
         self.search.set_landmarks(evaluators, dists, pinch, after)
