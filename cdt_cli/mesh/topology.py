@@ -98,6 +98,21 @@ class Topology:
         """As ``cell_edge_next``, along the boundary rings (``ring_corners``)."""
         return next_in_polygon(self.ring_ptr)
 
+    def corner_component(self) -> np.ndarray:
+        """(V,) each corner's free-space component, from the ring it lies on (-1 for a corner
+        on no ring, a Steiner point)."""
+        comp = np.full(len(self.corners), -1, dtype=np.int64)
+        comp[self.ring_corners] = np.repeat(self.ring_component, np.diff(self.ring_ptr))
+        return comp
+
+    def pinch_corners(self) -> np.ndarray:
+        """(V,) whether each corner shares its point with another: a pinch, one corner per
+        wedge, which no path passes through."""
+        _, inverse, counts = np.unique(
+            self.corners, axis=0, return_inverse=True, return_counts=True
+        )
+        return counts[inverse.reshape(-1)] > 1
+
     def ring_neighbours(self) -> tuple[np.ndarray, np.ndarray]:
         """(prev, next) int32 corner of every ring corner along its boundary ring (free space
         on the left of prev -> corner -> next); -1 for a corner on no ring (a Steiner point)."""

@@ -188,7 +188,7 @@ cdef class Search(CellLocator):
     cdef object lm_keep
     cdef const double[:, ::1] lm_d
     cdef double lm_x[MAX_LANDMARKS]  # this query: each landmark's distance to the goal
-    cdef const unsigned char[::1] lm_pinch  # per corner: a pinch (``landmarks.pinch_corners``)
+    cdef const unsigned char[::1] lm_pinch  # per corner: a pinch (``Topology.pinch_corners``)
     cdef bint lm_tried  # this query has reached its ``lm_after``-th root
     cdef bint lm_on  # this query reads them (``landmarks_on``)
     cdef long long lm_after  # once it has settled this many roots

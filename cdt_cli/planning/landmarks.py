@@ -32,23 +32,6 @@ LANDMARK_QUERIES = 1000
 LANDMARK_MAX_CORNERS = 50_000
 
 
-def corner_components(topo: Topology) -> np.ndarray:
-    """Each corner's free-space component (from the ring it lies on)."""
-    comp = np.full(len(topo.corners), -1, dtype=np.int64)
-    counts = np.diff(topo.ring_ptr)
-    comp[topo.ring_corners] = np.repeat(topo.ring_component, counts)
-    return comp
-
-
-def pinch_corners(corners: np.ndarray) -> np.ndarray:
-    """Whether each corner shares its point with another: a pinch, where two obstacles (or
-    one) touch and the free space is two wedges that no path crosses between. The
-    triangle inequality fails through such a point (a path to it from one wedge does not go
-    on into the other), so no landmark stands there and no goal there reads them."""
-    _, inverse, counts = np.unique(corners, axis=0, return_inverse=True, return_counts=True)
-    return counts[inverse.reshape(-1)] > 1
-
-
 def choose(
     topo: Topology, solve: Callable[[tuple[float, float]], tuple[np.ndarray, object]], k: int
 ) -> tuple[list, np.ndarray]:
@@ -57,8 +40,10 @@ def choose(
     choice: a landmark behind the goal, seen from the start, gives the tightest bound): ``solve``
     (local point -> (every corner's distance from it, its GetGoal)). Returns the GetGoals
     and the (V, k) distances, row by corner."""
-    comp = corner_components(topo)
-    reflex = np.flatnonzero(topo.corner_reflex & (comp >= 0) & ~pinch_corners(topo.corners))
+    # no landmark at a pinch (``Topology.pinch_corners``): the triangle inequality fails
+    # through one, as a path into it from one wedge does not go on into the other
+    comp = topo.corner_component()
+    reflex = np.flatnonzero(topo.corner_reflex & (comp >= 0) & ~topo.pinch_corners())
     if k <= 0 or len(reflex) == 0:
         return [], np.zeros((len(topo.corners), 0))
     biggest = np.bincount(comp[reflex]).argmax()

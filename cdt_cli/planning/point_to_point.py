@@ -31,7 +31,6 @@ from cdt_cli.planning.landmarks import (
     LANDMARK_QUERIES,
     LANDMARKS,
     choose,
-    pinch_corners,
 )
 from cdt_cli.planning.result import FOUND, GoalResult
 from cdt_cli.planning.setinit import MARGIN, MIN_WIDTH, CellGraph
@@ -76,7 +75,7 @@ class PointToPoint:
         if not 0 <= k <= LANDMARKS_MAX or after < 1:
             raise ValueError(f"landmarks: 0 to {LANDMARKS_MAX}, read from a settled root (1 on)")
         evaluators, dists = choose(self._topo, self._solve, k)
-        pinch = pinch_corners(self._topo.corners).astype(np.uint8)
+        pinch = self._topo.pinch_corners().astype(np.uint8)
         self.search.set_landmarks(evaluators, dists, pinch, after)
 
     def expect(self, n: int) -> None:
